@@ -1,0 +1,1 @@
+"""The campaign runner: cycles, per-cycle statistics, run folders."""

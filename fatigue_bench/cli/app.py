@@ -1,0 +1,50 @@
+"""The ``fatigue-bench`` command: one function per subcommand, one exit-code table.
+
+Exit codes: 0 success; 1 ran but failed acceptance; 2 bad input or usage;
+3 aborted (interrupt, safety limit, lost link) with the data kept.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+from rich.console import Console
+
+from ..profile.errors import InputError
+
+EXIT_OK, EXIT_FAILED_ACCEPTANCE, EXIT_BAD_INPUT, EXIT_ABORTED = 0, 1, 2, 3
+
+app = typer.Typer(
+    name="fatigue-bench",
+    help="Fatigue-test campaigns on electropneumatic benches (hybrid position/force control).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+console = Console()
+err_console = Console(stderr=True)
+
+
+def report_input_error(exc: InputError) -> None:
+    """Print every problem as one paragraph on stderr."""
+    n = len(exc.problems)
+    err_console.print(
+        f"[bold red]error:[/] {n} problem{'s' if n != 1 else ''} in the input:", highlight=False
+    )
+    for p in exc.problems:
+        err_console.print(f"  {p.format()}", highlight=False, soft_wrap=True)
+
+
+def _register() -> None:
+    from . import design_cmd, profiles_cmd, simulate_cmd  # noqa: F401  (commands register)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console entry point."""
+    _register()
+    try:
+        app(args=argv, standalone_mode=True)
+    except InputError as exc:
+        report_input_error(exc)
+        sys.exit(EXIT_BAD_INPUT)

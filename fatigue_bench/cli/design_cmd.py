@@ -1,0 +1,1 @@
+"""``design``: the linearised model and the controller gains (filled in by the plant issue)."""

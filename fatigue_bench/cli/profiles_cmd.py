@@ -1,0 +1,63 @@
+"""``validate``, ``show`` and ``profiles``: look at profiles without running anything."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from ..profile import InputError, bundled_profiles, dump_profile, load_profile
+from ..profile.yaml_source import load as load_yaml
+from ..references.motion import DoubleS
+from .app import EXIT_BAD_INPUT, app, console, report_input_error
+
+
+@app.command()
+def validate(
+    profiles: Annotated[list[str], typer.Argument(help="Profile files or bundled names.")],
+) -> None:
+    """Check profiles (schema and physics); print a short resolved summary of each."""
+    failed = 0
+    for spec in profiles:
+        try:
+            prof = load_profile(spec)
+        except InputError as exc:
+            report_input_error(exc)
+            failed += 1
+            continue
+        pos, frc = prof.references.position, prof.references.force
+        move = DoubleS(pos.start_m, pos.end_m, pos.v_max_m_s, pos.a_max_m_s2, pos.j_max_m_s3)
+        s = prof.bench.structure
+        console.print(
+            f"[green]ok[/] {spec}: '{prof.name}', {prof.campaign.cycles} cycles, "
+            f"move {pos.start_m * 1e3:+.1f} -> {pos.end_m * 1e3:+.1f} mm "
+            f"in {move.duration_s:.3f} s, "
+            f"plateau {frc.plateau_n:g} N on a {s.kind} structure at {s.position_m * 1e3:+.1f} mm, "
+            f"switch at {prof.references.switch.threshold_m * 1e3:+.2f} mm, "
+            f"T = {prof.control.sample_period_s * 1e3:g} ms, "
+            f"{len(prof.acceptance)} acceptance limit(s)",
+            highlight=False,
+        )
+    if failed:
+        raise typer.Exit(EXIT_BAD_INPUT)
+
+
+@app.command()
+def show(profile: Annotated[str, typer.Argument(help="Profile file or bundled name.")]) -> None:
+    """Print the fully resolved profile as YAML, every default filled in."""
+    typer.echo(dump_profile(load_profile(profile)), nl=False)
+
+
+@app.command("profiles")
+def list_profiles() -> None:
+    """List the bundled profiles with one line each."""
+    table = Table("name", "description", box=None)
+    for name, path in bundled_profiles().items():
+        try:
+            data, _ = load_yaml(path)
+            desc = str(data.get("description", ""))
+        except InputError:
+            desc = "(unreadable)"
+        table.add_row(name, desc)
+    console.print(table)

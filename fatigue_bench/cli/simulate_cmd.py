@@ -1,0 +1,1 @@
+"""``simulate``: open-loop response of the bench to a voltage sequence (plant issue)."""

@@ -1,0 +1,1 @@
+"""Controllers: position and force tracking laws, estimators, the hybrid supervisor."""

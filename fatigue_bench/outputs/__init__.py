@@ -1,0 +1,1 @@
+"""Writers at the edge: tables, JSON, plots and reports."""

@@ -1,0 +1,1 @@
+"""The simulated electropneumatic bench: parameters, compiled model, sensors, linear models."""

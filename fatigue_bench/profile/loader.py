@@ -1,0 +1,255 @@
+"""Load a profile: bundled names, ``extends`` chains, validation with positions."""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+from ..campaign.columns import STATISTICS
+from . import yaml_source
+from .errors import InputError, Problem
+from .schema import REQUIRED_ROOT_SECTIONS, Profile
+from .yaml_source import Key, Marks
+
+_PACKAGE = Path(__file__).resolve().parents[1]
+
+
+def profiles_dir() -> Path:
+    """Folder of the bundled profiles (inside the wheel, or the repository's ``profiles/``)."""
+    inside = _PACKAGE / "_profiles"
+    return inside if inside.is_dir() else _PACKAGE.parent / "profiles"
+
+
+def bundled_profiles() -> dict[str, Path]:
+    """Bundled profile name -> file."""
+    return {p.stem: p for p in sorted(profiles_dir().glob("*.yaml"))}
+
+
+def locate(spec: str, relative_to: Path | None = None) -> Path:
+    """Resolve a profile argument: a bundled name (``brun2000``) or a path."""
+    bundled = bundled_profiles()
+    candidate = Path(spec)
+    if relative_to is not None and not candidate.is_absolute():
+        candidate = relative_to / candidate
+    if candidate.exists() or "/" in spec or spec.endswith((".yaml", ".yml")):
+        return candidate
+    if spec in bundled:
+        return bundled[spec]
+    return candidate
+
+
+def _suggest(word: str, options) -> str:
+    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
+    return f" Did you mean '{close[0]}'?" if close else ""
+
+
+def _deep_merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _deep_merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def _read_chain(path: Path, label: str, chain: tuple[Path, ...]) -> tuple[dict, Marks]:
+    """Read ``path`` and, recursively, what it extends; merge them, child over parent."""
+    data, marks = yaml_source.load(path, label)
+    if "extends" not in data:
+        missing = [s for s in REQUIRED_ROOT_SECTIONS if s not in data]
+        if missing:
+            raise InputError.single(
+                label,
+                f"missing section(s) {', '.join(missing)}: a profile without 'extends' must "
+                f"state {', '.join(REQUIRED_ROOT_SECTIONS)} (an empty mapping {{}} takes every "
+                "default), or start with 'extends: brun2000' to inherit them",
+                line=1,
+                column=1,
+            )
+        return data, marks
+    parent_spec = data.pop("extends")
+    _, line, col = marks[("extends",)]
+    if not isinstance(parent_spec, str) or not parent_spec:
+        raise InputError.single(
+            label,
+            f"'extends' must name a bundled profile ({', '.join(bundled_profiles())}) "
+            f"or a path to a .yaml file; given {parent_spec!r}",
+            path="extends",
+            line=line,
+            column=col,
+        )
+    parent = locate(parent_spec, path.parent)
+    if parent.resolve() in chain or parent.resolve() == path.resolve():
+        names = " -> ".join(str(p) for p in (*chain, path.resolve(), parent.resolve()))
+        raise InputError.single(
+            label, f"'extends' makes a loop: {names}", path="extends", line=line, column=col
+        )
+    if not parent.is_file():
+        why = "is a directory" if parent.is_dir() else "does not exist"
+        raise InputError.single(
+            label,
+            f"'extends: {parent_spec}' {why}; valid: a bundled profile "
+            f"({', '.join(bundled_profiles())}) or a path to a .yaml file relative to this file",
+            path="extends",
+            line=line,
+            column=col,
+        )
+    try:
+        parent_data, parent_marks = _read_chain(parent, str(parent), (*chain, path.resolve()))
+    except InputError as exc:
+        exc.problems.append(
+            Problem(
+                label,
+                f"(the error above is in the profile it extends, '{parent_spec}')",
+                "extends",
+                line,
+                col,
+            )
+        )
+        raise
+    merged_marks = dict(parent_marks)
+    merged_marks.update(marks)
+    return _deep_merge(parent_data, data), merged_marks
+
+
+def _mark_for(marks: Marks, loc: Key, default_file: str) -> tuple[str, int, int]:
+    for n in range(len(loc), -1, -1):
+        if loc[:n] in marks:
+            return marks[loc[:n]]
+    return (default_file, 0, 0)
+
+
+def _model_at(loc: Key) -> type[BaseModel] | None:
+    """The section model that holds the key at ``loc`` (for 'did you mean')."""
+    model: Any = Profile
+    for part in loc:
+        if isinstance(part, int) or model is None:
+            return None
+        if part == "acceptance":
+            return None
+        info = model.model_fields.get(part)
+        if info is None:
+            return None
+        ann = info.annotation
+        model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+    return model
+
+
+def _describe_valid(loc: Key) -> str:
+    parent = _model_at(loc[:-1]) if loc else None
+    if parent is None or not isinstance(loc[-1], str):
+        return ""
+    info = parent.model_fields.get(loc[-1])
+    if info is None:
+        return ""
+    bounds = []
+    for meta in info.metadata:
+        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+            val = getattr(meta, attr, None)
+            if val is not None:
+                bounds.append(f"{sym} {val}")
+    ann = getattr(info.annotation, "__name__", str(info.annotation))
+    rng = f" {' and '.join(bounds)}" if bounds else ""
+    return f" Valid: {ann}{rng} ({info.description}; default {info.default!r})."
+
+
+def _pydantic_problems(exc: ValidationError, marks: Marks, label: str) -> list[Problem]:
+    problems = []
+    for err in exc.errors():
+        loc: Key = tuple(err["loc"])
+        file, line, col = _mark_for(marks, loc, label)
+        dotted = ".".join(str(p) for p in loc)
+        kind = err["type"]
+        if kind == "extra_forbidden":
+            parent = _model_at(loc[:-1])
+            options = list(parent.model_fields) if parent else []
+            msg = (
+                f"unknown key '{loc[-1]}'.{_suggest(str(loc[-1]), options)} "
+                f"Valid keys here: {', '.join(options)}."
+            )
+        elif kind == "missing":
+            msg = f"required key '{loc[-1]}' is missing.{_describe_valid(loc)}"
+        else:
+            given = err.get("input")
+            text = err["msg"].removeprefix("Value error, ")
+            given_s = "" if isinstance(given, dict) else f" Given: {given!r}."
+            msg = f"{text}.{given_s}{_describe_valid(loc)}"
+        problems.append(Problem(file, msg, dotted, line, col))
+    return problems
+
+
+def _acceptance_problems(data: dict, marks: Marks, label: str) -> list[Problem]:
+    acc = data.get("acceptance")
+    if not isinstance(acc, dict):
+        return []
+    problems = []
+    for name in acc:
+        if name not in STATISTICS or name == "cycle":
+            file, line, col = _mark_for(marks, ("acceptance", name), label)
+            stats = [s for s in STATISTICS if s != "cycle"]
+            problems.append(
+                Problem(
+                    file,
+                    f"'{name}' is not a per-cycle statistic.{_suggest(name, stats)} "
+                    f"Valid: {', '.join(stats)}.",
+                    f"acceptance.{name}",
+                    line,
+                    col,
+                )
+            )
+    return problems
+
+
+def load_profile(spec: str | Path) -> Profile:
+    """Read, merge, validate and physically check a profile; raise :class:`InputError`."""
+    from .physics import check_physics
+
+    path = locate(str(spec))
+    label = str(spec)
+    if not path.exists() and "/" not in str(spec) and not str(spec).endswith((".yaml", ".yml")):
+        raise InputError.single(
+            label,
+            f"no such file, and not a bundled profile (bundled: "
+            f"{', '.join(bundled_profiles())}).{_suggest(str(spec), bundled_profiles())}",
+        )
+    data, marks = _read_chain(path, label, ())
+    problems = _acceptance_problems(data, marks, label)
+    try:
+        profile = Profile.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(_sorted(_pydantic_problems(exc, marks, label) + problems, label)) from None
+    for dotted, msg in check_physics(profile):
+        loc = tuple(int(k) if k.isdigit() else k for k in dotted.split("."))
+        file, line, col = _mark_for(marks, loc, label)
+        problems.append(Problem(file, msg, dotted, line, col))
+    if problems:
+        raise InputError(_sorted(problems, label))
+    return profile
+
+
+def _sorted(problems: list[Problem], label: str) -> list[Problem]:
+    """Order by position; say so when the offending line is in a profile that is extended."""
+    out = [
+        p
+        if p.file == label
+        else Problem(
+            p.file,
+            f"{p.message} (inherited by {label} through 'extends': the profile it "
+            "extends sets this)",
+            p.path,
+            p.line,
+            p.column,
+        )
+        for p in problems
+    ]
+    return sorted(out, key=lambda p: (p.file != label, p.file, p.line, p.column))
+
+
+def dump_profile(profile: Profile) -> str:
+    """The fully resolved profile as YAML (every default filled in)."""
+    return yaml.safe_dump(profile.model_dump(mode="json"), sort_keys=False, width=100)

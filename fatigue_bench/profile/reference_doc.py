@@ -1,0 +1,83 @@
+"""Generate the README's profile reference from the schema (a test keeps them in step).
+
+``python -m fatigue_bench.profile.reference_doc README.md`` rewrites the part of
+the README between the two markers.
+"""
+
+from __future__ import annotations
+
+import sys
+import typing
+from pathlib import Path
+
+from pydantic import BaseModel
+
+from ..campaign.columns import STATISTICS
+from .schema import Profile
+
+START = "<!-- profile-reference:start (generated from the schema; do not edit) -->"
+END = "<!-- profile-reference:end -->"
+
+
+def _type_name(ann) -> str:
+    origin = typing.get_origin(ann)
+    if origin is typing.Literal:
+        return " \\| ".join(f"`{a}`" for a in typing.get_args(ann))
+    if origin is list:
+        return "list of int"
+    return getattr(ann, "__name__", str(ann))
+
+
+def _range(info) -> str:
+    parts = []
+    for meta in info.metadata:
+        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+            val = getattr(meta, attr, None)
+            if val is not None:
+                parts.append(f"{sym} {val:g}" if isinstance(val, float) else f"{sym} {val}")
+    return ", ".join(parts)
+
+
+def _rows(model: type[BaseModel], prefix: str):
+    for name, info in model.model_fields.items():
+        ann = info.annotation
+        key = f"{prefix}{name}"
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            yield f"| **`{key}`** | section | | | {(ann.__doc__ or '').strip().splitlines()[0]} |"
+            yield from _rows(ann, key + ".")
+            continue
+        default = "required" if info.is_required() else f"`{info.default!r}`"
+        if isinstance(info.default, float):
+            default = f"`{info.default:.6g}`"
+        yield f"| `{key}` | {_type_name(ann)} | {default} | {_range(info)} | {info.description} |"
+
+
+def profile_reference_markdown() -> str:
+    lines = [START, "", "| key | type | default | valid | meaning |", "|---|---|---|---|---|"]
+    lines += list(_rows(Profile, ""))
+    lines += [
+        "",
+        "Every key ending in `_m`, `_s`, `_n`, `_pa`, ... is in that SI unit. `acceptance` maps a "
+        "per-cycle statistic to `{min: ..., max: ...}` (either or both); the statistics are:",
+        "",
+        "| statistic | unit | definition |",
+        "|---|---|---|",
+    ]
+    lines += [f"| `{k}` | {u} | {d} |" for k, (u, d) in STATISTICS.items() if k != "cycle"]
+    lines += ["", END]
+    return "\n".join(lines)
+
+
+def update_readme(path: Path) -> bool:
+    """Rewrite the generated part of ``path``; return True if it changed."""
+    text = path.read_text()
+    head, _, rest = text.partition(START)
+    _, _, tail = rest.partition(END)
+    new = head + profile_reference_markdown() + tail
+    if new != text:
+        path.write_text(new)
+    return new != text
+
+
+if __name__ == "__main__":
+    print("updated" if update_readme(Path(sys.argv[1])) else "up to date")

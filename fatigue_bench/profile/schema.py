@@ -1,0 +1,266 @@
+"""The test profile: every setting of a campaign, with units in the key names.
+
+The defaults are the default bench card and the paper's benchmark (``BENCH.md``
+sections 1 and 3). A profile file overrides only what differs; ``extends``
+chains profiles. Validation is pydantic v2 with ``extra="forbid"`` so that a
+misspelt key is an error, never silently ignored.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+# --- helpers -----------------------------------------------------------------
+
+
+class Section(BaseModel):
+    """Base of every profile section: frozen, no unknown keys."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+
+
+def _f(default, description: str, **limits):
+    return Field(default, description=description, **limits)
+
+
+# --- bench -------------------------------------------------------------------
+
+
+class Valve(Section):
+    """The two three-way proportional servo-distributors (ISO 6358 flow)."""
+
+    c_max_m3_s_pa: float = _f(1.0e-8, "Sonic conductance at full opening", gt=0, le=1e-5)
+    critical_ratio: float = _f(0.3, "Critical pressure ratio b of ISO 6358", gt=0, lt=0.999)
+    c_leak_in_m3_s_pa: float = _f(2.0e-10, "Leak conductance from supply, closed spool", ge=0)
+    c_leak_out_m3_s_pa: float = _f(3.0e-10, "Leak conductance to exhaust, closed spool", ge=0)
+    laminar_ratio: float = _f(
+        0.999, "Pressure ratio above which the flow is laminar (linear)", gt=0.9, lt=1.0
+    )
+    u_max_v: float = _f(10.0, "Command saturation (both signs)", gt=0, le=100)
+    dynamics: bool = _f(True, "Simulate the spool as a second-order lag")
+    natural_frequency_hz: float = _f(200.0, "Spool natural frequency", gt=0, le=5000)
+    damping_ratio: float = _f(0.7, "Spool damping ratio", gt=0, le=10)
+
+
+class Friction(Section):
+    """Viscous friction plus dry friction with stiction (Karnopp stick band)."""
+
+    viscous_n_s_m: float = _f(70.0, "Viscous friction coefficient f_v", ge=0)
+    coulomb_n: float = _f(25.0, "Coulomb (sliding) friction F_c", ge=0)
+    static_n: float = _f(35.0, "Static (breakaway) friction F_s, at least F_c", ge=0)
+    stribeck_velocity_m_s: float = _f(0.01, "Stribeck velocity v_s", gt=0)
+    stick_velocity_m_s: float = _f(
+        1.0e-4, "Below this speed the carriage may stick (Karnopp band)", gt=0, le=0.01
+    )
+
+    @model_validator(mode="after")
+    def _static_at_least_coulomb(self):
+        if self.static_n < self.coulomb_n:
+            raise ValueError(
+                f"static_n ({self.static_n} N) must be at least coulomb_n ({self.coulomb_n} N)"
+            )
+        return self
+
+
+class EndStops(Section):
+    """The cylinder's own end stops at +-stroke/2 (stiff spring-dampers)."""
+
+    stiffness_n_m: float = _f(5.0e7, "End-stop contact stiffness", gt=0)
+    damping_n_s_m: float = _f(2.0e3, "End-stop contact damping", ge=0)
+
+
+class Structure(Section):
+    """What the carriage presses on: a rigid wall or a compliant specimen."""
+
+    kind: Literal["rigid", "specimen"] = _f("rigid", "rigid wall or compliant specimen")
+    position_m: float = _f(0.2272, "Contact position y_s (0 = mid-stroke)")
+    stiffness_n_m: float = _f(5.0e7, "Contact stiffness k_s", gt=0)
+    damping_n_s_m: float = _f(2.0e3, "Contact damping c_s", ge=0)
+    stop_area_m2: float = _f(
+        0.0, "S_stop of the paper's Eq. 7 (area of the structure under atmosphere)", ge=0
+    )
+
+
+class Sensors(Section):
+    """What a real bench measures; the controller sees only these."""
+
+    position_resolution_m: float = _f(1.0e-5, "Encoder resolution (quantisation step)", ge=0)
+    position_noise_m: float = _f(1.0e-5, "Position noise, 1 sigma", ge=0)
+    pressure_noise_pa: float = _f(1.0e3, "Noise of each chamber pressure sensor, 1 sigma", ge=0)
+    load_cell: bool = _f(True, "A load cell measures the contact force (truth for the report)")
+    load_cell_noise_n: float = _f(0.5, "Load-cell noise, 1 sigma", ge=0)
+
+
+class Bench(Section):
+    """The electropneumatic bench (``BENCH.md`` section 1)."""
+
+    stroke_m: float = _f(0.5, "Cylinder stroke L; position runs from -L/2 to +L/2", gt=0, le=5)
+    mass_kg: float = _f(17.0, "Total moving mass M", gt=0)
+    bore_m: float = _f(0.040, "Piston diameter", gt=0, le=1)
+    rod_m: float = _f(0.016, "Rod diameter (on the N side)", ge=0, le=1)
+    dead_volume_p_m3: float = _f(2.0e-5, "Dead volume of chamber P", gt=0)
+    dead_volume_n_m3: float = _f(2.0e-5, "Dead volume of chamber N", gt=0)
+    supply_pressure_pa: float = _f(7.0e5, "Supply pressure (absolute)", gt=0, le=5e6)
+    atmospheric_pressure_pa: float = _f(1.0e5, "Atmospheric pressure (absolute)", gt=0)
+    polytropic_index: float = _f(1.2, "Polytropic coefficient k", ge=1, le=1.4)
+    gas_constant_j_kg_k: float = _f(287.0, "Gas constant r of air", gt=0)
+    temperature_k: float = _f(293.15, "Supply and chamber temperature T", gt=0)
+    valve: Valve = Valve()
+    friction: Friction = Friction()
+    end_stops: EndStops = EndStops()
+    structure: Structure = Structure()
+    sensors: Sensors = Sensors()
+
+    @model_validator(mode="after")
+    def _rod_thinner_than_bore(self):
+        if self.rod_m >= self.bore_m:
+            raise ValueError(
+                f"rod_m ({self.rod_m} m) must be smaller than bore_m ({self.bore_m} m)"
+            )
+        if self.supply_pressure_pa <= self.atmospheric_pressure_pa:
+            raise ValueError(
+                f"supply_pressure_pa ({self.supply_pressure_pa} Pa) must exceed "
+                f"atmospheric_pressure_pa ({self.atmospheric_pressure_pa} Pa)"
+            )
+        return self
+
+
+# --- references --------------------------------------------------------------
+
+
+class PositionReference(Section):
+    """The jerk-limited (double S) point-to-point move and the rests around it."""
+
+    start_m: float = _f(-0.227, "Rest position at the start and end of a cycle")
+    end_m: float = _f(0.227, "End of the forward move, next to the structure")
+    v_max_m_s: float = _f(0.48, "Velocity limit", gt=0)
+    a_max_m_s2: float = _f(5.8, "Acceleration limit", gt=0)
+    j_max_m_s3: float = _f(
+        5.8**2 / 0.48, "Jerk limit (a_max^2/v_max: triangular acceleration)", gt=0
+    )
+    rest_before_s: float = _f(0.7, "Rest at start_m before the forward move", ge=0)
+    rest_after_s: float = _f(0.6, "Rest at start_m after the backward move", ge=0)
+
+
+class ForceReference(Section):
+    """The force profile applied after the switch to force control."""
+
+    wait_s: float = _f(0.4, "Hold the baseline force after the switch", ge=0)
+    ramp_up_s: float = _f(0.5, "Linear ramp from the baseline to the plateau", gt=0)
+    hold_s: float = _f(0.5, "Plateau duration", ge=0)
+    ramp_down_s: float = _f(0.5, "Linear ramp back to the baseline", gt=0)
+    plateau_n: float = _f(250.0, "Plateau force above the atmospheric-force baseline", gt=0)
+
+
+class Switching(Section):
+    """The hybrid supervisor: when to go from position to force control and back."""
+
+    strategy: Literal["desired-position"] = _f(
+        "desired-position", "desired-position: the paper's strategy (switch on y_d)"
+    )
+    threshold_m: float = _f(0.2265, "Switch when the desired position crosses this value")
+
+
+class References(Section):
+    """Position move, force profile and switching (``BENCH.md`` section 3)."""
+
+    position: PositionReference = PositionReference()
+    force: ForceReference = ForceReference()
+    switch: Switching = Switching()
+
+
+# --- control -----------------------------------------------------------------
+
+
+class PositionControl(Section):
+    """Position tracking law (paper Eq. 13-15): cancellation loop plus error dynamics."""
+
+    bandwidth_hz: float = _f(8.0, "Natural frequency of the designed error dynamics", gt=0, le=200)
+    polynomial: Literal["triple", "butterworth"] = _f(
+        "triple", "Error polynomial: (s+w)^3 or third-order Butterworth at w"
+    )
+    design_position_m: float = _f(0.0, "Position of the linearisation (mid-stroke by default)")
+
+
+class ForceControl(Section):
+    """Force tracking law (paper Eq. 16) with gains scheduled along the force reference."""
+
+    bandwidth_hz: float = _f(10.0, "Closed-loop pole of the force error", gt=0, le=500)
+
+
+class Observer(Section):
+    """Velocity, acceleration and friction-force estimator from sensed signals only."""
+
+    bandwidth_hz: float = _f(40.0, "Pole of the position/velocity/disturbance observer", gt=0)
+
+
+class Control(Section):
+    """Sampling and controller design choices (``BENCH.md`` section 4)."""
+
+    sample_period_s: float = _f(
+        1.0e-3, "Control period (the controller runs once per period)", gt=0
+    )
+    substeps: int = _f(3, "RK4 substeps of the plant per control period", ge=1, le=1000)
+    position: PositionControl = PositionControl()
+    force: ForceControl = ForceControl()
+    observer: Observer = Observer()
+
+
+# --- campaign, acceptance, outputs --------------------------------------------
+
+
+class Campaign(Section):
+    """How many cycles, the seed, and which cycles keep full traces."""
+
+    cycles: int = _f(1000, "Number of cycles", ge=1, le=10_000_000)
+    seed: int = _f(2000, "Seed of every random stream (sensor noise)", ge=0)
+    trace_schedule: Literal["log", "none"] = _f(
+        "log", "log: first, last, 1-2-5 per decade and the worst; none: only trace_cycles"
+    )
+    trace_cycles: list[Annotated[int, Field(ge=1)]] = _f([], "Extra cycles to keep full traces of")
+
+
+class Limit(Section):
+    """An acceptance limit on one per-cycle statistic."""
+
+    min: float | None = _f(None, "Smallest acceptable value")
+    max: float | None = _f(None, "Largest acceptable value")
+
+    @model_validator(mode="after")
+    def _at_least_one(self):
+        if self.min is None and self.max is None:
+            raise ValueError("a limit needs min, max or both")
+        if self.min is not None and self.max is not None and self.min > self.max:
+            raise ValueError(f"min ({self.min}) is larger than max ({self.max})")
+        return self
+
+
+class Outputs(Section):
+    """Where and what a run writes."""
+
+    directory: str = _f("reports", "Parent folder of run folders (relative to the working dir)")
+    csv: bool = _f(True, "Also write cycles.csv beside cycles.parquet")
+    report: bool = _f(True, "Write plots and the HTML report at the end of a run")
+
+
+class Profile(Section):
+    """A fatigue-test profile."""
+
+    name: str = _f(..., "Short name of the profile (used in run folder names)", min_length=1)
+    description: str = _f("", "One line saying what the profile is for")
+    bench: Bench = Bench()
+    references: References = References()
+    control: Control = Control()
+    campaign: Campaign = Campaign()
+    acceptance: dict[str, Limit] = _f({}, "Per-cycle statistic name -> {min, max}")
+    outputs: Outputs = Outputs()
+
+
+#: Top-level sections a profile without ``extends`` must state (they may be ``{}``).
+REQUIRED_ROOT_SECTIONS = ("bench", "references", "campaign")

@@ -1,0 +1,1 @@
+"""Reference generation: the jerk-limited move, the force profile, the cycle schedule."""

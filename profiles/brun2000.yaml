@@ -1,0 +1,50 @@
+# The paper's benchmark (Brun, Thomasset, Scavarda), on the default bench card of BENCH.md.
+name: brun2000
+description: "Paper benchmark: -227 -> +227 mm move, 250 N plateau on a rigid structure, 1000 cycles"
+
+bench:
+  stroke_m: 0.5
+  mass_kg: 17.0
+  bore_m: 0.040
+  rod_m: 0.016
+  supply_pressure_pa: 7.0e5
+  structure:
+    kind: rigid
+    position_m: 0.2272
+    stiffness_n_m: 5.0e7
+    damping_n_s_m: 2.0e3
+
+references:
+  position:
+    start_m: -0.227
+    end_m: 0.227
+    v_max_m_s: 0.48
+    a_max_m_s2: 5.8
+    rest_before_s: 0.7
+    rest_after_s: 0.6
+  force:
+    wait_s: 0.4
+    ramp_up_s: 0.5
+    hold_s: 0.5
+    ramp_down_s: 0.5
+    plateau_n: 250.0
+  switch:
+    strategy: desired-position
+    threshold_m: 0.2265
+
+control:
+  sample_period_s: 0.001
+  substeps: 3
+
+campaign:
+  cycles: 1000
+  seed: 2000
+
+# The paper's measured results (BENCH.md section 5): every cycle must reach them.
+acceptance:
+  pos_mae_mm: {max: 1.6}
+  static_err_fwd_mm: {min: -0.6, max: 0.6}
+  static_err_bwd_mm: {min: -0.6, max: 0.6}
+  force_mae_n: {max: 3.5}
+  force_max_err_n: {max: 14.0}
+  u_sat_frac: {max: 0.0}
