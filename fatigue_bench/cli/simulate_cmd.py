@@ -1,1 +1,45 @@
-"""``simulate``: open-loop response of the bench to a voltage sequence (plant issue)."""
+"""``simulate``: open-loop response of the bench to a voltage sequence from a CSV file."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..outputs.input_csv import read_voltage_csv
+from ..plant.params import BenchParams
+from ..plant.sensors import SensorParams
+from ..plant.simulate import hold_input, simulate_open_loop
+from ..profile import InputError, load_profile
+from .app import app, console
+
+
+@app.command()
+def simulate(
+    profile: Annotated[str, typer.Argument(help="Profile file or bundled name (the bench).")],
+    input_csv: Annotated[Path, typer.Option("--input", help="CSV with columns t_s,u_v.")],
+    out: Annotated[Path, typer.Option("--out", help="Output CSV file.")],
+    y0_m: Annotated[float | None, typer.Option("--y0-m", help="Start position (m); default: "
+                                                "the profile's start position.")] = None,
+) -> None:
+    """Open-loop response to a held voltage sequence, from rest, chambers at u = 0 equilibrium."""
+    prof = load_profile(profile)
+    y0 = prof.references.position.start_m if y0_m is None else y0_m
+    half = prof.bench.stroke_m / 2
+    if not -half <= y0 <= half:
+        raise InputError.single("--y0-m", f"{y0} m is outside the stroke; valid: -{half} .. "
+                                f"+{half} m")
+    t_in, u_in = read_voltage_csv(input_csv)
+    dt = prof.control.sample_period_s
+    u = hold_input(t_in, u_in, dt)
+    df = simulate_open_loop(BenchParams.from_bench(prof.bench),
+                            SensorParams.from_profile(prof.bench.sensors), u, dt,
+                            prof.control.substeps, y0, seed=prof.campaign.seed)
+    if out.is_dir():
+        raise InputError.single(str(out), "is a directory; give the output CSV file name")
+    try:
+        df.to_csv(out, index=False, float_format="%.9g")
+    except OSError as exc:
+        raise InputError.single(str(out), f"cannot be written: {exc.strerror}") from None
+    console.print(f"wrote {len(df)} samples ({df.t_s.iloc[-1]:.3f} s) to {out}", highlight=False)

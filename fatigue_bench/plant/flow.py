@@ -1,0 +1,87 @@
+"""ISO 6358 mass flow through the servo-distributors, with analytic partial derivatives.
+
+All functions are compiled (numba) and take the flat parameter array ``p`` of
+:mod:`fatigue_bench.plant.params`.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .params import P_B, P_CLIN, P_CLOUT, P_CMAX, P_PATM, P_PS, P_T, P_UMAX, P_XLAM, RHO0, T0
+
+
+@njit(cache=True, inline="always")
+def phi(x: float, b: float, xl: float) -> tuple[float, float]:
+    """Normalised flow ``m / (C rho0 p_u sqrt(T0/T))`` and its derivative in ``x = p_d/p_u``.
+
+    Choked for ``x <= b``, the ISO 6358 ellipse up to ``x = xl``, then linear
+    to zero at ``x = 1`` (laminar regularisation, continuous at ``xl``).
+    """
+    if x <= b:
+        return 1.0, 0.0
+    if x <= xl:
+        s = (x - b) / (1.0 - b)
+        r = math.sqrt(max(1.0 - s * s, 1e-300))
+        return r, -s / (r * (1.0 - b))
+    s_l = (xl - b) / (1.0 - b)
+    phi_l = math.sqrt(max(1.0 - s_l * s_l, 0.0))
+    if x >= 1.0:
+        return 0.0, -phi_l / (1.0 - xl)
+    return phi_l * (1.0 - x) / (1.0 - xl), -phi_l / (1.0 - xl)
+
+
+@njit(cache=True, inline="always")
+def mass_flow(c: float, p1: float, p2: float, p) -> tuple[float, float, float]:
+    """Mass flow (kg/s) from port 1 to port 2 through conductance ``c`` (m3/(s Pa)).
+
+    Negative when ``p2 > p1`` (the ports reverse). Returns ``(m, dm/dp1, dm/dp2)``.
+    """
+    if c <= 0.0:
+        return 0.0, 0.0, 0.0
+    k = c * RHO0 * math.sqrt(T0 / p[P_T])
+    b, xl = p[P_B], p[P_XLAM]
+    if p1 >= p2:
+        x = p2 / p1
+        f, df = phi(x, b, xl)
+        return k * p1 * f, k * (f - x * df), k * df
+    x = p1 / p2
+    f, df = phi(x, b, xl)
+    return -k * p2 * f, -k * df, -k * (f - x * df)
+
+
+@njit(cache=True, inline="always")
+def chamber_flow(u: float, pc: float, p) -> tuple[float, float]:
+    """Mass flow into a chamber at ``pc`` from its valve at opening ``u`` (V).
+
+    Returns ``(q, dq/dpc)``. ``u > 0`` opens supply -> chamber, ``u < 0``
+    chamber -> exhaust; leaks act at every opening.
+    """
+    umax = p[P_UMAX]
+    uc = min(max(u, -umax), umax)
+    c_in = p[P_CLIN] + p[P_CMAX] * max(uc, 0.0) / umax
+    c_out = p[P_CLOUT] + p[P_CMAX] * max(-uc, 0.0) / umax
+    m_in, _, dmin_dpc = mass_flow(c_in, p[P_PS], pc, p)
+    m_out, dmout_dpc, _ = mass_flow(c_out, pc, p[P_PATM], p)
+    return m_in - m_out, dmin_dpc - dmout_dpc
+
+
+@njit(cache=True)
+def chamber_flow_du(u: float, pc: float, p, side: float) -> float:
+    """One-sided ``dq/du`` at ``u``: ``side = +1`` from above, ``-1`` from below.
+
+    The ideal zero-lap spool has a kink at ``u = 0``: above it the supply port
+    opens, below it the exhaust port.
+    """
+    umax = p[P_UMAX]
+    g = p[P_CMAX] / umax
+    opening_supply = u > 0.0 or (u == 0.0 and side > 0.0)
+    if abs(u) >= umax and u * side > 0:
+        return 0.0
+    if opening_supply:
+        m, _, _ = mass_flow(g, p[P_PS], pc, p)
+        return m
+    m, _, _ = mass_flow(g, pc, p[P_PATM], p)
+    return m

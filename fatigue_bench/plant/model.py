@@ -1,0 +1,138 @@
+"""The nonlinear electropneumatic plant (``BENCH.md`` section 1) as pure compiled functions.
+
+State ``x : ndarray, shape (6,)``: ``[p_P (Pa), p_N (Pa), v (m/s), y (m), x_v (V), dx_v/dt (V/s)]``
+where ``x_v`` is the spool opening in volts (it follows the command through a
+second-order lag when the valve dynamics are on, and equals it otherwise).
+The N valve receives ``-x_v``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .flow import chamber_flow
+from .params import (
+    P_CS,
+    P_CSTOP,
+    P_FC,
+    P_FS,
+    P_FV,
+    P_K,
+    P_KS,
+    P_KSTOP,
+    P_L,
+    P_M,
+    P_PATM,
+    P_R,
+    P_SN,
+    P_SP,
+    P_T,
+    P_UMAX,
+    P_V0N,
+    P_V0P,
+    P_VDYN,
+    P_VS,
+    P_VSTICK,
+    P_VW,
+    P_VZ,
+    P_YS,
+    X_PN,
+    X_PP,
+    X_V,
+    X_XV,
+    X_XVD,
+    X_Y,
+)
+
+
+@njit(cache=True, inline="always")
+def contact_force(y: float, v: float, p) -> float:
+    """Force of the structure on the carriage (N, pushing towards -y); it only pushes."""
+    if y <= p[P_YS]:
+        return 0.0
+    return max(0.0, p[P_KS] * (y - p[P_YS]) + p[P_CS] * v)
+
+
+@njit(cache=True, inline="always")
+def stop_force(y: float, v: float, p) -> float:
+    """Force of the cylinder's end stops (N, opposing penetration beyond +-L/2)."""
+    half = 0.5 * p[P_L]
+    if y > half:
+        return max(0.0, p[P_KSTOP] * (y - half) + p[P_CSTOP] * v)
+    if y < -half:
+        return min(0.0, p[P_KSTOP] * (y + half) + p[P_CSTOP] * v)
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def pneumatic_force(pp: float, pn: float, p) -> float:
+    """Net pneumatic force on the piston (N, towards +y), atmosphere on the rod side."""
+    return p[P_SP] * pp - p[P_SN] * pn - (p[P_SP] - p[P_SN]) * p[P_PATM]
+
+
+@njit(cache=True, inline="always")
+def applied_force(x, p) -> float:
+    """Every force on the carriage except dry friction (N, towards +y)."""
+    y, v = x[X_Y], x[X_V]
+    return (pneumatic_force(x[X_PP], x[X_PN], p) - p[P_FV] * v
+            - contact_force(y, v, p) - stop_force(y, v, p))
+
+
+@njit(cache=True, inline="always")
+def dry_friction(v: float, f_app: float, p) -> float:
+    """Dry friction (N, opposing motion): Stribeck curve when sliding, Karnopp stick band.
+
+    Inside ``|v| < v_stick`` the friction balances the applied force up to the
+    static level ``F_s``, so the carriage stays stuck until that force beats ``F_s``.
+    """
+    fs, fc = p[P_FS], p[P_FC]
+    if abs(v) < p[P_VSTICK]:
+        return min(max(f_app, -fs), fs)
+    r = v / p[P_VS]
+    mag = fc + (fs - fc) * math.exp(-r * r)
+    return mag if v > 0.0 else -mag
+
+
+@njit(cache=True, inline="always")
+def volumes(y: float, p) -> tuple[float, float]:
+    """Chamber volumes (m3), never below half the dead volume (end-stop penetration)."""
+    half = 0.5 * p[P_L]
+    vp = max(p[P_V0P] + p[P_SP] * (half + y), 0.5 * p[P_V0P])
+    vn = max(p[P_V0N] + p[P_SN] * (half - y), 0.5 * p[P_V0N])
+    return vp, vn
+
+
+@njit(cache=True)
+def derivatives(x, u: float, p, dx) -> None:
+    """Write ``dx/dt`` of the plant at state ``x`` under command ``u`` (V) into ``dx``.
+
+    Parameters
+    ----------
+    x : ndarray, shape (6,)
+    u : float, commanded voltage (clipped to +-u_max here)
+    p : ndarray, shape (N_PARAMS,)
+    dx : ndarray, shape (6,), output
+    """
+    umax = p[P_UMAX]
+    uc = min(max(u, -umax), umax)
+    if p[P_VDYN] > 0.0:
+        w, z = p[P_VW], p[P_VZ]
+        xv = min(max(x[X_XV], -umax), umax)
+        dx[X_XV] = x[X_XVD]
+        dx[X_XVD] = w * w * (uc - x[X_XV]) - 2.0 * z * w * x[X_XVD]
+    else:
+        xv = uc
+        dx[X_XV] = 0.0
+        dx[X_XVD] = 0.0
+    pp, pn, v, y = x[X_PP], x[X_PN], x[X_V], x[X_Y]
+    vp, vn = volumes(y, p)
+    krt = p[P_K] * p[P_R] * p[P_T]
+    qp, _ = chamber_flow(xv, pp, p)
+    qn, _ = chamber_flow(-xv, pn, p)
+    dx[X_PP] = krt / vp * qp - p[P_K] * p[P_SP] * pp * v / vp
+    dx[X_PN] = krt / vn * qn + p[P_K] * p[P_SN] * pn * v / vn
+    f_app = applied_force(x, p)
+    dx[X_V] = (f_app - dry_friction(v, f_app, p)) / p[P_M]
+    dx[X_Y] = v

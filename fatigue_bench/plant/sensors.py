@@ -1,0 +1,60 @@
+"""Sensors as a real bench has them: quantised noisy position, noisy pressures, a load cell.
+
+Noise is drawn per cycle from a generator seeded by ``(seed, cycle)`` so that any
+cycle can be reproduced on its own (and a campaign resumed bit for bit).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..profile.schema import Sensors
+from .model import contact_force
+from .params import X_PN, X_PP, X_V, X_Y
+
+# layout of the sensor parameter array and of a measurement
+S_RES, S_SIG_Y, S_SIG_P, S_SIG_F, S_LOAD = range(5)
+M_Y, M_PP, M_PN, M_F = range(4)
+N_MEAS = 4
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    position_resolution_m: float
+    position_noise_m: float
+    pressure_noise_pa: float
+    load_cell_noise_n: float
+    load_cell: bool
+
+    @classmethod
+    def from_profile(cls, s: Sensors) -> SensorParams:
+        return cls(s.position_resolution_m, s.position_noise_m, s.pressure_noise_pa,
+                   s.load_cell_noise_n, s.load_cell)
+
+    def to_array(self) -> np.ndarray:
+        return np.array([self.position_resolution_m, self.position_noise_m,
+                         self.pressure_noise_pa, self.load_cell_noise_n,
+                         1.0 if self.load_cell else 0.0])
+
+
+def noise_stream(seed: int, cycle: int, n_samples: int) -> np.ndarray:
+    """Standard normal draws for one cycle, shape (n_samples, N_MEAS)."""
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, cycle])))
+    return rng.standard_normal((n_samples, N_MEAS))
+
+
+@njit(cache=True)
+def measure(x, p, s, noise_row, out) -> None:
+    """Sensor readings of state ``x`` into ``out`` (shape (N_MEAS,)); NaN load without a cell."""
+    y = x[X_Y] + s[S_SIG_Y] * noise_row[M_Y]
+    res = s[S_RES]
+    out[M_Y] = np.round(y / res) * res if res > 0.0 else y
+    out[M_PP] = x[X_PP] + s[S_SIG_P] * noise_row[M_PP]
+    out[M_PN] = x[X_PN] + s[S_SIG_P] * noise_row[M_PN]
+    if s[S_LOAD] > 0.0:
+        out[M_F] = contact_force(x[X_Y], x[X_V], p) + s[S_SIG_F] * noise_row[M_F]
+    else:
+        out[M_F] = np.nan

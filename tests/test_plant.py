@@ -1,0 +1,191 @@
+"""The simulated bench: physics invariants, linear model, fixed-step kernel against solve_ivp."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fatigue_bench.plant.flow import chamber_flow
+from fatigue_bench.plant.integrator import advance, workspace
+from fatigue_bench.plant.linear import force_of, force_point, position_model, zero_flow_pressure
+from fatigue_bench.plant.model import applied_force, contact_force, derivatives
+from fatigue_bench.plant.params import X_PN, X_PP, X_V, X_Y, BenchParams
+from fatigue_bench.plant.simulate import rest_state
+from fatigue_bench.profile import load_profile
+
+from .support.reference_plant import reference_response
+
+DT = 1e-3
+
+
+@pytest.fixture(scope="module")
+def bp() -> BenchParams:
+    return BenchParams.from_bench(load_profile("brun2000").bench)
+
+
+def run_fixed(bp, x0, u, substeps=3):
+    p, x, w = bp.to_array(), np.array(x0, dtype=float), workspace()
+    out = np.empty((len(u), x.size))
+    for k in range(len(u)):
+        out[k] = x
+        advance(x, u[k], p, DT, substeps, w)
+    return out
+
+
+# open loop: move forward, press on the structure, release, move back to the end stop
+PRESS_RELEASE = np.concatenate([np.zeros(100), 3 * np.ones(1400), 0.5 * np.ones(500),
+                                -2 * np.ones(600), -4 * np.ones(1000)])
+
+
+def test_u0_equilibrium(bp):
+    p = bp.to_array()
+    pe = zero_flow_pressure(bp, 0.0)
+    assert pe == pytest.approx(4.2e5, rel=0.01)  # BENCH.md: "near 4.2 bar"
+    assert abs(chamber_flow(0.0, pe, p)[0]) < 1e-15
+    x = rest_state(bp, 0.0)
+    dx = np.zeros(6)
+    derivatives(x, 0.0, p, dx)
+    assert dx[X_PP] == pytest.approx(0.0, abs=1e-6)
+    assert dx[X_PN] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_default_bench_linear_model_matches_card(bp):
+    m = position_model(bp, 0.0)
+    assert m.omega_ol_rad_s / (2 * math.pi) == pytest.approx(2.5, rel=0.03)
+    assert m.b_m_s3_v == pytest.approx(28.0, rel=0.03)
+    assert 0 < m.zeta_ol < 1
+    assert m.omega_ol_rad_s >= m.omega_cyl_rad_s
+
+
+def test_linear_model_matches_numerical_jacobian(bp):
+    # Eq. 2 neglects dry friction and the valve dynamics
+    lin = bp.with_(coulomb_n=0.0, static_n=0.0, valve_dynamics=0.0)
+    p = lin.to_array()
+    for y in (-0.15, 0.0, 0.1):
+        m = position_model(lin, y)
+        a, b = m.state_space(lin)
+        x0 = rest_state(lin, y)
+        x0[X_Y] = y
+        f0 = np.zeros(6)
+        num = np.zeros((4, 4))
+        steps = [1.0, 1.0, 1e-6, 1e-7]  # Pa, Pa, m/s, m
+        for j, h in enumerate(steps):
+            xp, xm = x0.copy(), x0.copy()
+            xp[j] += h
+            xm[j] -= h
+            fp, fm = np.zeros(6), np.zeros(6)
+            derivatives(xp, 0.0, p, fp)
+            derivatives(xm, 0.0, p, fm)
+            num[:, j] = (fp[:4] - fm[:4]) / (2 * h)
+        np.testing.assert_allclose(num, a, rtol=1e-4, atol=1e-9)
+        # the spool has a kink at u = 0: Eq. 2's B is the mean of the one-sided slopes
+        fu, fd = np.zeros(6), np.zeros(6)
+        derivatives(x0, 1e-6, p, fu)
+        derivatives(x0, -1e-6, p, fd)
+        derivatives(x0, 0.0, p, f0)
+        mean_slope = 0.5 * ((fu - f0) + (f0 - fd))[:4] / 1e-6
+        np.testing.assert_allclose(mean_slope, b, rtol=1e-4)
+
+
+@pytest.mark.parametrize("friction", [False, True], ids=["viscous-only", "dry-friction"])
+def test_fixed_step_against_solve_ivp(bp, friction):
+    bench = bp if friction else bp.with_(coulomb_n=0.0, static_n=0.0)
+    x0 = rest_state(bench, -0.227)
+    ref = reference_response(x0, PRESS_RELEASE, bench.to_array(), DT, rtol=1e-9)
+    fx = run_fixed(bench, x0, PRESS_RELEASE)
+    # the sequence presses on the structure and releases it
+    assert ref[:, X_Y].max() > bench.structure_position_m
+    assert ref[-1, X_Y] < 0
+    dy = np.abs(fx[:, X_Y] - ref[:, X_Y]).max()
+    dp = np.abs(fx[:, :2] - ref[:, :2]).max()
+    # Stated bounds at the default 3 substeps per 1 ms: the worst deviations come from the
+    # bounces on the rigid structure (k_s = 5e7 N/m) after an impact at ~50 mm/s.
+    assert dy < 0.1e-3, f"position deviation {dy * 1e3:.4f} mm"
+    assert dp < 1.0e3, f"pressure deviation {dp:.0f} Pa"
+
+
+def test_carriage_stays_stuck_until_force_beats_static_friction(bp):
+    closed = bp.with_(c_leak_in_m3_s_pa=0.0, c_leak_out_m3_s_pa=0.0, valve_dynamics=0.0)
+    for f_net, moves in ((0.9 * bp.static_n, False), (1.1 * bp.static_n, True)):
+        x = rest_state(closed, 0.0)
+        x[X_PN] = 4.0e5
+        x[X_PP] = (f_net + closed.area_n_m2 * x[X_PN]
+                   + (closed.area_p_m2 - closed.area_n_m2) * closed.atmospheric_pressure_pa
+                   ) / closed.area_p_m2
+        out = run_fixed(closed, x, np.zeros(500))
+        moved = np.abs(out[:, X_Y]).max()
+        if moves:
+            assert moved > 1e-4
+        else:
+            assert moved == 0.0
+            assert np.all(out[:, X_V] == 0.0)
+
+
+def test_breakaway_happens_when_applied_force_reaches_static_friction(bp):
+    p = bp.to_array()
+    x = rest_state(bp, -0.1)
+    x[X_PN] = 4.0e5  # start with no net force on the piston
+    x[X_PP] = (bp.area_n_m2 * x[X_PN]
+               + (bp.area_p_m2 - bp.area_n_m2) * bp.atmospheric_pressure_pa) / bp.area_p_m2
+    u = np.full(3000, 0.05)  # a slow pressure build-up
+    w = workspace()
+    for k in range(len(u)):
+        if x[X_V] != 0.0:
+            break
+        f_before = applied_force(x, p)
+        advance(x, u[k], p, DT, 3, w)
+    assert x[X_V] != 0.0
+    assert abs(f_before) == pytest.approx(bp.static_n, abs=2.0)
+
+
+def test_contact_only_pushes(bp):
+    p = bp.to_array()
+    ys = bp.structure_position_m
+    assert contact_force(ys - 1e-3, 0.0, p) == 0.0
+    assert contact_force(ys + 1e-5, 0.0, p) == pytest.approx(bp.structure_stiffness_n_m * 1e-5)
+    assert contact_force(ys + 1e-6, -1.0, p) == 0.0  # separating fast: no pull
+    fx = run_fixed(bp, rest_state(bp, -0.227), PRESS_RELEASE)
+    forces = np.array([contact_force(s[X_Y], s[X_V], p) for s in fx])
+    assert forces.min() >= 0.0 and forces.max() > 100.0
+
+
+def test_pressures_stay_between_atmosphere_and_supply(bp):
+    seq = np.concatenate([10 * np.ones(800), -10 * np.ones(800), 10 * np.ones(1200),
+                          np.zeros(500), -10 * np.ones(1500)])
+    fx = run_fixed(bp, rest_state(bp, 0.0), seq)
+    pr = fx[:, :2]
+    patm, ps = bp.atmospheric_pressure_pa, bp.supply_pressure_pa
+    # at rest the valve flows hold every pressure between atmosphere and supply
+    rest = np.abs(fx[:, X_V]) < 1e-3
+    assert rest.sum() > 500
+    assert pr[rest].min() >= patm * (1 - 1e-9) and pr[rest].max() <= ps * (1 + 1e-9)
+    # in motion a chamber is compressed above supply or expanded below atmosphere for a
+    # moment (full-speed bounces on the end stops at 0.5 m/s); physical, and bounded
+    assert pr.min() >= 0.9 * patm and pr.max() <= 1.1 * ps
+
+
+def test_mass_conservation_with_valve_closed(bp):
+    closed = bp.with_(c_leak_in_m3_s_pa=0.0, c_leak_out_m3_s_pa=0.0, coulomb_n=0.0,
+                      static_n=0.0, valve_dynamics=0.0)
+    x = rest_state(closed, 0.0)
+    x[X_V] = 0.2  # the carriage bounces on the two air springs
+    fx = run_fixed(closed, x, np.zeros(2000), substeps=5)
+    k = closed.polytropic_index
+    vp = closed.dead_volume_p_m3 + closed.area_p_m2 * (closed.stroke_m / 2 + fx[:, X_Y])
+    vn = closed.dead_volume_n_m3 + closed.area_n_m2 * (closed.stroke_m / 2 - fx[:, X_Y])
+    assert np.ptp(fx[:, X_Y]) > 5e-3
+    # polytropic closed chamber: p V^k constant, i.e. its mass p^(1/k) V is conserved
+    for pr, vol in ((fx[:, X_PP], vp), (fx[:, X_PN], vn)):
+        mass = pr ** (1 / k) * vol
+        assert np.ptp(mass) / mass[0] < 1e-8
+
+
+def test_force_point_holds_the_force_at_rest(bp):
+    for f in (0.0, 125.0, 250.0):
+        pt = force_point(bp, f)
+        assert force_of(bp, pt.p_p_pa, pt.p_n_pa) == pytest.approx(f, abs=1e-6)
+        p = bp.to_array()
+        assert abs(chamber_flow(pt.u_v, pt.p_p_pa, p)[0]) < 1e-12
+        assert abs(chamber_flow(-pt.u_v, pt.p_n_pa, p)[0]) < 1e-12
