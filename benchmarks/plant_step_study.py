@@ -22,8 +22,9 @@ from fatigue_bench.profile import load_profile  # noqa: E402
 from tests.support.reference_plant import reference_response  # noqa: E402
 
 DT = 1e-3
-SEQ = np.concatenate([np.zeros(100), 3 * np.ones(1400), 0.5 * np.ones(500), -2 * np.ones(600),
-                      -4 * np.ones(1000)])
+SEQ = np.concatenate(
+    [np.zeros(100), 3 * np.ones(1400), 0.5 * np.ones(500), -2 * np.ones(600), -4 * np.ones(1000)]
+)
 
 
 def fixed(bp, n):
@@ -44,14 +45,18 @@ def main():
         t_ref = time.perf_counter() - t0
         for n in (1, 2, 3, 5, 10, 20):
             d = np.abs(fixed(bp, n) - ref).max(axis=0)
-            print(f"{n:8d}  {label:8s} {d[3] * 1e3:11.4f}  {d[0]:12.1f}  {d[1]:12.1f}  "
-                  f"{d[2] * 1e3:11.2f}")
+            print(
+                f"{n:8d}  {label:8s} {d[3] * 1e3:11.4f}  {d[0]:12.1f}  {d[1]:12.1f}  "
+                f"{d[2] * 1e3:11.2f}"
+            )
         print(f"          (solve_ivp reference took {t_ref:.2f} s)")
-    print("Pressure sensor noise is 1000 Pa (1 sigma) and the encoder resolution 0.01 mm:\n"
-          "from 3 substeps on, the integration error is below both. Beyond 5 substeps it stops\n"
-          "falling: what remains is how the two integrators resolve the contact kinks and the\n"
-          "stick transitions (the reference's events against the kernel's refinement), not the\n"
-          "step size.")
+    print(
+        "Pressure sensor noise is 1000 Pa (1 sigma) and the encoder resolution 0.01 mm:\n"
+        "from 3 substeps on, the integration error is below both. Beyond 5 substeps it stops\n"
+        "falling: what remains is how the two integrators resolve the contact kinks and the\n"
+        "stick transitions (the reference's events against the kernel's refinement), not the\n"
+        "step size."
+    )
 
 
 if __name__ == "__main__":

@@ -31,8 +31,10 @@ def main(repeats: int = 15):
             simulate_open_loop(bp, sp, u, 1e-3, substeps, -0.1)
             times.append(time.perf_counter() - t0)
         med = statistics.median(times)
-        print(f"one simulated second, {substeps:2d} RK4 substeps/ms: median {med * 1e3:.2f} ms "
-              f"wall, {1 / med:.0f}x faster than real time (baseline: the bench itself, 1 s)")
+        print(
+            f"one simulated second, {substeps:2d} RK4 substeps/ms: median {med * 1e3:.2f} ms "
+            f"wall, {1 / med:.0f}x faster than real time (baseline: the bench itself, 1 s)"
+        )
     print(f"first call (loads or compiles the kernel): {first:.2f} s")
 
 

@@ -15,8 +15,16 @@ def test_design_json_has_the_linear_model_and_the_bench(capsys):
     code, out = run_cli(["design", "brun2000", "--json"], capsys)
     assert code == 0
     rep = json.loads(out)
-    for key in ("omega_ol_rad_s", "zeta_ol", "b_m_s3_v", "tau_p_s", "tau_n_s", "p_p_eq_pa",
-                "p_n_eq_pa", "bench"):
+    for key in (
+        "omega_ol_rad_s",
+        "zeta_ol",
+        "b_m_s3_v",
+        "tau_p_s",
+        "tau_n_s",
+        "p_p_eq_pa",
+        "p_n_eq_pa",
+        "bench",
+    ):
         assert key in rep
     assert rep["omega_ol_rad_s"] / 2 / math.pi == pytest.approx(2.5, rel=0.03)
     assert rep["bench"]["mass_kg"] == 17.0
@@ -34,12 +42,24 @@ def test_simulate_writes_the_response(tmp_path, capsys):
     inp = tmp_path / "u.csv"
     inp.write_text("t_s,u_v\n0,0\n0.1,3\n0.8,-3\n1.5,0\n")
     out = tmp_path / "out.csv"
-    code, text = run_cli(["simulate", "brun2000", "--input", str(inp), "--out", str(out),
-                          "--y0-m", "-0.1"], capsys)
+    code, text = run_cli(
+        ["simulate", "brun2000", "--input", str(inp), "--out", str(out), "--y0-m", "-0.1"], capsys
+    )
     assert code == 0, text
     df = pd.read_csv(out)
-    for col in ("t_s", "u_v", "y_m", "v_m_s", "p_p_pa", "p_n_pa", "contact_force_n",
-                "y_meas_m", "p_p_meas_pa", "p_n_meas_pa", "load_meas_n"):
+    for col in (
+        "t_s",
+        "u_v",
+        "y_m",
+        "v_m_s",
+        "p_p_pa",
+        "p_n_pa",
+        "contact_force_n",
+        "y_meas_m",
+        "p_p_meas_pa",
+        "p_n_meas_pa",
+        "load_meas_n",
+    ):
         assert col in df
     assert len(df) == 1501
     assert df.y_m.iloc[0] == -0.1
@@ -47,18 +67,22 @@ def test_simulate_writes_the_response(tmp_path, capsys):
     assert df.y_m.max() > 0.0  # it moved
 
 
-@pytest.mark.parametrize(("content", "expected"), [
-    ("t,u\n0,1\n", "missing column"),
-    ("t_s,u_v\n0,1\n0.1,abc\n", ":3:"),
-    ("t_s,u_v\n0,1\n0.2,1\n0.1,2\n", "does not increase"),
-    ("", "is empty"),
-    ("t_s,u_v\n", "no samples"),
-])
+@pytest.mark.parametrize(
+    ("content", "expected"),
+    [
+        ("t,u\n0,1\n", "missing column"),
+        ("t_s,u_v\n0,1\n0.1,abc\n", ":3:"),
+        ("t_s,u_v\n0,1\n0.2,1\n0.1,2\n", "does not increase"),
+        ("", "is empty"),
+        ("t_s,u_v\n", "no samples"),
+    ],
+)
 def test_simulate_bad_input_csv(tmp_path, capsys, content, expected):
     inp = tmp_path / "u.csv"
     inp.write_text(content)
-    code, text = run_cli(["simulate", "brun2000", "--input", str(inp), "--out",
-                          str(tmp_path / "o.csv")], capsys)
+    code, text = run_cli(
+        ["simulate", "brun2000", "--input", str(inp), "--out", str(tmp_path / "o.csv")], capsys
+    )
     assert code == 2
     assert expected in text and "Traceback" not in text
 
@@ -66,6 +90,17 @@ def test_simulate_bad_input_csv(tmp_path, capsys, content, expected):
 def test_simulate_start_outside_stroke(tmp_path, capsys):
     inp = tmp_path / "u.csv"
     inp.write_text("t_s,u_v\n0,0\n0.1,0\n")
-    code, text = run_cli(["simulate", "brun2000", "--input", str(inp), "--out",
-                          str(tmp_path / "o.csv"), "--y0-m", "0.4"], capsys)
+    code, text = run_cli(
+        [
+            "simulate",
+            "brun2000",
+            "--input",
+            str(inp),
+            "--out",
+            str(tmp_path / "o.csv"),
+            "--y0-m",
+            "0.4",
+        ],
+        capsys,
+    )
     assert code == 2 and "outside the stroke" in text

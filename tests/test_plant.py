@@ -35,8 +35,9 @@ def run_fixed(bp, x0, u, substeps=3):
 
 
 # open loop: move forward, press on the structure, release, move back to the end stop
-PRESS_RELEASE = np.concatenate([np.zeros(100), 3 * np.ones(1400), 0.5 * np.ones(500),
-                                -2 * np.ones(600), -4 * np.ones(1000)])
+PRESS_RELEASE = np.concatenate(
+    [np.zeros(100), 3 * np.ones(1400), 0.5 * np.ones(500), -2 * np.ones(600), -4 * np.ones(1000)]
+)
 
 
 def test_u0_equilibrium(bp):
@@ -111,9 +112,11 @@ def test_carriage_stays_stuck_until_force_beats_static_friction(bp):
     for f_net, moves in ((0.9 * bp.static_n, False), (1.1 * bp.static_n, True)):
         x = rest_state(closed, 0.0)
         x[X_PN] = 4.0e5
-        x[X_PP] = (f_net + closed.area_n_m2 * x[X_PN]
-                   + (closed.area_p_m2 - closed.area_n_m2) * closed.atmospheric_pressure_pa
-                   ) / closed.area_p_m2
+        x[X_PP] = (
+            f_net
+            + closed.area_n_m2 * x[X_PN]
+            + (closed.area_p_m2 - closed.area_n_m2) * closed.atmospheric_pressure_pa
+        ) / closed.area_p_m2
         out = run_fixed(closed, x, np.zeros(500))
         moved = np.abs(out[:, X_Y]).max()
         if moves:
@@ -127,8 +130,9 @@ def test_breakaway_happens_when_applied_force_reaches_static_friction(bp):
     p = bp.to_array()
     x = rest_state(bp, -0.1)
     x[X_PN] = 4.0e5  # start with no net force on the piston
-    x[X_PP] = (bp.area_n_m2 * x[X_PN]
-               + (bp.area_p_m2 - bp.area_n_m2) * bp.atmospheric_pressure_pa) / bp.area_p_m2
+    x[X_PP] = (
+        bp.area_n_m2 * x[X_PN] + (bp.area_p_m2 - bp.area_n_m2) * bp.atmospheric_pressure_pa
+    ) / bp.area_p_m2
     u = np.full(3000, 0.05)  # a slow pressure build-up
     w = workspace()
     for k in range(len(u)):
@@ -152,8 +156,15 @@ def test_contact_only_pushes(bp):
 
 
 def test_pressures_stay_between_atmosphere_and_supply(bp):
-    seq = np.concatenate([10 * np.ones(800), -10 * np.ones(800), 10 * np.ones(1200),
-                          np.zeros(500), -10 * np.ones(1500)])
+    seq = np.concatenate(
+        [
+            10 * np.ones(800),
+            -10 * np.ones(800),
+            10 * np.ones(1200),
+            np.zeros(500),
+            -10 * np.ones(1500),
+        ]
+    )
     fx = run_fixed(bp, rest_state(bp, 0.0), seq)
     pr = fx[:, :2]
     patm, ps = bp.atmospheric_pressure_pa, bp.supply_pressure_pa
@@ -167,8 +178,13 @@ def test_pressures_stay_between_atmosphere_and_supply(bp):
 
 
 def test_mass_conservation_with_valve_closed(bp):
-    closed = bp.with_(c_leak_in_m3_s_pa=0.0, c_leak_out_m3_s_pa=0.0, coulomb_n=0.0,
-                      static_n=0.0, valve_dynamics=0.0)
+    closed = bp.with_(
+        c_leak_in_m3_s_pa=0.0,
+        c_leak_out_m3_s_pa=0.0,
+        coulomb_n=0.0,
+        static_n=0.0,
+        valve_dynamics=0.0,
+    )
     x = rest_state(closed, 0.0)
     x[X_V] = 0.2  # the carriage bounces on the two air springs
     fx = run_fixed(closed, x, np.zeros(2000), substeps=5)

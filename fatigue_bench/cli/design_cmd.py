@@ -24,8 +24,11 @@ def design(
     if as_json:
         typer.echo(json.dumps(rep, indent=2))
         return
-    pos = Table(title=f"Position model at y = {rep['design_position_m'] * 1e3:+.1f} mm, u = 0 "
-                "(paper Eq. 2-5)", show_header=True)
+    pos = Table(
+        title=f"Position model at y = {rep['design_position_m'] * 1e3:+.1f} mm, u = 0 "
+        "(paper Eq. 2-5)",
+        show_header=True,
+    )
     pos.add_column("quantity")
     pos.add_column("value", justify="right")
     pos.add_column("unit")
@@ -37,8 +40,11 @@ def design(
         ("tau_P", rep["tau_p_s"], "s"),
         ("tau_N", rep["tau_n_s"], "s"),
         ("omega_cyl", rep["omega_cyl_rad_s"], "rad/s"),
-        ("omega_ol", f"{rep['omega_ol_rad_s']:.4g} ({rep['omega_ol_rad_s'] / 2 / math.pi:.3g} Hz)",
-         "rad/s"),
+        (
+            "omega_ol",
+            f"{rep['omega_ol_rad_s']:.4g} ({rep['omega_ol_rad_s'] / 2 / math.pi:.3g} Hz)",
+            "rad/s",
+        ),
         ("zeta_ol", rep["zeta_ol"], "-"),
         ("b", rep["b_m_s3_v"], "m/s^3/V"),
     ]
@@ -46,13 +52,28 @@ def design(
         pos.add_row(name, val if isinstance(val, str) else f"{val:.4g}", unit)
     console.print(pos)
     frc = Table(title="Force model along the reference, at rest on the structure (Eq. 6-7, 11-12)")
-    for col in ("F_d (N)", "u_d (V)", "p_Pd (bar)", "p_Nd (bar)", "tau_P (s)", "tau_N (s)",
-                "G_P/C_P (bar/V)", "G_N/C_N (bar/V)"):
+    for col in (
+        "F_d (N)",
+        "u_d (V)",
+        "p_Pd (bar)",
+        "p_Nd (bar)",
+        "tau_P (s)",
+        "tau_N (s)",
+        "G_P/C_P (bar/V)",
+        "G_N/C_N (bar/V)",
+    ):
         frc.add_column(col, justify="right")
     for pt in rep["force_points"]:
-        frc.add_row(f"{pt['force_n']:.0f}", f"{pt['u_v']:+.4f}", f"{pt['p_p_pa'] / 1e5:.4f}",
-                    f"{pt['p_n_pa'] / 1e5:.4f}", f"{pt['tau_p_s']:.3g}", f"{pt['tau_n_s']:.3g}",
-                    f"{pt['g_r_p_pa_v'] / 1e5:.4g}", f"{pt['g_r_n_pa_v'] / 1e5:.4g}")
+        frc.add_row(
+            f"{pt['force_n']:.0f}",
+            f"{pt['u_v']:+.4f}",
+            f"{pt['p_p_pa'] / 1e5:.4f}",
+            f"{pt['p_n_pa'] / 1e5:.4f}",
+            f"{pt['tau_p_s']:.3g}",
+            f"{pt['tau_n_s']:.3g}",
+            f"{pt['g_r_p_pa_v'] / 1e5:.4g}",
+            f"{pt['g_r_n_pa_v'] / 1e5:.4g}",
+        )
     console.print(frc)
     gains = rep.get("gains")
     if gains:

@@ -20,22 +20,31 @@ def simulate(
     profile: Annotated[str, typer.Argument(help="Profile file or bundled name (the bench).")],
     input_csv: Annotated[Path, typer.Option("--input", help="CSV with columns t_s,u_v.")],
     out: Annotated[Path, typer.Option("--out", help="Output CSV file.")],
-    y0_m: Annotated[float | None, typer.Option("--y0-m", help="Start position (m); default: "
-                                                "the profile's start position.")] = None,
+    y0_m: Annotated[
+        float | None,
+        typer.Option("--y0-m", help="Start position (m); default: the profile's start position."),
+    ] = None,
 ) -> None:
     """Open-loop response to a held voltage sequence, from rest, chambers at u = 0 equilibrium."""
     prof = load_profile(profile)
     y0 = prof.references.position.start_m if y0_m is None else y0_m
     half = prof.bench.stroke_m / 2
     if not -half <= y0 <= half:
-        raise InputError.single("--y0-m", f"{y0} m is outside the stroke; valid: -{half} .. "
-                                f"+{half} m")
+        raise InputError.single(
+            "--y0-m", f"{y0} m is outside the stroke; valid: -{half} .. +{half} m"
+        )
     t_in, u_in = read_voltage_csv(input_csv)
     dt = prof.control.sample_period_s
     u = hold_input(t_in, u_in, dt)
-    df = simulate_open_loop(BenchParams.from_bench(prof.bench),
-                            SensorParams.from_profile(prof.bench.sensors), u, dt,
-                            prof.control.substeps, y0, seed=prof.campaign.seed)
+    df = simulate_open_loop(
+        BenchParams.from_bench(prof.bench),
+        SensorParams.from_profile(prof.bench.sensors),
+        u,
+        dt,
+        prof.control.substeps,
+        y0,
+        seed=prof.campaign.seed,
+    )
     if out.is_dir():
         raise InputError.single(str(out), "is a directory; give the output CSV file name")
     try:

@@ -22,8 +22,13 @@ def read_voltage_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
     header = [h.strip() for h in rows[0]]
     missing = [c for c in ("t_s", "u_v") if c not in header]
     if missing:
-        raise InputError.single(label, f"missing column(s) {', '.join(missing)} in the header "
-                                f"{header}; valid: a header with t_s and u_v", line=1, column=1)
+        raise InputError.single(
+            label,
+            f"missing column(s) {', '.join(missing)} in the header "
+            f"{header}; valid: a header with t_s and u_v",
+            line=1,
+            column=1,
+        )
     it, iu = header.index("t_s"), header.index("u_v")
     t, u, problems = [], [], []
     for n, row in enumerate(rows[1:], start=2):
@@ -34,12 +39,14 @@ def read_voltage_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
             if not (math.isfinite(tv) and math.isfinite(uv)):
                 raise ValueError
         except (ValueError, IndexError):
-            problems.append(Problem(label, f"row {row} is not two finite numbers t_s,u_v", "",
-                                    n, 1))
+            problems.append(
+                Problem(label, f"row {row} is not two finite numbers t_s,u_v", "", n, 1)
+            )
             continue
         if t and tv <= t[-1]:
-            problems.append(Problem(label, f"t_s = {tv} does not increase (previous {t[-1]})",
-                                    "t_s", n, 1))
+            problems.append(
+                Problem(label, f"t_s = {tv} does not increase (previous {t[-1]})", "t_s", n, 1)
+            )
         t.append(tv)
         u.append(uv)
         if len(problems) >= 10:

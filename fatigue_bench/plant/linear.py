@@ -64,14 +64,21 @@ class PositionModel:
 
     def state_space(self, bp: BenchParams) -> tuple[np.ndarray, np.ndarray]:
         """``(A, B)`` of Eq. 2 for the state ``[dp_P, dp_N, dv, dy]``."""
-        vp, vn, k, krt, m = bp.volume_p(self.y_m), bp.volume_n(self.y_m), bp.polytropic_index, \
-            bp.krt, bp.mass_kg
-        a = np.array([
-            [-1 / self.tau_p_s, 0.0, -k * self.p_p_eq_pa * bp.area_p_m2 / vp, 0.0],
-            [0.0, -1 / self.tau_n_s, k * self.p_n_eq_pa * bp.area_n_m2 / vn, 0.0],
-            [bp.area_p_m2 / m, -bp.area_n_m2 / m, -bp.viscous_n_s_m / m, 0.0],
-            [0.0, 0.0, 1.0, 0.0],
-        ])
+        vp, vn, k, krt, m = (
+            bp.volume_p(self.y_m),
+            bp.volume_n(self.y_m),
+            bp.polytropic_index,
+            bp.krt,
+            bp.mass_kg,
+        )
+        a = np.array(
+            [
+                [-1 / self.tau_p_s, 0.0, -k * self.p_p_eq_pa * bp.area_p_m2 / vp, 0.0],
+                [0.0, -1 / self.tau_n_s, k * self.p_n_eq_pa * bp.area_n_m2 / vn, 0.0],
+                [bp.area_p_m2 / m, -bp.area_n_m2 / m, -bp.viscous_n_s_m / m, 0.0],
+                [0.0, 0.0, 1.0, 0.0],
+            ]
+        )
         b = np.array([krt / vp * self.g_u_p, -krt / vn * self.g_u_n, 0.0, 0.0])
         return a, b
 
@@ -94,8 +101,9 @@ def position_model(bp: BenchParams, y_m: float = 0.0, u_v: float = 0.0) -> Posit
     w_ol = math.sqrt(w_cyl**2 + bp.viscous_n_s_m / (tau_m * m))
     zeta = (1 / tau_m + bp.viscous_n_s_m / m) / (2 * w_ol)
     b = krt / m * (bp.area_p_m2 * gup / vp + bp.area_n_m2 * gun / vn)
-    return PositionModel(y_m, u_v, pp, pn, cpp, cpn, gup, gun, tau_p, tau_n, tau_m, w_cyl, w_ol,
-                         zeta, b)
+    return PositionModel(
+        y_m, u_v, pp, pn, cpp, cpn, gup, gun, tau_p, tau_n, tau_m, w_cyl, w_ol, zeta, b
+    )
 
 
 @dataclass(frozen=True)
@@ -116,8 +124,11 @@ class ForcePoint:
 
 def force_of(bp: BenchParams, pp: float, pn: float) -> float:
     """The paper's Eq. 7: force estimated from the chamber pressures (N)."""
-    return (bp.area_p_m2 * pp - bp.area_n_m2 * pn
-            - (bp.area_p_m2 - bp.area_n_m2 - bp.stop_area_m2) * bp.atmospheric_pressure_pa)
+    return (
+        bp.area_p_m2 * pp
+        - bp.area_n_m2 * pn
+        - (bp.area_p_m2 - bp.area_n_m2 - bp.stop_area_m2) * bp.atmospheric_pressure_pa
+    )
 
 
 def force_point(bp: BenchParams, force_n: float, y_m: float | None = None) -> ForcePoint:
@@ -136,5 +147,15 @@ def force_point(bp: BenchParams, force_n: float, y_m: float | None = None) -> Fo
     cpp, gup = flow_partials(bp, u, pp)
     cpn, gun = flow_partials(bp, -u, pn)
     vp, vn, krt = bp.volume_p(y), bp.volume_n(y), bp.krt
-    return ForcePoint(force_n, u, pp, pn, vp / (krt * cpp), vn / (krt * cpn), gup / cpp,
-                      gun / cpn, krt * gup / vp, krt * gun / vn)
+    return ForcePoint(
+        force_n,
+        u,
+        pp,
+        pn,
+        vp / (krt * cpp),
+        vn / (krt * cpn),
+        gup / cpp,
+        gun / cpn,
+        krt * gup / vp,
+        krt * gun / vn,
+    )

@@ -76,8 +76,12 @@ def pneumatic_force(pp: float, pn: float, p) -> float:
 def applied_force(x, p) -> float:
     """Every force on the carriage except dry friction (N, towards +y)."""
     y, v = x[X_Y], x[X_V]
-    return (pneumatic_force(x[X_PP], x[X_PN], p) - p[P_FV] * v
-            - contact_force(y, v, p) - stop_force(y, v, p))
+    return (
+        pneumatic_force(x[X_PP], x[X_PN], p)
+        - p[P_FV] * v
+        - contact_force(y, v, p)
+        - stop_force(y, v, p)
+    )
 
 
 @njit(cache=True, inline="always")

@@ -31,13 +31,24 @@ class SensorParams:
 
     @classmethod
     def from_profile(cls, s: Sensors) -> SensorParams:
-        return cls(s.position_resolution_m, s.position_noise_m, s.pressure_noise_pa,
-                   s.load_cell_noise_n, s.load_cell)
+        return cls(
+            s.position_resolution_m,
+            s.position_noise_m,
+            s.pressure_noise_pa,
+            s.load_cell_noise_n,
+            s.load_cell,
+        )
 
     def to_array(self) -> np.ndarray:
-        return np.array([self.position_resolution_m, self.position_noise_m,
-                         self.pressure_noise_pa, self.load_cell_noise_n,
-                         1.0 if self.load_cell else 0.0])
+        return np.array(
+            [
+                self.position_resolution_m,
+                self.position_noise_m,
+                self.pressure_noise_pa,
+                self.load_cell_noise_n,
+                1.0 if self.load_cell else 0.0,
+            ]
+        )
 
 
 def noise_stream(seed: int, cycle: int, n_samples: int) -> np.ndarray:

@@ -7,13 +7,25 @@ import pandas as pd
 from numba import njit
 
 from .integrator import advance, workspace
-from .linear import zero_flow_pressure
+from .linear import force_point, zero_flow_pressure
 from .model import contact_force
 from .params import N_STATE, X_PN, X_PP, X_V, X_XV, X_Y, BenchParams
 from .sensors import N_MEAS, SensorParams, measure, noise_stream
 
-COLUMNS = ["t_s", "u_v", "y_m", "v_m_s", "p_p_pa", "p_n_pa", "contact_force_n", "spool_v",
-           "y_meas_m", "p_p_meas_pa", "p_n_meas_pa", "load_meas_n"]
+COLUMNS = [
+    "t_s",
+    "u_v",
+    "y_m",
+    "v_m_s",
+    "p_p_pa",
+    "p_n_pa",
+    "contact_force_n",
+    "spool_v",
+    "y_meas_m",
+    "p_p_meas_pa",
+    "p_n_meas_pa",
+    "load_meas_n",
+]
 
 
 def rest_state(bp: BenchParams, y0_m: float) -> np.ndarray:
@@ -22,6 +34,19 @@ def rest_state(bp: BenchParams, y0_m: float) -> np.ndarray:
     x[X_PP] = zero_flow_pressure(bp, 0.0)
     x[X_PN] = zero_flow_pressure(bp, 0.0)
     x[X_Y] = y0_m
+    return x
+
+
+def held_state(bp: BenchParams, y0_m: float) -> np.ndarray:
+    """At rest at ``y0_m`` under the steady command that makes no net pneumatic force.
+
+    This is how a bench under control waits before a campaign starts (the
+    ``u = 0`` pressures push (S_P - S_N)(p_eq - p_atm), more than static friction).
+    """
+    pt = force_point(bp, bp.stop_area_m2 * bp.atmospheric_pressure_pa, y0_m)
+    x = np.zeros(N_STATE)
+    x[X_PP], x[X_PN], x[X_Y] = pt.p_p_pa, pt.p_n_pa, y0_m
+    x[X_XV] = pt.u_v
     return x
 
 
@@ -51,9 +76,16 @@ def hold_input(t_in: np.ndarray, u_in: np.ndarray, dt: float) -> np.ndarray:
     return u_in[idx]
 
 
-def simulate_open_loop(bp: BenchParams, sensors: SensorParams, u_seq: np.ndarray, dt: float,
-                       substeps: int, y0_m: float, seed: int = 0,
-                       x0: np.ndarray | None = None) -> pd.DataFrame:
+def simulate_open_loop(
+    bp: BenchParams,
+    sensors: SensorParams,
+    u_seq: np.ndarray,
+    dt: float,
+    substeps: int,
+    y0_m: float,
+    seed: int = 0,
+    x0: np.ndarray | None = None,
+) -> pd.DataFrame:
     """Response to the held command ``u_seq`` (one value per period ``dt``), one row a sample."""
     x = rest_state(bp, y0_m) if x0 is None else np.array(x0, dtype=float)
     u_seq = np.ascontiguousarray(u_seq, dtype=float)

@@ -39,8 +39,9 @@ class InputError(Exception):
         return "\n".join(p.format() for p in self.problems)
 
     @classmethod
-    def single(cls, file: str, message: str, path: str = "", line: int = 0,
-               column: int = 0) -> InputError:
+    def single(
+        cls, file: str, message: str, path: str = "", line: int = 0, column: int = 0
+    ) -> InputError:
         return cls([Problem(file, message, path, line, column)])
 
 

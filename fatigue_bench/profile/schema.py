@@ -186,18 +186,29 @@ class PositionControl(Section):
         "triple", "Error polynomial: (s+w)^3 or third-order Butterworth at w"
     )
     design_position_m: float = _f(0.0, "Position of the linearisation (mid-stroke by default)")
+    transfer_bandwidth_hz: float = _f(
+        3.0,
+        "After a switch into position control, the reference re-joins y_d at this rate",
+        gt=0,
+        le=200,
+    )
 
 
 class ForceControl(Section):
     """Force tracking law (paper Eq. 16) with gains scheduled along the force reference."""
 
-    bandwidth_hz: float = _f(10.0, "Closed-loop pole of the force error", gt=0, le=500)
+    bandwidth_hz: float = _f(30.0, "Closed-loop pole of the force error", gt=0, le=500)
 
 
 class Observer(Section):
     """Velocity, acceleration and friction-force estimator from sensed signals only."""
 
-    bandwidth_hz: float = _f(40.0, "Pole of the position/velocity/disturbance observer", gt=0)
+    bandwidth_hz: float = _f(
+        12.0, "Triple pole of the position/velocity/unknown-force observer", gt=0, le=400
+    )
+    pressure_filter_hz: float = _f(
+        20.0, "Correction bandwidth of the model-based pressure filter", gt=0, le=400
+    )
 
 
 class Control(Section):
@@ -207,6 +218,9 @@ class Control(Section):
         1.0e-3, "Control period (the controller runs once per period)", gt=0
     )
     substeps: int = _f(3, "RK4 substeps of the plant per control period", ge=1, le=1000)
+    bumpless_s: float = _f(
+        0.03, "Time constant of the bumpless-transfer offset after a switch", gt=0, le=10
+    )
     position: PositionControl = PositionControl()
     force: ForceControl = ForceControl()
     observer: Observer = Observer()

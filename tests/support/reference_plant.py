@@ -32,7 +32,7 @@ def reference_response(x0, u_seq, p, dt, rtol=1e-9, atol=None):
         u = float(u_seq[k])
         times = np.arange(k + 1, j + 2) * dt
         x, states = _hybrid_segment(x, u, p, t0, t1, times, rtol, atol, dx)
-        out[k + 1: j + 2] = states
+        out[k + 1 : j + 2] = states
         k = j + 1
     return out
 
@@ -51,6 +51,7 @@ def _hybrid_segment(x, u, p, t0, t1, times, rtol, atol, dx):
     fs = p[P_FS]
     while t < t1 - 1e-15:
         if stuck:
+
             def rhs(_t, z):
                 derivatives(z, u, p, dx)
                 out = dx.copy()
@@ -62,24 +63,36 @@ def _hybrid_segment(x, u, p, t0, t1, times, rtol, atol, dx):
                 zz = z.copy()
                 zz[X_V] = 0.0
                 return abs(applied_force(zz, p)) - fs * (1 + 1e-9)
+
             breakaway.terminal = True
             events = [breakaway]
         else:
+
             def rhs(_t, z):
                 derivatives(z, u, p, dx)
                 return dx.copy()
 
             def halt(_t, z):
                 return z[X_V]
+
             halt.terminal = True
             events = [halt] if x[X_V] != 0.0 else []
         want = times[(times > t + 1e-15) & (times <= t1 + 1e-15)]
-        sol = solve_ivp(rhs, (t, t1), x, method="Radau", rtol=rtol, atol=atol, events=events,
-                        dense_output=True, max_step=1e-3)
+        sol = solve_ivp(
+            rhs,
+            (t, t1),
+            x,
+            method="Radau",
+            rtol=rtol,
+            atol=atol,
+            events=events,
+            dense_output=True,
+            max_step=1e-3,
+        )
         t_end = sol.t[-1]
         sel = want[want <= t_end + 1e-15]
         if sel.size:
-            states[filled: filled + sel.size] = sol.sol(sel).T
+            states[filled : filled + sel.size] = sol.sol(sel).T
             filled += sel.size
         x = sol.y[:, -1].copy()
         t = t_end

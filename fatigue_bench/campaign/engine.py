@@ -1,0 +1,87 @@
+"""The simulated campaign: plant, sensors and controller prepared once, then cycle after cycle.
+
+The plant and controller states carry over from one cycle to the next; the
+sensor noise of cycle ``n`` is drawn from ``(seed, n)``. Everything a later
+cycle depends on is in :meth:`SimulatedBench.snapshot`, so a campaign can stop
+after any cycle and resume bit for bit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control.design import ControllerDesign, design_controller
+from ..control.pack import controller_constants, reference_rows
+from ..control.step import new_state
+from ..plant.params import BenchParams
+from ..plant.sensors import SensorParams, noise_stream
+from ..plant.simulate import held_state
+from ..profile.schema import Profile
+from ..references.cycle import CycleReference, build_cycle
+from .kernel import N_REC, run_cycle, workspace
+from .statistics import cycle_statistics
+
+
+@dataclass
+class CycleResult:
+    cycle: int
+    stats: dict
+    record: np.ndarray  # (n, N_REC), a view into a reused buffer: copy to keep it
+
+
+class SimulatedBench:
+    """The default bench of a profile, simulated, under the profile's controller."""
+
+    def __init__(self, profile: Profile):
+        self.profile = profile
+        self.bench = BenchParams.from_bench(profile.bench)
+        self.sensors = SensorParams.from_profile(profile.bench.sensors)
+        self.reference: CycleReference = build_cycle(profile, self.bench)
+        self.design: ControllerDesign = design_controller(profile, self.bench)
+        self._p = self.bench.to_array()
+        self._pn = self.bench.to_array()  # the nominal model the controller was designed on
+        self._s = self.sensors.to_array()
+        self._c = controller_constants(profile, self.bench, self.design)
+        self._refs = reference_rows(self.reference, self.design)
+        self._w = workspace()
+        self._rec = np.zeros((self.reference.n, N_REC))
+        self.x = held_state(self.bench, profile.references.position.start_m)
+        self.st = new_state()
+        self.next_cycle = 1
+
+    def snapshot(self) -> dict:
+        """Everything the next cycle depends on (for resume)."""
+        return {"next_cycle": self.next_cycle, "x": self.x.tolist(), "st": self.st.tolist()}
+
+    def restore(self, snap: dict) -> None:
+        self.next_cycle = int(snap["next_cycle"])
+        self.x = np.array(snap["x"], dtype=float)
+        self.st = np.array(snap["st"], dtype=float)
+
+    def run_cycle(self) -> CycleResult:
+        n = self.next_cycle
+        ref = self.reference
+        noise = noise_stream(self.profile.campaign.seed, n, ref.n)
+        run_cycle(
+            self.x,
+            self.st,
+            self._p,
+            self._s,
+            self._c,
+            self._pn,
+            self._refs,
+            noise,
+            ref.dt,
+            self.profile.control.substeps,
+            self._w,
+            self._rec,
+        )
+        self.next_cycle += 1
+        return CycleResult(n, cycle_statistics(n, self._rec, ref, self.bench.u_max_v), self._rec)
+
+    def cycles(self, count: int) -> Iterator[CycleResult]:
+        for _ in range(count):
+            yield self.run_cycle()

@@ -1,0 +1,146 @@
+"""The whole cycle schedule: rest, forward move, force phase, backward move, rest.
+
+Everything is sampled once per control period; the cycle is the same every time,
+so the arrays are computed once per campaign.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..plant.params import BenchParams
+from ..profile.schema import Profile
+from .force_trajectory import force_state_reference
+from .motion import DoubleS
+
+
+def force_profile(
+    t_s: np.ndarray,
+    base_n: float,
+    plateau_n: float,
+    wait_s: float,
+    ramp_up_s: float,
+    hold_s: float,
+    ramp_down_s: float,
+) -> np.ndarray:
+    """Desired force (N) at ``t_s`` seconds after the switch to force control."""
+    t1 = wait_s
+    t2 = t1 + ramp_up_s
+    t3 = t2 + hold_s
+    t4 = t3 + ramp_down_s
+    f = np.interp(t_s, [0.0, t1, t2, t3, t4], [0.0, 0.0, plateau_n, plateau_n, 0.0])
+    return base_n + f
+
+
+@dataclass(frozen=True)
+class CycleReference:
+    """One cycle of references, one entry a control period (arrays of shape (n,)).
+
+    ``want_force`` is the paper's supervisor decision precomputed from the
+    desired position: force control from the sample where ``y_d`` reaches the
+    threshold on the forward move until, the force back at the baseline, ``y_d``
+    is at or below it on the backward move.
+    """
+
+    dt: float
+    t: np.ndarray
+    y_d: np.ndarray
+    v_d: np.ndarray
+    a_d: np.ndarray
+    j_d: np.ndarray
+    f_d: np.ndarray
+    p_pd: np.ndarray
+    p_nd: np.ndarray
+    u_d: np.ndarray
+    want_force: np.ndarray
+    base_n: float
+    k_switch_force: int
+    k_force_end: int
+    k_switch_position: int
+    k_forward: tuple[int, int]
+    k_backward: tuple[int, int]
+    k_ramp_offset: int  # samples from the switch to the start of the force ramp
+
+    @property
+    def n(self) -> int:
+        return self.t.size
+
+    @property
+    def duration_s(self) -> float:
+        return self.n * self.dt
+
+
+def build_cycle(profile: Profile, bp: BenchParams | None = None) -> CycleReference:
+    """Sample the references of one cycle of ``profile`` at its control period."""
+    bp = bp or BenchParams.from_bench(profile.bench)
+    dt = profile.control.sample_period_s
+    pos, frc = profile.references.position, profile.references.force
+    thr = profile.references.switch.threshold_m
+    fwd = DoubleS(pos.start_m, pos.end_m, pos.v_max_m_s, pos.a_max_m_s2, pos.j_max_m_s3)
+    bwd = DoubleS(pos.end_m, pos.start_m, pos.v_max_m_s, pos.a_max_m_s2, pos.j_max_m_s3)
+    t_move = fwd.duration_s
+    t0_fwd = pos.rest_before_s
+    # the instant the desired position reaches the threshold on the forward move
+    k_fwd0 = int(round(t0_fwd / dt))
+    k_fwd1 = k_fwd0 + int(np.ceil(t_move / dt))
+    tt = np.arange(k_fwd0, k_fwd1 + 1) * dt - t0_fwd
+    y_fwd = fwd.sample(tt)[0]
+    k_sw = k_fwd0 + int(np.argmax(y_fwd >= thr - 1e-12))
+    force_len = frc.wait_s + frc.ramp_up_s + frc.hold_s + frc.ramp_down_s
+    k_fend = k_sw + int(round(force_len / dt))
+    k_bwd0 = max(k_fend, k_fwd1)
+    k_bwd1 = k_bwd0 + int(np.ceil(t_move / dt))
+    n = k_bwd1 + int(round(pos.rest_after_s / dt)) + 1
+    t = np.arange(n) * dt
+
+    y, v, a, j = (np.empty(n) for _ in range(4))
+    yf, vf, af, jf = fwd.sample(t - t0_fwd)
+    yb, vb, ab, jb = bwd.sample(t - k_bwd0 * dt)
+    back = np.arange(n) >= k_bwd0
+    for dst, f_arr, b_arr in ((y, yf, yb), (v, vf, vb), (a, af, ab), (j, jf, jb)):
+        dst[:] = np.where(back, b_arr, f_arr)
+
+    base = bp.stop_area_m2 * bp.atmospheric_pressure_pa
+    f_d = np.full(n, base)
+    ks = np.arange(k_sw, k_fend + 1)
+    f_d[ks] = force_profile(
+        (ks - k_sw) * dt,
+        base,
+        frc.plateau_n,
+        frc.wait_s,
+        frc.ramp_up_s,
+        frc.hold_s,
+        frc.ramp_down_s,
+    )
+    p_pd, p_nd, u_d = force_state_reference(bp, f_d[k_sw : k_fend + 1], dt)
+    full = [np.full(n, np.nan) for _ in range(3)]
+    for arr, part in zip(full, (p_pd, p_nd, u_d), strict=True):
+        arr[k_sw : k_fend + 1] = part
+        arr[k_fend + 1 :] = part[-1]
+
+    want = np.zeros(n, dtype=bool)
+    after = np.arange(n) > k_fend
+    k_back = int(np.argmax(after & (y <= thr + 1e-12)))
+    want[k_sw:k_back] = True
+    return CycleReference(
+        dt,
+        t,
+        y,
+        v,
+        a,
+        j,
+        f_d,
+        full[0],
+        full[1],
+        full[2],
+        want,
+        base,
+        k_sw,
+        k_fend,
+        k_back,
+        (k_fwd0, k_fwd1),
+        (k_bwd0, k_bwd1),
+        int(round(frc.wait_s / dt)),
+    )

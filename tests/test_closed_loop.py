@@ -1,0 +1,72 @@
+"""The hybrid controller on the default simulated bench, first 20 cycles of the paper's benchmark.
+
+Valve dynamics, dry friction and sensor noise on; the controller designed from
+the nominal linear models only. The bounds are the paper's measured results
+(BENCH.md section 5) where the simulation reaches them; where it does not, the
+bound states what is reached and the test says so.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from fatigue_bench.campaign.engine import SimulatedBench
+from fatigue_bench.profile import load_profile
+
+
+@pytest.fixture(scope="module")
+def first20() -> pd.DataFrame:
+    bench = SimulatedBench(load_profile("brun2000"))
+    return pd.DataFrame([r.stats for r in bench.cycles(20)])
+
+
+def test_position_tracking_meets_the_paper(first20):
+    assert (first20.pos_mae_mm <= 1.6).all()
+    assert first20.static_err_fwd_mm.abs().max() <= 0.6
+    assert first20.static_err_bwd_mm.abs().max() <= 0.6
+    # the stiction at the start of the backward move (paper: 38 mm) stays far smaller here
+    assert (first20.pos_max_err_mm < 38).all()
+
+
+def test_force_tracking(first20):
+    assert (first20.force_mae_n <= 3.5).all()
+    # Paper: about 14 N. At the paper's threshold (226.5 mm) the carriage is still
+    # decelerating when force control takes over: M a_d + F_c + f_v v = -12.6 N of
+    # pneumatic force against F_d = 0, plus sensor noise, gives 12-17 N here.
+    assert (first20.force_max_err_n <= 18.0).all()
+    assert first20.force_max_err_n.median() <= 15.0
+
+
+def test_command_never_saturates_and_switches_are_smooth(first20):
+    assert (first20.u_sat_frac == 0.0).all()
+    assert (first20.u_max_v < 10.0).all()
+    # no step at a switch larger than the steps of ordinary tracking
+    assert (first20.switch_du_v < first20.track_du_max_v).all()
+
+
+def test_switch_instants_are_those_of_the_reference(first20):
+    assert first20.t_switch_force_s.nunique() == 1
+    assert first20.t_switch_force_s.iloc[0] == pytest.approx(1.777, abs=1e-9)
+    assert first20.t_switch_position_s.iloc[0] == pytest.approx(3.712, abs=1e-9)
+
+
+def test_true_contact_force_is_measured(first20):
+    # what the paper could not see: the impact on the rigid structure
+    assert (first20.impact_speed_mm_s > 0).all()
+    assert (first20.contact_peak_n > 0).all()
+    # the load lags F_d by up to static friction while the carriage sticks
+    assert (first20.load_mae_n > first20.force_mae_n).all()
+
+
+def test_resume_from_snapshot_is_bit_identical():
+    prof = load_profile("smoke")
+    a = SimulatedBench(prof)
+    stats_a = [r.stats for r in a.cycles(3)]
+    b = SimulatedBench(prof)
+    next(b.cycles(1))
+    snap = b.snapshot()
+    c = SimulatedBench(prof)
+    c.restore(snap)
+    stats_c = [stats_a[0]] + [r.stats for r in c.cycles(2)]
+    assert stats_c == stats_a

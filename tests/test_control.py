@@ -1,0 +1,102 @@
+"""Controllers: designed poles, the compiled laws against their equations, the closed loop."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fatigue_bench.control.design import design_controller
+from fatigue_bench.control.pack import controller_constants
+from fatigue_bench.control.step import (
+    N_REF,
+    R_AD,
+    R_JD,
+    R_VD,
+    R_YD,
+    S_EA,
+    S_EV,
+    S_EY,
+    S_VH,
+    S_YH,
+    new_state,
+    position_law,
+)
+from fatigue_bench.plant.linear import force_point
+from fatigue_bench.plant.params import BenchParams
+from fatigue_bench.profile import load_profile
+
+
+@pytest.fixture(scope="module")
+def setup():
+    prof = load_profile("brun2000")
+    bp = BenchParams.from_bench(prof.bench)
+    d = design_controller(prof, bp)
+    return prof, bp, d, controller_constants(prof, bp, d)
+
+
+def test_position_error_dynamics_on_the_linear_model(setup):
+    """Third-order model (Eq. 3) + compiled law: the tracking error has the designed poles."""
+    prof, bp, d, c = setup
+    m = d.position.model
+    w2, zw2, b = m.omega_ol_rad_s**2, 2 * m.zeta_ol * m.omega_ol_rad_s, m.b_m_s3_v
+    ref = np.zeros(N_REF)
+    ref[R_YD], ref[R_VD], ref[R_AD], ref[R_JD] = 0.01, 0.2, 1.0, 5.0
+
+    def closed_loop(z):  # z = [y, v, a] with exact state feedback
+        st = new_state()
+        st[S_YH], st[S_VH] = z[0], z[1]
+        u = position_law(st, z[2], ref, c)
+        return np.array([z[1], z[2], -w2 * z[1] - zw2 * z[2] + b * u])
+
+    z0 = np.array([ref[R_YD], ref[R_VD], ref[R_AD]])
+    jac = np.column_stack(
+        [(closed_loop(z0 + h) - closed_loop(z0 - h)) / (2e-6) for h in np.eye(3) * 1e-6]
+    )
+    # a triple root is ill-conditioned: compare the characteristic polynomials
+    char = np.real(np.poly(jac))
+    np.testing.assert_allclose(
+        char, [1.0, d.position.k_a, d.position.k_v, d.position.k_y], rtol=1e-5
+    )
+    w = 2 * math.pi * prof.control.position.bandwidth_hz
+    np.testing.assert_allclose(np.abs(np.roots(char)), w, rtol=2e-3)  # triple pole at -w
+    # on the reference with zero error the law commands exactly the feedforward jerk
+    assert closed_loop(z0)[2] == pytest.approx(ref[R_JD], rel=1e-9)
+
+
+def test_transfer_transient_makes_the_switch_seamless(setup):
+    _, _, d, c = setup
+    ref = np.zeros(N_REF)
+    ref[R_YD], ref[R_VD] = 0.2265, -0.04
+    st = new_state()
+    st[S_YH], st[S_VH] = 0.2272, 0.0
+    a_hat = 0.0
+    u_plain = position_law(st, a_hat, ref, c)
+    st[S_EY], st[S_EV], st[S_EA] = st[S_YH] - ref[R_YD], st[S_VH] - ref[R_VD], a_hat
+    u_reinit = position_law(st, a_hat, ref, c)
+    assert abs(u_reinit) < 0.2 * abs(u_plain)  # the re-initialised law does not jump
+    # and its transient decays: A_d of the transfer is stable
+    assert np.abs(np.linalg.eigvals(d.transfer.a_d)).max() < 1.0
+
+
+def test_force_loop_pole_on_eq11(setup):
+    prof, bp, d, _ = setup
+    lam = 2 * math.pi * prof.control.force.bandwidth_hz
+    for f, kp, kn in zip(d.force.force_n, d.force.k_p, d.force.k_n, strict=True):
+        pt = force_point(bp, float(f))
+        a = np.diag([-1 / pt.tau_p_s, -1 / pt.tau_n_s])
+        b = np.array([pt.b_p_pa_s_v, -pt.b_n_pa_s_v])
+        acl = a - np.outer(b, [kp, kn])
+        eig = np.sort(np.linalg.eigvals(acl).real)
+        assert np.all(eig < 0)  # stable at every operating point
+        assert eig[0] == pytest.approx(-lam, rel=0.05)  # the force-error pole where designed
+
+
+def test_observer_poles(setup):
+    prof, _, d, _ = setup
+    o = d.observer
+    c_row = np.array([1.0, 0.0, 0.0, 0.0])
+    eig = np.linalg.eigvals(o.a_d - np.outer(o.l, c_row @ o.a_d))
+    z = math.exp(-2 * math.pi * prof.control.observer.bandwidth_hz * prof.control.sample_period_s)
+    np.testing.assert_allclose(np.abs(eig), z, rtol=1e-3)
