@@ -37,7 +37,7 @@ def report_input_error(exc: InputError) -> None:
 
 
 def _register() -> None:
-    from . import design_cmd, profiles_cmd, simulate_cmd  # noqa: F401  (commands register)
+    from . import design_cmd, profiles_cmd, run_cmd, simulate_cmd  # noqa: F401  (register)
 
 
 def main(argv: list[str] | None = None) -> None:

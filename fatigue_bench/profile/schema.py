@@ -12,6 +12,10 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from ..campaign.columns import STATISTICS
+
+StatisticName = Literal[tuple(k for k in STATISTICS if k != "cycle")]  # type: ignore[valid-type]
+
 # --- helpers -----------------------------------------------------------------
 
 
@@ -238,6 +242,9 @@ class Campaign(Section):
         "log", "log: first, last, 1-2-5 per decade and the worst; none: only trace_cycles"
     )
     trace_cycles: list[Annotated[int, Field(ge=1)]] = _f([], "Extra cycles to keep full traces of")
+    worst_statistic: StatisticName = _f(
+        "force_max_err_n", "The statistic whose largest value names the worst cycle (traced)"
+    )
 
 
 class Limit(Section):

@@ -1,0 +1,251 @@
+"""Run a campaign into a run folder: cycle after cycle, streamed to disk, resumable.
+
+The runner owns the loop and the files; it knows nothing of the terminal (the
+CLI passes ``on_cycle`` for progress and ``should_stop`` for signals).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata as md
+import math
+import platform
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..profile.loader import dump_profile
+from ..profile.schema import Profile
+from .acceptance import Violation, cycle_violations, verdict
+from .engine import CycleResult, SimulatedBench
+from .kernel import REC_NAMES
+from .rundir import RunFolder, utc_now, write_json_atomic
+from .schedule import traced_cycles
+from .summary import aggregates
+
+PARQUET_EVERY = 100  # cycles between atomic rewrites of cycles.parquet
+DEPENDENCIES = (
+    "numpy",
+    "scipy",
+    "numba",
+    "pandas",
+    "pyarrow",
+    "pydantic",
+    "PyYAML",
+    "typer",
+    "rich",
+    "matplotlib",
+)
+
+COMPLETED, FAILED_ACCEPTANCE, INTERRUPTED, ABORTED = (
+    "completed",
+    "failed-acceptance",
+    "interrupted",
+    "aborted",
+)
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for name in DEPENDENCIES:
+        try:
+            out[name] = md.version(name)
+        except md.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+@dataclass
+class Progress:
+    """What the display needs after each cycle."""
+
+    done: int
+    planned: int
+    first_cycle: int
+    started: float
+    worst_name: str
+    worst_value: float = float("nan")
+    worst_cycle: int = 0
+    failing: int = 0
+    last: dict = field(default_factory=dict)
+    new_violations: list[Violation] = field(default_factory=list)
+
+
+@dataclass
+class RunOutcome:
+    status: str
+    reason: str
+    folder: Path
+    completed: int
+    planned: int
+    verdict: dict
+    summary: dict
+
+
+def trace_columns(result: CycleResult, bench: SimulatedBench) -> dict[str, np.ndarray]:
+    ref = bench.reference
+    cols = {
+        "t_s": ref.t,
+        "y_d_m": ref.y_d,
+        "v_d_m_s": ref.v_d,
+        "a_d_m_s2": ref.a_d,
+        "j_d_m_s3": ref.j_d,
+        "f_d_n": ref.f_d,
+        "p_pd_pa": ref.p_pd,
+        "p_nd_pa": ref.p_nd,
+        "u_d_v": ref.u_d,
+    }
+    for i, name in enumerate(REC_NAMES):
+        cols[name] = result.record[:, i].copy()
+    return cols
+
+
+class CampaignRunner:
+    """Runs ``planned`` cycles of ``profile`` into ``folder`` (new, or resumed)."""
+
+    def __init__(
+        self,
+        profile: Profile,
+        folder: RunFolder,
+        planned: int,
+        resume: bool = False,
+        command: str = "",
+    ):
+        self.profile = profile
+        self.folder = folder
+        self.planned = planned
+        self.resume = resume
+        self.command = command
+        self.worst_name = profile.campaign.worst_statistic
+        self.scheduled = traced_cycles(
+            planned, profile.campaign.trace_schedule, profile.campaign.trace_cycles
+        )
+
+    # --- setup -----------------------------------------------------------------
+    def _start(self) -> tuple[SimulatedBench, dict, dict]:
+        bench = SimulatedBench(self.profile)
+        now = utc_now()
+        if self.resume:
+            manifest = self.folder.read_manifest()
+            ckpt = self.folder.read_checkpoint()
+            bench.restore(ckpt["bench"])
+            manifest["sessions"].append({"started_utc": now, "from_cycle": bench.next_cycle})
+            manifest["planned_cycles"] = self.planned
+        else:
+            (self.folder.path / "profile.yaml").write_text(dump_profile(self.profile))
+            manifest = {
+                "tool": "fatigue-bench",
+                "version": __version__,
+                "python": sys.version.split()[0],
+                "platform": platform.platform(),
+                "dependencies": _versions(),
+                "profile": self.profile.name,
+                "seed": self.profile.campaign.seed,
+                "plant": "simulated",
+                "planned_cycles": self.planned,
+                "completed_cycles": 0,
+                "status": "running",
+                "reason": "",
+                "started_utc": now,
+                "ended_utc": None,
+                "sessions": [{"started_utc": now, "from_cycle": 1}],
+                "command": self.command,
+            }
+            ckpt = {"bench": bench.snapshot(), "worst": {"cycle": 0, "value": None}}
+            self.folder.write_checkpoint(ckpt)
+        self.folder.open_journal(bench.next_cycle - 1)
+        self.folder.write_manifest(manifest)
+        return bench, manifest, ckpt
+
+    # --- the loop --------------------------------------------------------------
+    def run(
+        self,
+        should_stop: Callable[[], bool] = lambda: False,
+        on_cycle: Callable[[Progress], None] | None = None,
+    ) -> RunOutcome:
+        bench, manifest, ckpt = self._start()
+        worst = ckpt["worst"]
+        prog = Progress(
+            bench.next_cycle - 1,
+            self.planned,
+            bench.next_cycle,
+            time.perf_counter(),
+            self.worst_name,
+            worst["value"] if worst["value"] is not None else float("nan"),
+            worst["cycle"],
+        )
+        if bench.next_cycle > 1:
+            prog.failing = int(self._failing_so_far())
+        status, reason = COMPLETED, ""
+        limits = self.profile.acceptance
+        try:
+            while bench.next_cycle <= self.planned:
+                if should_stop():
+                    status, reason = INTERRUPTED, "interrupted by a signal (Ctrl-C or SIGTERM)"
+                    break
+                result = bench.run_cycle()
+                n, stats = result.cycle, result.stats
+                self.folder.append(stats)
+                value = stats[self.worst_name]
+                new_worst = not math.isnan(value) and (
+                    worst["value"] is None or value > worst["value"]
+                )
+                if n in self.scheduled or new_worst:
+                    self.folder.write_trace(n, trace_columns(result, bench))
+                if new_worst:
+                    old = worst["cycle"]
+                    if old and old not in self.scheduled:
+                        self.folder.trace_path(old).unlink(missing_ok=True)
+                    worst = {"cycle": n, "value": value}
+                self.folder.write_checkpoint({"bench": bench.snapshot(), "worst": worst})
+                if n % PARQUET_EVERY == 0:
+                    self.folder.write_parquet()
+                prog.done = n
+                prog.last = stats
+                prog.worst_value, prog.worst_cycle = worst["value"], worst["cycle"]
+                prog.new_violations = cycle_violations(stats, limits)
+                prog.failing += bool(prog.new_violations)
+                if on_cycle is not None:
+                    on_cycle(prog)
+        except Exception as exc:  # keep every completed cycle, say why, allow resume
+            status, reason = ABORTED, f"{type(exc).__name__}: {exc}"
+        finally:
+            self.folder.close_journal()
+        return self._finish(bench, manifest, status, reason, worst)
+
+    def _failing_so_far(self) -> int:
+        table = self.folder.table()
+        return verdict(table, self.profile.acceptance)["failing_cycles"] if len(table) else 0
+
+    # --- the end ---------------------------------------------------------------
+    def _finish(self, bench, manifest, status, reason, worst) -> RunOutcome:
+        table = self.folder.write_parquet()
+        ver = verdict(table, self.profile.acceptance)
+        if status == COMPLETED and not ver["passed"]:
+            status = FAILED_ACCEPTANCE
+            reason = f"{ver['failing_cycles']} of {len(table)} cycles fail the acceptance limits"
+        summary = {
+            "profile": self.profile.name,
+            "status": status,
+            "completed_cycles": int(len(table)),
+            "planned_cycles": self.planned,
+            "partial": len(table) < self.planned,
+            "worst": {"statistic": self.worst_name, **worst},
+            "statistics": aggregates(table),
+            "acceptance": ver,
+            "traces": sorted(p.name for p in self.folder.traces.glob("cycle-*.parquet")),
+        }
+        write_json_atomic(self.folder.summary_path, summary)
+        now = utc_now()
+        manifest.update(
+            status=status, reason=reason, completed_cycles=int(len(table)), ended_utc=now
+        )
+        manifest["sessions"][-1].update(ended_utc=now, to_cycle=bench.next_cycle - 1, status=status)
+        self.folder.write_manifest(manifest)
+        return RunOutcome(
+            status, reason, self.folder.path, int(len(table)), self.planned, ver, summary
+        )

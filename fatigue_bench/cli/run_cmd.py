@@ -1,0 +1,244 @@
+"""``run``: the main job. A campaign of cycles into a run folder, with progress and a verdict."""
+
+from __future__ import annotations
+
+import shlex
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich import box
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from ..campaign.columns import STATISTICS
+from ..campaign.rundir import RunFolder, new_run_dir
+from ..campaign.runner import ABORTED, FAILED_ACCEPTANCE, INTERRUPTED, CampaignRunner, RunOutcome
+from ..profile import InputError, load_profile
+from ..profile.schema import Profile
+from .app import EXIT_ABORTED, EXIT_FAILED_ACCEPTANCE, EXIT_OK, app, console, err_console
+
+#: the paper's measured figures (BENCH.md section 5), for the closing table
+PAPER = {
+    "pos_mae_mm": "1.6",
+    "static_err_fwd_mm": "+0.4",
+    "static_err_bwd_mm": "-0.6",
+    "pos_max_err_mm": "38",
+    "force_mae_n": "3.5",
+    "force_max_err_n": "~14",
+    "u_sat_frac": "0",
+}
+SHOWN = [
+    "pos_mae_mm",
+    "pos_max_err_mm",
+    "static_err_fwd_mm",
+    "static_err_bwd_mm",
+    "force_mae_n",
+    "force_max_err_n",
+    "load_mae_n",
+    "load_max_err_n",
+    "impact_speed_mm_s",
+    "contact_peak_n",
+    "u_max_v",
+    "u_sat_frac",
+    "switch_du_v",
+]
+
+
+def _with_overrides(profile: Profile, cycles: int | None, seed: int | None) -> Profile:
+    camp = profile.campaign.model_copy(
+        update={k: v for k, v in (("cycles", cycles), ("seed", seed)) if v is not None}
+    )
+    return profile.model_copy(update={"campaign": camp})
+
+
+@app.command()
+def run(
+    profile: Annotated[
+        str | None,
+        typer.Argument(
+            help="Profile file or bundled name (default: brun2000, the paper's benchmark)."
+        ),
+    ] = None,
+    cycles: Annotated[
+        int | None,
+        typer.Option("--cycles", min=1, help="Number of cycles (overrides the profile)."),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", help="Run folder to create (default: reports/<profile>-<UTC timestamp>)."
+        ),
+    ] = None,
+    seed: Annotated[
+        int | None,
+        typer.Option("--seed", min=0, help="Seed of the sensor noise (overrides the profile)."),
+    ] = None,
+    resume: Annotated[
+        Path | None,
+        typer.Option(
+            "--resume", help="Continue the run in this folder from its last completed cycle."
+        ),
+    ] = None,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", help="No progress display; print the verdict only.")
+    ] = False,
+) -> None:
+    """Run a fatigue campaign on the simulated bench and judge every cycle."""
+    if resume is not None:
+        if profile is not None or seed is not None or out is not None:
+            raise InputError.single(
+                "--resume",
+                "takes the run's own profile.yaml, seed and "
+                "folder: give no PROFILE, --seed or --out with it",
+            )
+        folder = RunFolder.open(resume)
+        prof = load_profile(resume / "profile.yaml")
+        prof = _with_overrides(prof, cycles, None)
+        done = folder.read_checkpoint()["bench"]["next_cycle"] - 1
+        planned = prof.campaign.cycles
+        if done >= planned:
+            raise InputError.single(
+                str(resume),
+                f"is already complete ({done} of {planned} cycles): nothing to "
+                "resume; give --cycles N with N > {done} to extend it".replace("{done}", str(done)),
+            )
+    else:
+        prof = _with_overrides(load_profile(profile or "brun2000"), cycles, seed)
+        target = out if out is not None else new_run_dir(Path(prof.outputs.directory), prof.name)
+        folder = RunFolder.create(target)
+        planned = prof.campaign.cycles
+    command = shlex.join(["fatigue-bench", *sys.argv[1:]])
+    runner = CampaignRunner(prof, folder, planned, resume=resume is not None, command=command)
+
+    stop = {"flag": False}
+
+    def _on_signal(signum, _frame):
+        stop["flag"] = True
+
+    old = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        outcome = _run_with_display(runner, prof, planned, quiet, lambda: stop["flag"])
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    _report(outcome, prof, quiet)
+    if outcome.status in (INTERRUPTED, ABORTED):
+        raise typer.Exit(EXIT_ABORTED)
+    if outcome.status == FAILED_ACCEPTANCE:
+        raise typer.Exit(EXIT_FAILED_ACCEPTANCE)
+    raise typer.Exit(EXIT_OK)
+
+
+def _run_with_display(
+    runner: CampaignRunner, prof: Profile, planned: int, quiet: bool, should_stop
+) -> RunOutcome:
+    if quiet:
+        return runner.run(should_stop)
+    unit = STATISTICS[prof.campaign.worst_statistic][0]
+    columns = [
+        TextColumn(f"[bold]{prof.name}[/]"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]}"),
+        TimeRemainingColumn(),
+        TextColumn("worst {task.fields[worst]}"),
+        TextColumn("{task.fields[acc]}"),
+    ]
+    with Progress(*columns, console=err_console, transient=False) as bar:
+        task = bar.add_task("cycles", total=planned, rate="", worst="-", acc="")
+        last = {"t": 0.0}
+
+        def on_cycle(p):
+            now = time.perf_counter()
+            if now - last["t"] < 0.1 and p.done < p.planned:
+                return
+            last["t"] = now
+            rate = (p.done - p.first_cycle + 1) / max(now - p.started, 1e-9)
+            acc = "[green]all pass[/]" if not p.failing else f"[red]{p.failing} failing[/]"
+            bar.update(
+                task,
+                completed=p.done,
+                rate=f"{rate:.0f} cycles/s",
+                worst=f"{p.worst_name} {p.worst_value:.3g} {unit} (#{p.worst_cycle})",
+                acc=acc,
+            )
+
+        bar.update(task, completed=runner_done(runner))
+        outcome = runner.run(should_stop, on_cycle)
+        bar.update(task, completed=outcome.completed)
+    return outcome
+
+
+def runner_done(runner: CampaignRunner) -> int:
+    if not runner.resume:
+        return 0
+    return runner.folder.read_checkpoint()["bench"]["next_cycle"] - 1
+
+
+def _report(o: RunOutcome, prof: Profile, quiet: bool) -> None:
+    head = {
+        "completed": "[green]completed: every cycle passed[/]",
+        FAILED_ACCEPTANCE: "[red]completed, but failed acceptance[/]",
+        INTERRUPTED: "[yellow]interrupted[/]",
+        ABORTED: "[red]aborted[/]",
+    }[o.status]
+    console.print(f"{head} - {o.completed}/{o.planned} cycles in {o.folder}", highlight=False)
+    if o.reason:
+        console.print(f"  {o.reason}", highlight=False)
+    if not quiet and o.completed:
+        stats = o.summary["statistics"]
+        t = Table(
+            title="Per-cycle statistics over the campaign",
+            title_justify="left",
+            box=box.SIMPLE_HEAD,
+            pad_edge=False,
+        )
+        t.add_column("statistic", no_wrap=True)
+        for col in ("mean", "max", "at #", "limit", "fail", "paper"):
+            t.add_column(col, justify="right", no_wrap=True)
+        for name in SHOWN:
+            s = stats.get(name, {})
+            if not s.get("count"):
+                continue
+            lim = prof.acceptance.get(name)
+            lim_s = (
+                ""
+                if lim is None
+                else " ".join(
+                    x
+                    for x in (
+                        f">={lim.min:g}" if lim.min is not None else "",
+                        f"<={lim.max:g}" if lim.max is not None else "",
+                    )
+                    if x
+                )
+            )
+            fail = o.verdict["limits"].get(name, {}).get("failing_cycles", "")
+            t.add_row(
+                f"{name}",
+                f"{s['mean']:.3g}",
+                f"{s['max']:.3g}",
+                str(s["cycle_of_max"]),
+                lim_s,
+                f"[red]{fail}[/]" if fail else str(fail),
+                PAPER.get(name, ""),
+            )
+        console.print(t)
+    if o.status == FAILED_ACCEPTANCE:
+        lst = o.verdict["failing_cycle_list"]
+        more = "" if len(lst) >= o.verdict["failing_cycles"] else " ..."
+        console.print(
+            f"  failing cycles: {', '.join(map(str, lst[:20]))}{more} "
+            f"(all in {o.folder / 'summary.json'})",
+            highlight=False,
+        )
+    if o.status in (INTERRUPTED, ABORTED):
+        console.print(
+            f"  every completed cycle is kept; resume with:\n"
+            f"    fatigue-bench run --resume {shlex.quote(str(o.folder))}",
+            highlight=False,
+        )

@@ -1,0 +1,194 @@
+"""``fatigue-bench run`` end to end: outputs, acceptance, interruption, crash and resume."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from fatigue_bench.campaign.columns import STATISTICS
+from fatigue_bench.campaign.kernel import REC_NAMES
+
+ENV = {**os.environ, "COLUMNS": "100"}
+
+
+def cli(*args, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "fatigue_bench", *args],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        timeout=600,
+        **kw,
+    )
+
+
+def start(*args) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "fatigue_bench", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+
+
+def wait_rows(csv: Path, rows: int, proc: subprocess.Popen, timeout: float = 120) -> None:
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        if csv.exists() and len(csv.read_text().splitlines()) > rows:
+            return
+        if proc.poll() is not None:
+            pytest.fail(f"run ended before {rows} cycles: {proc.stderr.read()}")
+        time.sleep(0.02)
+    pytest.fail("timed out waiting for cycles")
+
+
+@pytest.fixture(scope="module")
+def reference_run(tmp_path_factory) -> Path:
+    """An uninterrupted 400-cycle smoke run (the reference for resume)."""
+    out = tmp_path_factory.mktemp("ref") / "run"
+    r = cli("run", "smoke", "--cycles", "400", "--out", str(out), "--quiet")
+    assert r.returncode in (0, 1), r.stderr
+    return out
+
+
+def test_outputs_match_their_schema(reference_run):
+    run = reference_run
+    table = pq.read_table(run / "cycles.parquet").to_pandas()
+    assert list(table.columns) == list(STATISTICS)
+    assert table["cycle"].tolist() == list(range(1, 401))
+    assert str(table["cycle"].dtype) == "int64"
+    assert all(str(table[c].dtype) == "float64" for c in STATISTICS if c != "cycle")
+    from fatigue_bench.campaign.rundir import RunFolder
+
+    pd.testing.assert_frame_equal(RunFolder(run).table(), table, check_exact=True)
+    man = json.loads((run / "manifest.json").read_text())
+    for key in (
+        "version",
+        "dependencies",
+        "seed",
+        "started_utc",
+        "ended_utc",
+        "status",
+        "reason",
+        "planned_cycles",
+        "completed_cycles",
+        "sessions",
+    ):
+        assert key in man
+    assert man["status"] in ("completed", "failed-acceptance")
+    assert man["completed_cycles"] == 400
+    summ = json.loads((run / "summary.json").read_text())
+    assert summ["statistics"]["pos_mae_mm"]["count"] == 400
+    assert set(summ["acceptance"]) >= {"passed", "failing_cycles", "limits"}
+    # traces: first, last, 1-2-5 per decade, and the worst cycle
+    names = {p.name for p in (run / "traces").iterdir()}
+    for c in (1, 2, 5, 10, 20, 50, 100, 200, 400):
+        assert f"cycle-{c:06d}.parquet" in names
+    worst = summ["worst"]["cycle"]
+    assert f"cycle-{worst:06d}.parquet" in names
+    assert worst == int(table.loc[table.force_max_err_n.idxmax(), "cycle"])
+    trace = pq.read_table(run / "traces" / "cycle-000001.parquet").to_pandas()
+    for col in ("t_s", "y_d_m", "f_d_n", *REC_NAMES):
+        assert col in trace
+    assert len(trace) == 5390
+    # the resolved profile is itself a loadable profile
+    assert cli("validate", str(run / "profile.yaml")).returncode == 0
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_signal_then_resume_is_identical(reference_run, tmp_path, sig):
+    out = tmp_path / "run"
+    proc = start("run", "smoke", "--cycles", "400", "--out", str(out), "--quiet")
+    wait_rows(out / "cycles.csv", 30, proc)
+    proc.send_signal(sig)
+    stdout, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 3
+    assert "fatigue-bench run --resume" in stdout
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "interrupted" and 30 <= man["completed_cycles"] < 400
+    assert len(pd.read_parquet(out / "cycles.parquet")) == man["completed_cycles"]
+    r = cli("run", "--resume", str(out), "--quiet")
+    assert r.returncode in (0, 1), r.stderr
+    a = pd.read_parquet(reference_run / "cycles.parquet")
+    b = pd.read_parquet(out / "cycles.parquet")
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def test_kill_9_loses_at_most_the_cycle_in_progress_and_resumes(reference_run, tmp_path):
+    out = tmp_path / "run"
+    proc = start("run", "smoke", "--cycles", "400", "--out", str(out), "--quiet")
+    wait_rows(out / "cycles.csv", 40, proc)
+    proc.kill()
+    proc.communicate(timeout=30)
+    ckpt = json.loads((out / "checkpoint.json").read_text())
+    rows = len((out / "cycles.csv").read_text().splitlines()) - 1
+    assert ckpt["bench"]["next_cycle"] - 1 >= rows - 1  # at most the cycle in progress lost
+    r = cli("run", "--resume", str(out), "--quiet")
+    assert r.returncode in (0, 1), r.stderr
+    a = pd.read_parquet(reference_run / "cycles.parquet")
+    b = pd.read_parquet(out / "cycles.parquet")
+    pd.testing.assert_frame_equal(a, b, check_exact=True)
+
+
+def test_acceptance_failure_exits_1_and_lists_cycles(tmp_path):
+    prof = tmp_path / "strict.yaml"
+    prof.write_text("extends: smoke\nname: strict\nacceptance:\n  pos_mae_mm: {max: 0.01}\n")
+    out = tmp_path / "run"
+    r = cli("run", str(prof), "--out", str(out))
+    assert r.returncode == 1
+    assert "failed acceptance" in r.stdout and "failing cycles: 1, 2, 3" in r.stdout
+    summ = json.loads((out / "summary.json").read_text())
+    assert summ["acceptance"]["limits"]["pos_mae_mm"]["failing_cycles"] == 3
+    assert json.loads((out / "manifest.json").read_text())["status"] == "failed-acceptance"
+
+
+def test_passing_run_exits_0(tmp_path):
+    prof = tmp_path / "loose.yaml"
+    prof.write_text("extends: smoke\nname: loose\nacceptance:\n  force_max_err_n: {max: 30}\n")
+    r = cli("run", str(prof), "--out", str(tmp_path / "run"))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "every cycle passed" in r.stdout
+
+
+def test_run_folder_is_never_overwritten(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "cycles.csv").write_text("precious\n")
+    r = cli("run", "smoke", "--out", str(out))
+    assert r.returncode == 2
+    assert "never overwritten" in r.stderr and "Traceback" not in r.stderr
+    assert (out / "cycles.csv").read_text() == "precious\n"
+
+
+def test_default_folders_do_not_collide(tmp_path):
+    from fatigue_bench.campaign.rundir import new_run_dir
+
+    first = new_run_dir(tmp_path, "x")
+    first.mkdir()
+    second = new_run_dir(tmp_path, "x")
+    assert second != first and not second.exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["run", "--resume", "/nonexistent/run"], "not a resumable run folder"),
+        (["run", "smoke", "--resume", "."], "give no PROFILE"),
+        (["run", "smoke", "--cycles", "0"], "Invalid value"),
+        (["run", "nosuchprofile"], "not a bundled profile"),
+    ],
+)
+def test_bad_run_options_exit_2(args, expected, tmp_path):
+    r = cli(*args, cwd=tmp_path)
+    assert r.returncode == 2
+    assert expected in r.stderr + r.stdout and "Traceback" not in r.stderr
