@@ -51,11 +51,13 @@ def main():
             )
         print(f"          (solve_ivp reference took {t_ref:.2f} s)")
     print(
-        "Pressure sensor noise is 1000 Pa (1 sigma) and the encoder resolution 0.01 mm:\n"
-        "from 3 substeps on, the integration error is below both. Beyond 5 substeps it stops\n"
-        "falling: what remains is how the two integrators resolve the contact kinks and the\n"
-        "stick transitions (the reference's events against the kernel's refinement), not the\n"
-        "step size."
+        "Pressure sensor noise is 1000 Pa (1 sigma), the encoder resolution 0.01 mm. With dry\n"
+        "friction (the default bench) the error is at the encoder resolution from 2 substeps\n"
+        "on; in the frictionless full-speed bounce it stays below the pressure noise from 2\n"
+        "substeps on. Beyond 5 substeps it stops falling: what remains is how the two\n"
+        "integrators resolve the contact kinks and the stick transitions (events in the\n"
+        "reference, refinement in the kernel), not the step size. Default: 2 substeps, the\n"
+        "fewest whose error is below the sensors' noise."
     )
 
 

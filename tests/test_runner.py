@@ -130,9 +130,11 @@ def test_kill_9_loses_at_most_the_cycle_in_progress_and_resumes(reference_run, t
     wait_rows(out / "cycles.csv", 40, proc)
     proc.kill()
     proc.communicate(timeout=30)
-    ckpt = json.loads((out / "checkpoint.json").read_text())
+    from fatigue_bench.campaign.rundir import RunFolder
+
     rows = len((out / "cycles.csv").read_text().splitlines()) - 1
-    assert ckpt["bench"]["next_cycle"] - 1 >= rows - 1  # at most the cycle in progress lost
+    saved = RunFolder(out).completed_cycles()
+    assert saved >= rows - 1 and saved >= 40  # at most the cycle in progress lost
     r = cli("run", "--resume", str(out), "--quiet")
     assert r.returncode in (0, 1), r.stderr
     a = pd.read_parquet(reference_run / "cycles.parquet")

@@ -20,9 +20,16 @@ STATISTICS: dict[str, tuple[str, str]] = {
     "force_mae_n": ("N", "Mean |F_d - F_est| over the force phase, F_est from pressures (Eq. 7)"),
     "force_max_err_n": ("N", "Largest |F_d - F_est| over the force phase"),
     "load_mae_n": ("N", "Mean |F_d - F_contact| over the force phase, true contact force"),
-    "load_max_err_n": ("N", "Largest |F_d - F_contact| over the force phase"),
+    "load_max_err_n": (
+        "N",
+        "Largest |F_d - F_contact| over the force phase (peaks between samples included)",
+    ),
     "impact_speed_mm_s": ("mm/s", "Carriage speed at the first contact of the cycle (0: none)"),
-    "contact_peak_n": ("N", "Largest contact force above the reference, first 0.2 s of contact"),
+    "contact_peak_n": (
+        "N",
+        "Largest contact force above the reference in the first 0.2 s of "
+        "contact, including peaks between control samples",
+    ),
     "u_max_v": ("V", "Largest |u| commanded in the cycle"),
     "u_sat_frac": ("-", "Fraction of samples with |u| at the saturation u_max"),
     "switch_du_v": ("V", "Largest |u[k] - u[k-1]| within 20 ms after either switch"),

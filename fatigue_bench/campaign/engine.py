@@ -52,14 +52,20 @@ class SimulatedBench:
         self.st = new_state()
         self.next_cycle = 1
 
-    def snapshot(self) -> dict:
-        """Everything the next cycle depends on (for resume)."""
-        return {"next_cycle": self.next_cycle, "x": self.x.tolist(), "st": self.st.tolist()}
+    def snapshot(self) -> np.ndarray:
+        """Everything the next cycle depends on, ``[next_cycle, x..., st...]`` (for resume)."""
+        return np.concatenate([[float(self.next_cycle)], self.x, self.st])
 
-    def restore(self, snap: dict) -> None:
-        self.next_cycle = int(snap["next_cycle"])
-        self.x = np.array(snap["x"], dtype=float)
-        self.st = np.array(snap["st"], dtype=float)
+    def restore(self, snap: np.ndarray) -> None:
+        snap = np.asarray(snap, dtype=float)
+        nx = self.x.size
+        self.next_cycle = int(snap[0])
+        self.x = snap[1 : 1 + nx].copy()
+        self.st = snap[1 + nx : 1 + nx + self.st.size].copy()
+
+    @property
+    def snapshot_size(self) -> int:
+        return 1 + self.x.size + self.st.size
 
     def run_cycle(self) -> CycleResult:
         n = self.next_cycle

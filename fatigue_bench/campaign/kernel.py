@@ -44,7 +44,8 @@ from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS, measure
     REC_SPOOL,
     REC_ULAW,
     REC_UOFF,
-) = range(17)
+    REC_FCPK,
+) = range(18)
 REC_NAMES = [
     "y_m",
     "v_m_s",
@@ -63,6 +64,7 @@ REC_NAMES = [
     "spool_v",
     "u_law_v",
     "u_offset_v",
+    "contact_peak_in_period_n",
 ]
 N_REC = len(REC_NAMES)
 
@@ -90,22 +92,22 @@ def run_cycle(x, st, p, s, c, pn, refs, noise, dt, substeps, w, rec) -> None:
     for k in range(refs.shape[0]):
         measure(x, p, s, noise[k], meas)
         u = controller_step(st, meas, refs[k], c, pn)
-        r = rec[k]
-        r[REC_Y] = x[X_Y]
-        r[REC_V] = x[X_V]
-        r[REC_PP] = x[X_PP]
-        r[REC_PN] = x[X_PN]
-        r[REC_FC] = contact_force(x[X_Y], x[X_V], p)
-        r[REC_YM] = meas[M_Y]
-        r[REC_PPM] = meas[M_PP]
-        r[REC_PNM] = meas[M_PN]
-        r[REC_LOAD] = meas[M_F]
-        r[REC_U] = u
-        r[REC_MODE] = st[S_MODE]
-        r[REC_FEST] = force_eq7(meas[M_PP], meas[M_PN], c)
-        r[REC_VH] = st[S_VH]
-        r[REC_DH] = st[S_DH]
-        r[REC_SPOOL] = x[X_XV]
-        r[REC_ULAW] = st[S_ULAW]
-        r[REC_UOFF] = st[S_OFF]
-        advance(x, u, p, dt, substeps, w)
+        rec[k, REC_Y] = x[X_Y]
+        rec[k, REC_V] = x[X_V]
+        rec[k, REC_PP] = x[X_PP]
+        rec[k, REC_PN] = x[X_PN]
+        rec[k, REC_FC] = contact_force(x[X_Y], x[X_V], p)
+        rec[k, REC_YM] = meas[M_Y]
+        rec[k, REC_PPM] = meas[M_PP]
+        rec[k, REC_PNM] = meas[M_PN]
+        rec[k, REC_LOAD] = meas[M_F]
+        rec[k, REC_U] = u
+        rec[k, REC_MODE] = st[S_MODE]
+        rec[k, REC_FEST] = force_eq7(meas[M_PP], meas[M_PN], c)
+        rec[k, REC_VH] = st[S_VH]
+        rec[k, REC_DH] = st[S_DH]
+        rec[k, REC_SPOOL] = x[X_XV]
+        rec[k, REC_ULAW] = st[S_ULAW]
+        rec[k, REC_UOFF] = st[S_OFF]
+        # the largest contact force until the next sample (impacts ring at hundreds of Hz)
+        rec[k, REC_FCPK] = max(advance(x, u, p, dt, substeps, w), rec[k, REC_FC])

@@ -6,13 +6,14 @@ Layout::
     manifest.json     versions, seed, start/end, status and why
     cycles.csv        one row per completed cycle, appended and flushed as each finishes
     cycles.parquet    the same table, rewritten atomically every so often and at the end
-    checkpoint.json   the plant and controller state after the last completed cycle
+    state.bin         after each completed cycle, the plant and controller state (float64
+                      records: worst cycle, worst value, then the bench snapshot)
     summary.json      campaign aggregates and the acceptance verdict
     traces/           full time series of scheduled cycles (cycle-000001.parquet, ...)
 
-Crash safety: a cycle's row is flushed to ``cycles.csv`` before the checkpoint
-that counts it is atomically replaced; on resume, rows beyond the checkpoint
-are dropped and those cycles re-run, bit for bit.
+Crash safety: a cycle's row is flushed to ``cycles.csv`` before its state record
+is appended to ``state.bin``; on resume, the last complete state record wins,
+rows beyond it are dropped and those cycles re-run, bit for bit.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ class RunFolder:
         self.csv_path = path / "cycles.csv"
         self.parquet_path = path / "cycles.parquet"
         self.manifest_path = path / "manifest.json"
-        self.checkpoint_path = path / "checkpoint.json"
+        self.state_path = path / "state.bin"
         self.summary_path = path / "summary.json"
         self.traces = path / "traces"
         self._csv = None
@@ -87,7 +88,7 @@ class RunFolder:
     @classmethod
     def open(cls, path: Path) -> RunFolder:
         folder = cls(path)
-        for need in (folder.manifest_path, path / "profile.yaml", folder.checkpoint_path):
+        for need in (folder.manifest_path, path / "profile.yaml", folder.state_path):
             if not need.is_file():
                 raise InputError.single(
                     str(path),
@@ -147,11 +148,43 @@ class RunFolder:
         return df
 
     # --- state -----------------------------------------------------------------
-    def write_checkpoint(self, data: dict) -> None:
-        write_json_atomic(self.checkpoint_path, data)
+    def open_state(self, record_size: int) -> None:
+        """Open ``state.bin`` for appending, cutting a record left incomplete by a crash."""
+        self._record = record_size
+        nbytes = 8 * record_size
+        size = self.state_path.stat().st_size if self.state_path.exists() else 0
+        with self.state_path.open("ab") as f:
+            f.truncate(size - size % nbytes)
+        self._state = self.state_path.open("ab")
 
-    def read_checkpoint(self) -> dict:
-        return json.loads(self.checkpoint_path.read_text())
+    def append_state(self, record: np.ndarray) -> None:
+        self._state.write(np.ascontiguousarray(record, dtype="<f8").tobytes())
+        self._state.flush()
+
+    def last_state(self, record_size: int) -> np.ndarray | None:
+        """The last complete state record, or None."""
+        nbytes = 8 * record_size
+        size = self.state_path.stat().st_size if self.state_path.exists() else 0
+        if size < nbytes:
+            return None
+        with self.state_path.open("rb") as f:
+            f.seek((size // nbytes - 1) * nbytes)
+            return np.frombuffer(f.read(nbytes), dtype="<f8").copy()
+
+    def completed_cycles(self) -> int:
+        """Cycles counted by the last complete state record (its first bench entry is the
+        next cycle to run)."""
+        size = self.state_path.stat().st_size if self.state_path.exists() else 0
+        if size == 0:
+            return 0
+        manifest = self.read_manifest()
+        rec = self.last_state(int(manifest["state_record_size"]))
+        return 0 if rec is None else int(rec[2]) - 1
+
+    def close_state(self) -> None:
+        if getattr(self, "_state", None) is not None:
+            self._state.close()
+            self._state = None
 
     def read_manifest(self) -> dict:
         return json.loads(self.manifest_path.read_text())

@@ -129,10 +129,14 @@ class CampaignRunner:
     def _start(self) -> tuple[SimulatedBench, dict, dict]:
         bench = SimulatedBench(self.profile)
         now = utc_now()
+        size = 2 + bench.snapshot_size
         if self.resume:
             manifest = self.folder.read_manifest()
-            ckpt = self.folder.read_checkpoint()
-            bench.restore(ckpt["bench"])
+            rec = self.folder.last_state(size)
+            if rec is not None:
+                bench.restore(rec[2:])
+            worst_c = int(rec[0]) if rec is not None else 0
+            ckpt = {"worst": {"cycle": worst_c, "value": float(rec[1]) if worst_c else None}}
             manifest["sessions"].append({"started_utc": now, "from_cycle": bench.next_cycle})
             manifest["planned_cycles"] = self.planned
         else:
@@ -146,6 +150,7 @@ class CampaignRunner:
                 "profile": self.profile.name,
                 "seed": self.profile.campaign.seed,
                 "plant": "simulated",
+                "state_record_size": 2 + bench.snapshot_size,
                 "planned_cycles": self.planned,
                 "completed_cycles": 0,
                 "status": "running",
@@ -155,8 +160,10 @@ class CampaignRunner:
                 "sessions": [{"started_utc": now, "from_cycle": 1}],
                 "command": self.command,
             }
-            ckpt = {"bench": bench.snapshot(), "worst": {"cycle": 0, "value": None}}
-            self.folder.write_checkpoint(ckpt)
+            ckpt = {"worst": {"cycle": 0, "value": None}}
+        self.folder.open_state(size)
+        if not self.resume:
+            self.folder.append_state(np.concatenate([[0.0, np.nan], bench.snapshot()]))
         self.folder.open_journal(bench.next_cycle - 1)
         self.folder.write_manifest(manifest)
         return bench, manifest, ckpt
@@ -201,7 +208,9 @@ class CampaignRunner:
                     if old and old not in self.scheduled:
                         self.folder.trace_path(old).unlink(missing_ok=True)
                     worst = {"cycle": n, "value": value}
-                self.folder.write_checkpoint({"bench": bench.snapshot(), "worst": worst})
+                self.folder.append_state(
+                    np.concatenate([[float(worst["cycle"]), worst["value"]], bench.snapshot()])
+                )
                 if n % PARQUET_EVERY == 0:
                     self.folder.write_parquet()
                 prog.done = n
@@ -215,6 +224,7 @@ class CampaignRunner:
             status, reason = ABORTED, f"{type(exc).__name__}: {exc}"
         finally:
             self.folder.close_journal()
+            self.folder.close_state()
         return self._finish(bench, manifest, status, reason, worst)
 
     def _failing_so_far(self) -> int:

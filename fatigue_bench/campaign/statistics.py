@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..references.cycle import CycleReference
-from .kernel import REC_FC, REC_FEST, REC_MODE, REC_U, REC_V, REC_YM
+from .kernel import REC_FC, REC_FCPK, REC_FEST, REC_MODE, REC_U, REC_V, REC_YM
 
 STATIC_WINDOW_S = 0.1
 IMPACT_WINDOW_S = 0.2
@@ -35,6 +35,8 @@ def cycle_statistics(cycle: int, rec: np.ndarray, ref: CycleReference, u_max: fl
     k_ramp = ref.k_switch_force + ref.k_ramp_offset
     f_err = np.abs(ref.f_d - rec[:, REC_FEST])[force_phase]
     l_err = np.abs(ref.f_d - rec[:, REC_FC])[force_phase]
+    # between two samples the contact force can peak higher than at either (impacts)
+    l_over = (rec[:, REC_FCPK] - ref.f_d)[force_phase]
     u = rec[:, REC_U]
     du = np.abs(np.diff(u, prepend=u[0]))
     contact = rec[:, REC_FC] > 0.0
@@ -42,7 +44,7 @@ def cycle_statistics(cycle: int, rec: np.ndarray, ref: CycleReference, u_max: fl
         k_c = int(np.argmax(contact))
         impact = abs(rec[max(k_c - 1, 0), REC_V]) * 1e3
         sl = slice(k_c, min(k_c + int(round(IMPACT_WINDOW_S / dt)), ref.n))
-        peak = float(np.max(rec[sl, REC_FC] - ref.f_d[sl]))
+        peak = float(np.max(rec[sl, REC_FCPK] - ref.f_d[sl]))
     else:
         impact, peak = 0.0, 0.0
     win = int(round(SWITCH_WINDOW_S / dt))
@@ -62,7 +64,7 @@ def cycle_statistics(cycle: int, rec: np.ndarray, ref: CycleReference, u_max: fl
         "force_mae_n": float(np.mean(f_err)) if f_err.size else float("nan"),
         "force_max_err_n": float(np.max(f_err)) if f_err.size else float("nan"),
         "load_mae_n": float(np.mean(l_err)) if l_err.size else float("nan"),
-        "load_max_err_n": float(np.max(l_err)) if l_err.size else float("nan"),
+        "load_max_err_n": float(max(np.max(l_err), np.max(l_over))) if l_err.size else float("nan"),
         "impact_speed_mm_s": impact,
         "contact_peak_n": max(peak, 0.0),
         "u_max_v": float(np.max(np.abs(u))),

@@ -98,7 +98,7 @@ def run(
         folder = RunFolder.open(resume)
         prof = load_profile(resume / "profile.yaml")
         prof = _with_overrides(prof, cycles, None)
-        done = folder.read_checkpoint()["bench"]["next_cycle"] - 1
+        done = folder.completed_cycles()
         planned = prof.campaign.cycles
         if done >= planned:
             raise InputError.single(
@@ -174,9 +174,7 @@ def _run_with_display(
 
 
 def runner_done(runner: CampaignRunner) -> int:
-    if not runner.resume:
-        return 0
-    return runner.folder.read_checkpoint()["bench"]["next_cycle"] - 1
+    return runner.folder.completed_cycles() if runner.resume else 0
 
 
 def _report(o: RunOutcome, prof: Profile, quiet: bool) -> None:

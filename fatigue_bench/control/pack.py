@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..plant.params import BenchParams
@@ -13,6 +15,7 @@ from .step import (
     C_AD,
     C_B,
     C_BD,
+    C_DECAY,
     C_FEQ7,
     C_FPN0,
     C_FV,
@@ -63,6 +66,7 @@ def controller_constants(profile: Profile, bp: BenchParams, d: ControllerDesign)
     c[C_FEQ7] = (bp.area_p_m2 - bp.area_n_m2 - bp.stop_area_m2) * bp.atmospheric_pressure_pa
     c[C_UMAX] = bp.u_max_v
     c[C_TAUB] = profile.control.bumpless_s
+    c[C_DECAY] = math.exp(-profile.control.sample_period_s / profile.control.bumpless_s)
     c[C_STRATEGY] = STRATEGY_DESIRED_POSITION
     c[C_AD : C_AD + 16] = d.observer.a_d.ravel()
     c[C_BD : C_BD + 4] = d.observer.b_d

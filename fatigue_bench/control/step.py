@@ -10,8 +10,6 @@ current sample and the design constants ``c``; everything it remembers lives in
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
@@ -49,7 +47,8 @@ C_BD = C_AD + 16  # observer B_d, 4 entries
 C_L = C_BD + 4  # observer gain, 4 entries
 C_TRA = C_L + 4  # transfer transient: discrete A (9 entries, row-major)
 C_TRK = C_TRA + 9  # transfer transient: its gains [k_y, k_v, k_a] (jerk = -k . e)
-N_C = C_TRK + 3
+C_DECAY = C_TRK + 3  # per-period decay factor of the bumpless offset, exp(-T / tau_b)
+N_C = C_DECAY + 1
 assert C_STRATEGY < C_KPF < C_AD
 
 # --- controller state ---------------------------------------------------------
@@ -138,15 +137,16 @@ def observe(st, meas, c, pn) -> float:
         z2 = st[S_DH]
         z3 = st[S_DDH]
         f0 = st[S_FPREV]
-        bar = np.empty(4)
-        for i in range(4):
-            r = C_AD + 4 * i
-            bar[i] = c[r] * z0 + c[r + 1] * z1 + c[r + 2] * z2 + c[r + 3] * z3 + c[C_BD + i] * f0
-        e = meas[M_Y] - bar[0]
-        st[S_YH] = bar[0] + c[C_L] * e
-        st[S_VH] = bar[1] + c[C_L + 1] * e
-        st[S_DH] = bar[2] + c[C_L + 2] * e
-        st[S_DDH] = bar[3] + c[C_L + 3] * e
+        a = C_AD
+        b0 = c[a] * z0 + c[a + 1] * z1 + c[a + 2] * z2 + c[a + 3] * z3 + c[C_BD] * f0
+        b1 = c[a + 4] * z0 + c[a + 5] * z1 + c[a + 6] * z2 + c[a + 7] * z3 + c[C_BD + 1] * f0
+        b2 = c[a + 8] * z0 + c[a + 9] * z1 + c[a + 10] * z2 + c[a + 11] * z3 + c[C_BD + 2] * f0
+        b3 = c[a + 12] * z0 + c[a + 13] * z1 + c[a + 14] * z2 + c[a + 15] * z3 + c[C_BD + 3] * f0
+        e = meas[M_Y] - b0
+        st[S_YH] = b0 + c[C_L] * e
+        st[S_VH] = b1 + c[C_L + 1] * e
+        st[S_DH] = b2 + c[C_L + 2] * e
+        st[S_DDH] = b3 + c[C_L + 3] * e
     st[S_FPREV] = fpn
     return (fpn - c[C_FV] * st[S_VH] - st[S_DH]) / c[C_M]
 
@@ -220,7 +220,7 @@ def controller_step(st, meas, ref, c, pn) -> float:
         st[S_MODE] = mode
     else:
         st[S_MODE] = mode
-        st[S_OFF] *= math.exp(-c[C_T] / c[C_TAUB])
+        st[S_OFF] *= c[C_DECAY]
     umax = c[C_UMAX]
     u = min(max(u_law + st[S_OFF], -umax), umax)
     st[S_ULAW] = u_law

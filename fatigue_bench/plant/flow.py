@@ -10,27 +10,38 @@ import math
 
 from numba import njit
 
-from .params import P_B, P_CLIN, P_CLOUT, P_CMAX, P_PATM, P_PS, P_T, P_UMAX, P_XLAM, RHO0, T0
+from .params import (
+    P_B,
+    P_CLIN,
+    P_CLOUT,
+    P_CMAX,
+    P_INV1B,
+    P_KFLOW,
+    P_LSLOPE,
+    P_PATM,
+    P_PS,
+    P_UMAX,
+    P_XLAM,
+)
 
 
 @njit(cache=True, inline="always")
-def phi(x: float, b: float, xl: float) -> tuple[float, float]:
+def phi(x: float, b: float, xl: float, inv1b: float, lslope: float) -> tuple[float, float]:
     """Normalised flow ``m / (C rho0 p_u sqrt(T0/T))`` and its derivative in ``x = p_d/p_u``.
 
     Choked for ``x <= b``, the ISO 6358 ellipse up to ``x = xl``, then linear
     to zero at ``x = 1`` (laminar regularisation, continuous at ``xl``).
+    ``inv1b = 1/(1-b)`` and ``lslope = phi(xl)/(1-xl)`` are precomputed.
     """
     if x <= b:
         return 1.0, 0.0
     if x <= xl:
-        s = (x - b) / (1.0 - b)
+        s = (x - b) * inv1b
         r = math.sqrt(max(1.0 - s * s, 1e-300))
-        return r, -s / (r * (1.0 - b))
-    s_l = (xl - b) / (1.0 - b)
-    phi_l = math.sqrt(max(1.0 - s_l * s_l, 0.0))
+        return r, -s * inv1b / r
     if x >= 1.0:
-        return 0.0, -phi_l / (1.0 - xl)
-    return phi_l * (1.0 - x) / (1.0 - xl), -phi_l / (1.0 - xl)
+        return 0.0, -lslope
+    return lslope * (1.0 - x), -lslope
 
 
 @njit(cache=True, inline="always")
@@ -41,14 +52,14 @@ def mass_flow(c: float, p1: float, p2: float, p) -> tuple[float, float, float]:
     """
     if c <= 0.0:
         return 0.0, 0.0, 0.0
-    k = c * RHO0 * math.sqrt(T0 / p[P_T])
-    b, xl = p[P_B], p[P_XLAM]
+    k = c * p[P_KFLOW]
+    b, xl, inv1b, lslope = p[P_B], p[P_XLAM], p[P_INV1B], p[P_LSLOPE]
     if p1 >= p2:
         x = p2 / p1
-        f, df = phi(x, b, xl)
+        f, df = phi(x, b, xl, inv1b, lslope)
         return k * p1 * f, k * (f - x * df), k * df
     x = p1 / p2
-    f, df = phi(x, b, xl)
+    f, df = phi(x, b, xl, inv1b, lslope)
     return -k * p2 * f, -k * df, -k * (f - x * df)
 
 
@@ -85,3 +96,10 @@ def chamber_flow_du(u: float, pc: float, p, side: float) -> float:
         return m
     m, _, _ = mass_flow(g, pc, p[P_PATM], p)
     return m
+
+
+@njit(cache=True, inline="always")
+def chamber_flow_value(u: float, pc: float, p) -> float:
+    """Net mass flow into a chamber (kg/s): :func:`chamber_flow` without the derivative."""
+    q, _ = chamber_flow(u, pc, p)
+    return q

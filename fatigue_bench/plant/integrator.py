@@ -16,6 +16,10 @@ from .params import N_STATE, P_FS, P_VSTICK, X_V, X_Y
 #: A substep in which a contact opens or closes is redone in this many smaller steps,
 #: so that the kink of the contact force does not cost RK4 its accuracy.
 CONTACT_REFINE = 16
+#: While the carriage moves faster than this in a contact (m/s), substeps are cut in
+#: IMPACT_REFINE: a bounce on a 5e7 N/m wall rings at ~270 Hz with the default mass.
+IMPACT_SPEED = 1e-3
+IMPACT_REFINE = 4
 
 
 def workspace() -> np.ndarray:
@@ -50,8 +54,11 @@ def rk4_step(x, u: float, p, h: float, w) -> None:
 
 
 @njit(cache=True)
-def advance(x, u: float, p, dt: float, substeps: int, w) -> None:
+def advance(x, u: float, p, dt: float, substeps: int, w) -> float:
     """Advance the plant state ``x`` by one control period ``dt`` under a held command ``u``.
+
+    Returns the largest contact force on the structure at the substep ends (N),
+    so that an impact between two control samples is not missed.
 
     After each substep, a carriage whose velocity entered the stick band or
     crossed zero while the applied force is below static friction is stuck:
@@ -60,17 +67,25 @@ def advance(x, u: float, p, dt: float, substeps: int, w) -> None:
     h = dt / substeps
     xs, x_old = w[5], w[6]
     n = x.shape[0]
+    peak = 0.0
     for _ in range(substeps):
         v_old = x[X_V]
         c_old = _contacts(x, p)
-        for i in range(n):
-            x_old[i] = x[i]
-        rk4_step(x, u, p, h, w)
-        if _contacts(x, p) != c_old:
+        if c_old != 0 and abs(v_old) > IMPACT_SPEED:
+            # bouncing on a stiff contact: resolve the contact oscillation finely
+            for _ in range(IMPACT_REFINE):
+                rk4_step(x, u, p, h / IMPACT_REFINE, w)
+                peak = max(peak, contact_force(x[X_Y], x[X_V], p))
+        else:
             for i in range(n):
-                x[i] = x_old[i]
-            for _ in range(CONTACT_REFINE):
-                rk4_step(x, u, p, h / CONTACT_REFINE, w)
+                x_old[i] = x[i]
+            rk4_step(x, u, p, h, w)
+            if _contacts(x, p) != c_old:
+                for i in range(n):
+                    x[i] = x_old[i]
+                for _ in range(CONTACT_REFINE):
+                    rk4_step(x, u, p, h / CONTACT_REFINE, w)
+                    peak = max(peak, contact_force(x[X_Y], x[X_V], p))
         v_new = x[X_V]
         if abs(v_new) < p[P_VSTICK] or v_old * v_new < 0.0:
             for i in range(n):
@@ -78,3 +93,5 @@ def advance(x, u: float, p, dt: float, substeps: int, w) -> None:
             xs[X_V] = 0.0
             if abs(applied_force(xs, p)) <= p[P_FS]:
                 x[X_V] = 0.0
+        peak = max(peak, contact_force(x[X_Y], x[X_V], p))
+    return peak

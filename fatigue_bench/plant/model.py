@@ -12,23 +12,22 @@ import math
 
 from numba import njit
 
-from .flow import chamber_flow
+from .flow import chamber_flow_value
 from .params import (
     P_CS,
     P_CSTOP,
     P_FC,
     P_FS,
     P_FV,
+    P_INVM,
     P_K,
+    P_KRT,
     P_KS,
     P_KSTOP,
     P_L,
-    P_M,
     P_PATM,
-    P_R,
     P_SN,
     P_SP,
-    P_T,
     P_UMAX,
     P_V0N,
     P_V0P,
@@ -95,7 +94,8 @@ def dry_friction(v: float, f_app: float, p) -> float:
     if abs(v) < p[P_VSTICK]:
         return min(max(f_app, -fs), fs)
     r = v / p[P_VS]
-    mag = fc + (fs - fc) * math.exp(-r * r)
+    r2 = r * r
+    mag = fc + (fs - fc) * math.exp(-r2) if r2 < 50.0 else fc
     return mag if v > 0.0 else -mag
 
 
@@ -132,11 +132,12 @@ def derivatives(x, u: float, p, dx) -> None:
         dx[X_XVD] = 0.0
     pp, pn, v, y = x[X_PP], x[X_PN], x[X_V], x[X_Y]
     vp, vn = volumes(y, p)
-    krt = p[P_K] * p[P_R] * p[P_T]
-    qp, _ = chamber_flow(xv, pp, p)
-    qn, _ = chamber_flow(-xv, pn, p)
-    dx[X_PP] = krt / vp * qp - p[P_K] * p[P_SP] * pp * v / vp
-    dx[X_PN] = krt / vn * qn + p[P_K] * p[P_SN] * pn * v / vn
+    krt = p[P_KRT]
+    qp = chamber_flow_value(xv, pp, p)
+    qn = chamber_flow_value(-xv, pn, p)
+    ivp, ivn = 1.0 / vp, 1.0 / vn
+    dx[X_PP] = (krt * qp - p[P_K] * p[P_SP] * pp * v) * ivp
+    dx[X_PN] = (krt * qn + p[P_K] * p[P_SN] * pn * v) * ivn
     f_app = applied_force(x, p)
-    dx[X_V] = (f_app - dry_friction(v, f_app, p)) / p[P_M]
+    dx[X_V] = (f_app - dry_friction(v, f_app, p)) * p[P_INVM]
     dx[X_Y] = v

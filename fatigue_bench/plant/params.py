@@ -107,12 +107,24 @@ class BenchParams:
         return asdict(self)
 
     def to_array(self) -> np.ndarray:
-        return np.array([getattr(self, f.name) for f in fields(self)], dtype=np.float64)
+        """Flat parameters followed by derived constants the compiled core reuses."""
+        base = [getattr(self, f.name) for f in fields(self)]
+        b, xl = self.critical_ratio, self.laminar_ratio
+        s_l = (xl - b) / (1 - b)
+        phi_l = math.sqrt(max(1 - s_l * s_l, 0.0))
+        derived = [
+            RHO0 * math.sqrt(T0 / self.temperature_k),
+            phi_l,
+            phi_l / (1 - xl),
+            self.krt,
+            1.0 / (1 - b),
+            1.0 / self.mass_kg,
+        ]
+        return np.array(base + derived, dtype=np.float64)
 
 
 # index constants into BenchParams.to_array(), generated from the field order
 _NAMES = [f.name for f in fields(BenchParams)]
-N_PARAMS = len(_NAMES)
 (
     P_L,
     P_M,
@@ -145,8 +157,17 @@ N_PARAMS = len(_NAMES)
     P_KS,
     P_CS,
     P_SSTOP,
-) = range(N_PARAMS)
+    # derived constants appended by to_array()
+    P_KFLOW,  # rho0 sqrt(T0 / T)
+    P_PHIL,  # normalised flow at the laminar ratio
+    P_LSLOPE,  # phi_l / (1 - laminar_ratio)
+    P_KRT,  # k r T
+    P_INV1B,  # 1 / (1 - b)
+    P_INVM,  # 1 / M
+) = range(len(_NAMES) + 6)
+N_PARAMS = P_INVM + 1
 assert _NAMES[P_SSTOP] == "stop_area_m2" and _NAMES[P_CMAX] == "c_max_m3_s_pa"
+assert P_KFLOW == len(_NAMES)
 
 #: state layout of the plant: pressures (Pa), velocity (m/s), position (m), spool (V, V/s)
 X_PP, X_PN, X_V, X_Y, X_XV, X_XVD = range(6)
