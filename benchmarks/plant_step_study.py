@@ -56,8 +56,9 @@ def main():
         "on; in the frictionless full-speed bounce it stays below the pressure noise from 2\n"
         "substeps on. Beyond 5 substeps it stops falling: what remains is how the two\n"
         "integrators resolve the contact kinks and the stick transitions (events in the\n"
-        "reference, refinement in the kernel), not the step size. Default: 2 substeps, the\n"
-        "fewest whose error is below the sensors' noise."
+        "reference, refinement in the kernel), not the step size. Default: 3 substeps, where\n"
+        "even the frictionless bounce stays at the encoder resolution (2 would do on the\n"
+        "default bench; the closed-loop statistics at 2, 3 and 10 substeps agree)."
     )
 
 

@@ -34,7 +34,7 @@ references:
 
 control:
   sample_period_s: 0.001
-  substeps: 2
+  substeps: 3
 
 campaign:
   cycles: 1000

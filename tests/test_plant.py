@@ -25,7 +25,7 @@ def bp() -> BenchParams:
     return BenchParams.from_bench(load_profile("brun2000").bench)
 
 
-def run_fixed(bp, x0, u, substeps=3):
+def run_fixed(bp, x0, u, substeps=3):  # the default
     p, x, w = bp.to_array(), np.array(x0, dtype=float), workspace()
     out = np.empty((len(u), x.size))
     for k in range(len(u)):

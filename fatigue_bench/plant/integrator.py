@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .model import applied_force, contact_force, derivatives, stop_force
-from .params import N_STATE, P_FS, P_VSTICK, X_V, X_Y
+from .model import applied_force_s, contact_force, rates, stop_force
+from .params import N_STATE, P_FS, P_VSTICK
 
 #: A substep in which a contact opens or closes is redone in this many smaller steps,
 #: so that the kink of the contact force does not cost RK4 its accuracy.
@@ -28,29 +28,63 @@ def workspace() -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _contacts(x, p) -> int:
+def _contacts_s(y: float, v: float, p) -> int:
     """Bit mask of the active contacts: 1 the structure, 2 an end stop."""
-    y, v = x[X_Y], x[X_V]
     return (1 if contact_force(y, v, p) > 0.0 else 0) + (2 if stop_force(y, v, p) != 0.0 else 0)
+
+
+@njit(cache=True, inline="always")
+def _rk4(a0, a1, a2, a3, a4, a5, u, p, h):
+    """One classical RK4 step on the six scalar states; returns the new states."""
+    k1 = rates(a0, a1, a2, a3, a4, a5, u, p)
+    hh = 0.5 * h
+    k2 = rates(
+        a0 + hh * k1[0],
+        a1 + hh * k1[1],
+        a2 + hh * k1[2],
+        a3 + hh * k1[3],
+        a4 + hh * k1[4],
+        a5 + hh * k1[5],
+        u,
+        p,
+    )
+    k3 = rates(
+        a0 + hh * k2[0],
+        a1 + hh * k2[1],
+        a2 + hh * k2[2],
+        a3 + hh * k2[3],
+        a4 + hh * k2[4],
+        a5 + hh * k2[5],
+        u,
+        p,
+    )
+    k4 = rates(
+        a0 + h * k3[0],
+        a1 + h * k3[1],
+        a2 + h * k3[2],
+        a3 + h * k3[3],
+        a4 + h * k3[4],
+        a5 + h * k3[5],
+        u,
+        p,
+    )
+    s = h / 6.0
+    return (
+        a0 + s * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+        a1 + s * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+        a2 + s * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+        a3 + s * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
+        a4 + s * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
+        a5 + s * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
+    )
 
 
 @njit(cache=True)
 def rk4_step(x, u: float, p, h: float, w) -> None:
-    """One classical RK4 step of length ``h`` (s), in place on ``x``; ``w`` is scratch."""
-    k1, k2, k3, k4, xs = w[0], w[1], w[2], w[3], w[4]
-    n = x.shape[0]
-    derivatives(x, u, p, k1)
-    for i in range(n):
-        xs[i] = x[i] + 0.5 * h * k1[i]
-    derivatives(xs, u, p, k2)
-    for i in range(n):
-        xs[i] = x[i] + 0.5 * h * k2[i]
-    derivatives(xs, u, p, k3)
-    for i in range(n):
-        xs[i] = x[i] + h * k3[i]
-    derivatives(xs, u, p, k4)
-    for i in range(n):
-        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    """One classical RK4 step of length ``h`` (s), in place on ``x`` (``w`` is unused)."""
+    r = _rk4(x[0], x[1], x[2], x[3], x[4], x[5], u, p, h)
+    for i in range(6):
+        x[i] = r[i]
 
 
 @njit(cache=True)
@@ -65,33 +99,28 @@ def advance(x, u: float, p, dt: float, substeps: int, w) -> float:
     its velocity is set to exactly zero (Karnopp).
     """
     h = dt / substeps
-    xs, x_old = w[5], w[6]
-    n = x.shape[0]
     peak = 0.0
+    a0, a1, a2, a3, a4, a5 = x[0], x[1], x[2], x[3], x[4], x[5]
     for _ in range(substeps):
-        v_old = x[X_V]
-        c_old = _contacts(x, p)
+        v_old = a2
+        c_old = _contacts_s(a3, a2, p)
         if c_old != 0 and abs(v_old) > IMPACT_SPEED:
             # bouncing on a stiff contact: resolve the contact oscillation finely
             for _ in range(IMPACT_REFINE):
-                rk4_step(x, u, p, h / IMPACT_REFINE, w)
-                peak = max(peak, contact_force(x[X_Y], x[X_V], p))
+                a0, a1, a2, a3, a4, a5 = _rk4(a0, a1, a2, a3, a4, a5, u, p, h / IMPACT_REFINE)
+                peak = max(peak, contact_force(a3, a2, p))
         else:
-            for i in range(n):
-                x_old[i] = x[i]
-            rk4_step(x, u, p, h, w)
-            if _contacts(x, p) != c_old:
-                for i in range(n):
-                    x[i] = x_old[i]
+            b = _rk4(a0, a1, a2, a3, a4, a5, u, p, h)
+            if _contacts_s(b[3], b[2], p) != c_old:
                 for _ in range(CONTACT_REFINE):
-                    rk4_step(x, u, p, h / CONTACT_REFINE, w)
-                    peak = max(peak, contact_force(x[X_Y], x[X_V], p))
-        v_new = x[X_V]
-        if abs(v_new) < p[P_VSTICK] or v_old * v_new < 0.0:
-            for i in range(n):
-                xs[i] = x[i]
-            xs[X_V] = 0.0
-            if abs(applied_force(xs, p)) <= p[P_FS]:
-                x[X_V] = 0.0
-        peak = max(peak, contact_force(x[X_Y], x[X_V], p))
+                    a0, a1, a2, a3, a4, a5 = _rk4(a0, a1, a2, a3, a4, a5, u, p, h / CONTACT_REFINE)
+                    peak = max(peak, contact_force(a3, a2, p))
+            else:
+                a0, a1, a2, a3, a4, a5 = b
+        if (abs(a2) < p[P_VSTICK] or v_old * a2 < 0.0) and abs(
+            applied_force_s(a0, a1, 0.0, a3, p)
+        ) <= p[P_FS]:
+            a2 = 0.0
+        peak = max(peak, contact_force(a3, a2, p))
+    x[0], x[1], x[2], x[3], x[4], x[5] = a0, a1, a2, a3, a4, a5
     return peak

@@ -72,15 +72,15 @@ def pneumatic_force(pp: float, pn: float, p) -> float:
 
 
 @njit(cache=True, inline="always")
+def applied_force_s(pp: float, pn: float, v: float, y: float, p) -> float:
+    """Every force on the carriage except dry friction (N, towards +y), from scalars."""
+    return pneumatic_force(pp, pn, p) - p[P_FV] * v - contact_force(y, v, p) - stop_force(y, v, p)
+
+
+@njit(cache=True, inline="always")
 def applied_force(x, p) -> float:
     """Every force on the carriage except dry friction (N, towards +y)."""
-    y, v = x[X_Y], x[X_V]
-    return (
-        pneumatic_force(x[X_PP], x[X_PN], p)
-        - p[P_FV] * v
-        - contact_force(y, v, p)
-        - stop_force(y, v, p)
-    )
+    return applied_force_s(x[X_PP], x[X_PN], x[X_V], x[X_Y], p)
 
 
 @njit(cache=True, inline="always")
@@ -108,9 +108,40 @@ def volumes(y: float, p) -> tuple[float, float]:
     return vp, vn
 
 
+@njit(cache=True, inline="always")
+def rates(pp, pn, v, y, xv_s, xvd, u, p):
+    """The plant's right-hand side as a pure function of scalars.
+
+    Returns ``(dp_P, dp_N, dv, dy, dx_v, ddx_v)`` for the state
+    ``(p_P, p_N, v, y, x_v, dx_v/dt)`` under the command ``u`` (V, clipped here).
+    """
+    umax = p[P_UMAX]
+    uc = min(max(u, -umax), umax)
+    if p[P_VDYN] > 0.0:
+        w, z = p[P_VW], p[P_VZ]
+        xv = min(max(xv_s, -umax), umax)
+        d_xv = xvd
+        d_xvd = w * w * (uc - xv_s) - 2.0 * z * w * xvd
+    else:
+        xv = uc
+        d_xv = 0.0
+        d_xvd = 0.0
+    vp, vn = volumes(y, p)
+    krt = p[P_KRT]
+    qp = chamber_flow_value(xv, pp, p)
+    qn = chamber_flow_value(-xv, pn, p)
+    d_pp = (krt * qp - p[P_K] * p[P_SP] * pp * v) / vp
+    d_pn = (krt * qn + p[P_K] * p[P_SN] * pn * v) / vn
+    f_app = applied_force_s(pp, pn, v, y, p)
+    d_v = (f_app - dry_friction(v, f_app, p)) * p[P_INVM]
+    return d_pp, d_pn, d_v, v, d_xv, d_xvd
+
+
 @njit(cache=True)
 def derivatives(x, u: float, p, dx) -> None:
     """Write ``dx/dt`` of the plant at state ``x`` under command ``u`` (V) into ``dx``.
+
+    The checked array form of :func:`rates`.
 
     Parameters
     ----------
@@ -119,25 +150,6 @@ def derivatives(x, u: float, p, dx) -> None:
     p : ndarray, shape (N_PARAMS,)
     dx : ndarray, shape (6,), output
     """
-    umax = p[P_UMAX]
-    uc = min(max(u, -umax), umax)
-    if p[P_VDYN] > 0.0:
-        w, z = p[P_VW], p[P_VZ]
-        xv = min(max(x[X_XV], -umax), umax)
-        dx[X_XV] = x[X_XVD]
-        dx[X_XVD] = w * w * (uc - x[X_XV]) - 2.0 * z * w * x[X_XVD]
-    else:
-        xv = uc
-        dx[X_XV] = 0.0
-        dx[X_XVD] = 0.0
-    pp, pn, v, y = x[X_PP], x[X_PN], x[X_V], x[X_Y]
-    vp, vn = volumes(y, p)
-    krt = p[P_KRT]
-    qp = chamber_flow_value(xv, pp, p)
-    qn = chamber_flow_value(-xv, pn, p)
-    ivp, ivn = 1.0 / vp, 1.0 / vn
-    dx[X_PP] = (krt * qp - p[P_K] * p[P_SP] * pp * v) * ivp
-    dx[X_PN] = (krt * qn + p[P_K] * p[P_SN] * pn * v) * ivn
-    f_app = applied_force(x, p)
-    dx[X_V] = (f_app - dry_friction(v, f_app, p)) * p[P_INVM]
-    dx[X_Y] = v
+    r = rates(x[X_PP], x[X_PN], x[X_V], x[X_Y], x[X_XV], x[X_XVD], u, p)
+    for i in range(6):
+        dx[i] = r[i]
