@@ -37,7 +37,13 @@ def report_input_error(exc: InputError) -> None:
 
 
 def _register() -> None:
-    from . import design_cmd, profiles_cmd, run_cmd, simulate_cmd  # noqa: F401  (register)
+    from . import (  # noqa: F401  (the commands register themselves)
+        design_cmd,
+        profiles_cmd,
+        report_cmd,
+        run_cmd,
+        simulate_cmd,
+    )
 
 
 def main(argv: list[str] | None = None) -> None:

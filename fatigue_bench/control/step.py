@@ -107,13 +107,13 @@ def filter_pressures(st, meas, c, pn) -> None:
     st[S_PNH] = pnn + g * (meas[M_PN] - pnn)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def pneumatic_force_est(st, c) -> float:
     """Net pneumatic force from the filtered pressures (N)."""
     return c[C_SP] * st[S_PPH] - c[C_SN] * st[S_PNH] - c[C_FPN0]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def force_eq7(pp: float, pn: float, c) -> float:
     """The paper's Eq. 7 force estimate from two pressures (N)."""
     return c[C_SP] * pp - c[C_SN] * pn - c[C_FEQ7]
@@ -151,7 +151,7 @@ def observe(st, meas, c, pn) -> float:
     return (fpn - c[C_FV] * st[S_VH] - st[S_DH]) / c[C_M]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def position_law(st, a_hat: float, ref, c) -> float:
     """Eq. 13-15 with consistent signs: cancel the model, then place the error dynamics.
 
@@ -172,7 +172,7 @@ def position_law(st, a_hat: float, ref, c) -> float:
     return (c[C_W2] * st[S_VH] + c[C_2ZW] * a_hat + j_c) / c[C_B]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def advance_transient(st, c) -> None:
     """One control period of the transfer transient ``e_r`` (exact discretisation)."""
     e0, e1, e2 = st[S_EY], st[S_EV], st[S_EA]
@@ -182,13 +182,13 @@ def advance_transient(st, c) -> None:
     st[S_EA] = c[a + 6] * e0 + c[a + 7] * e1 + c[a + 8] * e2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def force_law(st, ref) -> float:
     """Eq. 16 around the off-line reference trajectory of state and input (filtered pressures)."""
     return ref[R_UD] - ref[R_KP] * (st[S_PPH] - ref[R_PPD]) - ref[R_KN] * (st[S_PNH] - ref[R_PND])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def supervise(st, meas, ref, c) -> float:
     """The switching strategy: which law acts at this sample."""
     # the paper's strategy: the desired position alone decides (precomputed in ref)

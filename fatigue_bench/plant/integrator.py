@@ -27,13 +27,13 @@ def workspace() -> np.ndarray:
     return np.zeros((7, N_STATE))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _contacts_s(y: float, v: float, p) -> int:
     """Bit mask of the active contacts: 1 the structure, 2 an end stop."""
     return (1 if contact_force(y, v, p) > 0.0 else 0) + (2 if stop_force(y, v, p) != 0.0 else 0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _rk4(a0, a1, a2, a3, a4, a5, u, p, h):
     """One classical RK4 step on the six scalar states; returns the new states."""
     k1 = rates(a0, a1, a2, a3, a4, a5, u, p)

@@ -77,7 +77,7 @@ def applied_force_s(pp: float, pn: float, v: float, y: float, p) -> float:
     return pneumatic_force(pp, pn, p) - p[P_FV] * v - contact_force(y, v, p) - stop_force(y, v, p)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def applied_force(x, p) -> float:
     """Every force on the carriage except dry friction (N, towards +y)."""
     return applied_force_s(x[X_PP], x[X_PN], x[X_V], x[X_Y], p)
@@ -108,7 +108,7 @@ def volumes(y: float, p) -> tuple[float, float]:
     return vp, vn
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def rates(pp, pn, v, y, xv_s, xvd, u, p):
     """The plant's right-hand side as a pure function of scalars.
 

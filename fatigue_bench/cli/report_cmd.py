@@ -1,0 +1,64 @@
+"""``report`` and ``plot``: figures and reports from stored run folders, without re-running."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import pandas as pd
+import typer
+
+from ..profile import InputError
+from .app import app, console
+
+
+@app.command()
+def report(
+    run_dirs: Annotated[list[Path], typer.Argument(help="One run folder, or several to compare.")],
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            help="Folder for the report (default: "
+            "the run folder; for a comparison, "
+            "./comparison-report).",
+        ),
+    ] = None,
+) -> None:
+    """Rebuild report.html and summary.md of a run, or compare several runs."""
+    from ..outputs.report import build_comparison, build_report
+
+    if len(run_dirs) == 1:
+        paths = build_report(run_dirs[0], out)
+    else:
+        paths = build_comparison(run_dirs, out or Path("comparison-report"))
+    console.print(f"wrote {paths['report']} and {paths['summary']}", highlight=False)
+
+
+@app.command()
+def plot(
+    run_dir: Annotated[Path, typer.Argument(help="A run folder.")],
+    cycle: Annotated[int, typer.Option("--cycle", help="A cycle with a stored trace.")],
+    out: Annotated[
+        Path | None, typer.Option("--out", help="PNG file (default: RUN_DIR/figures/cycle-N.png).")
+    ] = None,
+) -> None:
+    """Draw one cycle's tracking, errors and control signal into one PNG."""
+    from ..outputs.plots import cycle_overview
+    from ..outputs.report import _u_max, load_run
+
+    run = load_run(run_dir)
+    trace_path = run_dir / "traces" / f"cycle-{cycle:06d}.parquet"
+    if not trace_path.is_file():
+        kept = sorted(int(p.stem.split("-")[1]) for p in (run_dir / "traces").glob("cycle-*"))
+        raise InputError.single(
+            "--cycle",
+            f"cycle {cycle} has no stored trace in {run_dir}; "
+            f"valid: {', '.join(map(str, kept)) or 'none'} (list more "
+            "cycles in campaign.trace_cycles)",
+        )
+    path = out or run_dir / "figures" / f"cycle-{cycle:06d}.png"
+    if path.suffix.lower() != ".png":
+        raise InputError.single(str(path), "must be a .png file")
+    cycle_overview(pd.read_parquet(trace_path), cycle, path, _u_max(run))
+    console.print(f"wrote {path}", highlight=False)

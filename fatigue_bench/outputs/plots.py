@@ -1,0 +1,321 @@
+"""Figures of a run: the paper's three figures for a cycle, and the campaign's trends.
+
+matplotlib is imported here only, with the Agg backend (no display needed), and
+never inside the hot loop: every figure is drawn from the stored traces and tables.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..campaign.columns import STATISTICS
+
+DPI = 110
+COLORS = {
+    "ref": "#222222",
+    "meas": "#1f77b4",
+    "true": "#d62728",
+    "est": "#1f77b4",
+    "load": "#2ca02c",
+    "switch": "#9467bd",
+    "limit": "#d62728",
+    "fail": "#d62728",
+}
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update(
+        {
+            "font.size": 9,
+            "axes.titlesize": 10,
+            "axes.grid": True,
+            "grid.alpha": 0.3,
+            "legend.fontsize": 8,
+            "figure.dpi": DPI,
+        }
+    )
+    return plt
+
+
+def _switches(trace: pd.DataFrame) -> list[float]:
+    mode = trace["mode"].to_numpy()
+    k = np.flatnonzero(np.diff(mode) != 0) + 1
+    return trace["t_s"].to_numpy()[k].tolist()
+
+
+def _mark_switches(ax, switches: list[float], label: bool = False) -> None:
+    for i, t in enumerate(switches):
+        ax.axvline(
+            t, color=COLORS["switch"], lw=0.9, ls="--", label="switch" if label and i == 0 else None
+        )
+
+
+def _save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path
+
+
+def _draw_tracking(ax1, ax2, trace: pd.DataFrame, cycle: int) -> None:
+    t = trace["t_s"].to_numpy()
+    sw = _switches(trace)
+    force = trace["mode"].to_numpy() > 0.5
+    ax1.plot(t, trace["y_d_m"] * 1e3, color=COLORS["ref"], lw=1.2, label="desired $y_d$")
+    ax1.plot(
+        t, trace["y_meas_m"] * 1e3, color=COLORS["meas"], lw=0.9, label="measured $y$", alpha=0.85
+    )
+    _mark_switches(ax1, sw, label=True)
+    ax1.set_ylabel("position (mm)")
+    ax1.set_title(f"Cycle {cycle}: position and force tracking (paper Fig. 5)")
+    ax1.legend(loc="lower center", ncol=3)
+    fd = trace["f_d_n"].to_numpy()
+    ax2.plot(t, np.where(force, fd, np.nan), color=COLORS["ref"], lw=1.2, label="desired $F_d$")
+    ax2.plot(
+        t,
+        np.where(force, trace["force_est_n"], np.nan),
+        color=COLORS["est"],
+        lw=0.7,
+        label="estimated from pressures (Eq. 7)",
+    )
+    ax2.plot(t, trace["contact_force_n"], color=COLORS["true"], lw=0.8, label="true contact force")
+    _mark_switches(ax2, sw)
+    top = max(float(np.nanmax(fd)) * 1.6, 50.0)
+    peak = float(trace["contact_peak_in_period_n"].max())
+    if peak > top:
+        k = int(trace["contact_peak_in_period_n"].to_numpy().argmax())
+        ax2.annotate(
+            f"impact peak {peak:.0f} N (off scale)",
+            xy=(t[k], top * 0.97),
+            xytext=(6, 0),
+            textcoords="offset points",
+            ha="left",
+            va="top",
+            fontsize=8,
+            color=COLORS["true"],
+        )
+    ax2.set_ylim(-0.15 * top, top)
+    ax2.set_ylabel("force (N)")
+    ax2.legend(loc="upper right")
+
+
+def _draw_errors(ax1, ax2, trace: pd.DataFrame, cycle: int) -> None:
+    t = trace["t_s"].to_numpy()
+    sw = _switches(trace)
+    force = trace["mode"].to_numpy() > 0.5
+    fd = trace["f_d_n"].to_numpy()
+    err_y = (trace["y_meas_m"] - trace["y_d_m"]).to_numpy() * 1e3
+    ax1.plot(t, np.where(~force, err_y, np.nan), color=COLORS["meas"], lw=0.8)
+    _mark_switches(ax1, sw, label=True)
+    ax1.set_ylabel("$y - y_d$ (mm)")
+    ax1.set_title(
+        f"Cycle {cycle}: tracking errors (paper Fig. 6): position under position "
+        "control, force under force control"
+    )
+    ax1.legend(loc="upper right")
+    true_err = np.where(force, fd - trace["contact_force_n"], np.nan)
+    ax2.plot(
+        t,
+        np.where(force, fd - trace["force_est_n"], np.nan),
+        color=COLORS["est"],
+        lw=0.7,
+        label="$F_d$ - estimated (Eq. 7)",
+    )
+    ax2.plot(t, true_err, color=COLORS["true"], lw=0.8, label="$F_d$ - true contact force")
+    _mark_switches(ax2, sw)
+    ax2.set_ylim(min(-30.0, float(np.nanpercentile(true_err, 1)) * 1.2), 60.0)
+    ax2.set_ylabel("force error (N)")
+    ax2.legend(loc="upper right")
+
+
+def _draw_control(ax, trace: pd.DataFrame, cycle: int, u_max: float) -> None:
+    t = trace["t_s"].to_numpy()
+    force = trace["mode"].to_numpy() > 0.5
+    ax.fill_between(
+        t, -u_max, u_max, where=force, color="#f3e9f7", step="mid", label="force control"
+    )
+    ax.plot(t, trace["u_v"], color=COLORS["meas"], lw=0.7, label="command $u$")
+    ax.axhline(u_max, color=COLORS["limit"], lw=0.8, ls=":", label=f"saturation ±{u_max:g} V")
+    ax.axhline(-u_max, color=COLORS["limit"], lw=0.8, ls=":")
+    _mark_switches(ax, _switches(trace))
+    ax.set_ylim(-1.1 * u_max, 1.1 * u_max)
+    ax.set_ylabel("servo-valve voltage (V)")
+    ax.set_title(f"Cycle {cycle}: control signal (paper Fig. 7)")
+    ax.legend(loc="lower left", ncol=3)
+
+
+def cycle_figures(trace: pd.DataFrame, cycle: int, out_dir: Path, u_max: float) -> dict[str, Path]:
+    """The paper's Fig. 5-7 for one cycle (tracking, errors, control), as PNG files."""
+    plt = _plt()
+    name = f"cycle-{cycle:06d}"
+    out: dict[str, Path] = {}
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.6), sharex=True)
+    _draw_tracking(ax1, ax2, trace, cycle)
+    ax2.set_xlabel("time in the cycle (s)")
+    out["tracking"] = _save(fig, out_dir / f"{name}-tracking.png")
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.6), sharex=True)
+    _draw_errors(ax1, ax2, trace, cycle)
+    ax2.set_xlabel("time in the cycle (s)")
+    out["errors"] = _save(fig, out_dir / f"{name}-errors.png")
+    fig, ax = plt.subplots(figsize=(8, 3.2))
+    _draw_control(ax, trace, cycle, u_max)
+    ax.set_xlabel("time in the cycle (s)")
+    out["control"] = _save(fig, out_dir / f"{name}-control.png")
+    return out
+
+
+def cycle_overview(trace: pd.DataFrame, cycle: int, path: Path, u_max: float) -> Path:
+    """All three of the paper's figures for one cycle in one tall PNG (``fatigue-bench plot``)."""
+    plt = _plt()
+    fig, axes = plt.subplots(
+        5, 1, figsize=(8, 13), sharex=True, gridspec_kw={"height_ratios": [1, 1, 1, 1, 0.9]}
+    )
+    _draw_tracking(axes[0], axes[1], trace, cycle)
+    _draw_errors(axes[2], axes[3], trace, cycle)
+    _draw_control(axes[4], trace, cycle, u_max)
+    axes[4].set_xlabel("time in the cycle (s)")
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+#: statistics drawn against the cycle number, in this order
+TREND_STATS = [
+    "pos_mae_mm",
+    "pos_max_err_mm",
+    "static_err_fwd_mm",
+    "static_err_bwd_mm",
+    "force_mae_n",
+    "force_max_err_n",
+    "load_mae_n",
+    "contact_peak_n",
+    "impact_speed_mm_s",
+    "u_max_v",
+    "switch_du_v",
+    "u_sat_frac",
+]
+
+
+def _failing_mask(table: pd.DataFrame, limits: dict) -> np.ndarray:
+    bad = np.zeros(len(table), dtype=bool)
+    for name, lim in limits.items():
+        col = table[name].to_numpy(dtype=float)
+        bad |= np.isnan(col)
+        if lim.get("max") is not None:
+            bad |= col > lim["max"]
+        if lim.get("min") is not None:
+            bad |= col < lim["min"]
+    return bad
+
+
+def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[str, Path]:
+    """Every statistic against the cycle number with its limit, and the error distributions.
+
+    ``limits`` maps a statistic to ``{"min": ..., "max": ...}`` (plain dicts).
+    """
+    plt = _plt()
+    stats = [s for s in TREND_STATS if s in table]
+    ncol = 3
+    nrow = int(np.ceil(len(stats) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(11, 2.3 * nrow), sharex=True)
+    cyc = table["cycle"].to_numpy()
+    n_bad = int(_failing_mask(table, limits).sum())
+    style = {"lw": 0.8} if len(table) > 60 else {"lw": 0.8, "marker": "o", "ms": 2.5}
+    for ax, name in zip(axes.ravel(), stats, strict=False):
+        val = table[name].to_numpy(dtype=float)
+        ax.plot(cyc, val, color=COLORS["meas"], **style)
+        lim = limits.get(name, {})
+        bad = _failing_mask(table, {name: lim}) if lim else np.zeros(len(table), dtype=bool)
+        if bad.any():
+            ax.plot(
+                cyc[bad],
+                val[bad],
+                "x",
+                color=COLORS["fail"],
+                ms=3.5,
+                mew=0.8,
+                label=f"{int(bad.sum())} cycles fail",
+            )
+        for key in ("min", "max"):
+            if lim.get(key) is not None:
+                ax.axhline(
+                    lim[key],
+                    color=COLORS["limit"],
+                    ls="--",
+                    lw=1.0,
+                    label=f"limit {key} {lim[key]:g}",
+                )
+        unit = STATISTICS[name][0]
+        ax.set_title(f"{name} ({unit})", loc="left")
+        if lim:
+            ax.legend(loc="best", fontsize=7)
+    for ax in axes.ravel()[len(stats) :]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("cycle")
+    verdict = f"{n_bad} of {len(table)} cycles fail a limit" if n_bad else "every cycle passes"
+    fig.suptitle(
+        f"Per-cycle statistics against the cycle number: {verdict}\n(red dashes: "
+        "acceptance limits; crosses: the cycles that break that limit)",
+        y=1.0,
+    )
+    fig.tight_layout()
+    out = {"trends": _save(fig, out_dir / "campaign-trends.png")}
+
+    dist = [
+        s
+        for s in (
+            "pos_mae_mm",
+            "pos_max_err_mm",
+            "force_mae_n",
+            "force_max_err_n",
+            "load_max_err_n",
+            "impact_speed_mm_s",
+        )
+        if s in table
+    ]
+    fig, axes = plt.subplots(2, 3, figsize=(11, 5.2))
+    for ax, name in zip(axes.ravel(), dist, strict=False):
+        val = table[name].to_numpy(dtype=float)
+        val = val[np.isfinite(val)]
+        ax.hist(val, bins=min(40, max(5, len(val) // 5)), color=COLORS["meas"], alpha=0.85)
+        lim = limits.get(name, {})
+        for key in ("min", "max"):
+            if lim.get(key) is not None:
+                ax.axvline(
+                    lim[key], color=COLORS["limit"], ls="--", lw=1.0, label=f"limit {lim[key]:g}"
+                )
+        ax.set_title(f"{name} ({STATISTICS[name][0]})", loc="left")
+        ax.set_ylabel("cycles")
+        if lim:
+            ax.legend(loc="best", fontsize=7)
+    fig.suptitle("Distributions of the per-cycle errors", y=1.0)
+    fig.tight_layout()
+    out["distributions"] = _save(fig, out_dir / "campaign-distributions.png")
+    return out
+
+
+def comparison_figure(tables: dict[str, pd.DataFrame], out_dir: Path) -> Path:
+    """Trends of several runs overlaid, one line per run."""
+    plt = _plt()
+    stats = [s for s in TREND_STATS if all(s in t for t in tables.values())][:9]
+    fig, axes = plt.subplots(3, 3, figsize=(11, 7), sharex=True)
+    for ax, name in zip(axes.ravel(), stats, strict=False):
+        for label, table in tables.items():
+            ax.plot(table["cycle"], table[name], lw=0.9, label=label)
+        ax.set_title(f"{name} ({STATISTICS[name][0]})", loc="left")
+    axes.ravel()[0].legend(loc="best", fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("cycle")
+    fig.suptitle("Runs compared: per-cycle statistics against the cycle number", y=1.0)
+    fig.tight_layout()
+    return _save(fig, out_dir / "comparison-trends.png")
