@@ -32,7 +32,9 @@ def report(
         paths = build_report(run_dirs[0], out)
     else:
         paths = build_comparison(run_dirs, out or Path("comparison-report"))
-    console.print(f"wrote {paths['report']} and {paths['summary']}", highlight=False)
+    console.print(
+        f"wrote {paths['report']} and {paths['summary']}", highlight=False, soft_wrap=True
+    )
 
 
 @app.command()
@@ -61,4 +63,4 @@ def plot(
     if path.suffix.lower() != ".png":
         raise InputError.single(str(path), "must be a .png file")
     cycle_overview(pd.read_parquet(trace_path), cycle, path, _u_max(run))
-    console.print(f"wrote {path}", highlight=False)
+    console.print(f"wrote {path}", highlight=False, soft_wrap=True)

@@ -86,6 +86,14 @@ def run(
     quiet: Annotated[
         bool, typer.Option("--quiet", help="No progress display; print the verdict only.")
     ] = False,
+    no_report: Annotated[
+        bool,
+        typer.Option(
+            "--no-report",
+            help="Do not draw the figures and report.html at "
+            "the end (outputs.report: false does the same).",
+        ),
+    ] = False,
 ) -> None:
     """Run a fatigue campaign on the simulated bench and judge every cycle."""
     if resume is not None:
@@ -126,6 +134,19 @@ def run(
         for s, h in old.items():
             signal.signal(s, h)
     _report(outcome, prof, quiet)
+    if prof.outputs.report and not no_report and outcome.completed:
+        from ..outputs.report import build_report
+
+        try:
+            paths = build_report(outcome.folder)
+            console.print(f"  report: {paths['report']}", highlight=False, soft_wrap=True)
+        except Exception as exc:  # noqa: BLE001  (the data is safe; say so and go on)
+            err_console.print(
+                f"  the report could not be drawn ({type(exc).__name__}: {exc}); "
+                f"the data is intact: rebuild it with 'fatigue-bench report "
+                f"{outcome.folder}'",
+                highlight=False,
+            )
     if outcome.status in (INTERRUPTED, ABORTED):
         raise typer.Exit(EXIT_ABORTED)
     if outcome.status == FAILED_ACCEPTANCE:

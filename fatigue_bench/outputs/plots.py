@@ -60,7 +60,8 @@ def _mark_switches(ax, switches: list[float], label: bool = False) -> None:
 
 def _save(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI, bbox_inches="tight")
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
     import matplotlib.pyplot as plt
 
     plt.close(fig)
@@ -184,7 +185,6 @@ def cycle_overview(trace: pd.DataFrame, cycle: int, path: Path, u_max: float) ->
     _draw_errors(axes[2], axes[3], trace, cycle)
     _draw_control(axes[4], trace, cycle, u_max)
     axes[4].set_xlabel("time in the cycle (s)")
-    fig.tight_layout()
     return _save(fig, path)
 
 
@@ -268,7 +268,6 @@ def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[s
         "acceptance limits; crosses: the cycles that break that limit)",
         y=1.0,
     )
-    fig.tight_layout()
     out = {"trends": _save(fig, out_dir / "campaign-trends.png")}
 
     dist = [
@@ -299,7 +298,6 @@ def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[s
         if lim:
             ax.legend(loc="best", fontsize=7)
     fig.suptitle("Distributions of the per-cycle errors", y=1.0)
-    fig.tight_layout()
     out["distributions"] = _save(fig, out_dir / "campaign-distributions.png")
     return out
 
@@ -317,5 +315,4 @@ def comparison_figure(tables: dict[str, pd.DataFrame], out_dir: Path) -> Path:
     for ax in axes[-1]:
         ax.set_xlabel("cycle")
     fig.suptitle("Runs compared: per-cycle statistics against the cycle number", y=1.0)
-    fig.tight_layout()
     return _save(fig, out_dir / "comparison-trends.png")

@@ -171,7 +171,8 @@ img{max-width:100%;height:auto;display:block;margin:0 auto}
 figcaption{font-size:.85rem;color:#555;text-align:center;margin-top:.3rem}
 pre{background:#fff;border:1px solid #e3e3e3;padding:.8rem;overflow-x:auto;font-size:.8rem}
 dl{display:grid;grid-template-columns:max-content 1fr;gap:.2rem 1rem;font-size:.9rem}
-dt{font-weight:600}dd{margin:0;word-break:break-all}
+dt{font-weight:600}dd{margin:0;overflow-wrap:anywhere}
+details{margin:.6rem 0;font-size:.9rem}summary{cursor:pointer;color:#1f5fa8}
 @media (max-width:600px){main{padding:.6rem}h1{font-size:1.2rem}table{font-size:.8rem}}
 """
 
@@ -201,7 +202,7 @@ def _verdict_html(run: RunData) -> str:
             f"{k} ({v['failing_cycles']})" for k, v in acc["limits"].items() if v["failing_cycles"]
         )
         detail += f". {acc['failing_cycles']} cycles fail: {html.escape(failing)}"
-    if run.manifest.get("reason"):
+    if run.manifest.get("reason") and status not in ("completed", "failed-acceptance"):
         detail += f". {html.escape(run.manifest['reason'])}"
     return f"<div class='verdict {cls}'>{text}<small>{detail}.</small></div>"
 
@@ -209,8 +210,7 @@ def _verdict_html(run: RunData) -> str:
 def _summary_table(run: RunData) -> str:
     head = (
         "<tr><th>statistic</th><th>unit</th><th>mean</th><th>p99</th><th>max</th>"
-        "<th>worst cycle</th><th>limit</th><th>failing cycles</th><th>paper</th>"
-        "<th>definition</th></tr>"
+        "<th>worst cycle</th><th>limit</th><th>failing cycles</th><th>paper</th></tr>"
     )
     body = []
     for r in summary_rows(run):
@@ -219,10 +219,16 @@ def _summary_table(run: RunData) -> str:
             f"<tr><td>{r['statistic']}</td><td>{html.escape(r['unit'])}</td>"
             f"<td>{_fmt(r['mean'])}</td><td>{_fmt(r['p99'])}</td><td>{_fmt(r['max'])}</td>"
             f"<td>{r['worst_cycle']}</td><td>{_limit_text(r['limit'])}</td>"
-            f"<td{bad}>{_fmt(r['failing'])}</td><td>{html.escape(r['paper'])}</td>"
-            f"<td class='def'>{html.escape(r['definition'])}</td></tr>"
+            f"<td{bad}>{_fmt(r['failing'])}</td><td>{html.escape(r['paper'])}</td></tr>"
         )
-    return f"<div class='scroll'><table>{head}{''.join(body)}</table></div>"
+    defs = "".join(
+        f"<dt>{r['statistic']}</dt><dd>{html.escape(r['definition'])}</dd>"
+        for r in summary_rows(run)
+    )
+    return (
+        f"<div class='scroll'><table>{head}{''.join(body)}</table></div>"
+        f"<details><summary>Definitions of the statistics</summary><dl>{defs}</dl></details>"
+    )
 
 
 def report_cycles(run: RunData) -> list[int]:

@@ -1,0 +1,111 @@
+"""Reports and plots: self-contained HTML, every figure present, partial runs said, comparisons."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from fatigue_bench.campaign.rundir import RunFolder
+from fatigue_bench.campaign.runner import CampaignRunner
+from fatigue_bench.outputs.report import build_comparison, build_report
+from fatigue_bench.profile import load_profile
+
+from .test_profiles import run_cli
+
+
+def make_run(
+    path: Path,
+    cycles: int = 3,
+    seed: int | None = None,
+    stop_after: int | None = None,
+    threshold: float | None = None,
+) -> Path:
+    prof = load_profile("smoke")
+    camp = {"cycles": cycles, **({"seed": seed} if seed is not None else {})}
+    prof = prof.model_copy(update={"campaign": prof.campaign.model_copy(update=camp)})
+    if threshold is not None:
+        refs = prof.references
+        sw = refs.switch.model_copy(update={"threshold_m": threshold})
+        prof = prof.model_copy(update={"references": refs.model_copy(update={"switch": sw})})
+    done = {"n": 0}
+
+    def stop():
+        return stop_after is not None and done["n"] >= stop_after
+
+    def on_cycle(p):
+        done["n"] = p.done
+
+    CampaignRunner(prof, RunFolder.create(path), cycles).run(stop, on_cycle)
+    return path
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory) -> Path:
+    return make_run(tmp_path_factory.mktemp("rep") / "run", cycles=4)
+
+
+def test_report_is_self_contained_and_names_only_existing_figures(run_dir):
+    paths = build_report(run_dir)
+    for p in paths.values():
+        assert p.is_file() and p.stat().st_size > 0
+    page = paths["report"].read_text()
+    # no network references: every image is embedded, no external CSS, fonts or scripts
+    assert not re.search(r"(src|href)\s*=\s*['\"]?(https?:)?//", page)
+    assert "<script" not in page
+    imgs = re.findall(r"<img src=\"([^\"]+)\"", page)
+    assert imgs and all(src.startswith("data:image/png;base64,") for src in imgs)
+    # one embedded image per figure file the report says it drew
+    figures = [k for k in paths if k not in ("report", "summary")]
+    assert len(imgs) == len(figures)
+    # the verdict comes first, then the summary against limits and paper
+    assert page.index("class='verdict") < page.index("Summary against the acceptance")
+    for cyc in (1, 4):  # first and last
+        assert f"Cycle {cyc} (" in page
+    assert "Resolved profile" in page and "Provenance" in page
+    md = paths["summary"].read_text()
+    assert md.startswith("## fatigue-bench: smoke") and "| pos_mae_mm (mm) |" in md
+
+
+def test_partial_run_report_says_so(tmp_path):
+    run = make_run(tmp_path / "run", cycles=6, stop_after=2)
+    page = build_report(run)["report"].read_text()
+    assert "Interrupted: a partial run" in page
+    assert "2 of 6 cycles completed" in page and "--resume" in page
+    assert "Partial run" in (run / "summary.md").read_text()
+
+
+def test_comparison_over_three_runs(tmp_path, run_dir, capsys):
+    other = make_run(tmp_path / "seed7", cycles=3, seed=7)
+    third = make_run(tmp_path / "thr", cycles=3, threshold=0.2268)
+    out = tmp_path / "cmp"
+    code, text = run_cli(
+        ["report", str(run_dir), str(other), str(third), "--out", str(out)], capsys
+    )
+    assert code == 0 and "comparison.html" in text
+    page = (out / "comparison.html").read_text()
+    for name in (run_dir.name, "seed7", "thr"):
+        assert name in page
+    assert (out / "figures" / "comparison-trends.png").is_file()
+    assert "data:image/png;base64," in page
+    assert "pos_mae_mm" in (out / "comparison.md").read_text()
+
+
+def test_plot_command(run_dir, tmp_path, capsys):
+    out = tmp_path / "c1.png"
+    code, text = run_cli(["plot", str(run_dir), "--cycle", "1", "--out", str(out)], capsys)
+    assert code == 0 and out.stat().st_size > 10_000
+    code, text = run_cli(["plot", str(run_dir), "--cycle", "99", "--out", str(out)], capsys)
+    assert code == 2 and "no stored trace" in text and "valid: 1, 2" in text
+
+
+def test_report_of_a_non_run_folder_exits_2(tmp_path, capsys):
+    code, text = run_cli(["report", str(tmp_path)], capsys)
+    assert code == 2 and "is not a run folder" in text
+
+
+def test_comparison_via_library(tmp_path, run_dir):
+    a = make_run(tmp_path / "a", cycles=2)
+    paths = build_comparison([run_dir, a], tmp_path / "out")
+    assert paths["report"].is_file()
