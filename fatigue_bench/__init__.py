@@ -6,6 +6,10 @@ simulated bench or a real one.
 
 from importlib.metadata import PackageNotFoundError, version
 
+from ._cache import configure as _configure_cache
+
+_configure_cache()  # before numba is imported anywhere in the package
+
 try:
     __version__ = version("fatigue-bench")
 except PackageNotFoundError:  # running from a source tree that is not installed

@@ -70,3 +70,15 @@ def test_resume_from_snapshot_is_bit_identical():
     c.restore(snap)
     stats_c = [stats_a[0]] + [r.stats for r in c.cycles(2)]
     assert stats_c == stats_a
+
+
+def test_contact_strategy_lands_softer_than_the_papers(first20):
+    bench = SimulatedBench(load_profile("contact"))
+    contact = pd.DataFrame([r.stats for r in bench.cycles(8)])
+    paper = first20.head(8)
+    # the impact the paper could not see: an order of magnitude softer on contact
+    assert contact.contact_peak_n.median() < 0.2 * paper.contact_peak_n.median()
+    assert contact.impact_speed_mm_s.median() < 2.0
+    # the price, stated: while creeping the pneumatic force holds friction, F_d is 0
+    assert (contact.force_max_err_n > paper.force_max_err_n).all()
+    assert (contact.pos_mae_mm <= 1.6).all() and (contact.u_sat_frac == 0).all()

@@ -100,3 +100,50 @@ def test_observer_poles(setup):
     eig = np.linalg.eigvals(o.a_d - np.outer(o.l, c_row @ o.a_d))
     z = math.exp(-2 * math.pi * prof.control.observer.bandwidth_hz * prof.control.sample_period_s)
     np.testing.assert_allclose(np.abs(eig), z, rtol=1e-3)
+
+
+def _contact_constants(prof_name="brun2000"):
+    prof = load_profile(prof_name)
+    sw = prof.references.switch.model_copy(update={"strategy": "contact"})
+    prof = prof.model_copy(update={"references": prof.references.model_copy(update={"switch": sw})})
+    bp = BenchParams.from_bench(prof.bench)
+    return prof, controller_constants(prof, bp, design_controller(prof, bp))
+
+
+def test_contact_strategy_switches_on_sensed_contact_only():
+    from fatigue_bench.control.step import (
+        MODE_FORCE,
+        MODE_POSITION,
+        R_WANT,
+        S_APPK,
+        supervise,
+    )
+
+    prof, c = _contact_constants()
+    st = new_state()
+    ref = np.zeros(N_REF)
+    meas = np.array([0.2265, 4e5, 4e5, 0.0])  # y, p_P, p_N, load cell
+    assert supervise(st, meas, ref, c) == MODE_POSITION  # before the threshold
+    ref[R_WANT] = 1.0
+    for _ in range(50):  # approaching: no contact felt yet
+        assert supervise(st, meas, ref, c) == MODE_POSITION
+    assert st[S_APPK] == 49
+    meas[3] = prof.references.switch.contact_detect_n + 1.0
+    assert supervise(st, meas, ref, c) == MODE_FORCE  # contact sensed
+    meas[3] = 0.0
+    assert supervise(st, meas, ref, c) == MODE_FORCE  # and it stays in force control
+    ref[R_WANT] = 0.0
+    assert supervise(st, meas, ref, c) == MODE_POSITION  # back as the paper
+    assert st[S_APPK] == -1
+
+
+def test_contact_strategy_switches_anyway_when_the_ramp_is_due():
+    from fatigue_bench.control.step import MODE_FORCE, R_WANT, supervise
+
+    prof, c = _contact_constants()
+    st, ref = new_state(), np.zeros(N_REF)
+    ref[R_WANT] = 1.0
+    meas = np.array([0.2265, 4e5, 4e5, 0.0])
+    wait = round(prof.references.force.wait_s / prof.control.sample_period_s)
+    modes = [supervise(st, meas, ref, c) for _ in range(wait + 1)]
+    assert modes[-1] == MODE_FORCE and modes[-2] != MODE_FORCE

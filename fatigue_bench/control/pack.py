@@ -16,15 +16,19 @@ from .step import (
     C_B,
     C_BD,
     C_DECAY,
+    C_FDET,
     C_FEQ7,
     C_FPN0,
+    C_FSNOM,
     C_FV,
     C_KA,
     C_KPF,
     C_KV,
     C_KY,
     C_L,
+    C_LOADCELL,
     C_M,
+    C_NAPP,
     C_SN,
     C_SP,
     C_STRATEGY,
@@ -33,6 +37,7 @@ from .step import (
     C_TRA,
     C_TRK,
     C_UMAX,
+    C_VAPP,
     C_W2,
     N_C,
     N_REF,
@@ -47,6 +52,7 @@ from .step import (
     R_VD,
     R_WANT,
     R_YD,
+    STRATEGY_CONTACT,
     STRATEGY_DESIRED_POSITION,
 )
 
@@ -67,7 +73,13 @@ def controller_constants(profile: Profile, bp: BenchParams, d: ControllerDesign)
     c[C_UMAX] = bp.u_max_v
     c[C_TAUB] = profile.control.bumpless_s
     c[C_DECAY] = math.exp(-profile.control.sample_period_s / profile.control.bumpless_s)
-    c[C_STRATEGY] = STRATEGY_DESIRED_POSITION
+    sw = profile.references.switch
+    c[C_STRATEGY] = STRATEGY_CONTACT if sw.strategy == "contact" else STRATEGY_DESIRED_POSITION
+    c[C_VAPP] = sw.approach_speed_m_s
+    c[C_FDET] = sw.contact_detect_n
+    c[C_NAPP] = round(profile.references.force.wait_s / profile.control.sample_period_s)
+    c[C_LOADCELL] = 1.0 if profile.bench.sensors.load_cell else 0.0
+    c[C_FSNOM] = bp.static_n
     c[C_AD : C_AD + 16] = d.observer.a_d.ravel()
     c[C_BD : C_BD + 4] = d.observer.b_d
     c[C_L : C_L + 4] = d.observer.l

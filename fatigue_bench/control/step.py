@@ -16,7 +16,7 @@ from numba import njit
 from ..plant.flow import chamber_flow
 from ..plant.model import volumes
 from ..plant.params import P_K, P_R, P_SN, P_SP, P_T
-from ..plant.sensors import M_PN, M_PP, M_Y
+from ..plant.sensors import M_F, M_PN, M_PP, M_Y
 
 # --- reference row layout (one row a control period) --------------------------
 R_YD, R_VD, R_AD, R_JD, R_FD, R_PPD, R_PND, R_UD, R_KP, R_KN, R_WANT = range(11)
@@ -48,7 +48,12 @@ C_L = C_BD + 4  # observer gain, 4 entries
 C_TRA = C_L + 4  # transfer transient: discrete A (9 entries, row-major)
 C_TRK = C_TRA + 9  # transfer transient: its gains [k_y, k_v, k_a] (jerk = -k . e)
 C_DECAY = C_TRK + 3  # per-period decay factor of the bumpless offset, exp(-T / tau_b)
-N_C = C_DECAY + 1
+C_VAPP = C_DECAY + 1  # contact strategy: approach speed (m/s)
+C_FDET = C_VAPP + 1  # contact strategy: force that counts as contact (N)
+C_NAPP = C_FDET + 1  # contact strategy: longest approach (samples) before switching anyway
+C_LOADCELL = C_NAPP + 1  # 1 if a load cell is fitted (detection on it), else 0
+C_FSNOM = C_LOADCELL + 1  # nominal static friction (N), for detection on the observer
+N_C = C_FSNOM + 1
 assert C_STRATEGY < C_KPF < C_AD
 
 # --- controller state ---------------------------------------------------------
@@ -68,16 +73,20 @@ assert C_STRATEGY < C_KPF < C_AD
     S_EY,
     S_EV,
     S_EA,
-) = range(15)
-N_S = 15
+    S_APPK,  # contact strategy: samples since the approach began (-1: not approaching)
+    S_CONTACT,  # contact strategy: 1 once the contact has been sensed in this force phase
+) = range(17)
+N_S = 17
 
 MODE_POSITION, MODE_FORCE = 0.0, 1.0
-STRATEGY_DESIRED_POSITION = 0.0
+STRATEGY_DESIRED_POSITION, STRATEGY_CONTACT = 0.0, 1.0
 
 
 def new_state() -> np.ndarray:
     """A controller that has not yet seen a sample."""
-    return np.zeros(N_S)
+    st = np.zeros(N_S)
+    st[S_APPK] = -1.0
+    return st
 
 
 @njit(cache=True)
@@ -152,13 +161,14 @@ def observe(st, meas, c, pn) -> float:
 
 
 @njit(cache=True)
-def position_law(st, a_hat: float, ref, c) -> float:
+def position_law(st, a_hat: float, ref, c, creep_y: float = 0.0, creep_v: float = 0.0) -> float:
     """Eq. 13-15 with consistent signs: cancel the model, then place the error dynamics.
 
     The law tracks ``y_d + e_r`` where ``e_r`` is the transfer transient: zero in
     ordinary tracking, set to the tracking error at a switch into position
     control and decaying on its own (slower) polynomial, so that the new law
     does not demand a command step to catch a reference already under way.
+    ``creep_y``, ``creep_v`` extend the reference during a contact approach.
     """
     e_y, e_v, e_a = st[S_EY], st[S_EV], st[S_EA]
     j_tr = -(c[C_TRK] * e_y + c[C_TRK + 1] * e_v + c[C_TRK + 2] * e_a)
@@ -166,8 +176,8 @@ def position_law(st, a_hat: float, ref, c) -> float:
         ref[R_JD]
         + j_tr
         - c[C_KA] * (a_hat - ref[R_AD] - e_a)
-        - c[C_KV] * (st[S_VH] - ref[R_VD] - e_v)
-        - c[C_KY] * (st[S_YH] - ref[R_YD] - e_y)
+        - c[C_KV] * (st[S_VH] - ref[R_VD] - creep_v - e_v)
+        - c[C_KY] * (st[S_YH] - ref[R_YD] - creep_y - e_y)
     )
     return (c[C_W2] * st[S_VH] + c[C_2ZW] * a_hat + j_c) / c[C_B]
 
@@ -190,9 +200,34 @@ def force_law(st, ref) -> float:
 
 @njit(cache=True)
 def supervise(st, meas, ref, c) -> float:
-    """The switching strategy: which law acts at this sample."""
-    # the paper's strategy: the desired position alone decides (precomputed in ref)
-    return MODE_FORCE if ref[R_WANT] > 0.5 else MODE_POSITION
+    """The switching strategy: which law acts at this sample.
+
+    * desired-position (the paper's): the desired position alone decides; the
+      decision is precomputed in ``ref[R_WANT]`` from the threshold.
+    * contact: where the paper would switch, the position loop goes on and creeps
+      towards the structure at the approach speed until the contact is sensed (the
+      load cell, or without one the unknown-force estimate beyond static friction),
+      then force control takes over; it switches anyway when the force ramp is due.
+      Back to position control as in the paper.
+    """
+    want = ref[R_WANT] > 0.5
+    if c[C_STRATEGY] == STRATEGY_DESIRED_POSITION:
+        return MODE_FORCE if want else MODE_POSITION
+    if not want:
+        st[S_APPK] = -1.0
+        st[S_CONTACT] = 0.0
+        return MODE_POSITION
+    if st[S_CONTACT] > 0.5:
+        return MODE_FORCE
+    st[S_APPK] = 0.0 if st[S_APPK] < 0.0 else st[S_APPK] + 1.0
+    if c[C_LOADCELL] > 0.5:
+        seen = meas[M_F] > c[C_FDET]
+    else:
+        seen = st[S_DH] > c[C_FSNOM] + c[C_FDET]
+    if seen or st[S_APPK] >= c[C_NAPP]:
+        st[S_CONTACT] = 1.0
+        return MODE_FORCE
+    return MODE_POSITION
 
 
 @njit(cache=True)
@@ -212,7 +247,11 @@ def controller_step(st, meas, ref, c, pn) -> float:
     if mode == MODE_FORCE:
         u_law = force_law(st, ref)
     else:
-        u_law = position_law(st, a_hat, ref, c)
+        creep_y = creep_v = 0.0
+        if st[S_APPK] >= 0.0:  # a contact approach
+            creep_v = c[C_VAPP]
+            creep_y = c[C_VAPP] * st[S_APPK] * c[C_T]
+        u_law = position_law(st, a_hat, ref, c, creep_y, creep_v)
         advance_transient(st, c)
     if mode != st[S_MODE]:
         # bumpless transfer: the new law starts from the last command, the offset decays

@@ -165,10 +165,18 @@ class ForceReference(Section):
 class Switching(Section):
     """The hybrid supervisor: when to go from position to force control and back."""
 
-    strategy: Literal["desired-position"] = _f(
-        "desired-position", "desired-position: the paper's strategy (switch on y_d)"
+    strategy: Literal["desired-position", "contact"] = _f(
+        "desired-position",
+        "desired-position: the paper's (switch when y_d crosses the threshold); contact: from "
+        "there, creep on to the structure in position control and switch on sensed contact",
     )
     threshold_m: float = _f(0.2265, "Switch when the desired position crosses this value")
+    approach_speed_m_s: float = _f(
+        0.0005, "contact strategy: speed of the creep towards the structure", gt=0, le=0.05
+    )
+    contact_detect_n: float = _f(
+        5.0, "contact strategy: force that counts as contact (load cell, else observer)", gt=0
+    )
 
 
 class References(Section):

@@ -1,0 +1,32 @@
+"""Where numba keeps the compiled hot loop, keyed by the package's own source.
+
+numba's on-disk cache checks only the source file of the function it compiled,
+not the files of the functions it inlined: after an edit (or an upgrade) of the
+plant or the controller, the campaign kernel would load stale machine code. The
+cache therefore lives in a folder named by a hash of every source file of the
+package, under the user's cache directory (never inside site-packages, which may
+be read-only). A NUMBA_CACHE_DIR set by the user is left alone.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+_PACKAGE = Path(__file__).resolve().parent
+
+
+def source_hash() -> str:
+    h = hashlib.sha256()
+    for path in sorted(_PACKAGE.rglob("*.py")):
+        h.update(str(path.relative_to(_PACKAGE)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def configure() -> None:
+    if "NUMBA_CACHE_DIR" in os.environ:
+        return
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    os.environ["NUMBA_CACHE_DIR"] = str(Path(base) / "fatigue-bench" / f"numba-{source_hash()}")
