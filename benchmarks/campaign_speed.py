@@ -170,12 +170,12 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as cache:
         import os
 
-        cold, cold_first = timed_run([], env={**os.environ, "NUMBA_CACHE_DIR": cache})
-    runs = [timed_run([]) for _ in range(repeats)]
+        cold, cold_first = timed_run(["--no-report"], env={**os.environ, "NUMBA_CACHE_DIR": cache})
+    runs = [timed_run(["--no-report"]) for _ in range(repeats)]
     wall = statistics.median(r[0] for r in runs)
     first = statistics.median(r[1] for r in runs)
     print(
-        f"   warm: median {wall:.2f} s wall over {repeats} runs "
+        f"   warm, --no-report: median {wall:.2f} s wall over {repeats} runs "
         f"({', '.join(f'{r[0]:.2f}' for r in runs)}), {1000 / wall:.0f} cycles/s, "
         f"real-time factor {bench_s / wall:.0f}x (target >= 540x, i.e. <= 10 s)"
     )
@@ -184,12 +184,14 @@ def main() -> None:
         f"   cold (compiling into an empty cache): {cold:.2f} s wall, first cycle after "
         f"{cold_first:.2f} s"
     )
+    with_report = statistics.median(timed_run([])[0] for _ in range(repeats))
+    print(f"   warm, default (figures and report.html drawn at the end): {with_report:.2f} s")
     compare_with_solve_ivp(2 if quick else 3)
     print("\n3. Peak memory (max RSS of the whole process)")
-    m100 = peak_rss_mb(["smoke", "--cycles", "100"])
+    m100 = peak_rss_mb(["smoke", "--cycles", "100", "--no-report"])
     print(f"   100 cycles: {m100:.0f} MB")
     if not quick:
-        m10k = peak_rss_mb(["smoke", "--cycles", "10000"])
+        m10k = peak_rss_mb(["smoke", "--cycles", "10000", "--no-report"])
         print(f"   10,000 cycles: {m10k:.0f} MB (ratio {m10k / m100:.2f} against 100 cycles)")
     _ = resource  # imported for the child processes' measurement code above
 

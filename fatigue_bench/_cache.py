@@ -3,8 +3,8 @@
 numba's on-disk cache checks only the source file of the function it compiled,
 not the files of the functions it inlined: after an edit (or an upgrade) of the
 plant or the controller, the campaign kernel would load stale machine code. The
-cache therefore lives in a folder named by a hash of every source file of the
-package, under the user's cache directory (never inside site-packages, which may
+cache therefore lives in a folder named by a hash of the source files of the
+sub-packages with compiled code, under the user's cache directory (never inside site-packages, which may
 be read-only). A NUMBA_CACHE_DIR set by the user is left alone.
 """
 
@@ -17,9 +17,13 @@ from pathlib import Path
 _PACKAGE = Path(__file__).resolve().parent
 
 
+#: the sub-packages that hold compiled (numba) code or what it calls
+COMPILED = ("plant", "control", "references", "campaign")
+
+
 def source_hash() -> str:
     h = hashlib.sha256()
-    for path in sorted(_PACKAGE.rglob("*.py")):
+    for path in sorted(p for d in COMPILED for p in (_PACKAGE / d).rglob("*.py")):
         h.update(str(path.relative_to(_PACKAGE)).encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]

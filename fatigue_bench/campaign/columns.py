@@ -41,3 +41,34 @@ STATISTICS: dict[str, tuple[str, str]] = {
     "t_switch_force_s": ("s", "Instant of the position -> force switch within the cycle"),
     "t_switch_position_s": ("s", "Instant of the force -> position switch within the cycle"),
 }
+
+
+#: the statistics a run's closing table and report lead with, in this order
+HEADLINE = [
+    "pos_mae_mm",
+    "pos_max_err_mm",
+    "static_err_fwd_mm",
+    "static_err_bwd_mm",
+    "force_mae_n",
+    "force_max_err_n",
+    "load_mae_n",
+    "load_max_err_n",
+    "impact_speed_mm_s",
+    "contact_peak_n",
+    "u_max_v",
+    "u_sat_frac",
+    "switch_du_v",
+]
+
+#: what the paper measured on its bench (BENCH.md section 5), in each statistic's unit
+PAPER = {
+    "pos_mae_mm": "1.6",
+    "static_err_fwd_mm": "+0.4",
+    "static_err_bwd_mm": "-0.6",
+    "pos_max_err_mm": "38",
+    "force_mae_n": "3.5",
+    "force_max_err_n": "~14",
+    "u_sat_frac": "0",
+    "switch_du_v": "no jump",
+    "contact_peak_n": "not seen",
+}

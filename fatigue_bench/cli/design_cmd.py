@@ -7,6 +7,7 @@ import math
 from typing import Annotated
 
 import typer
+from rich import box
 from rich.table import Table
 
 from ..plant.design_report import design_report
@@ -51,18 +52,22 @@ def design(
     for name, val, unit in rows:
         pos.add_row(name, val if isinstance(val, str) else f"{val:.4g}", unit)
     console.print(pos)
-    frc = Table(title="Force model along the reference, at rest on the structure (Eq. 6-7, 11-12)")
+    frc = Table(
+        title="Force model at rest on the structure (Eq. 6-7, 11-12); G/C in bar/V",
+        box=box.SIMPLE_HEAD,
+        pad_edge=False,
+    )
     for col in (
-        "F_d (N)",
-        "u_d (V)",
-        "p_Pd (bar)",
-        "p_Nd (bar)",
-        "tau_P (s)",
-        "tau_N (s)",
-        "G_P/C_P (bar/V)",
-        "G_N/C_N (bar/V)",
+        "F_d N",
+        "u_d V",
+        "p_Pd bar",
+        "p_Nd bar",
+        "tau_P s",
+        "tau_N s",
+        "G_P/C_P",
+        "G_N/C_N",
     ):
-        frc.add_column(col, justify="right")
+        frc.add_column(col, justify="right", no_wrap=True)
     for pt in rep["force_points"]:
         frc.add_row(
             f"{pt['force_n']:.0f}",

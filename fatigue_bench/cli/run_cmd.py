@@ -14,38 +14,12 @@ from rich import box
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from ..campaign.columns import STATISTICS
+from ..campaign.columns import HEADLINE, PAPER, STATISTICS
 from ..campaign.rundir import RunFolder, new_run_dir
 from ..campaign.runner import ABORTED, FAILED_ACCEPTANCE, INTERRUPTED, CampaignRunner, RunOutcome
 from ..profile import InputError, load_profile
 from ..profile.schema import Profile
 from .app import EXIT_ABORTED, EXIT_FAILED_ACCEPTANCE, EXIT_OK, app, console, err_console
-
-#: the paper's measured figures (BENCH.md section 5), for the closing table
-PAPER = {
-    "pos_mae_mm": "1.6",
-    "static_err_fwd_mm": "+0.4",
-    "static_err_bwd_mm": "-0.6",
-    "pos_max_err_mm": "38",
-    "force_mae_n": "3.5",
-    "force_max_err_n": "~14",
-    "u_sat_frac": "0",
-}
-SHOWN = [
-    "pos_mae_mm",
-    "pos_max_err_mm",
-    "static_err_fwd_mm",
-    "static_err_bwd_mm",
-    "force_mae_n",
-    "force_max_err_n",
-    "load_mae_n",
-    "load_max_err_n",
-    "impact_speed_mm_s",
-    "contact_peak_n",
-    "u_max_v",
-    "u_sat_frac",
-    "switch_du_v",
-]
 
 
 def _with_overrides(profile: Profile, cycles: int | None, seed: int | None) -> Profile:
@@ -219,7 +193,7 @@ def _report(o: RunOutcome, prof: Profile, quiet: bool) -> None:
         t.add_column("statistic", no_wrap=True)
         for col in ("mean", "max", "at #", "limit", "fail", "paper"):
             t.add_column(col, justify="right", no_wrap=True)
-        for name in SHOWN:
+        for name in HEADLINE:
             s = stats.get(name, {})
             if not s.get("count"):
                 continue

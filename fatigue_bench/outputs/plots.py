@@ -188,21 +188,8 @@ def cycle_overview(trace: pd.DataFrame, cycle: int, path: Path, u_max: float) ->
     return _save(fig, path)
 
 
-#: statistics drawn against the cycle number, in this order
-TREND_STATS = [
-    "pos_mae_mm",
-    "pos_max_err_mm",
-    "static_err_fwd_mm",
-    "static_err_bwd_mm",
-    "force_mae_n",
-    "force_max_err_n",
-    "load_mae_n",
-    "contact_peak_n",
-    "impact_speed_mm_s",
-    "u_max_v",
-    "switch_du_v",
-    "u_sat_frac",
-]
+#: statistics drawn against the cycle number: every one of the per-cycle table
+TREND_STATS = [name for name in STATISTICS if name != "cycle"]
 
 
 def _failing_mask(table: pd.DataFrame, limits: dict) -> np.ndarray:

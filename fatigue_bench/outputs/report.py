@@ -15,37 +15,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..campaign.columns import STATISTICS
+from ..campaign.columns import HEADLINE, PAPER, STATISTICS
 from ..profile.errors import InputError
 from . import plots
 
-#: the paper's measured results (BENCH.md section 5), beside the campaign's figures
-PAPER = {
-    "pos_mae_mm": "1.6 mm",
-    "static_err_fwd_mm": "+0.4 mm",
-    "static_err_bwd_mm": "-0.6 mm",
-    "pos_max_err_mm": "38 mm (stiction)",
-    "force_mae_n": "3.5 N",
-    "force_max_err_n": "about 14 N",
-    "u_sat_frac": "0 (never saturated)",
-    "switch_du_v": "no jump at the switches",
-    "contact_peak_n": "not measured (no bang heard)",
-}
-SUMMARY_STATS = [
-    "pos_mae_mm",
-    "pos_max_err_mm",
-    "static_err_fwd_mm",
-    "static_err_bwd_mm",
-    "force_mae_n",
-    "force_max_err_n",
-    "load_mae_n",
-    "load_max_err_n",
-    "impact_speed_mm_s",
-    "contact_peak_n",
-    "u_max_v",
-    "u_sat_frac",
-    "switch_du_v",
-]
 VERDICT = {
     "completed": ("pass", "Completed: every cycle passed its acceptance limits"),
     "failed-acceptance": ("fail", "Completed, but failed acceptance"),
@@ -128,7 +101,7 @@ def summary_rows(run: RunData) -> list[dict]:
     stats = run.summary["statistics"]
     acc = run.summary["acceptance"]["limits"]
     rows = []
-    for name in SUMMARY_STATS:
+    for name in HEADLINE:
         s = stats.get(name, {})
         if not s.get("count"):
             continue
@@ -399,7 +372,7 @@ def build_comparison(run_dirs: list[Path], out_dir: Path) -> dict[str, Path]:
     )
     rows = []
     md = ["| statistic | " + " | ".join(labels) + " |", "|---|" + "---:|" * len(labels)]
-    for name in SUMMARY_STATS:
+    for name in HEADLINE:
         cells, mcells = [], []
         for r in runs:
             s = r.summary["statistics"].get(name, {})
