@@ -4,8 +4,9 @@ numba's on-disk cache checks only the source file of the function it compiled,
 not the files of the functions it inlined: after an edit (or an upgrade) of the
 plant or the controller, the campaign kernel would load stale machine code. The
 cache therefore lives in a folder named by a hash of the source files of the
-sub-packages with compiled code, under the user's cache directory (never inside site-packages, which may
-be read-only). A NUMBA_CACHE_DIR set by the user is left alone.
+sub-packages with compiled code, under the user's cache directory (never inside
+site-packages, which may be read-only). A NUMBA_CACHE_DIR set by the user is left
+alone.
 """
 
 from __future__ import annotations
