@@ -43,6 +43,7 @@ def _register() -> None:
         report_cmd,
         run_cmd,
         simulate_cmd,
+        sweep_cmd,
     )
 
 

@@ -253,3 +253,45 @@ def _sorted(problems: list[Problem], label: str) -> list[Problem]:
 def dump_profile(profile: Profile) -> str:
     """The fully resolved profile as YAML (every default filled in)."""
     return yaml.safe_dump(profile.model_dump(mode="json"), sort_keys=False, width=100)
+
+
+def apply_overrides(profile: Profile, overrides: dict, label: str = "--vary") -> Profile:
+    """``profile`` with dotted keys set to new values, validated like a file (schema, physics).
+
+    Raises :class:`InputError` naming the key, with "did you mean" for a key that
+    does not exist.
+    """
+    from .physics import check_physics
+
+    data = profile.model_dump(mode="json")
+    problems = []
+    for key, value in overrides.items():
+        node, parts = data, key.split(".")
+        for depth, part in enumerate(parts):
+            if not isinstance(node, dict) or part not in node:
+                options = list(node) if isinstance(node, dict) else []
+                where = ".".join(parts[:depth]) or "the top level"
+                problems.append(
+                    Problem(
+                        label,
+                        f"'{part}' is not a key of {where}."
+                        f"{_suggest(part, options)} Valid keys there: "
+                        f"{', '.join(options)}.",
+                        key,
+                    )
+                )
+                break
+            if depth == len(parts) - 1:
+                node[part] = value
+            else:
+                node = node[part]
+    if problems:
+        raise InputError(problems)
+    try:
+        result = Profile.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(_pydantic_problems(exc, {}, label)) from None
+    physics = [Problem(label, msg, path) for path, msg in check_physics(result)]
+    if physics:
+        raise InputError(physics)
+    return result

@@ -1,0 +1,236 @@
+"""Sweeps and Monte Carlo studies: many independent campaigns, run by dask.
+
+A sweep folder holds ``sweep.json`` (the specification and its variants), one
+ordinary run folder per variant under ``variants/``, and the table of all
+variants (``variants.parquet`` and ``.csv``). Variants run on dask: its
+multiprocessing scheduler on this machine by default, or an existing
+``dask.distributed`` cluster given by its address. A failed variant is recorded
+and the others go on; a resumed sweep skips the variants already completed.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from ..profile.errors import InputError
+from ..profile.loader import apply_overrides
+from ..profile.schema import Profile
+from .columns import HEADLINE
+from .rundir import RunFolder, write_json_atomic
+from .runner import CampaignRunner
+
+DONE = ("completed", "failed-acceptance")
+
+
+def parse_values(key: str, text: str) -> list:
+    """``"V1,V2,..."`` (YAML scalars) or ``"START:STOP:STEP"`` (inclusive of STOP)."""
+    if ":" in text and "," not in text:
+        try:
+            start, stop, step = (float(x) for x in text.split(":"))
+        except ValueError:
+            raise InputError.single(
+                "--vary",
+                f"{key}={text}: a range is START:STOP:STEP of "
+                "three numbers, e.g. 0.2260:0.2270:0.0001",
+            ) from None
+        if step <= 0 or stop < start:
+            raise InputError.single("--vary", f"{key}={text}: needs STEP > 0 and STOP >= START")
+        n = int(math.floor((stop - start) / step + 1e-9)) + 1
+        if n > 10_000:
+            raise InputError.single("--vary", f"{key}={text} makes {n} values; at most 10000")
+        return [round(start + i * step, 12) for i in range(n)]
+    values = [yaml.safe_load(v) for v in text.split(",") if v.strip()]
+    if not values:
+        raise InputError.single("--vary", f"{key}={text}: give at least one value")
+    return values
+
+
+def parse_assignment(option: str, text: str) -> tuple[str, str]:
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip() or not value.strip():
+        raise InputError.single(
+            option,
+            f"'{text}' is not KEY=VALUE (e.g. references.switch.threshold_m=0.2260:0.2270:0.0001)",
+        )
+    return key.strip(), value.strip()
+
+
+def parse_dispersion(text: str) -> float:
+    t = text.replace(" ", "")
+    if not (t.startswith("+-") and t.endswith("%")):
+        raise InputError.single("--disperse", f"'{text}' is not +-X% (e.g. +-5%)")
+    try:
+        x = float(t[2:-1])
+    except ValueError:
+        raise InputError.single("--disperse", f"'{text}': X in +-X% must be a number") from None
+    if not 0 < x < 100:
+        raise InputError.single("--disperse", f"'{text}': X must be between 0 and 100")
+    return x / 100
+
+
+def _base_value(data: dict, key: str):
+    node = data
+    for part in key.split("."):
+        node = node[part]
+    return node
+
+
+def build_variants(
+    base: Profile, vary: dict[str, list], disperse: dict[str, float], samples: int, seed: int
+) -> list[dict]:
+    """The grid of ``vary`` crossed with ``samples`` random dispersions (seeded)."""
+    data = base.model_dump(mode="json")
+    for key in [*vary, *disperse]:
+        apply_overrides(base, {key: _base_value(data, key)} if _has(data, key) else {key: None})
+    grid = (
+        [dict(zip(vary, combo, strict=True)) for combo in itertools.product(*vary.values())]
+        if vary
+        else [{}]
+    )
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, 8])))
+    variants = []
+    for point in grid:
+        for _ in range(samples if disperse else 1):
+            params = dict(point)
+            for key, frac in disperse.items():
+                nominal = params.get(key, _base_value(data, key))
+                params[key] = float(nominal) * (1.0 + frac * rng.uniform(-1.0, 1.0))
+            variants.append({"id": f"v{len(variants) + 1:04d}", "params": params})
+    return variants
+
+
+def _has(data: dict, key: str) -> bool:
+    try:
+        _base_value(data, key)
+        return True
+    except (KeyError, TypeError):
+        return False
+
+
+@dataclass
+class SweepSpec:
+    base: dict  # the resolved base profile (plain data)
+    cycles: int
+    variants: list[dict]
+    vary: dict
+    disperse: dict
+    samples: int
+    seed: int
+
+    def to_json(self) -> dict:
+        return self.__dict__
+
+    @classmethod
+    def from_json(cls, data: dict) -> SweepSpec:
+        return cls(**data)
+
+
+def run_variant(sweep_dir: str, spec_base: dict, cycles: int, variant: dict) -> dict:
+    """Run (or resume, or skip) one variant; never raises: failures become a row."""
+    folder = Path(sweep_dir) / "variants" / variant["id"]
+    row = {
+        "id": variant["id"],
+        **variant["params"],
+        "status": "error",
+        "reason": "",
+        "completed_cycles": 0,
+        "failing_cycles": None,
+    }
+    try:
+        base = Profile.model_validate(spec_base)
+        prof = apply_overrides(base, {**variant["params"], "campaign.cycles": cycles})
+        prof = prof.model_copy(update={"name": f"{base.name}-{variant['id']}"})
+        if (folder / "manifest.json").is_file():
+            status = json.loads((folder / "manifest.json").read_text()).get("status")
+            if status in DONE:
+                return _row(folder, row)
+            runner = CampaignRunner(prof, RunFolder.open(folder), cycles, resume=True)
+        else:
+            runner = CampaignRunner(prof, RunFolder.create(folder), cycles)
+        runner.run()
+        return _row(folder, row)
+    except InputError as exc:
+        row.update(status="invalid", reason=str(exc).replace("\n", " "))
+    except Exception as exc:  # noqa: BLE001  (one variant's failure must not stop the sweep)
+        row.update(
+            status="error",
+            reason=f"{type(exc).__name__}: {exc}",
+            trace=traceback.format_exc(limit=3),
+        )
+    return row
+
+
+def _row(folder: Path, row: dict) -> dict:
+    summary = json.loads((folder / "summary.json").read_text())
+    manifest = json.loads((folder / "manifest.json").read_text())
+    row.update(
+        status=manifest["status"],
+        reason=manifest.get("reason", ""),
+        completed_cycles=summary["completed_cycles"],
+        failing_cycles=summary["acceptance"]["failing_cycles"],
+    )
+    for name in HEADLINE:
+        s = summary["statistics"].get(name, {})
+        row[f"{name}_mean"] = s.get("mean")
+        row[f"{name}_max"] = s.get("max")
+    return row
+
+
+def execute(sweep_dir: Path, spec: SweepSpec, scheduler: str, workers: int) -> pd.DataFrame:
+    """Run every variant on dask and write the table of all variants."""
+    import dask
+
+    args = [(str(sweep_dir), spec.base, spec.cycles, v) for v in spec.variants]
+    if scheduler == "processes":
+        tasks = [dask.delayed(run_variant, pure=False)(*a) for a in args]
+        # one variant a chunk: each is a long task (dask batches 6 by default)
+        rows = list(dask.compute(*tasks, scheduler="processes", num_workers=workers, chunksize=1))
+    elif scheduler.startswith("tcp://") or scheduler.startswith("tls://"):
+        from distributed import Client
+
+        try:
+            client = Client(scheduler, timeout="10s")
+        except OSError as exc:
+            raise InputError.single(
+                "--scheduler",
+                f"no dask scheduler answers at {scheduler} "
+                f"({exc}); start one with 'dask scheduler' and workers "
+                "with 'dask worker ADDRESS'",
+            ) from None
+        with client:
+            futures = client.map(lambda a: run_variant(*a), args, pure=False)
+            rows = client.gather(futures)
+    else:
+        raise InputError.single(
+            "--scheduler",
+            f"'{scheduler}': valid: processes, or the "
+            "address of a dask scheduler such as tcp://HOST:8786",
+        )
+    table = pd.DataFrame(rows).sort_values("id").reset_index(drop=True)
+    table = table.drop(columns=[c for c in ("trace",) if c in table])
+    tmp = sweep_dir / "variants.parquet.tmp"
+    table.to_parquet(tmp, index=False)
+    os.replace(tmp, sweep_dir / "variants.parquet")
+    table.to_csv(sweep_dir / "variants.csv", index=False)
+    return table
+
+
+def write_spec(sweep_dir: Path, spec: SweepSpec) -> None:
+    write_json_atomic(sweep_dir / "sweep.json", spec.to_json())
+
+
+def read_spec(sweep_dir: Path) -> SweepSpec:
+    path = sweep_dir / "sweep.json"
+    if not path.is_file():
+        raise InputError.single(str(sweep_dir), "is not a sweep folder (no sweep.json)")
+    return SweepSpec.from_json(json.loads(path.read_text()))

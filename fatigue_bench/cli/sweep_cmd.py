@@ -1,0 +1,167 @@
+"""``sweep``: many campaigns over a grid or a random dispersion, on dask."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Annotated
+
+import typer
+import yaml
+
+from ..profile import InputError, load_profile
+from .app import app, console
+
+
+def _study(path: Path) -> dict:
+    from ..profile.yaml_source import load
+
+    data, _ = load(path)
+    allowed = {"profile", "cycles", "vary", "disperse", "samples", "metric", "seed"}
+    extra = set(data) - allowed
+    if extra:
+        raise InputError.single(
+            str(path),
+            f"unknown key(s) {', '.join(sorted(extra))}; valid: {', '.join(sorted(allowed))}",
+        )
+    return data
+
+
+@app.command()
+def sweep(
+    profile: Annotated[
+        str | None, typer.Argument(help="Base profile (file or bundled name).")
+    ] = None,
+    vary: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--vary",
+            help="KEY=V1,V2,... or KEY=START:STOP:STEP (a dotted profile key); repeat for a grid.",
+        ),
+    ] = None,
+    samples: Annotated[
+        int,
+        typer.Option("--samples", min=1, help="Random variants per grid point (with --disperse)."),
+    ] = 1,
+    disperse: Annotated[
+        list[str] | None,
+        typer.Option("--disperse", help="KEY=+-X%: draw KEY uniformly within X % of its value."),
+    ] = None,
+    cycles: Annotated[
+        int | None, typer.Option("--cycles", min=1, help="Cycles per variant.")
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", help="Sweep folder (default: reports/sweep-<profile>-<UTC timestamp>)."
+        ),
+    ] = None,
+    scheduler: Annotated[
+        str,
+        typer.Option(
+            "--scheduler",
+            help="processes (this machine) or the address of a dask scheduler, tcp://HOST:PORT.",
+        ),
+    ] = "processes",
+    workers: Annotated[
+        int, typer.Option("--workers", min=1, help="Local processes (default: all cores).")
+    ] = os.cpu_count() or 1,
+    study: Annotated[
+        Path | None,
+        typer.Option(
+            "--study", help="A study file (YAML: profile, cycles, vary, disperse, samples, metric)."
+        ),
+    ] = None,
+    metric: Annotated[
+        str | None,
+        typer.Option("--metric", help="The statistic of interest, e.g. force_max_err_n_max."),
+    ] = None,
+    resume: Annotated[
+        Path | None,
+        typer.Option(
+            "--resume", help="Continue this sweep folder; completed variants are skipped."
+        ),
+    ] = None,
+) -> None:
+    """Run a sweep of variants of a profile and compare them."""
+    from ..campaign import sweep as sw
+    from ..campaign.rundir import new_run_dir
+    from ..outputs.sweep_report import build_sweep_report
+
+    if resume is not None:
+        spec = sw.read_spec(resume)
+        folder = resume
+        st = {}
+    else:
+        st = _study(study) if study else {}
+        base = load_profile(profile or st.get("profile") or "brun2000")
+        grid = {}
+        for item in vary or []:
+            key, text = sw.parse_assignment("--vary", item)
+            grid[key] = sw.parse_values(key, text)
+        for key, val in (st.get("vary") or {}).items():
+            grid.setdefault(key, val if isinstance(val, list) else sw.parse_values(key, str(val)))
+        disp = {}
+        for item in disperse or []:
+            key, text = sw.parse_assignment("--disperse", item)
+            disp[key] = sw.parse_dispersion(text)
+        for key, val in (st.get("disperse") or {}).items():
+            disp.setdefault(key, sw.parse_dispersion(str(val)))
+        n_samples = samples if samples > 1 else int(st.get("samples", 1))
+        if disp and n_samples < 2:
+            n_samples = 2
+        seed = int(st.get("seed", base.campaign.seed))
+        ncyc = cycles or int(st.get("cycles", base.campaign.cycles))
+        variants = sw.build_variants(base, grid, disp, n_samples, seed)
+        folder = out or new_run_dir(Path(base.outputs.directory), f"sweep-{base.name}")
+        if folder.exists() and any(folder.iterdir()):
+            raise InputError.single(
+                str(folder),
+                "already exists and is not empty: a sweep "
+                f"folder is never overwritten; continue it with --resume "
+                f"{folder}",
+            )
+        folder.mkdir(parents=True, exist_ok=True)
+        spec = sw.SweepSpec(
+            base.model_dump(mode="json"),
+            ncyc,
+            variants,
+            {k: list(v) for k, v in grid.items()},
+            disp,
+            n_samples,
+            seed,
+        )
+        sw.write_spec(folder, spec)
+    keys = sorted({k for v in spec.variants for k in v["params"]})
+    console.print(
+        f"sweep of {len(spec.variants)} variants x {spec.cycles} cycles on "
+        f"{scheduler} ({workers} workers) into {folder}",
+        highlight=False,
+    )
+    table = sw.execute(folder, spec, scheduler, workers)
+    chosen = metric or st.get("metric") or "force_max_err_n_max"
+    if chosen not in table:
+        raise InputError.single(
+            "--metric",
+            f"'{chosen}' is not a column of the sweep table; "
+            f"valid: {', '.join(c for c in table.columns if c.endswith(('_mean', '_max')))}",
+        )
+    page = build_sweep_report(folder, table, keys, chosen)
+    ran = table["status"].isin(sw.DONE).sum()
+    console.print(
+        f"{ran} of {len(table)} variants ran; table: {folder / 'variants.parquet'}; report: {page}",
+        highlight=False,
+    )
+    bad = table[~table["status"].isin(sw.DONE)]
+    for _, r in bad.iterrows():
+        console.print(f"  {r['id']}: {r['status']}: {r['reason']}", highlight=False)
+    if len(table) and ran:
+        ok = table[table["status"].isin(sw.DONE)]
+        b = ok.loc[ok[chosen].idxmin()]
+        console.print(
+            f"  smallest {chosen}: {b[chosen]:.4g} at "
+            + ", ".join(f"{k} = {b[k]}" for k in keys)
+            + f" ({b['id']})",
+            highlight=False,
+        )
+    _ = yaml

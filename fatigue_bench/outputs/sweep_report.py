@@ -1,0 +1,129 @@
+"""The report of a sweep: every variant in a table, the statistics against each varied key."""
+
+from __future__ import annotations
+
+import html
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ..campaign.columns import STATISTICS
+from . import plots
+from .report import _img, _page
+
+#: per varied key, these are drawn against it (the metric of interest first)
+SWEEP_STATS = [
+    "force_max_err_n_max",
+    "force_mae_n_mean",
+    "pos_mae_mm_mean",
+    "static_err_fwd_mm_mean",
+    "switch_du_v_max",
+    "contact_peak_n_max",
+    "impact_speed_mm_s_mean",
+    "u_max_v_max",
+    "failing_cycles",
+]
+
+
+def _unit(col: str) -> str:
+    for stat, (unit, _) in STATISTICS.items():
+        if col.startswith(stat + "_"):
+            return unit
+    return "cycles" if col == "failing_cycles" else ""
+
+
+def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path) -> Path:
+    plt = plots._plt()
+    cols = [metric] + [c for c in SWEEP_STATS if c != metric and c in table]
+    ok = table[table["status"].isin(["completed", "failed-acceptance"])]
+    ncol = 3
+    nrow = int(np.ceil(len(cols) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(11, 2.6 * nrow))
+    others = [k for k in ok.columns if "." in k and k != key]
+    for ax, col in zip(axes.ravel(), cols, strict=False):
+        groups = ok.groupby(others) if others else [((), ok)]
+        for label, g in groups:
+            g = g.sort_values(key)
+            name = ", ".join(
+                f"{o}={v:g}" if isinstance(v, float) else f"{o}={v}"
+                for o, v in zip(others, np.atleast_1d(label), strict=False)
+            )
+            ax.plot(g[key], g[col], marker="o", ms=3.5, lw=1.0, label=name or None)
+        if len(ok):
+            best = ok.loc[ok[col].idxmin()] if col != "static_err_fwd_mm_mean" else None
+            if best is not None and col == metric:
+                ax.axvline(
+                    best[key],
+                    color=plots.COLORS["switch"],
+                    ls="--",
+                    lw=0.9,
+                    label=f"smallest at {best[key]:g}",
+                )
+        ax.set_title(
+            f"{col} ({_unit(col)})", loc="left", fontweight="bold" if col == metric else "normal"
+        )
+        ax.set_xlabel(key)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
+    for ax in axes.ravel()[len(cols) :]:
+        ax.set_visible(False)
+    fig.suptitle(f"Sweep: statistics of every variant against {key}", y=1.0)
+    return plots._save(fig, out)
+
+
+def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], metric: str) -> Path:
+    figs = [
+        sweep_figure(table, k, metric, sweep_dir / "figures" / f"sweep-{k}.png")
+        for k in keys
+        if table[k].nunique() > 1
+    ]
+    shown = [
+        "id",
+        *keys,
+        "status",
+        "completed_cycles",
+        "failing_cycles",
+        *[c for c in SWEEP_STATS if c in table and c != "failing_cycles"],
+    ]
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in shown)
+    rows = []
+    for _, r in table.iterrows():
+        cells = []
+        for c in shown:
+            v = r.get(c)
+            text = (
+                f"{v:.4g}"
+                if isinstance(v, float) and not np.isnan(v)
+                else ("" if v is None or (isinstance(v, float) and np.isnan(v)) else str(v))
+            )
+            cells.append(f"<td>{html.escape(text)}</td>")
+        rows.append("<tr>" + "".join(cells) + "</tr>")
+    bad = table[~table["status"].isin(["completed", "failed-acceptance"])]
+    notes = "".join(
+        f"<li>{html.escape(str(r['id']))}: {html.escape(str(r['status']))} - "
+        f"{html.escape(str(r['reason']))}</li>"
+        for _, r in bad.iterrows()
+    )
+    ok = table[table["status"].isin(["completed", "failed-acceptance"])]
+    best = ""
+    if len(ok) and metric in ok:
+        b = ok.loc[ok[metric].idxmin()]
+        best = (
+            f"<p><b>Smallest {html.escape(metric)}:</b> {b[metric]:.4g} at "
+            + ", ".join(f"{html.escape(k)} = {b[k]}" for k in keys)
+            + f" ({b['id']}).</p>"
+        )
+    body = (
+        f"<h1>fatigue-bench sweep: {len(table)} variants</h1>{best}"
+        + (f"<h2>Variants that did not run</h2><ul>{notes}</ul>" if notes else "")
+        + "<h2>All variants</h2><div class='scroll'><table><tr>"
+        + head
+        + "</tr>"
+        + "".join(rows)
+        + "</table></div>"
+        + "".join(_img(f, f"Statistics against {f.stem[6:]}") for f in figs)
+    )
+    page = sweep_dir / "report.html"
+    page.write_text(_page("fatigue-bench sweep", body))
+    return page

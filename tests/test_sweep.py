@@ -1,0 +1,116 @@
+"""Sweeps: a 2 x 2 grid on the local pool and on a dask LocalCluster, failures, resume."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+
+from .test_profiles import run_cli
+
+GRID = [
+    "--vary",
+    "references.switch.threshold_m=0.2265,0.2268",
+    "--vary",
+    "control.force.bandwidth_hz=20:30:10",
+]
+
+
+def sweep(args, capsys):
+    return run_cli(["sweep", "smoke", "--cycles", "3", *args], capsys)
+
+
+@pytest.fixture(scope="module")
+def local_table(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sw") / "local"
+    from fatigue_bench.cli.app import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["sweep", "smoke", "--cycles", "3", *GRID, "--out", str(out), "--workers", "2"])
+    assert exc.value.code in (0, None)
+    return out, pd.read_parquet(out / "variants.parquet")
+
+
+def test_grid_on_the_local_pool(local_table):
+    out, table = local_table
+    assert len(table) == 4 and (table.status.isin(["completed", "failed-acceptance"])).all()
+    assert sorted(table["references.switch.threshold_m"].unique()) == [0.2265, 0.2268]
+    assert sorted(table["control.force.bandwidth_hz"].unique()) == [20.0, 30.0]
+    for vid in table.id:  # every variant is an ordinary run folder
+        man = json.loads((out / "variants" / vid / "manifest.json").read_text())
+        assert man["completed_cycles"] == 3
+    assert (out / "report.html").is_file() and (out / "variants.csv").is_file()
+    assert any((out / "figures").glob("sweep-*.png"))
+
+
+def test_local_cluster_gives_the_identical_table(local_table, tmp_path, capsys):
+    from distributed import LocalCluster
+
+    _, table = local_table
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        code, text = sweep(
+            [*GRID, "--out", str(tmp_path / "cl"), "--scheduler", cluster.scheduler_address], capsys
+        )
+    assert code == 0, text
+    other = pd.read_parquet(tmp_path / "cl" / "variants.parquet")
+    pd.testing.assert_frame_equal(table, other, check_exact=True)
+
+
+def test_a_failed_variant_does_not_stop_the_others(tmp_path, capsys):
+    code, text = sweep(
+        ["--vary", "references.switch.threshold_m=0.2265,0.3", "--out", str(tmp_path / "sw")],
+        capsys,
+    )
+    assert code == 0
+    table = pd.read_parquet(tmp_path / "sw" / "variants.parquet").set_index(
+        "references.switch.threshold_m"
+    )
+    assert table.loc[0.3, "status"] == "invalid" and "outside the move" in table.loc[0.3, "reason"]
+    assert table.loc[0.2265, "status"] in ("completed", "failed-acceptance")
+    assert "v0002: invalid" in text
+
+
+def test_resume_skips_completed_variants(tmp_path, capsys):
+    out = tmp_path / "sw"
+    code, _ = sweep(
+        ["--vary", "references.switch.threshold_m=0.2265,0.2268", "--out", str(out)], capsys
+    )
+    first = json.loads((out / "variants" / "v0001" / "manifest.json").read_text())
+    import shutil
+
+    shutil.rmtree(out / "variants" / "v0002")
+    code, text = run_cli(["sweep", "--resume", str(out)], capsys)
+    assert code == 0, text
+    again = json.loads((out / "variants" / "v0001" / "manifest.json").read_text())
+    assert again["sessions"] == first["sessions"]  # skipped, not re-run
+    assert len(pd.read_parquet(out / "variants.parquet")) == 2
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["--vary", "references.swich.threshold_m=0.2265"], "Did you mean 'switch'"),
+        (["--vary", "threshold"], "is not KEY=VALUE"),
+        (["--vary", "bench.mass_kg=1:0:1"], "STOP >= START"),
+        (["--disperse", "bench.mass_kg=5%"], "+-X%"),
+        (["--scheduler", "udp://nowhere"], "valid: processes"),
+    ],
+)
+def test_bad_sweep_options_exit_2(args, expected, tmp_path, capsys):
+    code, text = sweep([*args, "--out", str(tmp_path / "x")], capsys)
+    assert code == 2 and expected in text and "Traceback" not in text
+
+
+def test_dispersion_is_seeded(tmp_path):
+    from fatigue_bench.campaign.sweep import build_variants
+    from fatigue_bench.profile import load_profile
+
+    base = load_profile("smoke")
+    a = build_variants(base, {}, {"bench.mass_kg": 0.05}, 4, 1)
+    b = build_variants(base, {}, {"bench.mass_kg": 0.05}, 4, 1)
+    assert a == b and len(a) == 4
+    masses = [v["params"]["bench.mass_kg"] for v in a]
+    assert all(17 * 0.95 <= m <= 17 * 1.05 for m in masses) and len(set(masses)) == 4
