@@ -14,6 +14,7 @@ import itertools
 import json
 import math
 import os
+import sys
 import traceback
 from dataclasses import dataclass
 from pathlib import Path
@@ -193,8 +194,13 @@ def execute(sweep_dir: Path, spec: SweepSpec, scheduler: str, workers: int) -> p
     args = [(str(sweep_dir), spec.base, spec.cycles, v) for v in spec.variants]
     if scheduler == "processes":
         tasks = [dask.delayed(run_variant, pure=False)(*a) for a in args]
-        # one variant a chunk: each is a long task (dask batches 6 by default)
-        rows = list(dask.compute(*tasks, scheduler="processes", num_workers=workers, chunksize=1))
+        # one variant a chunk: each is a long task (dask batches 6 by default); on Linux the
+        # workers fork from this process, so they start with the package already imported
+        context = "fork" if sys.platform.startswith("linux") else "spawn"
+        with dask.config.set({"multiprocessing.context": context}):
+            rows = list(
+                dask.compute(*tasks, scheduler="processes", num_workers=workers, chunksize=1)
+            )
     elif scheduler.startswith("tcp://") or scheduler.startswith("tls://"):
         from distributed import Client
 
