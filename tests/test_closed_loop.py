@@ -69,7 +69,8 @@ def test_resume_from_snapshot_is_bit_identical():
     c = SimulatedBench(prof)
     c.restore(snap)
     stats_c = [stats_a[0]] + [r.stats for r in c.cycles(2)]
-    assert stats_c == stats_a
+    # exact equality, NaN (the rigid structure's stiffness) equal to NaN
+    pd.testing.assert_frame_equal(pd.DataFrame(stats_c), pd.DataFrame(stats_a), check_exact=True)
 
 
 def test_contact_strategy_lands_softer_than_the_papers(first20):

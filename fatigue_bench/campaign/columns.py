@@ -38,6 +38,25 @@ STATISTICS: dict[str, tuple[str, str]] = {
         "Largest |u[k] - u[k-1]| in ordinary tracking (the moves, away from "
         "the switches): the yardstick for switch_du_v",
     ),
+    "force_peak_n": (
+        "N",
+        "Largest measured force of the force phase (load cell if fitted, else Eq. 7)",
+    ),
+    "force_valley_n": ("N", "Smallest measured force of the force phase"),
+    "pos_peak_mm": ("mm", "Largest measured position of the cycle"),
+    "pos_valley_mm": ("mm", "Smallest measured position of the cycle"),
+    "stiffness_n_mm": (
+        "N/mm",
+        "Specimen stiffness measured in the cycle: slope of the measured "
+        "force against the measured position over the force ramp-up, 20-80 % "
+        "of the plateau (NaN when the displacement is below 5 encoder steps)",
+    ),
+    "stiffness_ratio": ("-", "stiffness_n_mm against that of the reference cycle"),
+    "damage": (
+        "-",
+        "Damage of the simulated specimen after the cycle (the simulation's "
+        "truth, 0 for a rigid structure)",
+    ),
     "t_switch_force_s": ("s", "Instant of the position -> force switch within the cycle"),
     "t_switch_position_s": ("s", "Instant of the force -> position switch within the cycle"),
 }

@@ -16,12 +16,13 @@ import numpy as np
 from ..control.design import ControllerDesign, design_controller
 from ..control.pack import controller_constants, reference_rows
 from ..control.step import new_state
-from ..plant.params import BenchParams
+from ..plant.params import P_KS, BenchParams
 from ..plant.sensors import SensorParams, noise_stream
 from ..plant.simulate import held_state
 from ..profile.schema import Profile
 from ..references.cycle import CycleReference, build_cycle
-from .kernel import N_REC, run_cycle, workspace
+from .damage import next_damage, stiffness
+from .kernel import N_REC, REC_FC, REC_MODE, run_cycle, workspace
 from .statistics import cycle_statistics
 
 
@@ -51,21 +52,41 @@ class SimulatedBench:
         self.x = held_state(self.bench, profile.references.position.start_m)
         self.st = new_state()
         self.next_cycle = 1
+        self.damage = 0.0  # of the specimen (stays 0 unless its damage law is enabled)
+        s = profile.bench.structure
+        self.ages = s.kind == "specimen" and s.damage.enabled
 
     def snapshot(self) -> np.ndarray:
-        """Everything the next cycle depends on, ``[next_cycle, x..., st...]`` (for resume)."""
-        return np.concatenate([[float(self.next_cycle)], self.x, self.st])
+        """Everything the next cycle depends on, ``[next_cycle, damage, x..., st...]``."""
+        return np.concatenate([[float(self.next_cycle), self.damage], self.x, self.st])
 
     def restore(self, snap: np.ndarray) -> None:
         snap = np.asarray(snap, dtype=float)
         nx = self.x.size
         self.next_cycle = int(snap[0])
-        self.x = snap[1 : 1 + nx].copy()
-        self.st = snap[1 + nx : 1 + nx + self.st.size].copy()
+        self._set_damage(float(snap[1]))
+        self.x = snap[2 : 2 + nx].copy()
+        self.st = snap[2 + nx : 2 + nx + self.st.size].copy()
 
     @property
     def snapshot_size(self) -> int:
-        return 1 + self.x.size + self.st.size
+        return 2 + self.x.size + self.st.size
+
+    def _set_damage(self, damage: float) -> None:
+        self.damage = damage
+        if self.ages:
+            self._p[P_KS] = stiffness(self.bench.structure_stiffness_n_m, damage)
+
+    def _age(self, rec: np.ndarray) -> None:
+        """Accumulate the cycle's damage into the specimen (its stiffness for the next cycle)."""
+        if not self.ages:
+            return
+        d = self.profile.bench.structure.damage
+        force_phase = rec[:, REC_MODE] > 0.5
+        peak = float(rec[force_phase, REC_FC].max()) if force_phase.any() else 0.0
+        self._set_damage(
+            next_damage(peak, self.damage, d.reference_force_n, d.reference_cycles, d.exponent)
+        )
 
     def run_cycle(self) -> CycleResult:
         n = self.next_cycle
@@ -86,7 +107,19 @@ class SimulatedBench:
             self._rec,
         )
         self.next_cycle += 1
-        return CycleResult(n, cycle_statistics(n, self._rec, ref, self.bench.u_max_v), self._rec)
+        sens = self.profile.bench.sensors
+        stats = cycle_statistics(
+            n,
+            self._rec,
+            ref,
+            self.bench.u_max_v,
+            self.profile.references.force.plateau_n,
+            sens.position_resolution_m,
+            sens.load_cell,
+        )
+        self._age(self._rec)
+        stats["damage"] = self.damage
+        return CycleResult(n, stats, self._rec)
 
     def cycles(self, count: int) -> Iterator[CycleResult]:
         for _ in range(count):

@@ -179,7 +179,7 @@ class RunFolder:
             return 0
         manifest = self.read_manifest()
         rec = self.last_state(int(manifest["state_record_size"]))
-        return 0 if rec is None else int(rec[2]) - 1
+        return 0 if rec is None else int(rec[int(manifest["state_head"])]) - 1
 
     def close_state(self) -> None:
         if getattr(self, "_state", None) is not None:

@@ -21,6 +21,7 @@ from .. import __version__
 from ..profile.loader import dump_profile
 from ..profile.schema import Profile
 from .acceptance import Violation, cycle_violations, verdict
+from .damage import failure_reason
 from .engine import CycleResult, SimulatedBench
 from .kernel import REC_NAMES
 from .rundir import RunFolder, utc_now, write_json_atomic
@@ -28,6 +29,7 @@ from .schedule import traced_cycles
 from .summary import aggregates
 
 PARQUET_EVERY = 100  # cycles between atomic rewrites of cycles.parquet
+STATE_HEAD = 3  # a state record: worst cycle, worst value, reference stiffness, then the bench
 DEPENDENCIES = (
     "numpy",
     "scipy",
@@ -122,21 +124,27 @@ class CampaignRunner:
         self.command = command
         self.worst_name = profile.campaign.worst_statistic
         self.scheduled = traced_cycles(
-            planned, profile.campaign.trace_schedule, profile.campaign.trace_cycles
+            planned,
+            profile.campaign.trace_schedule,
+            profile.campaign.trace_cycles,
+            profile.campaign.trace_every,
         )
 
     # --- setup -----------------------------------------------------------------
     def _start(self) -> tuple[SimulatedBench, dict, dict]:
         bench = SimulatedBench(self.profile)
         now = utc_now()
-        size = 2 + bench.snapshot_size
+        size = STATE_HEAD + bench.snapshot_size
         if self.resume:
             manifest = self.folder.read_manifest()
             rec = self.folder.last_state(size)
             if rec is not None:
-                bench.restore(rec[2:])
+                bench.restore(rec[STATE_HEAD:])
             worst_c = int(rec[0]) if rec is not None else 0
-            ckpt = {"worst": {"cycle": worst_c, "value": float(rec[1]) if worst_c else None}}
+            ckpt = {
+                "worst": {"cycle": worst_c, "value": float(rec[1]) if worst_c else None},
+                "reference_stiffness": float(rec[2]) if rec is not None else float("nan"),
+            }
             manifest["sessions"].append({"started_utc": now, "from_cycle": bench.next_cycle})
             manifest["planned_cycles"] = self.planned
         else:
@@ -150,7 +158,8 @@ class CampaignRunner:
                 "profile": self.profile.name,
                 "seed": self.profile.campaign.seed,
                 "plant": "simulated",
-                "state_record_size": 2 + bench.snapshot_size,
+                "state_record_size": STATE_HEAD + bench.snapshot_size,
+                "state_head": STATE_HEAD,
                 "planned_cycles": self.planned,
                 "completed_cycles": 0,
                 "status": "running",
@@ -160,10 +169,10 @@ class CampaignRunner:
                 "sessions": [{"started_utc": now, "from_cycle": 1}],
                 "command": self.command,
             }
-            ckpt = {"worst": {"cycle": 0, "value": None}}
+            ckpt = {"worst": {"cycle": 0, "value": None}, "reference_stiffness": float("nan")}
         self.folder.open_state(size)
         if not self.resume:
-            self.folder.append_state(np.concatenate([[0.0, np.nan], bench.snapshot()]))
+            self.folder.append_state(np.concatenate([[0.0, np.nan, np.nan], bench.snapshot()]))
         self.folder.open_journal(bench.next_cycle - 1)
         self.folder.write_manifest(manifest)
         return bench, manifest, ckpt
@@ -188,7 +197,12 @@ class CampaignRunner:
         if bench.next_cycle > 1:
             prog.failing = int(self._failing_so_far())
         status, reason = COMPLETED, ""
+        end = {"how": "run-out", "cycle": None, "reason": ""}
         limits = self.profile.acceptance
+        ref_k = ckpt["reference_stiffness"]
+        ref_cycle = self.profile.campaign.reference_cycle
+        dmg = self.profile.bench.structure.damage
+        plateau = self.profile.references.force.plateau_n
         try:
             while bench.next_cycle <= self.planned:
                 if should_stop():
@@ -196,12 +210,39 @@ class CampaignRunner:
                     break
                 result = bench.run_cycle()
                 n, stats = result.cycle, result.stats
+                if n == ref_cycle:
+                    ref_k = stats["stiffness_n_mm"]
+                if n >= ref_cycle and math.isfinite(ref_k) and ref_k > 0:
+                    stats["stiffness_ratio"] = stats["stiffness_n_mm"] / ref_k
+                violations = cycle_violations(stats, limits)
+                stops = [v for v in violations if limits[v.statistic].action == "stop"]
+                failed = (
+                    failure_reason(
+                        stats["stiffness_ratio"],
+                        stats["force_peak_n"],
+                        plateau,
+                        dmg.failure_stiffness_ratio,
+                        dmg.failure_load_ratio,
+                    )
+                    if bench.ages
+                    else ""
+                )
+                if failed:
+                    end = {"how": "specimen-failure", "cycle": n, "reason": failed}
+                elif stops:
+                    v = stops[0]
+                    end = {
+                        "how": "limit-stop",
+                        "cycle": n,
+                        "reason": f"{v.statistic} = {v.value:.4g} breaks its limit {v.limit} "
+                        "(action: stop)",
+                    }
                 self.folder.append(stats)
                 value = stats[self.worst_name]
                 new_worst = not math.isnan(value) and (
                     worst["value"] is None or value > worst["value"]
                 )
-                if n in self.scheduled or new_worst:
+                if n in self.scheduled or new_worst or end["cycle"] == n:
                     self.folder.write_trace(n, trace_columns(result, bench))
                 if new_worst:
                     old = worst["cycle"]
@@ -209,38 +250,50 @@ class CampaignRunner:
                         self.folder.trace_path(old).unlink(missing_ok=True)
                     worst = {"cycle": n, "value": value}
                 self.folder.append_state(
-                    np.concatenate([[float(worst["cycle"]), worst["value"]], bench.snapshot()])
+                    np.concatenate(
+                        [[float(worst["cycle"]), worst["value"], ref_k], bench.snapshot()]
+                    )
                 )
                 if n % PARQUET_EVERY == 0:
                     self.folder.write_parquet()
                 prog.done = n
                 prog.last = stats
                 prog.worst_value, prog.worst_cycle = worst["value"], worst["cycle"]
-                prog.new_violations = cycle_violations(stats, limits)
-                prog.failing += bool(prog.new_violations)
+                prog.new_violations = violations
+                prog.failing += bool(violations)
                 if on_cycle is not None:
                     on_cycle(prog)
+                if end["cycle"] is not None:
+                    break
         except Exception as exc:  # keep every completed cycle, say why, allow resume
             status, reason = ABORTED, f"{type(exc).__name__}: {exc}"
         finally:
             self.folder.close_journal()
             self.folder.close_state()
-        return self._finish(bench, manifest, status, reason, worst)
+        if status != COMPLETED:
+            end = {"how": status, "cycle": bench.next_cycle - 1, "reason": reason}
+        return self._finish(bench, manifest, status, reason, worst, end)
 
     def _failing_so_far(self) -> int:
         table = self.folder.table()
         return verdict(table, self.profile.acceptance)["failing_cycles"] if len(table) else 0
 
     # --- the end ---------------------------------------------------------------
-    def _finish(self, bench, manifest, status, reason, worst) -> RunOutcome:
+    def _finish(self, bench, manifest, status, reason, worst, end) -> RunOutcome:
         table = self.folder.write_parquet()
         ver = verdict(table, self.profile.acceptance)
         if status == COMPLETED and not ver["passed"]:
             status = FAILED_ACCEPTANCE
             reason = f"{ver['failing_cycles']} of {len(table)} cycles fail the acceptance limits"
+        if end["how"] == "run-out":
+            end["cycle"] = int(len(table))
+            end["reason"] = f"run-out: {len(table)} cycles without failure"
+        if end["how"] in ("specimen-failure", "limit-stop"):
+            reason = f"{end['reason']} at cycle {end['cycle']}" + (f"; {reason}" if reason else "")
         summary = {
             "profile": self.profile.name,
             "status": status,
+            "end": end,
             "completed_cycles": int(len(table)),
             "planned_cycles": self.planned,
             "partial": len(table) < self.planned,
@@ -252,7 +305,11 @@ class CampaignRunner:
         write_json_atomic(self.folder.summary_path, summary)
         now = utc_now()
         manifest.update(
-            status=status, reason=reason, completed_cycles=int(len(table)), ended_utc=now
+            status=status,
+            reason=reason,
+            completed_cycles=int(len(table)),
+            ended_utc=now,
+            end=end,
         )
         manifest["sessions"][-1].update(ended_utc=now, to_cycle=bench.next_cycle - 1, status=status)
         self.folder.write_manifest(manifest)

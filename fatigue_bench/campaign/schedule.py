@@ -12,8 +12,10 @@ def log_cycles(total: int) -> set[int]:
     return out
 
 
-def traced_cycles(total: int, schedule: str, extra: list[int]) -> set[int]:
+def traced_cycles(total: int, schedule: str, extra: list[int], every: int = 0) -> set[int]:
     chosen = set(extra)
+    if every:
+        chosen |= set(range(every, total + 1, every))
     if schedule == "log":
         chosen |= log_cycles(total) | {1, total}
     return {c for c in chosen if 1 <= c <= total}

@@ -9,14 +9,43 @@ from __future__ import annotations
 import numpy as np
 
 from ..references.cycle import CycleReference
-from .kernel import REC_FC, REC_FCPK, REC_FEST, REC_MODE, REC_U, REC_V, REC_YM
+from .kernel import REC_FC, REC_FCPK, REC_FEST, REC_LOAD, REC_MODE, REC_U, REC_V, REC_YM
 
 STATIC_WINDOW_S = 0.1
 IMPACT_WINDOW_S = 0.2
 SWITCH_WINDOW_S = 0.02
 
 
-def cycle_statistics(cycle: int, rec: np.ndarray, ref: CycleReference, u_max: float) -> dict:
+def measured_stiffness(
+    rec: np.ndarray, ref: CycleReference, plateau_n: float, resolution_m: float, load_cell: bool
+) -> float:
+    """Slope (N/mm) of the measured force against the measured position over the ramp-up,
+    20-80 % of the plateau; NaN when the displacement spans fewer than 5 encoder steps."""
+    k0 = ref.k_switch_force + ref.k_ramp_offset
+    sl = slice(k0, ref.k_force_end + 1)
+    f_d = ref.f_d[sl] - ref.base_n
+    ramp = np.flatnonzero((f_d >= 0.2 * plateau_n) & (f_d <= 0.8 * plateau_n))
+    if ramp.size < 10:
+        return float("nan")
+    ramp = ramp[ramp < np.argmax(f_d >= plateau_n)] if (f_d >= plateau_n).any() else ramp
+    k = ramp + k0
+    y = rec[k, REC_YM]
+    force = rec[k, REC_LOAD] if load_cell else rec[k, REC_FEST]
+    if np.ptp(y) < 5 * max(resolution_m, 1e-9) or k.size < 10:
+        return float("nan")
+    slope = np.polyfit(y, force, 1)[0]
+    return float(slope * 1e-3)
+
+
+def cycle_statistics(
+    cycle: int,
+    rec: np.ndarray,
+    ref: CycleReference,
+    u_max: float,
+    plateau_n: float = 250.0,
+    resolution_m: float = 1e-5,
+    load_cell: bool = True,
+) -> dict:
     dt = ref.dt
     y_err_mm = (rec[:, REC_YM] - ref.y_d) * 1e3
     mode = rec[:, REC_MODE]
@@ -38,6 +67,7 @@ def cycle_statistics(cycle: int, rec: np.ndarray, ref: CycleReference, u_max: fl
     # between two samples the contact force can peak higher than at either (impacts)
     l_over = (rec[:, REC_FCPK] - ref.f_d)[force_phase]
     u = rec[:, REC_U]
+    measured_f = rec[:, REC_LOAD] if load_cell else rec[:, REC_FEST]
     du = np.abs(np.diff(u, prepend=u[0]))
     contact = rec[:, REC_FC] > 0.0
     if contact.any():
@@ -67,6 +97,17 @@ def cycle_statistics(cycle: int, rec: np.ndarray, ref: CycleReference, u_max: fl
         "load_max_err_n": float(max(np.max(l_err), np.max(l_over))) if l_err.size else float("nan"),
         "impact_speed_mm_s": impact,
         "contact_peak_n": max(peak, 0.0),
+        "force_peak_n": float(np.max(measured_f[force_phase]))
+        if force_phase.any()
+        else float("nan"),
+        "force_valley_n": float(np.min(measured_f[force_phase]))
+        if force_phase.any()
+        else float("nan"),
+        "pos_peak_mm": float(np.max(rec[:, REC_YM]) * 1e3),
+        "pos_valley_mm": float(np.min(rec[:, REC_YM]) * 1e3),
+        "stiffness_n_mm": measured_stiffness(rec, ref, plateau_n, resolution_m, load_cell),
+        "stiffness_ratio": float("nan"),  # against the reference cycle: set by the runner
+        "damage": 0.0,  # the simulated specimen's: set by the engine
         "u_max_v": float(np.max(np.abs(u))),
         "u_sat_frac": float(np.mean(np.abs(u) >= u_max * (1 - 1e-9))),
         "switch_du_v": switch_du,

@@ -80,6 +80,12 @@ def run(
         folder = RunFolder.open(resume)
         prof = load_profile(resume / "profile.yaml")
         prof = _with_overrides(prof, cycles, None)
+        ended = folder.read_manifest().get("end") or {}
+        if ended.get("how") in ("specimen-failure", "limit-stop"):
+            raise InputError.single(
+                str(resume),
+                f"ended at cycle {ended['cycle']} ({ended['reason']}): nothing to resume",
+            )
         done = folder.completed_cycles()
         planned = prof.campaign.cycles
         if done >= planned:
@@ -182,6 +188,11 @@ def _report(o: RunOutcome, prof: Profile, quiet: bool) -> None:
     console.print(f"{head} - {o.completed}/{o.planned} cycles in {o.folder}", highlight=False)
     if o.reason:
         console.print(f"  {o.reason}", highlight=False)
+    end = o.summary.get("end", {})
+    if end.get("how") == "run-out" and end.get("cycle") == o.planned:
+        pass
+    elif end.get("how") in ("specimen-failure", "limit-stop"):
+        console.print(f"  the test ended at cycle {end['cycle']}: {end['reason']}", highlight=False)
     if not quiet and o.completed:
         stats = o.summary["statistics"]
         t = Table(

@@ -165,7 +165,10 @@ def _verdict_html(run: RunData) -> str:
     done, planned = run.summary["completed_cycles"], run.summary["planned_cycles"]
     acc = run.summary["acceptance"]
     detail = f"{done} of {planned} cycles completed"
-    if done < planned:
+    end = run.summary.get("end") or {}
+    if end.get("how") in ("specimen-failure", "limit-stop"):
+        detail += f". The test ended at cycle {end['cycle']}: {html.escape(str(end['reason']))}"
+    elif done < planned:
         detail += (
             f"; this report covers the completed cycles only. Resume with "
             f"<code>fatigue-bench run --resume {html.escape(str(run.path))}</code>"
@@ -329,7 +332,10 @@ def summary_markdown(run: RunData) -> str:
         f"{done}/{planned} cycles, seed {m.get('seed')}, fatigue-bench "
         f"{m.get('version')}, {m.get('started_utc')} to {m.get('ended_utc')}.",
     ]
-    if done < planned:
+    end = run.summary.get("end") or {}
+    if end.get("how") in ("specimen-failure", "limit-stop"):
+        lines.append(f"The test ended at cycle {end['cycle']}: {end['reason']}.")
+    elif done < planned:
         lines.append(f"Partial run: resume with `fatigue-bench run --resume {run.path}`.")
     acc = run.summary["acceptance"]
     if acc["failing_cycles"]:

@@ -79,6 +79,28 @@ class EndStops(Section):
     damping_n_s_m: float = _f(2.0e3, "End-stop contact damping", ge=0)
 
 
+class Damage(Section):
+    """The specimen's damage law (Kachanov), see ``campaign/damage.py``."""
+
+    enabled: bool = _f(False, "Let the specimen's stiffness fall with accumulated damage")
+    reference_force_n: float = _f(
+        250.0, "F_ref: the peak force of the reference fatigue life", gt=0
+    )
+    reference_cycles: float = _f(
+        1.0e6, "N_ref: cycles to failure at F_ref, without acceleration", gt=0
+    )
+    exponent: float = _f(4.0, "m: exponent of the damage law (Basquin)", gt=0, le=50)
+    failure_stiffness_ratio: float = _f(
+        0.5,
+        "Failed when the measured stiffness falls below this share of the reference cycle's",
+        gt=0,
+        lt=1,
+    )
+    failure_load_ratio: float = _f(
+        0.2, "Failed when the cycle's peak load is below this share of the plateau", ge=0, lt=1
+    )
+
+
 class Structure(Section):
     """What the carriage presses on: a rigid wall or a compliant specimen."""
 
@@ -89,6 +111,7 @@ class Structure(Section):
     stop_area_m2: float = _f(
         0.0, "S_stop of the paper's Eq. 7 (area of the structure under atmosphere)", ge=0
     )
+    damage: Damage = Damage()
 
 
 class Sensors(Section):
@@ -250,6 +273,8 @@ class Campaign(Section):
         "log", "log: first, last, 1-2-5 per decade and the worst; none: only trace_cycles"
     )
     trace_cycles: list[Annotated[int, Field(ge=1)]] = _f([], "Extra cycles to keep full traces of")
+    trace_every: int = _f(0, "Also keep the full trace of every N-th cycle (0: none)", ge=0)
+    reference_cycle: int = _f(1, "The cycle whose measured stiffness is the reference", ge=1)
     worst_statistic: StatisticName = _f(
         "force_max_err_n", "The statistic whose largest value names the worst cycle (traced)"
     )
@@ -260,6 +285,9 @@ class Limit(Section):
 
     min: float | None = _f(None, "Smallest acceptable value")
     max: float | None = _f(None, "Largest acceptable value")
+    action: Literal["indicate", "stop"] = _f(
+        "indicate", "indicate: the cycle fails acceptance; stop: the test ends at that cycle"
+    )
 
     @model_validator(mode="after")
     def _at_least_one(self):

@@ -1,0 +1,18 @@
+# A fatigue test to failure: the paper's cycle on a compliant specimen whose stiffness
+# falls with accumulated damage (Kachanov's law, campaign/damage.py). The test ends
+# when the measured stiffness is down to half that of cycle 1.
+extends: specimen
+name: ageing-specimen
+description: "Fatigue to failure: a 200 kN/m specimen that loses stiffness, until half is gone"
+bench:
+  structure:
+    damage:
+      enabled: true
+      reference_force_n: 250.0
+      reference_cycles: 600
+      exponent: 3.0
+      failure_stiffness_ratio: 0.5
+      failure_load_ratio: 0.2
+campaign:
+  cycles: 2000
+  trace_every: 50

@@ -1,0 +1,112 @@
+"""Fatigue features: the damage law, failure detection, limit stops, trace schedules."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fatigue_bench.campaign.damage import (
+    damage_increment,
+    failure_reason,
+    next_damage,
+    stiffness,
+)
+from fatigue_bench.campaign.schedule import traced_cycles
+
+from .test_profiles import run_cli
+
+
+def test_damage_law_is_kachanov():
+    # undamaged, at the reference force: 1 / N_ref per cycle
+    assert damage_increment(250.0, 0.0, 250.0, 1000.0, 3.0) == pytest.approx(1e-3)
+    # Basquin in the force: twice the force, 2^m the damage
+    assert damage_increment(500.0, 0.0, 250.0, 1000.0, 3.0) == pytest.approx(8e-3)
+    # the damaged section works harder: (1 / (1 - D))^m
+    assert damage_increment(250.0, 0.5, 250.0, 1000.0, 3.0) == pytest.approx(8e-3)
+    assert damage_increment(0.0, 0.2, 250.0, 1000.0, 3.0) == 0.0
+    # integrating the law at constant force: D = 1 - (1 - (m + 1) N / N_ref)^(1 / (m + 1))
+    d, m, nref = 0.0, 3.0, 2000.0
+    for _ in range(300):
+        d = next_damage(250.0, d, 250.0, nref, m)
+    exact = 1 - (1 - (m + 1) * 300 / nref) ** (1 / (m + 1))
+    assert d == pytest.approx(exact, rel=0.01)
+    assert stiffness(2e5, 0.25) == pytest.approx(1.5e5)
+    assert stiffness(2e5, 1.0) > 0
+
+
+def test_failure_criteria():
+    assert failure_reason(0.49, 250, 250, 0.5, 0.2).startswith("specimen failed: stiffness")
+    assert failure_reason(0.9, 40, 250, 0.5, 0.2).startswith("specimen failed: it carried")
+    assert failure_reason(0.9, 240, 250, 0.5, 0.2) == ""
+    assert failure_reason(float("nan"), 240, 250, 0.5, 0.2) == ""
+
+
+def test_trace_schedules():
+    assert traced_cycles(100, "log", []) == {1, 2, 5, 10, 20, 50, 100}
+    assert traced_cycles(100, "none", [7], every=25) == {7, 25, 50, 75, 100}
+    assert traced_cycles(30, "log", [99]) == {1, 2, 5, 10, 20, 30}
+
+
+@pytest.fixture(scope="module")
+def aged(tmp_path_factory):
+    """The bundled ageing specimen, run until it fails."""
+    out = tmp_path_factory.mktemp("age") / "run"
+    from fatigue_bench.cli.app import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["run", "ageing-specimen", "--out", str(out), "--quiet"])
+    assert exc.value.code in (0, 1)
+    return out
+
+
+def test_ageing_specimen_runs_until_it_fails(aged):
+    summary = json.loads((aged / "summary.json").read_text())
+    manifest = json.loads((aged / "manifest.json").read_text())
+    end = summary["end"]
+    assert end["how"] == "specimen-failure" and manifest["end"] == end
+    table = pd.read_parquet(aged / "cycles.parquet")
+    assert end["cycle"] == len(table) == table.cycle.iloc[-1] < 2000
+    assert f"at cycle {end['cycle']}" in manifest["reason"]
+    # the measured stiffness falls with the damage, and failure is when it halves
+    ratio = table.stiffness_ratio.to_numpy()
+    assert ratio[0] == 1.0 and ratio[-1] < 0.5 <= ratio[-2]
+    assert np.all(np.diff(table.damage) > 0)
+    k0 = table.stiffness_n_mm.iloc[0]
+    assert k0 == pytest.approx(200.0, rel=0.05)  # 2e5 N/m
+    # measured stiffness against the simulated truth k0 (1 - D)
+    np.testing.assert_allclose(table.stiffness_n_mm[1:], 200 * (1 - table.damage[:-1]), rtol=0.05)
+    # the cycle it failed at has its trace, and every 50th
+    traces = {p.name for p in (aged / "traces").iterdir()}
+    assert f"cycle-{end['cycle']:06d}.parquet" in traces and "cycle-000100.parquet" in traces
+
+
+def test_report_shows_the_end_and_the_stiffness(aged):
+    from fatigue_bench.outputs.report import build_report
+
+    paths = build_report(aged)
+    page = paths["report"].read_text()
+    assert "The test ended at cycle" in page and "--resume" not in page.split("</div>")[0]
+    assert "stiffness_ratio" in page
+
+
+def test_a_failed_test_is_not_resumed(aged, capsys):
+    code, text = run_cli(["run", "--resume", str(aged)], capsys)
+    assert code == 2 and "nothing to resume" in text
+
+
+def test_limit_with_stop_action_ends_the_test(tmp_path, capsys):
+    prof = tmp_path / "stop.yaml"
+    prof.write_text(
+        "extends: smoke\nname: stop\ncampaign: {cycles: 10}\nacceptance:\n"
+        "  pos_mae_mm: {max: 0.01, action: stop}\n"
+    )
+    code, text = run_cli(
+        ["run", str(prof), "--out", str(tmp_path / "run"), "--quiet", "--no-report"], capsys
+    )
+    assert code == 1
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["end"]["how"] == "limit-stop" and summary["end"]["cycle"] == 1
+    assert "pos_mae_mm" in summary["end"]["reason"] and "ended at cycle 1" in text
