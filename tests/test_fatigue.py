@@ -110,3 +110,45 @@ def test_limit_with_stop_action_ends_the_test(tmp_path, capsys):
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     assert summary["end"]["how"] == "limit-stop" and summary["end"]["cycle"] == 1
     assert "pos_mae_mm" in summary["end"]["reason"] and "ended at cycle 1" in text
+
+
+def _learning(on: bool):
+    from fatigue_bench.profile import load_profile
+    from fatigue_bench.profile.loader import apply_overrides
+
+    return apply_overrides(load_profile("smoke"), {"control.learning.enabled": on})
+
+
+def test_learning_lowers_the_repeatable_errors():
+    from fatigue_bench.campaign.engine import SimulatedBench
+
+    plain = pd.DataFrame([r.stats for r in SimulatedBench(_learning(False)).cycles(8)])
+    learnt = pd.DataFrame([r.stats for r in SimulatedBench(_learning(True)).cycles(8)])
+    assert learnt.pos_mae_mm.iloc[0] == plain.pos_mae_mm.iloc[0]  # nothing learnt yet
+    assert learnt.pos_mae_mm.iloc[-3:].mean() < 0.8 * plain.pos_mae_mm.iloc[-3:].mean()
+    assert learnt.force_mae_n.iloc[-3:].mean() < plain.force_mae_n.iloc[-3:].mean()
+    assert (learnt.u_sat_frac == 0).all()
+
+
+def test_learning_resumes_bit_for_bit():
+    from fatigue_bench.campaign.engine import SimulatedBench
+
+    a = SimulatedBench(_learning(True))
+    full = pd.DataFrame([r.stats for r in a.cycles(4)])
+    b = SimulatedBench(_learning(True))
+    first = [r.stats for r in b.cycles(2)]
+    c = SimulatedBench(_learning(True))
+    c.restore(b.snapshot())
+    rest = [r.stats for r in c.cycles(2)]
+    pd.testing.assert_frame_equal(pd.DataFrame(first + rest), full, check_exact=True)
+
+
+def test_learning_rule_moves_the_feedback_into_the_feed_forward():
+    from fatigue_bench.control.learning import learn
+
+    mode = np.zeros(1000)
+    u_fb = np.full(1000, 0.4)
+    u_ff = learn(np.zeros(1000), u_fb, mode, gain=0.5, filter_hz=10, dt=1e-3, forget=0.0)
+    np.testing.assert_allclose(u_ff, 0.2, atol=1e-9)  # a constant passes the low-pass
+    noisy = np.random.default_rng(0).standard_normal(1000)
+    assert np.std(learn(np.zeros(1000), noisy, mode, 1.0, 10, 1e-3)) < 0.25  # noise kept out

@@ -14,15 +14,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.design import ControllerDesign, design_controller
+from ..control.learning import learn
 from ..control.pack import controller_constants, reference_rows
-from ..control.step import new_state
+from ..control.step import R_UFF, new_state
 from ..plant.params import P_KS, BenchParams
 from ..plant.sensors import SensorParams, noise_stream
 from ..plant.simulate import held_state
 from ..profile.schema import Profile
 from ..references.cycle import CycleReference, build_cycle
 from .damage import next_damage, stiffness
-from .kernel import N_REC, REC_FC, REC_MODE, run_cycle, workspace
+from .kernel import N_REC, REC_FC, REC_MODE, REC_UFB, run_cycle, workspace
 from .statistics import cycle_statistics
 
 
@@ -55,10 +56,15 @@ class SimulatedBench:
         self.damage = 0.0  # of the specimen (stays 0 unless its damage law is enabled)
         s = profile.bench.structure
         self.ages = s.kind == "specimen" and s.damage.enabled
+        self.learns = profile.control.learning.enabled
 
     def snapshot(self) -> np.ndarray:
-        """Everything the next cycle depends on, ``[next_cycle, damage, x..., st...]``."""
-        return np.concatenate([[float(self.next_cycle), self.damage], self.x, self.st])
+        """Everything the next cycle depends on: ``[next_cycle, damage, x..., st...]``, then
+        the learnt feed-forward when learning is on."""
+        parts = [[float(self.next_cycle), self.damage], self.x, self.st]
+        if self.learns:
+            parts.append(self._refs[:, R_UFF])
+        return np.concatenate(parts)
 
     def restore(self, snap: np.ndarray) -> None:
         snap = np.asarray(snap, dtype=float)
@@ -67,10 +73,12 @@ class SimulatedBench:
         self._set_damage(float(snap[1]))
         self.x = snap[2 : 2 + nx].copy()
         self.st = snap[2 + nx : 2 + nx + self.st.size].copy()
+        if self.learns:
+            self._refs[:, R_UFF] = snap[2 + nx + self.st.size :]
 
     @property
     def snapshot_size(self) -> int:
-        return 2 + self.x.size + self.st.size
+        return 2 + self.x.size + self.st.size + (self.reference.n if self.learns else 0)
 
     def _set_damage(self, damage: float) -> None:
         self.damage = damage
@@ -119,6 +127,16 @@ class SimulatedBench:
         )
         self._age(self._rec)
         stats["damage"] = self.damage
+        if self.learns:
+            lc = self.profile.control.learning
+            self._refs[:, R_UFF] = learn(
+                self._refs[:, R_UFF],
+                self._rec[:, REC_UFB],
+                self._rec[:, REC_MODE],
+                lc.gain,
+                lc.filter_hz,
+                ref.dt,
+            )
         return CycleResult(n, stats, self._rec)
 
     def cycles(self, count: int) -> Iterator[CycleResult]:

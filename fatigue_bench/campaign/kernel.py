@@ -15,6 +15,7 @@ from ..control.step import (
     S_DH,
     S_MODE,
     S_OFF,
+    S_UFB,
     S_ULAW,
     S_VH,
     controller_step,
@@ -45,7 +46,8 @@ from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS, measure
     REC_ULAW,
     REC_UOFF,
     REC_FCPK,
-) = range(18)
+    REC_UFB,
+) = range(19)
 REC_NAMES = [
     "y_m",
     "v_m_s",
@@ -65,6 +67,7 @@ REC_NAMES = [
     "u_law_v",
     "u_offset_v",
     "contact_peak_in_period_n",
+    "u_feedback_v",
 ]
 N_REC = len(REC_NAMES)
 
@@ -109,5 +112,6 @@ def run_cycle(x, st, p, s, c, pn, refs, noise, dt, substeps, w, rec) -> None:
         rec[k, REC_SPOOL] = x[X_XV]
         rec[k, REC_ULAW] = st[S_ULAW]
         rec[k, REC_UOFF] = st[S_OFF]
+        rec[k, REC_UFB] = st[S_UFB]
         # the largest contact force until the next sample (impacts ring at hundreds of Hz)
         rec[k, REC_FCPK] = max(advance(x, u, p, dt, substeps, w), rec[k, REC_FC])

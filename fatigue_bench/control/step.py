@@ -19,8 +19,8 @@ from ..plant.params import P_K, P_R, P_SN, P_SP, P_T
 from ..plant.sensors import M_F, M_PN, M_PP, M_Y
 
 # --- reference row layout (one row a control period) --------------------------
-R_YD, R_VD, R_AD, R_JD, R_FD, R_PPD, R_PND, R_UD, R_KP, R_KN, R_WANT = range(11)
-N_REF = 11
+R_YD, R_VD, R_AD, R_JD, R_FD, R_PPD, R_PND, R_UD, R_KP, R_KN, R_WANT, R_UFF = range(12)
+N_REF = 12  # R_UFF: the feed-forward learnt from cycle to cycle (0 without learning)
 
 # --- controller constants ----------------------------------------------------
 (
@@ -75,8 +75,9 @@ assert C_STRATEGY < C_KPF < C_AD
     S_EA,
     S_APPK,  # contact strategy: samples since the approach began (-1: not approaching)
     S_CONTACT,  # contact strategy: 1 once the contact has been sensed in this force phase
-) = range(17)
-N_S = 17
+    S_UFB,  # the feedback part of the acting law's command (what learning learns from)
+) = range(18)
+N_S = 18
 
 MODE_POSITION, MODE_FORCE = 0.0, 1.0
 STRATEGY_DESIRED_POSITION, STRATEGY_CONTACT = 0.0, 1.0
@@ -179,6 +180,7 @@ def position_law(st, a_hat: float, ref, c, creep_y: float = 0.0, creep_v: float 
         - c[C_KV] * (st[S_VH] - ref[R_VD] - creep_v - e_v)
         - c[C_KY] * (st[S_YH] - ref[R_YD] - creep_y - e_y)
     )
+    st[S_UFB] = (j_c - ref[R_JD] - j_tr) / c[C_B]
     return (c[C_W2] * st[S_VH] + c[C_2ZW] * a_hat + j_c) / c[C_B]
 
 
@@ -195,7 +197,9 @@ def advance_transient(st, c) -> None:
 @njit(cache=True)
 def force_law(st, ref) -> float:
     """Eq. 16 around the off-line reference trajectory of state and input (filtered pressures)."""
-    return ref[R_UD] - ref[R_KP] * (st[S_PPH] - ref[R_PPD]) - ref[R_KN] * (st[S_PNH] - ref[R_PND])
+    fb = -ref[R_KP] * (st[S_PPH] - ref[R_PPD]) - ref[R_KN] * (st[S_PNH] - ref[R_PND])
+    st[S_UFB] = fb
+    return ref[R_UD] + fb
 
 
 @njit(cache=True)
@@ -261,7 +265,7 @@ def controller_step(st, meas, ref, c, pn) -> float:
         st[S_MODE] = mode
         st[S_OFF] *= c[C_DECAY]
     umax = c[C_UMAX]
-    u = min(max(u_law + st[S_OFF], -umax), umax)
+    u = min(max(u_law + st[S_OFF] + ref[R_UFF], -umax), umax)
     st[S_ULAW] = u_law
     st[S_UPREV] = u
     return u

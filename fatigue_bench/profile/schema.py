@@ -246,6 +246,16 @@ class Observer(Section):
     )
 
 
+class Learning(Section):
+    """Cycle-to-cycle learning: a feed-forward that absorbs the feedback's repeatable work."""
+
+    enabled: bool = _f(False, "Learn a feed-forward from cycle to cycle (position and force)")
+    gain: float = _f(
+        0.5, "Share of the last cycle's feedback effort added to the feed-forward", gt=0, le=1
+    )
+    filter_hz: float = _f(10.0, "Zero-phase low-pass of the update (keeps noise out)", gt=0, le=200)
+
+
 class Control(Section):
     """Sampling and controller design choices (``BENCH.md`` section 4)."""
 
@@ -259,6 +269,7 @@ class Control(Section):
     position: PositionControl = PositionControl()
     force: ForceControl = ForceControl()
     observer: Observer = Observer()
+    learning: Learning = Learning()
 
 
 # --- campaign, acceptance, outputs --------------------------------------------
