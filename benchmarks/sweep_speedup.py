@@ -46,7 +46,7 @@ def sweep_seconds(workers: int) -> float:
     base = load_profile("smoke")
     variants = sw.build_variants(
         base,
-        {"references.switch.threshold_m": sw.parse_values("t", "0.2264:0.2271:0.0001")},
+        {"references.switch.threshold_m": sw.parse_values("t", "0.2263:0.2270:0.0001")},
         {},
         1,
         0,
