@@ -26,7 +26,7 @@ def damage_increment(
 ) -> float:
     """The damage one cycle adds (dimensionless), for a peak contact force ``peak_force_n``."""
     if peak_force_n <= 0.0 or damage >= 1.0:
-        return 0.0 if damage < 1.0 else 0.0
+        return 0.0
     effective = peak_force_n / ((1.0 - damage) * reference_force_n)
     return effective**exponent / reference_cycles
 
