@@ -17,7 +17,6 @@ no 10,000-cycle run).
 
 from __future__ import annotations
 
-import resource
 import statistics
 import subprocess
 import sys
@@ -193,7 +192,6 @@ def main() -> None:
     if not quick:
         m10k = peak_rss_mb(["smoke", "--cycles", "10000", "--no-report"])
         print(f"   10,000 cycles: {m10k:.0f} MB (ratio {m10k / m100:.2f} against 100 cycles)")
-    _ = resource  # imported for the child processes' measurement code above
 
 
 if __name__ == "__main__":

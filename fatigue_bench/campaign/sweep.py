@@ -91,8 +91,10 @@ def build_variants(
 ) -> list[dict]:
     """The grid of ``vary`` crossed with ``samples`` random dispersions (seeded)."""
     data = base.model_dump(mode="json")
-    for key in [*vary, *disperse]:
-        apply_overrides(base, {key: _base_value(data, key)} if _has(data, key) else {key: None})
+    # every key must exist (one error lists all the wrong ones, with "did you mean")
+    apply_overrides(
+        base, {k: _base_value(data, k) if _has(data, k) else None for k in [*vary, *disperse]}
+    )
     grid = (
         [dict(zip(vary, combo, strict=True)) for combo in itertools.product(*vary.values())]
         if vary

@@ -7,7 +7,6 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-import yaml
 
 from ..profile import InputError, load_profile
 from .app import app, console
@@ -164,4 +163,3 @@ def sweep(
             + f" ({b['id']})",
             highlight=False,
         )
-    _ = yaml
