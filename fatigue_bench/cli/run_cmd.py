@@ -120,6 +120,13 @@ def run(
         try:
             paths = build_report(outcome.folder)
             console.print(f"  report: {paths['report']}", highlight=False, soft_wrap=True)
+        except KeyboardInterrupt:
+            err_console.print(
+                f"  report skipped (interrupted); the data is intact: draw it "
+                f"with 'fatigue-bench report {outcome.folder}'",
+                highlight=False,
+            )
+            raise typer.Exit(EXIT_ABORTED) from None
         except Exception as exc:  # noqa: BLE001  (the data is safe; say so and go on)
             err_console.print(
                 f"  the report could not be drawn ({type(exc).__name__}: {exc}); "

@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from ..profile import InputError, load_profile
-from .app import app, console
+from .app import EXIT_ABORTED, app, console, err_console
 
 
 def _study(path: Path) -> dict:
@@ -137,7 +137,15 @@ def sweep(
         f"{scheduler} ({workers} workers) into {folder}",
         highlight=False,
     )
-    table = sw.execute(folder, spec, scheduler, workers)
+    try:
+        table = sw.execute(folder, spec, scheduler, workers)
+    except KeyboardInterrupt:
+        err_console.print(
+            f"interrupted: the completed variants are kept in {folder}; "
+            f"continue with 'fatigue-bench sweep --resume {folder}'",
+            highlight=False,
+        )
+        raise typer.Exit(EXIT_ABORTED) from None
     chosen = metric or st.get("metric") or "force_max_err_n_max"
     if chosen not in table:
         raise InputError.single(
