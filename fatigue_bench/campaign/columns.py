@@ -57,6 +57,14 @@ STATISTICS: dict[str, tuple[str, str]] = {
         "Damage of the simulated specimen after the cycle (the simulation's "
         "truth, 0 for a rigid structure)",
     ),
+    "jitter_p50_us": (
+        "us",
+        "Real-time link: median |period - T| between sensor frames (NaN in simulation)",
+    ),
+    "jitter_p99_us": ("us", "Real-time link: 99th percentile of |period - T|"),
+    "jitter_max_us": ("us", "Real-time link: largest |period - T|"),
+    "lost_frames": ("-", "Real-time link: sensor frames never received in the cycle"),
+    "late_commands": ("-", "Real-time link: commands the device received too late"),
     "t_switch_force_s": ("s", "Instant of the position -> force switch within the cycle"),
     "t_switch_position_s": ("s", "Instant of the force -> position switch within the cycle"),
 }

@@ -116,7 +116,13 @@ class CampaignRunner:
         planned: int,
         resume: bool = False,
         command: str = "",
+        bench_factory=SimulatedBench,
+        plant: str = "simulated",
     ):
+        """``bench_factory(profile)`` makes the bench (simulated, or behind a real-time link:
+        anything with ``run_cycle``, ``snapshot``, ``restore``, ``snapshot_size``)."""
+        self.bench_factory = bench_factory
+        self.plant = plant
         self.profile = profile
         self.folder = folder
         self.planned = planned
@@ -132,7 +138,7 @@ class CampaignRunner:
 
     # --- setup -----------------------------------------------------------------
     def _start(self) -> tuple[SimulatedBench, dict, dict]:
-        bench = SimulatedBench(self.profile)
+        bench = self.bench_factory(self.profile)
         now = utc_now()
         size = STATE_HEAD + bench.snapshot_size
         if self.resume:
@@ -157,7 +163,7 @@ class CampaignRunner:
                 "dependencies": _versions(),
                 "profile": self.profile.name,
                 "seed": self.profile.campaign.seed,
-                "plant": "simulated",
+                "plant": self.plant,
                 "state_record_size": STATE_HEAD + bench.snapshot_size,
                 "state_head": STATE_HEAD,
                 "planned_cycles": self.planned,
@@ -270,6 +276,8 @@ class CampaignRunner:
         finally:
             self.folder.close_journal()
             self.folder.close_state()
+            if hasattr(bench, "close"):
+                bench.close()  # a real bench: ask it for its safe state
         if status != COMPLETED:
             end = {"how": status, "cycle": bench.next_cycle - 1, "reason": reason}
         return self._finish(bench, manifest, status, reason, worst, end)

@@ -108,6 +108,12 @@ def cycle_statistics(
         "stiffness_n_mm": measured_stiffness(rec, ref, plateau_n, resolution_m, load_cell),
         "stiffness_ratio": float("nan"),  # against the reference cycle: set by the runner
         "damage": 0.0,  # the simulated specimen's: set by the engine
+        # timing of a real-time link: set by the link's host side
+        "jitter_p50_us": float("nan"),
+        "jitter_p99_us": float("nan"),
+        "jitter_max_us": float("nan"),
+        "lost_frames": float("nan"),
+        "late_commands": float("nan"),
         "u_max_v": float(np.max(np.abs(u))),
         "u_sat_frac": float(np.mean(np.abs(u) >= u_max * (1 - 1e-9))),
         "switch_du_v": switch_du,

@@ -39,6 +39,7 @@ def report_input_error(exc: InputError) -> None:
 def _register() -> None:
     from . import (  # noqa: F401  (the commands register themselves)
         design_cmd,
+        emulate_cmd,
         profiles_cmd,
         report_cmd,
         run_cmd,

@@ -60,6 +60,14 @@ def run(
     quiet: Annotated[
         bool, typer.Option("--quiet", help="No progress display; print the verdict only.")
     ] = False,
+    plant: Annotated[
+        str,
+        typer.Option(
+            "--plant",
+            help="simulated, or udp://HOST:PORT for a bench (or "
+            "'fatigue-bench emulate') behind the hardware link.",
+        ),
+    ] = "simulated",
     no_report: Annotated[
         bool,
         typer.Option(
@@ -100,7 +108,16 @@ def run(
         folder = RunFolder.create(target)
         planned = prof.campaign.cycles
     command = shlex.join(["fatigue-bench", *sys.argv[1:]])
-    runner = CampaignRunner(prof, folder, planned, resume=resume is not None, command=command)
+    factory = _bench_factory(plant)
+    runner = CampaignRunner(
+        prof,
+        folder,
+        planned,
+        resume=resume is not None,
+        command=command,
+        bench_factory=factory,
+        plant=plant,
+    )
 
     stop = {"flag": False}
 
@@ -139,6 +156,20 @@ def run(
     if outcome.status == FAILED_ACCEPTANCE:
         raise typer.Exit(EXIT_FAILED_ACCEPTANCE)
     raise typer.Exit(EXIT_OK)
+
+
+def _bench_factory(plant: str):
+    from ..campaign.engine import SimulatedBench
+
+    if plant == "simulated":
+        return SimulatedBench
+    if plant.startswith("udp://"):
+        host, _, port = plant[6:].rpartition(":")
+        if host and port.isdigit():
+            from ..link.host import LinkedBench
+
+            return lambda prof: LinkedBench(prof, host, int(port))
+    raise InputError.single("--plant", f"'{plant}': valid: simulated, or udp://HOST:PORT")
 
 
 def _run_with_display(
@@ -195,6 +226,15 @@ def _report(o: RunOutcome, prof: Profile, quiet: bool) -> None:
     console.print(f"{head} - {o.completed}/{o.planned} cycles in {o.folder}", highlight=False)
     if o.reason:
         console.print(f"  {o.reason}", highlight=False)
+    jit = o.summary["statistics"].get("jitter_p99_us", {})
+    if jit.get("count"):
+        s = o.summary["statistics"]
+        console.print(
+            f"  real-time link: p99 jitter {jit['max']:.0f} us at worst (median "
+            f"{s['jitter_p50_us']['mean']:.0f} us), {s['late_commands']['mean'] * o.completed:.0f} "  # noqa: E501
+            f"late commands, {s['lost_frames']['mean'] * o.completed:.0f} lost frames",
+            highlight=False,
+        )
     end = o.summary.get("end", {})
     if end.get("how") == "run-out" and end.get("cycle") == o.planned:
         pass

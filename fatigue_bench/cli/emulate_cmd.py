@@ -1,0 +1,51 @@
+"""``emulate``: serve the simulated bench in real time behind the hardware link."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from ..profile import InputError, load_profile
+from .app import EXIT_ABORTED, app, console
+
+
+@app.command()
+def emulate(
+    profile: Annotated[str, typer.Argument(help="Profile (the bench to emulate).")],
+    listen: Annotated[
+        str,
+        typer.Option("--listen", help="HOST:PORT to serve on (port 0: any free port, printed)."),
+    ] = "127.0.0.1:8750",
+    watchdog_periods: Annotated[
+        int,
+        typer.Option(
+            "--watchdog-periods",
+            min=1,
+            help="Safe state after this many periods without a command.",
+        ),
+    ] = 5,
+) -> None:
+    """Serve PROFILE's simulated bench in real time over UDP (docs/hardware-link.md)."""
+    from ..link.emulator import Emulator, EmulatorOptions
+
+    host, _, port = listen.rpartition(":")
+    if not host or not port.isdigit():
+        raise InputError.single("--listen", f"'{listen}' is not HOST:PORT")
+    try:
+        emu = Emulator(
+            load_profile(profile),
+            host,
+            int(port),
+            EmulatorOptions(watchdog_periods=watchdog_periods),
+        )
+    except OSError as exc:
+        raise InputError.single("--listen", f"cannot listen on {listen}: {exc.strerror}") from None
+    console.print(f"listening on {emu.address[0]}:{emu.address[1]}", highlight=False)
+    try:
+        emu.serve()
+    except KeyboardInterrupt:
+        console.print(f"stopped; {emu.late} late commands", highlight=False)
+        raise typer.Exit(EXIT_ABORTED) from None
+    finally:
+        emu.close()

@@ -1,0 +1,140 @@
+"""The simulated bench served in real time behind the hardware link (the device side).
+
+It is the clock: every period it samples the plant's sensors, sends the sensor
+frame, waits up to 0.8 T for the command that answers it, applies it (or holds
+the last one and counts it late), and advances the plant one period. With no
+command for ``watchdog_periods`` periods it goes to the safe state (0 V) by itself.
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..plant.integrator import advance, workspace
+from ..plant.params import BenchParams
+from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS, SensorParams, measure, noise_stream
+from ..plant.simulate import held_state
+from ..profile.schema import Profile
+from . import protocol as P
+
+
+@dataclass
+class EmulatorOptions:
+    watchdog_periods: int = 5
+    max_samples: int | None = None  # stop after this many samples (tests)
+
+
+def _wait_until(t: float) -> None:
+    """Sleep to 0.3 ms before ``t``, then spin (soft real time)."""
+    while True:
+        left = t - time.perf_counter()
+        if left <= 0:
+            return
+        if left > 3e-4:
+            time.sleep(left - 3e-4)
+
+
+class Emulator:
+    def __init__(
+        self, profile: Profile, host: str, port: int, options: EmulatorOptions | None = None
+    ):
+        self.profile = profile
+        self.options = options or EmulatorOptions()
+        self.bench = BenchParams.from_bench(profile.bench)
+        self.sensors = SensorParams.from_profile(profile.bench.sensors)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind((host, port))
+        self.address = self.sock.getsockname()
+        self.peer = None
+        self.late = 0
+        self.status = 0
+        self._warm()
+
+    def _warm(self) -> None:
+        """Load the compiled plant now, not when the first sample is due."""
+        x = held_state(self.bench, 0.0)
+        measure(
+            x, self.bench.to_array(), self.sensors.to_array(), np.zeros(N_MEAS), np.zeros(N_MEAS)
+        )
+        advance(
+            x,
+            0.0,
+            self.bench.to_array(),
+            self.profile.control.sample_period_s,
+            self.profile.control.substeps,
+            workspace(),
+        )
+
+    def serve(self) -> None:
+        """Wait for the host's first frame, then run the plant in real time."""
+        p, s = self.bench.to_array(), self.sensors.to_array()
+        x = held_state(self.bench, self.profile.references.position.start_m)
+        w = workspace()
+        dt = self.profile.control.sample_period_s
+        substeps = self.profile.control.substeps
+        meas = np.zeros(N_MEAS)
+        block = 10_000
+        seed = self.profile.campaign.seed
+        self.sock.settimeout(None)
+        data, self.peer = self.sock.recvfrom(64)  # the host's hello (any command frame)
+        u, quiet, k = 0.0, 0, 0
+        t0 = time.perf_counter()
+        noise = noise_stream(seed, 10_000_000, block)
+        while self.options.max_samples is None or k < self.options.max_samples:
+            if k % block == 0 and k:
+                noise = noise_stream(seed, 10_000_000 + k // block, block)
+            measure(x, p, s, noise[k % block], meas)
+            frame = P.Sensor(
+                k,
+                int((time.perf_counter() - t0) * 1e6),
+                self.status,
+                self.late,
+                meas[M_Y],
+                meas[M_PP],
+                meas[M_PN],
+                float(meas[M_F]),
+            )
+            self.sock.sendto(P.pack_sensor(frame), self.peer)
+            sent = time.perf_counter()
+            got = self._await_command(k, sent + 0.8 * dt)
+            if got is None:
+                self.late += 1
+                quiet += 1
+            else:
+                quiet = 0
+                if got.flags & P.FL_ESTOP or not got.flags & P.FL_ENABLE:
+                    self.status = (self.status | P.ST_ESTOP) & ~P.ST_ENABLED
+                    u = 0.0
+                elif not got.flags & P.FL_HEARTBEAT:
+                    self.status = (self.status | P.ST_ENABLED) & ~(P.ST_ESTOP | P.ST_WATCHDOG)
+                    u = got.u_v
+            if quiet >= self.options.watchdog_periods:
+                self.status = (self.status | P.ST_WATCHDOG) & ~P.ST_ENABLED
+                u = 0.0  # the safe state
+            advance(x, u, p, dt, substeps, w)
+            k += 1
+            _wait_until(t0 + k * dt)
+
+    def _await_command(self, seq: int, deadline: float):
+        while True:
+            left = deadline - time.perf_counter()
+            if left <= 0:
+                return None
+            self.sock.settimeout(left)
+            try:
+                data, _ = self.sock.recvfrom(64)
+            except TimeoutError:
+                return None
+            try:
+                cmd = P.unpack_command(data)
+            except P.FrameError:
+                continue
+            if cmd.seq == seq:
+                return cmd
+
+    def close(self) -> None:
+        self.sock.close()

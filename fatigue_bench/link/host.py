@@ -1,0 +1,187 @@
+"""The host side of a campaign over the hardware link: the same controller step, in real time.
+
+:class:`LinkedBench` has the interface of :class:`~fatigue_bench.campaign.engine.SimulatedBench`
+(``run_cycle``, ``snapshot``, ``restore``), so the runner, the statistics and the
+reports are the same. It records only what a real bench gives: the sensed signals;
+where the simulation records a true signal (the contact force, the velocity) it
+records the load cell and the velocity estimate.
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+
+import numpy as np
+
+from ..campaign.engine import CycleResult
+from ..campaign.kernel import (
+    N_REC,
+    REC_DH,
+    REC_FC,
+    REC_FCPK,
+    REC_FEST,
+    REC_LOAD,
+    REC_MODE,
+    REC_PN,
+    REC_PNM,
+    REC_PP,
+    REC_PPM,
+    REC_SPOOL,
+    REC_U,
+    REC_UFB,
+    REC_ULAW,
+    REC_UOFF,
+    REC_V,
+    REC_VH,
+    REC_Y,
+    REC_YM,
+)
+from ..campaign.statistics import cycle_statistics
+from ..control.design import design_controller
+from ..control.pack import controller_constants, reference_rows
+from ..control.step import (
+    S_DH,
+    S_MODE,
+    S_OFF,
+    S_UFB,
+    S_ULAW,
+    S_VH,
+    controller_step,
+    force_eq7,
+    new_state,
+)
+from ..plant.params import BenchParams
+from ..plant.sensors import N_MEAS
+from ..profile.schema import Profile
+from ..references.cycle import build_cycle
+from . import protocol as P
+
+
+class LinkLost(RuntimeError):
+    """No sensor frame for longer than the link timeout."""
+
+
+class LinkedBench:
+    """A bench behind the hardware link at ``host:port``."""
+
+    ages = False
+    learns = False
+
+    def __init__(self, profile: Profile, host: str, port: int, timeout_s: float = 0.05):
+        self.profile = profile
+        self.bench = BenchParams.from_bench(profile.bench)
+        self.reference = build_cycle(profile, self.bench)
+        self.design = design_controller(profile, self.bench)
+        self._c = controller_constants(profile, self.bench, self.design)
+        self._refs = reference_rows(self.reference, self.design)
+        self._pn = self.bench.to_array()
+        self._rec = np.zeros((self.reference.n, N_REC))
+        self.st = new_state()
+        self.next_cycle = 1
+        self.damage = 0.0
+        self.timeout_s = timeout_s
+        self.peer = (host, port)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.settimeout(timeout_s)
+        self.sock.connect(self.peer)
+        self._expected = None
+        self._late0 = None
+
+    # the resumable state is the controller's (the bench itself goes on physically)
+    def snapshot(self) -> np.ndarray:
+        return np.concatenate([[float(self.next_cycle), 0.0], self.st])
+
+    def restore(self, snap: np.ndarray) -> None:
+        self.next_cycle = int(snap[0])
+        self.st = np.asarray(snap[2:], dtype=float).copy()
+
+    @property
+    def snapshot_size(self) -> int:
+        return 2 + self.st.size
+
+    def _receive(self) -> P.Sensor:
+        # the first frame may take the device a moment (connect), later ones may not
+        self.sock.settimeout(self.timeout_s if self._expected is not None else 5.0)
+        while True:
+            try:
+                data = self.sock.recv(64)
+            except (TimeoutError, ConnectionRefusedError):
+                raise LinkLost(
+                    f"no sensor frame from {self.peer[0]}:{self.peer[1]} for "
+                    f"{self.timeout_s * 1e3:.0f} ms"
+                ) from None
+            try:
+                return P.unpack_sensor(data)
+            except P.FrameError:
+                continue
+
+    def run_cycle(self) -> CycleResult:
+        n = self.next_cycle
+        ref, refs, c, pn, st, rec = (
+            self.reference,
+            self._refs,
+            self._c,
+            self._pn,
+            self.st,
+            self._rec,
+        )
+        meas = np.zeros(N_MEAS)
+        arrivals = np.empty(ref.n)
+        if self._expected is None:  # hello: the device starts streaming when we are ready
+            self.sock.send(P.pack_command(P.Command(0, P.FL_HEARTBEAT, 0.0)))
+        lost = 0
+        late_start = None
+        for k in range(ref.n):
+            s = self._receive()
+            arrivals[k] = time.perf_counter()
+            if self._expected is not None and s.seq > self._expected:
+                lost += s.seq - self._expected
+            self._expected = s.seq + 1
+            late_start = s.late if late_start is None else late_start
+            meas[0], meas[1], meas[2] = s.y_m, s.p_p_pa, s.p_n_pa
+            meas[3] = s.load_n
+            u = controller_step(st, meas, refs[k], c, pn)
+            self.sock.send(P.pack_command(P.Command(s.seq, P.FL_ENABLE, u)))
+            load = 0.0 if np.isnan(s.load_n) else s.load_n
+            r = rec[k]
+            r[REC_Y], r[REC_YM], r[REC_PP], r[REC_PPM] = s.y_m, s.y_m, s.p_p_pa, s.p_p_pa
+            r[REC_PN], r[REC_PNM], r[REC_LOAD] = s.p_n_pa, s.p_n_pa, s.load_n
+            r[REC_FC] = r[REC_FCPK] = max(load, 0.0)
+            r[REC_V], r[REC_VH], r[REC_DH] = st[S_VH], st[S_VH], st[S_DH]
+            r[REC_U], r[REC_MODE] = u, st[S_MODE]
+            r[REC_FEST] = force_eq7(s.p_p_pa, s.p_n_pa, c)
+            r[REC_ULAW], r[REC_UOFF], r[REC_UFB], r[REC_SPOOL] = (
+                st[S_ULAW],
+                st[S_OFF],
+                st[S_UFB],
+                np.nan,
+            )
+        self.next_cycle += 1
+        sens = self.profile.bench.sensors
+        stats = cycle_statistics(
+            n,
+            rec,
+            ref,
+            self.bench.u_max_v,
+            self.profile.references.force.plateau_n,
+            sens.position_resolution_m,
+            sens.load_cell,
+        )
+        jitter = np.abs(np.diff(arrivals) - ref.dt) * 1e6
+        stats.update(
+            jitter_p50_us=float(np.percentile(jitter, 50)),
+            jitter_p99_us=float(np.percentile(jitter, 99)),
+            jitter_max_us=float(jitter.max()),
+            lost_frames=float(lost),
+            late_commands=float(s.late - late_start),
+        )
+        return CycleResult(n, stats, rec)
+
+    def close(self) -> None:
+        """Ask the device for its safe state, then let go of the link."""
+        try:
+            self.sock.send(P.pack_command(P.Command(self._expected or 0, P.FL_ESTOP, 0.0)))
+        except OSError:
+            pass
+        self.sock.close()

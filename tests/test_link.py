@@ -1,0 +1,117 @@
+"""The real-time path end to end over loopback: emulator and host, against the offline run."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+
+from fatigue_bench.link import protocol as P
+
+ENV = {**os.environ, "COLUMNS": "100"}
+
+
+def test_frames_round_trip_and_reject_garbage():
+    s = P.Sensor(7, 123456, P.ST_ENABLED, 2, 0.1, 4e5, 3.9e5, 12.5)
+    assert P.unpack_sensor(P.pack_sensor(s)) == s
+    c = P.Command(7, P.FL_ENABLE, -1.25)
+    assert P.unpack_command(P.pack_command(c)) == c
+    with pytest.raises(P.FrameError):
+        P.unpack_sensor(b"\x00" * P.SENSOR_SIZE)
+    with pytest.raises(P.FrameError):
+        P.unpack_command(P.pack_sensor(s))
+
+
+@pytest.fixture()
+def emulator():
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "fatigue_bench", "emulate", "smoke", "--listen", "127.0.0.1:0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+    line = proc.stdout.readline()
+    assert line.startswith("listening on"), proc.stderr.read()
+    port = int(line.rsplit(":", 1)[1])
+    yield proc, port
+    proc.kill()
+    proc.communicate(timeout=30)
+
+
+def run(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "fatigue_bench", "run", *args],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        timeout=600,
+    )
+
+
+def test_smoke_over_the_link_agrees_with_the_offline_run(emulator, tmp_path):
+    _, port = emulator
+    r = run(
+        "smoke", "--plant", f"udp://127.0.0.1:{port}", "--out", str(tmp_path / "rt"), "--no-report"
+    )
+    assert r.returncode in (0, 1), r.stdout + r.stderr
+    print(r.stdout)  # the p99 jitter and the late commands, for the log
+    assert "real-time link: p99 jitter" in r.stdout
+    off = run("smoke", "--out", str(tmp_path / "off"), "--no-report")
+    assert off.returncode in (0, 1)
+    rt = pd.read_parquet(tmp_path / "rt" / "cycles.parquet")
+    sim = pd.read_parquet(tmp_path / "off" / "cycles.parquet")
+    assert len(rt) == len(sim) == 3
+    # stated tolerances: the sensor noise is drawn differently, late commands hold u
+    for col, tol in (("pos_mae_mm", 0.15), ("force_mae_n", 0.2), ("pos_max_err_mm", 0.15)):
+        rel = (rt[col] - sim[col]).abs() / sim[col]
+        assert (rel < tol).all(), (col, rt[col].tolist(), sim[col].tolist())
+    assert (rt.static_err_fwd_mm - sim.static_err_fwd_mm).abs().max() < 0.2
+    assert (rt.static_err_bwd_mm - sim.static_err_bwd_mm).abs().max() < 0.2
+    for col in ("jitter_p50_us", "jitter_p99_us", "jitter_max_us", "lost_frames", "late_commands"):
+        assert rt[col].notna().all() and sim[col].isna().all()
+    man = json.loads((tmp_path / "rt" / "manifest.json").read_text())
+    assert man["plant"] == f"udp://127.0.0.1:{port}"
+
+
+def test_lost_link_aborts_with_exit_3_and_keeps_the_data(emulator, tmp_path):
+    proc, port = emulator
+    out = tmp_path / "rt"
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "fatigue_bench",
+            "run",
+            "smoke",
+            "--cycles",
+            "5",
+            "--plant",
+            f"udp://127.0.0.1:{port}",
+            "--out",
+            str(out),
+            "--quiet",
+            "--no-report",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+    t0 = time.time()
+    while (
+        not (out / "cycles.csv").exists() or len((out / "cycles.csv").read_text().splitlines()) < 2
+    ):
+        assert time.time() - t0 < 120 and p.poll() is None
+        time.sleep(0.05)
+    proc.kill()  # the emulator dies mid-cycle
+    stdout, _ = p.communicate(timeout=60)
+    assert p.returncode == 3 and "LinkLost" in stdout and "--resume" in stdout
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "aborted" and "no sensor frame" in man["reason"]
+    assert man["completed_cycles"] >= 1
