@@ -115,3 +115,84 @@ def test_lost_link_aborts_with_exit_3_and_keeps_the_data(emulator, tmp_path):
     man = json.loads((out / "manifest.json").read_text())
     assert man["status"] == "aborted" and "no sensor frame" in man["reason"]
     assert man["completed_cycles"] >= 1
+
+
+def start_emulator(*args, profile="smoke"):
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "fatigue_bench",
+            "emulate",
+            profile,
+            "--listen",
+            "127.0.0.1:0",
+            *args,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+    line = proc.stdout.readline()
+    assert line.startswith("listening on"), proc.stderr.read()
+    return proc, int(line.rsplit(":", 1)[1])
+
+
+@pytest.mark.parametrize(
+    ("fault", "profile_extra", "expected"),
+    [
+        (["--loss", "0.2"], "", "sensor frames lost"),
+        (["--freeze-position-after-s", "0.8"], "", "following error"),
+        ([], "safety: {max_pressure_pa: 4.6e5}\n", "chamber pressure"),
+    ],
+    ids=["packet-loss-20pc", "frozen-position-sensor", "safety-limit"],
+)
+def test_faults_end_in_exit_3_with_the_data_kept(tmp_path, fault, profile_extra, expected):
+    prof = tmp_path / "p.yaml"
+    prof.write_text("extends: smoke\nname: fault\n" + profile_extra)
+    proc, port = start_emulator(*fault, profile=str(prof))
+    try:
+        out = tmp_path / "rt"
+        t0 = time.time()
+        r = run(
+            str(prof),
+            "--plant",
+            f"udp://127.0.0.1:{port}",
+            "--out",
+            str(out),
+            "--quiet",
+            "--no-report",
+        )
+        assert r.returncode == 3, r.stdout + r.stderr
+        assert time.time() - t0 < 60
+        man = json.loads((out / "manifest.json").read_text())
+        assert man["status"] == "aborted" and expected in man["reason"]
+        # the cycle cut short is kept as a partial trace, up to the breach
+        partial = list((out / "traces").glob("cycle-*-partial.parquet"))
+        assert len(partial) == 1
+        sample = int(man["reason"].split("sample ")[1].split(":")[0])
+        assert len(pd.read_parquet(partial[0])) == sample
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+
+
+def test_the_emulator_goes_to_its_safe_state_when_commands_stop():
+    import socket
+
+    proc, port = start_emulator("--watchdog-periods", "5")
+    try:
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        sock.settimeout(5.0)
+        sock.connect(("127.0.0.1", port))
+        sock.send(P.pack_command(P.Command(0, P.FL_HEARTBEAT, 0.0)))
+        frames = [P.unpack_sensor(sock.recv(64)) for _ in range(12)]  # never answered
+        assert not frames[0].status & P.ST_WATCHDOG
+        tripped = [f.seq for f in frames if f.status & P.ST_WATCHDOG]
+        assert tripped and tripped[0] <= 6  # within a few periods of the last command
+        assert frames[-1].late >= 10
+        sock.close()
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)

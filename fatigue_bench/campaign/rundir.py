@@ -197,7 +197,10 @@ class RunFolder:
         return self.traces / f"cycle-{cycle:06d}.parquet"
 
     def write_trace(self, cycle: int, columns: dict[str, np.ndarray]) -> Path:
-        path = self.trace_path(cycle)
+        return self.write_trace_named(f"cycle-{cycle:06d}", columns)
+
+    def write_trace_named(self, stem: str, columns: dict[str, np.ndarray]) -> Path:
+        path = self.traces / f"{stem}.parquet"
         tmp = path.with_suffix(".parquet.tmp")
         pq.write_table(pa.table(columns), tmp, compression="zstd")
         os.replace(tmp, path)

@@ -88,7 +88,10 @@ class RunOutcome:
     summary: dict
 
 
-def trace_columns(result: CycleResult, bench: SimulatedBench) -> dict[str, np.ndarray]:
+def trace_columns(
+    result: CycleResult, bench: SimulatedBench, n: int | None = None
+) -> dict[str, np.ndarray]:
+    """The trace of a cycle: references and recorded signals (the first ``n`` samples)."""
     ref = bench.reference
     cols = {
         "t_s": ref.t,
@@ -101,8 +104,10 @@ def trace_columns(result: CycleResult, bench: SimulatedBench) -> dict[str, np.nd
         "p_nd_pa": ref.p_nd,
         "u_d_v": ref.u_d,
     }
+    n = ref.n if n is None else n
+    cols = {k: v[:n] for k, v in cols.items()}
     for i, name in enumerate(REC_NAMES):
-        cols[name] = result.record[:, i].copy()
+        cols[name] = result.record[:n, i].copy()
     return cols
 
 
@@ -273,6 +278,11 @@ class CampaignRunner:
                     break
         except Exception as exc:  # keep every completed cycle, say why, allow resume
             status, reason = ABORTED, f"{type(exc).__name__}: {exc}"
+            part = getattr(bench, "partial", None)
+            if part is not None:  # the cycle a safety stop cut short
+                cyc, rec = part
+                cols = trace_columns(CycleResult(cyc, {}, rec), bench, len(rec))
+                self.folder.write_trace_named(f"cycle-{cyc:06d}-partial", cols)
         finally:
             self.folder.close_journal()
             self.folder.close_state()

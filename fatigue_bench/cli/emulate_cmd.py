@@ -25,6 +25,28 @@ def emulate(
             help="Safe state after this many periods without a command.",
         ),
     ] = 5,
+    loss: Annotated[
+        float,
+        typer.Option("--loss", min=0.0, max=1.0, help="Fault: share of sensor frames dropped."),
+    ] = 0.0,
+    delay_ms: Annotated[
+        float, typer.Option("--delay-ms", min=0.0, help="Fault: delay before each sensor frame.")
+    ] = 0.0,
+    freeze_position_after_s: Annotated[
+        float | None,
+        typer.Option("--freeze-position-after-s", help="Fault: the encoder stops updating."),
+    ] = None,
+    supply_drop_after_s: Annotated[
+        float | None,
+        typer.Option(
+            "--supply-drop-after-s", help="Fault: the supply falls to --supply-drop-to-pa."
+        ),
+    ] = None,
+    supply_drop_to_pa: Annotated[float, typer.Option("--supply-drop-to-pa", min=0.0)] = 3.0e5,
+    disconnect_after_s: Annotated[
+        float | None,
+        typer.Option("--disconnect-after-s", help="Fault: the device stops answering."),
+    ] = None,
 ) -> None:
     """Serve PROFILE's simulated bench in real time over UDP (docs/hardware-link.md)."""
     from ..link.emulator import Emulator, EmulatorOptions
@@ -37,7 +59,15 @@ def emulate(
             load_profile(profile),
             host,
             int(port),
-            EmulatorOptions(watchdog_periods=watchdog_periods),
+            EmulatorOptions(
+                watchdog_periods=watchdog_periods,
+                loss=loss,
+                delay_s=delay_ms / 1e3,
+                freeze_position_after_s=freeze_position_after_s,
+                supply_drop_after_s=supply_drop_after_s,
+                supply_drop_to_pa=supply_drop_to_pa,
+                disconnect_after_s=disconnect_after_s,
+            ),
         )
     except OSError as exc:
         raise InputError.single("--listen", f"cannot listen on {listen}: {exc.strerror}") from None

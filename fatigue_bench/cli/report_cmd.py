@@ -47,12 +47,12 @@ def plot(
 ) -> None:
     """Draw one cycle's tracking, errors and control signal into one PNG."""
     from ..outputs.plots import cycle_overview
-    from ..outputs.report import _u_max, load_run
+    from ..outputs.report import _u_max, load_run, traced_in
 
     run = load_run(run_dir)
     trace_path = run_dir / "traces" / f"cycle-{cycle:06d}.parquet"
     if not trace_path.is_file():
-        kept = sorted(int(p.stem.split("-")[1]) for p in (run_dir / "traces").glob("cycle-*"))
+        kept = sorted(traced_in(run_dir))
         raise InputError.single(
             "--cycle",
             f"cycle {cycle} has no stored trace in {run_dir}; "

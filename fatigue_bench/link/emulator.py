@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..plant.integrator import advance, workspace
-from ..plant.params import BenchParams
+from ..plant.params import P_PS, BenchParams
 from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS, SensorParams, measure, noise_stream
 from ..plant.simulate import held_state
 from ..profile.schema import Profile
@@ -24,8 +24,16 @@ from . import protocol as P
 
 @dataclass
 class EmulatorOptions:
+    """The device's watchdog, and faults to inject (for testing the host's reactions)."""
+
     watchdog_periods: int = 5
     max_samples: int | None = None  # stop after this many samples (tests)
+    loss: float = 0.0  # share of sensor frames dropped at random
+    delay_s: float = 0.0  # added before each sensor frame is sent
+    freeze_position_after_s: float | None = None  # the encoder stops updating
+    supply_drop_after_s: float | None = None  # the supply pressure falls ...
+    supply_drop_to_pa: float = 3.0e5  # ... to this
+    disconnect_after_s: float | None = None  # the device stops answering
 
 
 def _wait_until(t: float) -> None:
@@ -84,10 +92,22 @@ class Emulator:
         u, quiet, k = 0.0, 0, 0
         t0 = time.perf_counter()
         noise = noise_stream(seed, 10_000_000, block)
-        while self.options.max_samples is None or k < self.options.max_samples:
+        o = self.options
+        rng = np.random.default_rng(seed + 1)
+        frozen_y = None
+        while o.max_samples is None or k < o.max_samples:
+            t = k * dt
+            if o.disconnect_after_s is not None and t >= o.disconnect_after_s:
+                return
+            if o.supply_drop_after_s is not None and t >= o.supply_drop_after_s:
+                p[P_PS] = o.supply_drop_to_pa
+                self.status |= P.ST_SUPPLY_LOW
             if k % block == 0 and k:
                 noise = noise_stream(seed, 10_000_000 + k // block, block)
             measure(x, p, s, noise[k % block], meas)
+            if o.freeze_position_after_s is not None and t >= o.freeze_position_after_s:
+                frozen_y = meas[M_Y] if frozen_y is None else frozen_y
+                meas[M_Y] = frozen_y
             frame = P.Sensor(
                 k,
                 int((time.perf_counter() - t0) * 1e6),
@@ -98,7 +118,10 @@ class Emulator:
                 meas[M_PN],
                 float(meas[M_F]),
             )
-            self.sock.sendto(P.pack_sensor(frame), self.peer)
+            if o.delay_s:
+                time.sleep(o.delay_s)
+            if not (o.loss and rng.random() < o.loss):
+                self.sock.sendto(P.pack_sensor(frame), self.peer)
             sent = time.perf_counter()
             got = self._await_command(k, sent + 0.8 * dt)
             if got is None:

@@ -62,13 +62,41 @@ class LinkLost(RuntimeError):
     """No sensor frame for longer than the link timeout."""
 
 
+class SafetyStop(RuntimeError):
+    """A safety limit was breached; the bench has been sent to its safe state."""
+
+
+def safety_breach(safety, meas: np.ndarray, y_d: float, position_mode: bool) -> str:
+    """The first safety limit the sensed signals break, or ''."""
+    y, pp, pn, load = meas
+    if not safety.position_min_m <= y <= safety.position_max_m:
+        return (
+            f"position {y * 1e3:.1f} mm outside the window [{safety.position_min_m * 1e3:g}, "
+            f"{safety.position_max_m * 1e3:g}] mm"
+        )
+    if max(pp, pn) > safety.max_pressure_pa:
+        return (
+            f"chamber pressure {max(pp, pn) / 1e5:.2f} bar above "
+            f"{safety.max_pressure_pa / 1e5:g} bar"
+        )
+    if load == load and load > safety.max_contact_force_n:
+        return f"load {load:.0f} N above {safety.max_contact_force_n:g} N"
+    if position_mode and abs(y - y_d) > safety.max_following_error_m:
+        return (
+            f"following error {abs(y - y_d) * 1e3:.1f} mm above "
+            f"{safety.max_following_error_m * 1e3:g} mm"
+        )
+    return ""
+
+
 class LinkedBench:
     """A bench behind the hardware link at ``host:port``."""
 
     ages = False
     learns = False
 
-    def __init__(self, profile: Profile, host: str, port: int, timeout_s: float = 0.05):
+    def __init__(self, profile: Profile, host: str, port: int, timeout_s: float | None = None):
+        timeout_s = profile.safety.link_timeout_s if timeout_s is None else timeout_s
         self.profile = profile
         self.bench = BenchParams.from_bench(profile.bench)
         self.reference = build_cycle(profile, self.bench)
@@ -86,7 +114,12 @@ class LinkedBench:
         self.sock.settimeout(timeout_s)
         self.sock.connect(self.peer)
         self._expected = None
-        self._late0 = None
+        self._lost_window = np.zeros(100, dtype=bool)
+        # load the compiled step now: the device streams from our hello on
+        controller_step(
+            new_state(), np.array([0.0, 4e5, 4e5, 0.0]), self._refs[0], self._c, self._pn
+        )
+        self.partial: tuple[int, np.ndarray] | None = None  # the cycle a stop cut short
 
     # the resumable state is the controller's (the bench itself goes on physically)
     def snapshot(self) -> np.ndarray:
@@ -135,13 +168,28 @@ class LinkedBench:
         for k in range(ref.n):
             s = self._receive()
             arrivals[k] = time.perf_counter()
-            if self._expected is not None and s.seq > self._expected:
-                lost += s.seq - self._expected
+            gap = s.seq - self._expected if self._expected is not None else 0
+            if gap > 0:
+                lost += gap
+            g = min(max(gap, 0), self._lost_window.size - 1)
+            self._lost_window = np.roll(self._lost_window, 1 + g)
+            self._lost_window[:g] = True
+            self._lost_window[g] = False
             self._expected = s.seq + 1
             late_start = s.late if late_start is None else late_start
             meas[0], meas[1], meas[2] = s.y_m, s.p_p_pa, s.p_n_pa
             meas[3] = s.load_n
             u = controller_step(st, meas, refs[k], c, pn)
+            why = safety_breach(self.profile.safety, meas, refs[k, 0], st[S_MODE] < 0.5)
+            if not why and self._lost_window.mean() > self.profile.safety.max_lost_fraction:
+                why = (
+                    f"{self._lost_window.mean():.0%} of the last 100 sensor frames lost "
+                    f"(limit {self.profile.safety.max_lost_fraction:.0%})"
+                )
+            if why:
+                self.close()  # the safe state at once
+                self.partial = (n, rec[:k].copy())
+                raise SafetyStop(f"safety limit at cycle {n}, sample {k}: {why}")
             self.sock.send(P.pack_command(P.Command(s.seq, P.FL_ENABLE, u)))
             load = 0.0 if np.isnan(s.load_n) else s.load_n
             r = rec[k]
@@ -180,8 +228,11 @@ class LinkedBench:
 
     def close(self) -> None:
         """Ask the device for its safe state, then let go of the link."""
+        if self.sock.fileno() < 0:
+            return
         try:
-            self.sock.send(P.pack_command(P.Command(self._expected or 0, P.FL_ESTOP, 0.0)))
+            for _ in range(3):  # UDP: say it more than once
+                self.sock.send(P.pack_command(P.Command(self._expected or 0, P.FL_ESTOP, 0.0)))
         except OSError:
             pass
         self.sock.close()

@@ -207,9 +207,18 @@ def _summary_table(run: RunData) -> str:
     )
 
 
+def traced_in(run_dir: Path) -> set[int]:
+    """Cycles with a complete stored trace (not the partial trace of a cycle cut short)."""
+    return {
+        int(p.stem[6:])
+        for p in (run_dir / "traces").glob("cycle-*.parquet")
+        if p.stem[6:].isdigit()
+    }
+
+
 def report_cycles(run: RunData) -> list[int]:
     """Cycles whose figures the report shows: first, last, worst, and listed ones."""
-    traced = {int(p.stem.split("-")[1]) for p in (run.path / "traces").glob("cycle-*.parquet")}
+    traced = traced_in(run.path)
     done = run.summary["completed_cycles"]
     want = [1, done, int(run.summary.get("worst", {}).get("cycle") or 0)]
     try:

@@ -291,6 +291,22 @@ class Campaign(Section):
     )
 
 
+class Safety(Section):
+    """Limits checked on the sensed signals every sample on a real bench (--plant udp://)."""
+
+    position_min_m: float = _f(-0.245, "Lowest position allowed (the end stop is at -L/2)")
+    position_max_m: float = _f(0.245, "Highest position allowed")
+    max_pressure_pa: float = _f(7.5e5, "Highest chamber pressure allowed (absolute)", gt=0)
+    max_contact_force_n: float = _f(1500.0, "Highest load-cell force allowed", gt=0)
+    max_following_error_m: float = _f(
+        0.06, "Largest |y - y_d| allowed under position control", gt=0
+    )
+    link_timeout_s: float = _f(0.05, "No sensor frame for this long: the link is lost", gt=0)
+    max_lost_fraction: float = _f(
+        0.1, "Largest share of lost sensor frames over the last 100 samples", gt=0, le=1
+    )
+
+
 class Limit(Section):
     """An acceptance limit on one per-cycle statistic."""
 
@@ -327,6 +343,7 @@ class Profile(Section):
     control: Control = Control()
     campaign: Campaign = Campaign()
     acceptance: dict[str, Limit] = _f({}, "Per-cycle statistic name -> {min, max}")
+    safety: Safety = Safety()
     outputs: Outputs = Outputs()
 
 
