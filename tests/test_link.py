@@ -196,3 +196,51 @@ def test_the_emulator_goes_to_its_safe_state_when_commands_stop():
     finally:
         proc.kill()
         proc.communicate(timeout=30)
+
+
+SEEN = {}
+
+
+def make_fake_bench(profile, argument):
+    """A lab's plug-in, as an entry point would load it: here the simulated bench."""
+    from fatigue_bench.campaign.engine import SimulatedBench
+
+    SEEN["argument"] = argument
+    return SimulatedBench(profile)
+
+
+def test_a_bench_plug_in_is_found_by_its_entry_point(tmp_path, capsys, monkeypatch):
+    from importlib.metadata import EntryPoint
+
+    import fatigue_bench.campaign.backend as backend
+    from fatigue_bench.campaign.engine import SimulatedBench
+
+    from .test_profiles import run_cli
+
+    ep = EntryPoint("fakedaq", "tests.test_link:make_fake_bench", backend.GROUP)
+    monkeypatch.setattr(
+        backend, "entry_points", lambda group: [ep] if group == backend.GROUP else []
+    )
+    from fatigue_bench.profile import load_profile
+
+    assert isinstance(SimulatedBench(load_profile("smoke")), backend.BenchBackend)
+    code, text = run_cli(
+        [
+            "run",
+            "smoke",
+            "--plant",
+            "fakedaq:dev1/ai0",
+            "--out",
+            str(tmp_path / "run"),
+            "--quiet",
+            "--no-report",
+        ],
+        capsys,
+    )
+    assert code in (0, 1) and SEEN["argument"] == "dev1/ai0"
+    man = json.loads((tmp_path / "run" / "manifest.json").read_text())
+    assert man["plant"] == "fakedaq:dev1/ai0" and man["completed_cycles"] == 3
+    code, text = run_cli(
+        ["run", "smoke", "--plant", "nosuch", "--out", str(tmp_path / "x")], capsys
+    )
+    assert code == 2 and "installed bench plug-in" in text and "fakedaq" in text

@@ -169,7 +169,11 @@ def _bench_factory(plant: str):
             from ..link.host import LinkedBench
 
             return lambda prof: LinkedBench(prof, host, int(port))
-    raise InputError.single("--plant", f"'{plant}': valid: simulated, or udp://HOST:PORT")
+        raise InputError.single("--plant", f"'{plant}': a link is udp://HOST:PORT")
+    from ..campaign.backend import plugin_factory
+
+    name, _, argument = plant.partition(":")
+    return plugin_factory(name, argument)
 
 
 def _run_with_display(
