@@ -161,6 +161,7 @@ class LinkedBench:
         )
         meas = np.zeros(N_MEAS)
         arrivals = np.empty(ref.n)
+        contact_threshold = max(5.0 * self.profile.bench.sensors.load_cell_noise_n, 1.0)
         if self._expected is None:  # hello: the device starts streaming when we are ready
             self.sock.send(P.pack_command(P.Command(0, P.FL_HEARTBEAT, 0.0)))
         lost = 0
@@ -191,7 +192,8 @@ class LinkedBench:
                 self.partial = (n, rec[:k].copy())
                 raise SafetyStop(f"safety limit at cycle {n}, sample {k}: {why}")
             self.sock.send(P.pack_command(P.Command(s.seq, P.FL_ENABLE, u)))
-            load = 0.0 if np.isnan(s.load_n) else s.load_n
+            # contact: the load cell above five sigma of its noise (the rest is noise, not load)
+            load = 0.0 if np.isnan(s.load_n) or s.load_n < contact_threshold else s.load_n
             r = rec[k]
             r[REC_Y], r[REC_YM], r[REC_PP], r[REC_PPM] = s.y_m, s.y_m, s.p_p_pa, s.p_p_pa
             r[REC_PN], r[REC_PNM], r[REC_LOAD] = s.p_n_pa, s.p_n_pa, s.load_n
