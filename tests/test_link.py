@@ -29,16 +29,7 @@ def test_frames_round_trip_and_reject_garbage():
 
 @pytest.fixture()
 def emulator():
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "fatigue_bench", "emulate", "smoke", "--listen", "127.0.0.1:0"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-    )
-    line = proc.stdout.readline()
-    assert line.startswith("listening on"), proc.stderr.read()
-    port = int(line.rsplit(":", 1)[1])
+    proc, port = start_emulator()
     yield proc, port
     proc.kill()
     proc.communicate(timeout=30)
