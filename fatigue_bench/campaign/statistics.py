@@ -24,14 +24,14 @@ def measured_stiffness(
     k0 = ref.k_switch_force + ref.k_ramp_offset
     sl = slice(k0, ref.k_force_end + 1)
     f_d = ref.f_d[sl] - ref.base_n
-    ramp = np.flatnonzero((f_d >= 0.2 * plateau_n) & (f_d <= 0.8 * plateau_n))
-    if ramp.size < 10:
+    top = np.flatnonzero(f_d >= plateau_n)
+    rising = np.arange(f_d.size) < (top[0] if top.size else f_d.size)  # the ramp-up only
+    k = k0 + np.flatnonzero(rising & (f_d >= 0.2 * plateau_n) & (f_d <= 0.8 * plateau_n))
+    if k.size < 10:
         return float("nan")
-    ramp = ramp[ramp < np.argmax(f_d >= plateau_n)] if (f_d >= plateau_n).any() else ramp
-    k = ramp + k0
     y = rec[k, REC_YM]
     force = rec[k, REC_LOAD] if load_cell else rec[k, REC_FEST]
-    if np.ptp(y) < 5 * max(resolution_m, 1e-9) or k.size < 10:
+    if np.ptp(y) < 5 * max(resolution_m, 1e-9):
         return float("nan")
     slope = np.polyfit(y, force, 1)[0]
     return float(slope * 1e-3)
