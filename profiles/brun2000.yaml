@@ -30,7 +30,11 @@ references:
     plateau_n: 250.0
   switch:
     strategy: desired-position
-    threshold_m: 0.2265
+    # The paper: best results for thresholds "equal or higher to +226.5 mm" (its one tuning
+    # parameter). At 226.5 mm the reference is still decelerating the carriage (-12.6 N of
+    # pneumatic force against F_d = 0 at the switch); at 226.8 mm that force is near zero.
+    # `fatigue-bench sweep --study studies/threshold.yaml` shows the whole range.
+    threshold_m: 0.2268
 
 control:
   sample_period_s: 0.001

@@ -8,6 +8,8 @@ import math
 import pandas as pd
 import pytest
 
+from fatigue_bench.profile import load_profile
+
 from .test_profiles import run_cli
 
 
@@ -36,6 +38,33 @@ def test_design_table(capsys):
     code, out = run_cli(["design", "smoke"], capsys)
     assert code == 0
     assert "omega_ol" in out and "2.56 Hz" in out
+
+
+@pytest.mark.parametrize("threshold", [0.2265, 0.2268])
+def test_design_names_the_force_at_the_switch(threshold):
+    """Near the end of the triangular-acceleration move, with tau the time left:
+    s = j tau^3/6 to go, v = j tau^2/2, a = -j tau. The pneumatic force that following
+    the reference takes is M a + F_c + f_v v; it is zero where tau solves
+    f_v j/2 tau^2 - M j tau + F_c = 0."""
+    from fatigue_bench.plant.design_report import switch_report
+    from fatigue_bench.plant.params import BenchParams
+    from fatigue_bench.profile.loader import apply_overrides
+
+    profile = apply_overrides(
+        load_profile("brun2000"), {"references.switch.threshold_m": threshold}
+    )
+    sw = switch_report(profile, BenchParams.from_bench(profile.bench))
+    m, fc, fv = 17.0, 25.0, 70.0
+    j = 5.8**2 / 0.48
+    tau = (6 * (0.227 - threshold) / j) ** (1 / 3)
+    assert sw["force_to_follow_n"] == pytest.approx(
+        m * -j * tau + fc + fv * j * tau**2 / 2, abs=1.0
+    )
+    # the switch is the first sample at or past the threshold: at most one period's travel
+    past = (0.2272 - threshold) - sw["gap_to_structure_m"]
+    assert 0.0 <= past <= sw["v_d_m_s"] * 1e-3
+    tau0 = (m * j - math.sqrt((m * j) ** 2 - 2 * fv * j * fc)) / (fv * j)
+    assert sw["force_neutral_threshold_m"] == pytest.approx(0.227 - j * tau0**3 / 6, abs=1.5e-5)
 
 
 def test_simulate_writes_the_response(tmp_path, capsys):

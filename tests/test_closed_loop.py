@@ -13,6 +13,7 @@ import pytest
 
 from fatigue_bench.campaign.engine import SimulatedBench
 from fatigue_bench.profile import load_profile
+from fatigue_bench.references.cycle import build_cycle
 
 
 @pytest.fixture(scope="module")
@@ -31,11 +32,10 @@ def test_position_tracking_meets_the_paper(first20):
 
 def test_force_tracking(first20):
     assert (first20.force_mae_n <= 3.5).all()
-    # Paper: about 14 N. At the paper's threshold (226.5 mm) the carriage is still
-    # decelerating when force control takes over: M a_d + F_c + f_v v = -12.6 N of
-    # pneumatic force against F_d = 0, plus sensor noise, gives 12-17 N here.
-    assert (first20.force_max_err_n <= 18.0).all()
-    assert first20.force_max_err_n.median() <= 15.0
+    # Paper: about 14 N. The largest error is at the switching instant: the force that
+    # following the reference still takes there (-3.6 N at 226.8 mm, -13 N at 226.5 mm)
+    # plus the pressure sensors' noise.
+    assert (first20.force_max_err_n <= 14.0).all()
 
 
 def test_command_never_saturates_and_switches_are_smooth(first20):
@@ -47,8 +47,17 @@ def test_command_never_saturates_and_switches_are_smooth(first20):
 
 def test_switch_instants_are_those_of_the_reference(first20):
     assert first20.t_switch_force_s.nunique() == 1
-    assert first20.t_switch_force_s.iloc[0] == pytest.approx(1.777, abs=1e-9)
-    assert first20.t_switch_position_s.iloc[0] == pytest.approx(3.712, abs=1e-9)
+    profile = load_profile("brun2000")
+    ref = build_cycle(profile)
+    thr, dt = profile.references.switch.threshold_m, ref.dt
+    # to force control at the first sample where y_d reaches the threshold going forward
+    k = round(first20.t_switch_force_s.iloc[0] / dt)
+    assert ref.y_d[k - 1] < thr <= ref.y_d[k] and ref.v_d[k] > 0
+    # back to position control once F_d is at the baseline and y_d, going back, is at or
+    # below the threshold
+    k = round(first20.t_switch_position_s.iloc[0] / dt)
+    assert ref.f_d[k] == pytest.approx(ref.base_n) and ref.y_d[k] <= thr
+    assert ref.f_d[k - 1] > ref.base_n or ref.y_d[k - 1] > thr
 
 
 def test_true_contact_force_is_measured(first20):

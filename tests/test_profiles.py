@@ -51,7 +51,8 @@ def test_brun2000_is_the_paper_benchmark():
     pos = p.references.position
     assert (pos.start_m, pos.end_m, pos.v_max_m_s, pos.a_max_m_s2) == (-0.227, 0.227, 0.48, 5.8)
     assert pos.j_max_m_s3 == pytest.approx(5.8**2 / 0.48)
-    assert p.references.switch.threshold_m == 0.2265
+    # within the paper's "equal or higher to +226.5 mm", tuned (studies/threshold.yaml)
+    assert p.references.switch.threshold_m == 0.2268
     f = p.references.force
     assert (f.wait_s, f.ramp_up_s, f.hold_s, f.ramp_down_s, f.plateau_n) == (
         0.4,

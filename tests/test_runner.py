@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
@@ -100,7 +101,13 @@ def test_outputs_match_their_schema(reference_run):
     trace = pq.read_table(run / "traces" / "cycle-000001.parquet").to_pandas()
     for col in ("t_s", "y_d_m", "f_d_n", *REC_NAMES):
         assert col in trace
-    assert len(trace) == 5390
+    # one row per control period of the cycle, which the resolved profile defines
+    from fatigue_bench.profile import load_profile
+    from fatigue_bench.references.cycle import build_cycle
+
+    ref = build_cycle(load_profile(run / "profile.yaml"))
+    assert len(trace) == ref.n > 5000
+    assert trace["t_s"].to_numpy() == pytest.approx(ref.dt * np.arange(ref.n))
     # the resolved profile is itself a loadable profile
     assert cli("validate", str(run / "profile.yaml")).returncode == 0
 

@@ -89,3 +89,24 @@ def design(
         for name, (val, unit) in gains.items():
             g.add_row(name, f"{val:.5g}", unit)
         console.print(g)
+    console.print(_switch_text(rep["switch"]), highlight=False)
+
+
+def _switch_text(sw: dict) -> str:
+    where = (
+        f"y_d reaches {sw['threshold_m'] * 1e3:.2f} mm at t = {sw['t_switch_s']:.3f} s, "
+        f"{sw['gap_to_structure_m'] * 1e3:.2f} mm from the structure"
+    )
+    neutral = f"y_d = {sw['force_neutral_threshold_m'] * 1e3:.2f} mm"
+    follow = sw.get("force_to_follow_n")
+    if sw["strategy"] == "contact" or follow is None:
+        return (
+            f"Switch to force control ({sw['strategy']}): {where}; position control creeps on "
+            "from there until the contact is sensed. Following the reference takes no "
+            f"pneumatic force (M a_d + friction = 0) at {neutral}."
+        )
+    return (
+        f"Switch to force control (desired-position): {where}; following the reference there "
+        f"takes {follow:+.1f} N of pneumatic force (M a_d + friction), the force error at the "
+        f"switching instant. That force crosses zero at {neutral}."
+    )

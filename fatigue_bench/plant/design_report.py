@@ -6,9 +6,32 @@ import numpy as np
 
 from ..control.design import design_controller
 from ..profile.schema import Profile
+from ..references.cycle import build_cycle
 from .linear import force_point, position_model
 from .params import BenchParams
 from .sensors import SensorParams
+
+
+def switch_report(profile: Profile, bp: BenchParams) -> dict:
+    """The reference at the position -> force switch: the pneumatic force that following it
+    takes there (M a_d + dry and viscous friction, from the bench card, which the control law
+    does not use) is the force error at the switching instant, since F_d is the baseline
+    there; and the threshold where that force crosses zero on the forward move."""
+    ref = build_cycle(profile, bp)
+    k0, k1 = ref.k_forward
+    y, v, a = ref.y_d[k0 : k1 + 1], ref.v_d[k0 : k1 + 1], ref.a_d[k0 : k1 + 1]
+    need = bp.mass_kg * a + bp.coulomb_n * np.sign(v) + bp.viscous_n_s_m * v
+    k = ref.k_switch_force - k0
+    rep = {"strategy": profile.references.switch.strategy}
+    rep["threshold_m"] = profile.references.switch.threshold_m
+    rep["t_switch_s"] = ref.k_switch_force * ref.dt
+    rep["gap_to_structure_m"] = bp.structure_position_m - float(ref.y_d[ref.k_switch_force])
+    if 0 <= k < y.size:
+        rep.update(v_d_m_s=float(v[k]), a_d_m_s2=float(a[k]), force_to_follow_n=float(need[k]))
+    # the last crossing from pulling back (deceleration beats friction) to pushing on
+    cross = np.flatnonzero((need[:-1] < 0) & (need[1:] >= 0) & (v[1:] > 0))
+    rep["force_neutral_threshold_m"] = float(y[cross[-1] + 1]) if cross.size else float("nan")
+    return rep
 
 
 def design_report(profile: Profile) -> dict:
@@ -48,6 +71,7 @@ def design_report(profile: Profile) -> dict:
         "k_p_v_pa": fg.k_p.tolist(),
         "k_n_v_pa": fg.k_n.tolist(),
     }
+    rep["switch"] = switch_report(profile, bp)
     rep["bench"] = bp.to_dict()
     rep["sensors"] = SensorParams.from_profile(profile.bench.sensors).__dict__
     return rep

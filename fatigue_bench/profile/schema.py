@@ -193,7 +193,11 @@ class Switching(Section):
         "desired-position: the paper's (switch when y_d crosses the threshold); contact: from "
         "there, creep on to the structure in position control and switch on sensed contact",
     )
-    threshold_m: float = _f(0.2265, "Switch when the desired position crosses this value")
+    threshold_m: float = _f(
+        0.2268,
+        "Switch when the desired position crosses this value (the paper: best at or above "
+        "0.2265; `fatigue-bench design` prints the force error it sets at the switch)",
+    )
     approach_speed_m_s: float = _f(
         0.0005, "contact strategy: speed of the creep towards the structure", gt=0, le=0.05
     )
