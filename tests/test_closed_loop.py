@@ -68,6 +68,12 @@ def test_true_contact_force_is_measured(first20):
     assert (first20.load_mae_n > first20.force_mae_n).all()
 
 
+def test_a_rigid_walls_stiffness_is_not_measured(first20):
+    # 150 N over the ramp deflects a 5e7 N/m wall by 3 um, under the encoder's noise:
+    # what the encoder sees moving is noise and the impact's bounce, so no number
+    assert first20.stiffness_n_mm.isna().all()
+
+
 def test_resume_from_snapshot_is_bit_identical():
     prof = load_profile("smoke")
     a = SimulatedBench(prof)

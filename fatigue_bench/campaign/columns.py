@@ -49,7 +49,8 @@ STATISTICS: dict[str, tuple[str, str]] = {
         "N/mm",
         "Specimen stiffness measured in the cycle: slope of the measured "
         "force against the measured position over the force ramp-up, 20-80 % "
-        "of the plateau (NaN when the displacement is below 5 encoder steps)",
+        "of the plateau (NaN when the encoder cannot see a deflection: below 5 encoder "
+        "steps, or a fit that explains less than 90 % of the force's variance)",
     ),
     "stiffness_ratio": ("-", "stiffness_n_mm against that of the reference cycle"),
     "damage": (

@@ -14,13 +14,18 @@ from .kernel import REC_FC, REC_FCPK, REC_FEST, REC_LOAD, REC_MODE, REC_U, REC_V
 STATIC_WINDOW_S = 0.1
 IMPACT_WINDOW_S = 0.2
 SWITCH_WINDOW_S = 0.02
+MIN_STIFFNESS_R2 = 0.9
 
 
 def measured_stiffness(
     rec: np.ndarray, ref: CycleReference, plateau_n: float, resolution_m: float, load_cell: bool
 ) -> float:
     """Slope (N/mm) of the measured force against the measured position over the ramp-up,
-    20-80 % of the plateau; NaN when the displacement spans fewer than 5 encoder steps."""
+    20-80 % of the plateau.
+
+    NaN when the encoder cannot see the deflection: when it spans fewer than 5 encoder
+    steps, or when the position explains less than 90 % of the force's variance (a rigid
+    wall: what moves is noise, stick-slip and the impact's bounce, not a deflection)."""
     k0 = ref.k_switch_force + ref.k_ramp_offset
     sl = slice(k0, ref.k_force_end + 1)
     f_d = ref.f_d[sl] - ref.base_n
@@ -32,6 +37,9 @@ def measured_stiffness(
     y = rec[k, REC_YM]
     force = rec[k, REC_LOAD] if load_cell else rec[k, REC_FEST]
     if np.ptp(y) < 5 * max(resolution_m, 1e-9):
+        return float("nan")
+    r = np.corrcoef(y, force)[0, 1]
+    if not r**2 >= MIN_STIFFNESS_R2:
         return float("nan")
     slope = np.polyfit(y, force, 1)[0]
     return float(slope * 1e-3)

@@ -210,10 +210,11 @@ def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[s
     ``limits`` maps a statistic to ``{"min": ..., "max": ...}`` (plain dicts).
     """
     plt = _plt()
-    stats = [s for s in TREND_STATS if s in table]
+    # a statistic this run cannot have (link timing offline, a rigid wall's stiffness) is all NaN
+    stats = [s for s in TREND_STATS if s in table and table[s].notna().any()]
     ncol = 3
     nrow = int(np.ceil(len(stats) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(11, 2.3 * nrow), sharex=True)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(11, 2.3 * nrow), sharex=True, squeeze=False)
     cyc = table["cycle"].to_numpy()
     n_bad = int(_failing_mask(table, limits).sum())
     style = {"lw": 0.8} if len(table) > 60 else {"lw": 0.8, "marker": "o", "ms": 2.5}
@@ -243,12 +244,16 @@ def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[s
                 )
         unit = STATISTICS[name][0]
         ax.set_title(f"{name} ({unit})", loc="left")
+        ax.ticklabel_format(axis="y", useOffset=False)
         if lim:
             ax.legend(loc="best", fontsize=7)
     for ax in axes.ravel()[len(stats) :]:
         ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("cycle")
+    for col in range(ncol):  # the lowest panel of each column carries the cycle axis
+        shown = [ax for ax in axes[:, col] if ax.get_visible()]
+        if shown:
+            shown[-1].xaxis.set_tick_params(labelbottom=True)
+            shown[-1].set_xlabel("cycle")
     verdict = f"{n_bad} of {len(table)} cycles fail a limit" if n_bad else "every cycle passes"
     fig.suptitle(
         f"Per-cycle statistics against the cycle number: {verdict}\n(red dashes: "
