@@ -16,7 +16,6 @@ what is not repeatable (sensor noise, stick-slip) the filter keeps out.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import butter, filtfilt
 
 
 def learn(
@@ -36,6 +35,9 @@ def learn(
     ``settle_s`` after a switch, whose transient belongs to the switch, not to the
     repeating trajectory.
     """
+    # imported here: scipy.signal takes a third of a second, which only learning runs need
+    from scipy.signal import butter, filtfilt
+
     b, a = butter(2, min(filter_hz, 0.45 / dt), fs=1.0 / dt)
     inc = np.zeros_like(u_fb)
     edges = np.flatnonzero(np.diff(mode) != 0) + 1
