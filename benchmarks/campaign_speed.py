@@ -1,6 +1,6 @@
 """Speed of the main job, measured (never asserted in the tests).
 
-1. The full ``profiles/brun2000.yaml`` (1000 cycles, 5390 s of bench time) through
+1. The full ``profiles/brun2000.yaml`` (1000 cycles, about 5,400 s of bench time) through
    the CLI, writing everything: median wall time of warm runs, cycles/s and the
    real-time factor against the bench itself; the cold first run (compilation
    included) separately; the time from the command to its first completed cycle.
@@ -29,23 +29,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fatigue_bench.campaign import kernel as K  # noqa: E402
 from fatigue_bench.campaign.engine import SimulatedBench  # noqa: E402
 from fatigue_bench.campaign.statistics import cycle_statistics  # noqa: E402
-from fatigue_bench.control import step as S  # noqa: E402
-from fatigue_bench.plant.model import contact_force  # noqa: E402
-from fatigue_bench.plant.params import X_PN, X_PP, X_V, X_XV, X_Y  # noqa: E402
-from fatigue_bench.plant.sensors import (  # noqa: E402
-    M_F,
-    M_PN,
-    M_PP,
-    M_Y,
-    N_MEAS,
-    measure,
-    noise_stream,  # noqa: E402
-)
 from fatigue_bench.profile import load_profile  # noqa: E402
-from tests.support.reference_plant import _hybrid_segment  # noqa: E402
+from tests.support.reference_loop import reference_cycle  # noqa: E402
 
 CLI = [sys.executable, "-m", "fatigue_bench"]
 
@@ -88,38 +75,6 @@ def peak_rss_mb(args: list[str]) -> float:
         return int(r.stdout.strip().splitlines()[-1]) / 1024
 
 
-def reference_cycle(bench: SimulatedBench, cycle: int) -> np.ndarray:
-    """One cycle of the same closed loop with solve_ivp between the samples."""
-    ref, prof = bench.reference, bench.profile
-    p, s, c, pn, refs = bench._p, bench._s, bench._c, bench._pn, bench._refs
-    noise = noise_stream(prof.campaign.seed, cycle, ref.n)
-    rec = np.zeros((ref.n, K.N_REC))
-    meas = np.zeros(N_MEAS)
-    dx = np.zeros_like(bench.x)
-    x, st, dt = bench.x, bench.st, ref.dt
-    atol = np.array([1e-3, 1e-3, 1e-9, 1e-10, 1e-7, 1e-4])
-    sub = dt * np.arange(1, 11) / 10
-    for k in range(ref.n):
-        measure(x, p, s, noise[k], meas)
-        u = S.controller_step(st, meas, refs[k], c, pn)
-        r = rec[k]
-        r[K.REC_Y], r[K.REC_V], r[K.REC_PP], r[K.REC_PN] = x[X_Y], x[X_V], x[X_PP], x[X_PN]
-        r[K.REC_FC] = contact_force(x[X_Y], x[X_V], p)
-        r[K.REC_YM], r[K.REC_PPM], r[K.REC_PNM], r[K.REC_LOAD] = (
-            meas[M_Y],
-            meas[M_PP],
-            meas[M_PN],
-            meas[M_F],
-        )
-        r[K.REC_U], r[K.REC_MODE] = u, st[S.S_MODE]
-        r[K.REC_FEST] = S.force_eq7(meas[M_PP], meas[M_PN], c)
-        r[K.REC_VH], r[K.REC_DH], r[K.REC_SPOOL] = st[S.S_VH], st[S.S_DH], x[X_XV]
-        x, states = _hybrid_segment(x, u, p, k * dt, (k + 1) * dt, k * dt + sub, 1e-8, atol, dx)
-        r[K.REC_FCPK] = max(r[K.REC_FC], max(contact_force(z[X_Y], z[X_V], p) for z in states))
-    bench.x, bench.next_cycle = x, cycle + 1
-    return rec
-
-
 def compare_with_solve_ivp(cycles: int) -> None:
     prof = load_profile("brun2000")
     ours, theirs = SimulatedBench(prof), SimulatedBench(prof)
@@ -137,6 +92,7 @@ def compare_with_solve_ivp(cycles: int) -> None:
         "force_max_err_n",
         "load_mae_n",
         "impact_speed_mm_s",
+        "contact_peak_n",
         "u_max_v",
     )
     print(

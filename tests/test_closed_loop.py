@@ -98,3 +98,31 @@ def test_contact_strategy_lands_softer_than_the_papers(first20):
     # the price, stated: while creeping the pneumatic force holds friction, F_d is 0
     assert (contact.force_max_err_n > paper.force_max_err_n).all()
     assert (contact.pos_mae_mm <= 1.6).all() and (contact.u_sat_frac == 0).all()
+
+
+def test_kernel_matches_a_tight_solve_ivp_loop_on_a_whole_cycle():
+    """The first cycle of the paper's benchmark, the kernel against Radau with located
+    stiction events between the same samples (same controller, sensors and noise): every
+    statistic, the true contact force and the impact included."""
+    from fatigue_bench.campaign.statistics import cycle_statistics
+
+    from .support.reference_loop import reference_cycle
+
+    prof = load_profile("brun2000")
+    ours = SimulatedBench(prof).run_cycle().stats
+    bench = SimulatedBench(prof)
+    theirs = cycle_statistics(1, reference_cycle(bench, 1), bench.reference, 10.0)
+    tol = {
+        "pos_mae_mm": 0.01,
+        "pos_max_err_mm": 0.05,
+        "static_err_fwd_mm": 0.005,
+        "static_err_bwd_mm": 0.005,
+        "force_mae_n": 0.01,
+        "force_max_err_n": 0.1,
+        "load_mae_n": 0.2,
+        "impact_speed_mm_s": 0.1,
+        "contact_peak_n": 5.0,
+        "u_max_v": 0.05,
+    }
+    for key, atol in tol.items():
+        assert ours[key] == pytest.approx(theirs[key], abs=atol), key

@@ -103,8 +103,9 @@ def test_fixed_step_against_solve_ivp(bp, friction):
     dp = np.abs(fx[:, :2] - ref[:, :2]).max()
     # Stated bounds at the default 3 substeps per 1 ms: the worst deviations come from the
     # bounces on the rigid structure (k_s = 5e7 N/m) after an impact at ~50 mm/s.
-    assert dy < 0.1e-3, f"position deviation {dy * 1e3:.4f} mm"
-    assert dp < 1.0e3, f"pressure deviation {dp:.0f} Pa"
+    # (measured: 5.3 um and 61 Pa without dry friction, 4.6 um and 59 Pa with it)
+    assert dy < 20e-6, f"position deviation {dy * 1e3:.4f} mm"
+    assert dp < 250.0, f"pressure deviation {dp:.0f} Pa"
 
 
 def test_carriage_stays_stuck_until_force_beats_static_friction(bp):

@@ -12,7 +12,13 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from fatigue_bench.plant.model import applied_force, derivatives
-from fatigue_bench.plant.params import P_FS, X_V
+from fatigue_bench.plant.params import P_FS, P_VSTICK, X_V
+
+# The kernel's Karnopp band is not used here: sliding friction is the Stribeck curve down
+# to v = 0 exactly, where an event hands over to the stuck state. (Integrated with the band,
+# a sliding carriage would freeze at the band's edge and creep on at v_stick.)
+NO_BAND = 1e-12
+RELEASE_SPEED = 1e-9  # the velocity a breakaway starts from, in the applied force's direction
 
 
 def reference_response(x0, u_seq, p, dt, rtol=1e-9, atol=None):
@@ -44,6 +50,8 @@ def _stuck(x, p):
 
 
 def _hybrid_segment(x, u, p, t0, t1, times, rtol, atol, dx):
+    p = p.copy()
+    p[P_VSTICK] = NO_BAND
     states = np.empty((len(times), x.size))
     filled = 0
     t = t0
@@ -102,11 +110,11 @@ def _hybrid_segment(x, u, p, t0, t1, times, rtol, atol, dx):
                 # leave the stick band with the sign of the applied force
                 zz = x.copy()
                 zz[X_V] = 0.0
-                x[X_V] = np.sign(applied_force(zz, p)) * 2 * p[24]  # 2 x v_stick
+                x[X_V] = np.sign(applied_force(zz, p)) * RELEASE_SPEED
             else:
                 x[X_V] = 0.0
                 stuck = _stuck(x, p)
                 if not stuck:
                     zz = x.copy()
-                    x[X_V] = np.sign(applied_force(zz, p)) * 2 * p[24]
+                    x[X_V] = np.sign(applied_force(zz, p)) * RELEASE_SPEED
     return x, states
