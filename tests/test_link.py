@@ -27,8 +27,22 @@ def test_frames_round_trip_and_reject_garbage():
         P.unpack_command(P.pack_sensor(s))
 
 
+def test_device_status_bits_that_end_a_run():
+    from fatigue_bench.link.host import device_stop
+
+    assert device_stop(P.ST_ENABLED) == ""
+    assert device_stop(0) == ""
+    assert "emergency stop" in device_stop(P.ST_ESTOP | P.ST_ENABLED)
+    both = device_stop(P.ST_FAULT | P.ST_SUPPLY_LOW)
+    assert "fault" in both and "supply pressure low" in both
+    assert "watchdog" in device_stop(P.ST_WATCHDOG)
+
+
 @pytest.fixture()
 def emulator():
+    # a watchdog trip ends the run (the device went to its safe state); at the default
+    # 20 periods a host that stopped answering between cycles (tens of ms while it
+    # writes a cycle away) trips it, the few-ms stalls of a shared machine do not
     proc, port = start_emulator()
     yield proc, port
     proc.kill()
@@ -136,8 +150,11 @@ def start_emulator(*args, profile="smoke"):
         (["--loss", "0.2"], "", "sensor frames lost"),
         (["--freeze-position-after-s", "0.8"], "", "following error"),
         ([], "safety: {max_pressure_pa: 4.6e5}\n", "chamber pressure"),
+        (["--supply-drop-after-s", "1.0"], "", "the device reports the supply pressure low"),
+        # every command answers a frame the device sent 3 periods ago: all late, held
+        (["--delay-ms", "3"], "", "the device's watchdog tripped"),
     ],
-    ids=["packet-loss-20pc", "frozen-position-sensor", "safety-limit"],
+    ids=["packet-loss-20pc", "frozen-position-sensor", "safety-limit", "supply-drop", "latency"],
 )
 def test_faults_end_in_exit_3_with_the_data_kept(tmp_path, fault, profile_extra, expected):
     prof = tmp_path / "p.yaml"

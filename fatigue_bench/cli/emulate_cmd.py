@@ -24,13 +24,18 @@ def emulate(
             min=1,
             help="Safe state after this many periods without a command.",
         ),
-    ] = 5,
+    ] = 20,
     loss: Annotated[
         float,
         typer.Option("--loss", min=0.0, max=1.0, help="Fault: share of sensor frames dropped."),
     ] = 0.0,
     delay_ms: Annotated[
-        float, typer.Option("--delay-ms", min=0.0, help="Fault: delay before each sensor frame.")
+        float,
+        typer.Option(
+            "--delay-ms",
+            min=0.0,
+            help="Fault: transit latency of each sensor frame (sent at the first period after).",
+        ),
     ] = 0.0,
     freeze_position_after_s: Annotated[
         float | None,

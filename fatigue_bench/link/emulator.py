@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import socket
 import time
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,10 +27,10 @@ from . import protocol as P
 class EmulatorOptions:
     """The device's watchdog, and faults to inject (for testing the host's reactions)."""
 
-    watchdog_periods: int = 5
+    watchdog_periods: int = 20
     max_samples: int | None = None  # stop after this many samples (tests)
     loss: float = 0.0  # share of sensor frames dropped at random
-    delay_s: float = 0.0  # added before each sensor frame is sent
+    delay_s: float = 0.0  # transit latency of each sensor frame (the device's clock goes on)
     freeze_position_after_s: float | None = None  # the encoder stops updating
     supply_drop_after_s: float | None = None  # the supply pressure falls ...
     supply_drop_to_pa: float = 3.0e5  # ... to this
@@ -95,6 +96,7 @@ class Emulator:
         o = self.options
         rng = np.random.default_rng(seed + 1)
         frozen_y = None
+        in_transit: deque[tuple[float, bytes]] = deque()  # (due, frame), by --delay-ms
         while o.max_samples is None or k < o.max_samples:
             t = k * dt
             if o.disconnect_after_s is not None and t >= o.disconnect_after_s:
@@ -118,11 +120,11 @@ class Emulator:
                 meas[M_PN],
                 float(meas[M_F]),
             )
-            if o.delay_s:
-                time.sleep(o.delay_s)
-            if not (o.loss and rng.random() < o.loss):
-                self.sock.sendto(P.pack_sensor(frame), self.peer)
             sent = time.perf_counter()
+            if not (o.loss and rng.random() < o.loss):
+                in_transit.append((sent + o.delay_s, P.pack_sensor(frame)))
+            while in_transit and in_transit[0][0] <= sent:  # delivered by now
+                self.sock.sendto(in_transit.popleft()[1], self.peer)
             got = self._await_command(k, sent + 0.8 * dt)
             if got is None:
                 self.late += 1

@@ -9,7 +9,10 @@ records the load cell and the velocity estimate.
 
 from __future__ import annotations
 
+import gc
 import socket
+import sys
+import threading
 import time
 
 import numpy as np
@@ -66,6 +69,26 @@ class SafetyStop(RuntimeError):
     """A safety limit was breached; the bench has been sent to its safe state."""
 
 
+# status bits that end a run: the device is in its safe state or cannot go on
+DEVICE_STOPS = (
+    (P.ST_ESTOP, "the device reports an emergency stop"),
+    (P.ST_WATCHDOG, "the device's watchdog tripped (commands stopped reaching it)"),
+    (P.ST_FAULT, "the device reports a fault"),
+    (P.ST_SUPPLY_LOW, "the device reports the supply pressure low"),
+)
+# frames answered before the status bits count: a device waits in its safe state
+# (watchdog, emergency stop) until the first enabling command of a session
+ARM_FRAMES = 3
+# Python's default switch interval (5 ms) lets one thread hold the interpreter for five
+# periods: past a device's watchdog
+SWITCH_INTERVAL_S = 2e-4
+
+
+def device_stop(status: int) -> str:
+    """Why the device's status bits end the run, or ''."""
+    return "; ".join(why for bit, why in DEVICE_STOPS if status & bit)
+
+
 def safety_breach(safety, meas: np.ndarray, y_d: float, position_mode: bool) -> str:
     """The first safety limit the sensed signals break, or ''."""
     y, pp, pn, load = meas
@@ -120,6 +143,17 @@ class LinkedBench:
             new_state(), np.array([0.0, 4e5, 4e5, 0.0]), self._refs[0], self._c, self._pn
         )
         self.partial: tuple[int, np.ndarray] | None = None  # the cycle a stop cut short
+        self._answered = 0  # frames answered with an enabling command this session
+        self._lost_in_cycle = 0
+        self._between: threading.Thread | None = None
+        self._between_stop = threading.Event()
+        self._between_error: Exception | None = None
+        self._between_frames = 0
+        # soft real time in Python: any other thread (the progress display, the one that
+        # serves the bench between cycles) gets and gives back the interpreter within a
+        # period, and the garbage collector no longer walks what is loaded already
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
+        gc.freeze()
 
     # the resumable state is the controller's (the bench itself goes on physically)
     def snapshot(self) -> np.ndarray:
@@ -151,47 +185,24 @@ class LinkedBench:
 
     def run_cycle(self) -> CycleResult:
         n = self.next_cycle
-        ref, refs, c, pn, st, rec = (
-            self.reference,
-            self._refs,
-            self._c,
-            self._pn,
-            self.st,
-            self._rec,
-        )
+        ref, refs, c, st, rec = self.reference, self._refs, self._c, self.st, self._rec
+        self._stop_serving_between()
+        if self._between_error is not None:  # no sample of cycle n was run
+            raise self._between_error
         meas = np.zeros(N_MEAS)
         arrivals = np.empty(ref.n)
         contact_threshold = max(5.0 * self.profile.bench.sensors.load_cell_noise_n, 1.0)
         if self._expected is None:  # hello: the device starts streaming when we are ready
             self.sock.send(P.pack_command(P.Command(0, P.FL_HEARTBEAT, 0.0)))
-        lost = 0
+        self._lost_in_cycle = 0
         late_start = None
         for k in range(ref.n):
-            s = self._receive()
-            arrivals[k] = time.perf_counter()
-            gap = s.seq - self._expected if self._expected is not None else 0
-            if gap > 0:
-                lost += gap
-            g = min(max(gap, 0), self._lost_window.size - 1)
-            self._lost_window = np.roll(self._lost_window, 1 + g)
-            self._lost_window[:g] = True
-            self._lost_window[g] = False
-            self._expected = s.seq + 1
-            late_start = s.late if late_start is None else late_start
-            meas[0], meas[1], meas[2] = s.y_m, s.p_p_pa, s.p_n_pa
-            meas[3] = s.load_n
-            u = controller_step(st, meas, refs[k], c, pn)
-            why = safety_breach(self.profile.safety, meas, refs[k, 0], st[S_MODE] < 0.5)
-            if not why and self._lost_window.mean() > self.profile.safety.max_lost_fraction:
-                why = (
-                    f"{self._lost_window.mean():.0%} of the last 100 sensor frames lost "
-                    f"(limit {self.profile.safety.max_lost_fraction:.0%})"
-                )
-            if why:
-                self.close()  # the safe state at once
+            try:
+                s, u, arrivals[k] = self._exchange(refs[k], meas)
+            except SafetyStop as stop:
                 self.partial = (n, rec[:k].copy())
-                raise SafetyStop(f"safety limit at cycle {n}, sample {k}: {why}")
-            self.sock.send(P.pack_command(P.Command(s.seq, P.FL_ENABLE, u)))
+                raise SafetyStop(f"safety limit at cycle {n}, sample {k}: {stop}") from None
+            late_start = s.late if late_start is None else late_start
             # contact: the load cell above five sigma of its noise (the rest is noise, not load)
             load = 0.0 if np.isnan(s.load_n) or s.load_n < contact_threshold else s.load_n
             r = rec[k]
@@ -208,6 +219,7 @@ class LinkedBench:
                 np.nan,
             )
         self.next_cycle += 1
+        self._serve_between(refs[-1])
         sens = self.profile.bench.sensors
         stats = cycle_statistics(
             n,
@@ -223,13 +235,77 @@ class LinkedBench:
             jitter_p50_us=float(np.percentile(jitter, 50)),
             jitter_p99_us=float(np.percentile(jitter, 99)),
             jitter_max_us=float(jitter.max()),
-            lost_frames=float(lost),
+            lost_frames=float(self._lost_in_cycle),
             late_commands=float(s.late - late_start),
         )
         return CycleResult(n, stats, rec)
 
+    def _exchange(self, row: np.ndarray, meas: np.ndarray) -> tuple[P.Sensor, float, float]:
+        """Answer the next sensor frame with the controller's command for reference ``row``;
+        return the frame, the command and when the frame arrived.
+
+        Raises :class:`SafetyStop` (after sending the device to its safe state) when the
+        sensed signals, the lost frames or the device's status end the run.
+        """
+        s = self._receive()
+        arrival = time.perf_counter()
+        gap = s.seq - self._expected if self._expected is not None else 0
+        if gap > 0:
+            self._lost_in_cycle += gap
+        g = min(max(gap, 0), self._lost_window.size - 1)
+        self._lost_window = np.roll(self._lost_window, 1 + g)
+        self._lost_window[:g] = True
+        self._lost_window[g] = False
+        self._expected = s.seq + 1
+        meas[0], meas[1], meas[2], meas[3] = s.y_m, s.p_p_pa, s.p_n_pa, s.load_n
+        st = self.st
+        u = controller_step(st, meas, row, self._c, self._pn)
+        why = device_stop(s.status) if self._answered >= ARM_FRAMES else ""
+        if not why:
+            why = safety_breach(self.profile.safety, meas, row[0], st[S_MODE] < 0.5)
+        if not why and self._lost_window.mean() > self.profile.safety.max_lost_fraction:
+            why = (
+                f"{self._lost_window.mean():.0%} of the last 100 sensor frames lost "
+                f"(limit {self.profile.safety.max_lost_fraction:.0%})"
+            )
+        if why:
+            self.close()  # the safe state at once
+            raise SafetyStop(why)
+        self.sock.send(P.pack_command(P.Command(s.seq, P.FL_ENABLE, u)))
+        self._answered += 1
+        return s, u, arrival
+
+    def _serve_between(self, row: np.ndarray) -> None:
+        """Keep answering the device while the runner writes the cycle away: the bench
+        rests on ``row`` (the end of the cycle) under control, its watchdog never trips,
+        and the next cycle starts on a fresh frame rather than on a backlog."""
+        self._between_stop.clear()
+        self._between_error = None
+
+        def serve() -> None:
+            meas = np.zeros(N_MEAS)
+            try:
+                while not self._between_stop.is_set():
+                    self._exchange(row, meas)
+                    self._between_frames += 1
+            except (LinkLost, SafetyStop) as exc:
+                self._between_error = type(exc)(
+                    f"between cycles {self.next_cycle - 1} and {self.next_cycle}: {exc}"
+                )
+
+        self._between = threading.Thread(target=serve, name="link-between-cycles", daemon=True)
+        self._between.start()
+
+    def _stop_serving_between(self) -> None:
+        if self._between is not None:
+            self._between_stop.set()
+            self._between.join()
+            self._between = None
+
     def close(self) -> None:
         """Ask the device for its safe state, then let go of the link."""
+        if threading.current_thread() is not self._between:
+            self._stop_serving_between()
         if self.sock.fileno() < 0:
             return
         try:
