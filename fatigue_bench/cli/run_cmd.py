@@ -11,8 +11,11 @@ from typing import Annotated
 
 import typer
 from rich import box
+from rich.console import Group
+from rich.live import Live
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
+from rich.text import Text
 
 from ..campaign.columns import HEADLINE, PAPER, STATISTICS
 from ..campaign.rundir import RunFolder, new_run_dir
@@ -182,17 +185,18 @@ def _run_with_display(
     if quiet:
         return runner.run(should_stop)
     unit = STATISTICS[prof.campaign.worst_statistic][0]
-    columns = [
+    # two lines, each within 80 columns: the progress, then the running worst and verdict
+    bar = Progress(
         TextColumn(f"[bold]{prof.name}[/]"),
-        BarColumn(),
+        BarColumn(bar_width=30),
         MofNCompleteColumn(),
         TextColumn("{task.fields[rate]}"),
         TimeRemainingColumn(),
-        TextColumn("worst {task.fields[worst]}"),
-        TextColumn("{task.fields[acc]}"),
-    ]
-    with Progress(*columns, console=err_console, transient=False) as bar:
-        task = bar.add_task("cycles", total=planned, rate="", worst="-", acc="")
+        console=err_console,
+    )
+    status = _StatusLine()
+    with Live(Group(bar, status), console=err_console, refresh_per_second=10, transient=False):
+        task = bar.add_task("cycles", total=planned, rate="")
         last = {"t": 0.0}
 
         def on_cycle(p):
@@ -202,18 +206,27 @@ def _run_with_display(
             last["t"] = now
             rate = (p.done - p.first_cycle + 1) / max(now - p.started, 1e-9)
             acc = "[green]all pass[/]" if not p.failing else f"[red]{p.failing} failing[/]"
-            bar.update(
-                task,
-                completed=p.done,
-                rate=f"{rate:.0f} cycles/s",
-                worst=f"{p.worst_name} {p.worst_value:.3g} {unit} (#{p.worst_cycle})",
-                acc=acc,
+            bar.update(task, completed=p.done, rate=f"{rate:.0f} cycles/s")
+            status.text = Text.from_markup(
+                f"  worst {p.worst_name} {p.worst_value:.3g} {unit} (cycle {p.worst_cycle}), {acc}"
             )
 
         bar.update(task, completed=runner_done(runner))
         outcome = runner.run(should_stop, on_cycle)
         bar.update(task, completed=outcome.completed)
+    if not err_console.is_terminal:  # a terminal gets its line break from the display
+        err_console.line()
     return outcome
+
+
+class _StatusLine:
+    """A line under the progress bar that the display redraws with it."""
+
+    def __init__(self) -> None:
+        self.text = Text("")
+
+    def __rich__(self) -> Text:
+        return self.text
 
 
 def runner_done(runner: CampaignRunner) -> int:
