@@ -195,9 +195,47 @@ def test_default_folders_do_not_collide(tmp_path):
         (["run", "smoke", "--resume", "."], "give no PROFILE"),
         (["run", "smoke", "--cycles", "0"], "Invalid value"),
         (["run", "nosuchprofile"], "not a bundled profile"),
+        (["run", "smoke", "--set", "threshold"], "is not KEY=VALUE"),
+        (["run", "smoke", "--set", "references.swich.threshold_m=0.2265"], "Did you mean 'switch'"),
+        (["run", "smoke", "--set", "references.switch.threshold_m=0.3"], "outside the move"),
+        (["run", "smoke", "--set", "campaign.cycles=many"], "campaign.cycles"),
+        (["run", "--resume", ".", "--set", "campaign.seed=1"], "give no PROFILE, --seed, --set"),
     ],
 )
 def test_bad_run_options_exit_2(args, expected, tmp_path):
     r = cli(*args, cwd=tmp_path)
     assert r.returncode == 2
     assert expected in r.stderr + r.stdout and "Traceback" not in r.stderr
+    assert not (tmp_path / "reports").exists()  # no run folder for a run that never started
+
+
+def test_set_overrides_a_key_for_the_run(tmp_path):
+    out = tmp_path / "run"
+    r = cli(
+        "run",
+        "smoke",
+        "--cycles",
+        "1",
+        "--set",
+        "references.switch.threshold_m=0.2265",
+        "--set",
+        "campaign.seed=7",
+        "--out",
+        str(out),
+        "--quiet",
+        "--no-report",
+    )
+    assert r.returncode in (0, 1), r.stderr
+    import yaml
+
+    resolved = yaml.safe_load((out / "profile.yaml").read_text())
+    assert resolved["references"]["switch"]["threshold_m"] == 0.2265
+    assert resolved["campaign"]["seed"] == 7
+    # the switch happens where the set threshold says, earlier than the profile's
+    from fatigue_bench.profile import load_profile
+    from fatigue_bench.references.cycle import build_cycle
+
+    t = pd.read_parquet(out / "cycles.parquet").t_switch_force_s.iloc[0]
+    ref = build_cycle(load_profile(out / "profile.yaml"))
+    assert t == pytest.approx(ref.k_switch_force * ref.dt, abs=1e-9)
+    assert t < build_cycle(load_profile("smoke")).k_switch_force * ref.dt

@@ -56,13 +56,12 @@ def parse_values(key: str, text: str) -> list:
     return values
 
 
-def parse_assignment(option: str, text: str) -> tuple[str, str]:
+def parse_assignment(
+    option: str, text: str, example: str = "references.switch.threshold_m=0.2260:0.2270:0.0001"
+) -> tuple[str, str]:
     key, sep, value = text.partition("=")
     if not sep or not key.strip() or not value.strip():
-        raise InputError.single(
-            option,
-            f"'{text}' is not KEY=VALUE (e.g. references.switch.threshold_m=0.2260:0.2270:0.0001)",
-        )
+        raise InputError.single(option, f"'{text}' is not KEY=VALUE (e.g. {example})")
     return key.strip(), value.strip()
 
 

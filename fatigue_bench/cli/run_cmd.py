@@ -20,7 +20,9 @@ from rich.text import Text
 from ..campaign.columns import HEADLINE, PAPER, STATISTICS
 from ..campaign.rundir import RunFolder, new_run_dir
 from ..campaign.runner import ABORTED, FAILED_ACCEPTANCE, INTERRUPTED, CampaignRunner, RunOutcome
+from ..campaign.sweep import parse_assignment
 from ..profile import InputError, load_profile
+from ..profile.loader import apply_overrides
 from ..profile.schema import Profile
 from .app import EXIT_ABORTED, EXIT_FAILED_ACCEPTANCE, EXIT_OK, app, console, err_console
 
@@ -30,6 +32,22 @@ def _with_overrides(profile: Profile, cycles: int | None, seed: int | None) -> P
         update={k: v for k, v in (("cycles", cycles), ("seed", seed)) if v is not None}
     )
     return profile.model_copy(update={"campaign": camp})
+
+
+def _settings(items: list[str]) -> dict:
+    """``--set KEY=VALUE`` options as {key: value}, each value read as a YAML scalar."""
+    import yaml
+
+    out = {}
+    for text in items:
+        key, value = parse_assignment("--set", text, "references.switch.threshold_m=0.2265")
+        try:
+            out[key] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise InputError.single(
+                "--set", f"'{text}': the value is not a YAML scalar (a number, true/false, text)"
+            ) from None
+    return out
 
 
 @app.command()
@@ -79,14 +97,22 @@ def run(
             "the end (outputs.report: false does the same).",
         ),
     ] = False,
+    settings: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="KEY=VALUE: set a dotted profile key for this run, e.g. "
+            "references.switch.threshold_m=0.2265 (repeatable; stored in the run's profile.yaml).",
+        ),
+    ] = None,
 ) -> None:
     """Run a fatigue campaign on the simulated bench and judge every cycle."""
     if resume is not None:
-        if profile is not None or seed is not None or out is not None:
+        if profile is not None or seed is not None or out is not None or settings:
             raise InputError.single(
                 "--resume",
                 "takes the run's own profile.yaml, seed and "
-                "folder: give no PROFILE, --seed or --out with it",
+                "folder: give no PROFILE, --seed, --set or --out with it",
             )
         folder = RunFolder.open(resume)
         prof = load_profile(resume / "profile.yaml")
@@ -106,7 +132,10 @@ def run(
                 "resume; give --cycles N with N > {done} to extend it".replace("{done}", str(done)),
             )
     else:
-        prof = _with_overrides(load_profile(profile or "brun2000"), cycles, seed)
+        prof = load_profile(profile or "brun2000")
+        if settings:
+            prof = apply_overrides(prof, _settings(settings), label="--set")
+        prof = _with_overrides(prof, cycles, seed)
         target = out if out is not None else new_run_dir(Path(prof.outputs.directory), prof.name)
         folder = RunFolder.create(target)
         planned = prof.campaign.cycles
