@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -120,6 +121,41 @@ def test_lost_link_aborts_with_exit_3_and_keeps_the_data(emulator, tmp_path):
     man = json.loads((out / "manifest.json").read_text())
     assert man["status"] == "aborted" and "no sensor frame" in man["reason"]
     assert man["completed_cycles"] >= 1
+
+
+def test_interrupted_link_run_resumes_on_the_same_bench(emulator, tmp_path):
+    """Ctrl-C on a bench run, then the printed resume command, against the same device."""
+    _, port = emulator
+    out = tmp_path / "rt"
+    p = subprocess.Popen(
+        [sys.executable, "-m", "fatigue_bench", "run", "smoke", "--plant"]
+        + [f"udp://127.0.0.1:{port}", "--out", str(out), "--quiet", "--no-report"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+    t0 = time.time()
+    while (
+        not (out / "cycles.csv").exists() or len((out / "cycles.csv").read_text().splitlines()) < 2
+    ):
+        assert time.time() - t0 < 120 and p.poll() is None
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    stdout, _ = p.communicate(timeout=60)
+    assert p.returncode == 3, stdout
+    resume = stdout.split("resume with:")[1].split()  # fatigue-bench run --resume DIR
+    assert resume[:3] == ["fatigue-bench", "run", "--resume"]
+    # the printed command, as given: the run goes on on its own plant, the same device
+    r = run(*resume[2:], "--no-report")
+    assert r.returncode in (0, 1), r.stdout + r.stderr
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["completed_cycles"] == 3 and man["status"] in ("completed", "failed-acceptance")
+    assert [s["plant"] for s in man["sessions"]] == [f"udp://127.0.0.1:{port}"] * 2
+    assert len(pd.read_parquet(out / "cycles.parquet")) == 3
+    # a run does not resume on another kind of bench
+    r = run("--resume", resume[3], "--plant", "simulated")
+    assert r.returncode == 2 and "same kind of bench" in r.stderr + r.stdout
 
 
 def start_emulator(*args, profile="smoke"):

@@ -156,7 +156,9 @@ class CampaignRunner:
                 "worst": {"cycle": worst_c, "value": float(rec[1]) if worst_c else None},
                 "reference_stiffness": float(rec[2]) if rec is not None else float("nan"),
             }
-            manifest["sessions"].append({"started_utc": now, "from_cycle": bench.next_cycle})
+            manifest["sessions"].append(
+                {"started_utc": now, "from_cycle": bench.next_cycle, "plant": self.plant}
+            )
             manifest["planned_cycles"] = self.planned
         else:
             (self.folder.path / "profile.yaml").write_text(dump_profile(self.profile))
@@ -177,7 +179,7 @@ class CampaignRunner:
                 "reason": "",
                 "started_utc": now,
                 "ended_utc": None,
-                "sessions": [{"started_utc": now, "from_cycle": 1}],
+                "sessions": [{"started_utc": now, "from_cycle": 1, "plant": self.plant}],
                 "command": self.command,
             }
             ckpt = {"worst": {"cycle": 0, "value": None}, "reference_stiffness": float("nan")}

@@ -82,13 +82,14 @@ def run(
         bool, typer.Option("--quiet", help="No progress display; print the verdict only.")
     ] = False,
     plant: Annotated[
-        str,
+        str | None,
         typer.Option(
             "--plant",
-            help="simulated, or udp://HOST:PORT for a bench (or "
-            "'fatigue-bench emulate') behind the hardware link.",
+            help="simulated (the default), or udp://HOST:PORT for a bench (or "
+            "'fatigue-bench emulate') behind the hardware link; a resumed run "
+            "goes on on its own plant.",
         ),
-    ] = "simulated",
+    ] = None,
     no_report: Annotated[
         bool,
         typer.Option(
@@ -115,6 +116,15 @@ def run(
                 "folder: give no PROFILE, --seed, --set or --out with it",
             )
         folder = RunFolder.open(resume)
+        ran_on = folder.read_manifest().get("plant", "simulated")
+        if plant is None:
+            plant = ran_on
+        elif _plant_kind(plant) != _plant_kind(ran_on):
+            raise InputError.single(
+                "--plant",
+                f"'{plant}': {resume} ran on '{ran_on}'; a run resumes on the same kind "
+                f"of bench (leave --plant out, or give another address of the same kind)",
+            )
         prof = load_profile(resume / "profile.yaml")
         prof = _with_overrides(prof, cycles, None)
         ended = folder.read_manifest().get("end") or {}
@@ -139,6 +149,7 @@ def run(
         target = out if out is not None else new_run_dir(Path(prof.outputs.directory), prof.name)
         folder = RunFolder.create(target)
         planned = prof.campaign.cycles
+    plant = plant or "simulated"
     command = shlex.join(["fatigue-bench", *sys.argv[1:]])
     factory = _bench_factory(plant)
     runner = CampaignRunner(
@@ -188,6 +199,13 @@ def run(
     if outcome.status == FAILED_ACCEPTANCE:
         raise typer.Exit(EXIT_FAILED_ACCEPTANCE)
     raise typer.Exit(EXIT_OK)
+
+
+def _plant_kind(plant: str) -> str:
+    """simulated, udp, or a plug-in's name: what must match for a run to resume."""
+    if plant == "simulated":
+        return plant
+    return "udp" if plant.startswith("udp://") else plant.partition(":")[0]
 
 
 def _bench_factory(plant: str):

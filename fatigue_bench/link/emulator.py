@@ -4,6 +4,8 @@ It is the clock: every period it samples the plant's sensors, sends the sensor
 frame, waits up to 0.8 T for the command that answers it, applies it (or holds
 the last one and counts it late), and advances the plant one period. With no
 command for ``watchdog_periods`` periods it goes to the safe state (0 V) by itself.
+A command frame from another address is a new host (a resumed run): the frames go
+to it from then on.
 """
 
 from __future__ import annotations
@@ -151,12 +153,15 @@ class Emulator:
                 return None
             self.sock.settimeout(left)
             try:
-                data, _ = self.sock.recvfrom(64)
+                data, addr = self.sock.recvfrom(64)
             except TimeoutError:
                 return None
             try:
                 cmd = P.unpack_command(data)
             except P.FrameError:
+                continue
+            if addr != self.peer:  # a new host (a resumed run): stream to it from now on
+                self.peer = addr
                 continue
             if cmd.seq == seq:
                 return cmd

@@ -138,10 +138,12 @@ class LinkedBench:
         self.sock.connect(self.peer)
         self._expected = None
         self._lost_window = np.zeros(100, dtype=bool)
-        # load the compiled step now: the device streams from our hello on
+        # load (or, with a cold cache, compile) what runs every sample now: the device
+        # streams from our hello on, and a second spent compiling trips its watchdog
         controller_step(
             new_state(), np.array([0.0, 4e5, 4e5, 0.0]), self._refs[0], self._c, self._pn
         )
+        force_eq7(4e5, 4e5, self._c)
         self.partial: tuple[int, np.ndarray] | None = None  # the cycle a stop cut short
         self._answered = 0  # frames answered with an enabling command this session
         self._lost_in_cycle = 0
