@@ -85,6 +85,15 @@ def test_smoke_over_the_link_agrees_with_the_offline_run(emulator, tmp_path):
     assert man["plant"] == f"udp://127.0.0.1:{port}"
 
 
+def wait_for_a_cycle(out, proc, timeout_s=120.0):
+    """Until the run in ``out`` has journalled its first cycle (header + one row)."""
+    t0 = time.time()
+    journal = out / "cycles.csv"
+    while not journal.exists() or len(journal.read_text().splitlines()) < 2:
+        assert time.time() - t0 < timeout_s and proc.poll() is None
+        time.sleep(0.05)
+
+
 def test_lost_link_aborts_with_exit_3_and_keeps_the_data(emulator, tmp_path):
     proc, port = emulator
     out = tmp_path / "rt"
@@ -109,12 +118,7 @@ def test_lost_link_aborts_with_exit_3_and_keeps_the_data(emulator, tmp_path):
         text=True,
         env=ENV,
     )
-    t0 = time.time()
-    while (
-        not (out / "cycles.csv").exists() or len((out / "cycles.csv").read_text().splitlines()) < 2
-    ):
-        assert time.time() - t0 < 120 and p.poll() is None
-        time.sleep(0.05)
+    wait_for_a_cycle(out, p)
     proc.kill()  # the emulator dies mid-cycle
     stdout, _ = p.communicate(timeout=60)
     assert p.returncode == 3 and "LinkLost" in stdout and "--resume" in stdout
@@ -135,12 +139,7 @@ def test_interrupted_link_run_resumes_on_the_same_bench(emulator, tmp_path):
         text=True,
         env=ENV,
     )
-    t0 = time.time()
-    while (
-        not (out / "cycles.csv").exists() or len((out / "cycles.csv").read_text().splitlines()) < 2
-    ):
-        assert time.time() - t0 < 120 and p.poll() is None
-        time.sleep(0.05)
+    wait_for_a_cycle(out, p)
     p.send_signal(signal.SIGINT)
     stdout, _ = p.communicate(timeout=60)
     assert p.returncode == 3, stdout
