@@ -133,3 +133,14 @@ def test_simulate_start_outside_stroke(tmp_path, capsys):
         capsys,
     )
     assert code == 2 and "outside the stroke" in text
+
+
+def test_validate_warns_when_the_switch_alone_breaks_the_force_limit(tmp_path, capsys):
+    paper = tmp_path / "paper.yaml"
+    paper.write_text("extends: brun2000\nname: t\nreferences:\n  switch: {threshold_m: 0.2265}\n")
+    code, out = run_cli(["validate", "brun2000", str(paper), "contact"], capsys)
+    assert code == 0  # a warning, not an error: the profile is valid
+    notes = [line for line in out.splitlines() if "note:" in line]
+    assert len(notes) == 2
+    assert "226.50 mm" in notes[0] and "-13.0 N" in notes[0] and "226.89 mm" in notes[0]
+    assert "contact strategy" in notes[1] and "F_c = 25 N" in notes[1]

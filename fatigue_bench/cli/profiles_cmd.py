@@ -7,6 +7,7 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
+from ..plant.design_report import switch_warning
 from ..profile import InputError, bundled_profiles, dump_profile, load_profile
 from ..profile.yaml_source import load as load_yaml
 from ..references.motion import DoubleS
@@ -39,6 +40,9 @@ def validate(
             f"{len(prof.acceptance)} acceptance limit(s)",
             highlight=False,
         )
+        note = switch_warning(prof)
+        if note:
+            console.print(f"  [yellow]note[/]: {note}", highlight=False)
     if failed:
         raise typer.Exit(EXIT_BAD_INPUT)
 

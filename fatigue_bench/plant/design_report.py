@@ -34,6 +34,38 @@ def switch_report(profile: Profile, bp: BenchParams) -> dict:
     return rep
 
 
+def switch_warning(profile: Profile) -> str:
+    """What ``validate`` says when the switch alone will likely break the profile's limit on
+    the largest force error: the force that following the reference takes at the switch
+    (or, for the contact strategy, the sliding friction the creep pushes against) plus three
+    sigma of the pressure-estimated force's noise. '' when it fits."""
+    lim = profile.acceptance.get("force_max_err_n")
+    if lim is None or lim.max is None:
+        return ""
+    bp = BenchParams.from_bench(profile.bench)
+    sigma = profile.bench.sensors.pressure_noise_pa * float(np.hypot(bp.area_p_m2, bp.area_n_m2))
+    limit = f"force_max_err_n <= {lim.max:g} N"
+    if profile.references.switch.strategy == "contact":
+        if bp.coulomb_n + 3 * sigma <= lim.max:
+            return ""
+        return (
+            f"the contact strategy switches while the creep pushes against sliding friction "
+            f"(F_c = {bp.coulomb_n:g} N) with F_d at the baseline, against {limit}: "
+            "expect every cycle to break it"
+        )
+    sw = switch_report(profile, bp)
+    force = abs(sw.get("force_to_follow_n", 0.0))
+    if force + 3 * sigma <= lim.max:
+        return ""
+    return (
+        f"at the threshold ({sw['threshold_m'] * 1e3:.2f} mm) following the reference takes "
+        f"{sw['force_to_follow_n']:+.1f} N of pneumatic force at the switch, with F_d at the "
+        f"baseline; with the pressure sensors' noise (sigma {sigma:.1f} N) many cycles will "
+        f"break {limit}. That force crosses zero at y_d = "
+        f"{sw['force_neutral_threshold_m'] * 1e3:.2f} mm (fatigue-bench design)"
+    )
+
+
 def design_report(profile: Profile) -> dict:
     bp = BenchParams.from_bench(profile.bench)
     y0 = profile.control.position.design_position_m
