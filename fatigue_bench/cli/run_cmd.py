@@ -107,7 +107,7 @@ def run(
         ),
     ] = None,
 ) -> None:
-    """Run a fatigue campaign on the simulated bench and judge every cycle."""
+    """Run a fatigue campaign (on the simulated bench unless --plant) and judge every cycle."""
     if resume is not None:
         if profile is not None or seed is not None or out is not None or settings:
             raise InputError.single(
