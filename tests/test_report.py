@@ -109,3 +109,17 @@ def test_comparison_via_library(tmp_path, run_dir):
     a = make_run(tmp_path / "a", cycles=2)
     paths = build_comparison([run_dir, a], tmp_path / "out")
     assert paths["report"].is_file()
+
+
+def test_the_contact_force_is_named_for_what_recorded_it():
+    import pandas as pd
+
+    from fatigue_bench.outputs.report import RunData
+
+    def label(manifest):
+        return RunData(Path("r"), manifest, {}, pd.DataFrame(), "").contact_label
+
+    assert label({"plant": "simulated"}) == "true contact force"
+    assert label({}) == "true contact force"  # runs from before the manifest said
+    assert label({"plant": "udp://10.0.0.2:8750"}) == "load cell"
+    assert label({"plant": "mylab:rig-3"}) == "contact force (from the plant)"

@@ -62,5 +62,5 @@ def plot(
     path = out or run_dir / "figures" / f"cycle-{cycle:06d}.png"
     if path.suffix.lower() != ".png":
         raise InputError.single(str(path), "must be a .png file")
-    cycle_overview(pd.read_parquet(trace_path), cycle, path, _u_max(run))
+    cycle_overview(pd.read_parquet(trace_path), cycle, path, _u_max(run), run.contact_label)
     console.print(f"wrote {path}", highlight=False, soft_wrap=True)

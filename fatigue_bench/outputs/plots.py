@@ -68,7 +68,9 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _draw_tracking(ax1, ax2, trace: pd.DataFrame, cycle: int) -> None:
+def _draw_tracking(
+    ax1, ax2, trace: pd.DataFrame, cycle: int, contact: str = "true contact force"
+) -> None:
     t = trace["t_s"].to_numpy()
     sw = _switches(trace)
     force = trace["mode"].to_numpy() > 0.5
@@ -89,7 +91,7 @@ def _draw_tracking(ax1, ax2, trace: pd.DataFrame, cycle: int) -> None:
         lw=0.7,
         label="estimated from pressures (Eq. 7)",
     )
-    ax2.plot(t, trace["contact_force_n"], color=COLORS["true"], lw=0.8, label="true contact force")
+    ax2.plot(t, trace["contact_force_n"], color=COLORS["true"], lw=0.8, label=contact)
     _mark_switches(ax2, sw)
     top = max(float(np.nanmax(fd)) * 1.6, 50.0)
     peak = float(trace["contact_peak_in_period_n"].max())
@@ -110,7 +112,9 @@ def _draw_tracking(ax1, ax2, trace: pd.DataFrame, cycle: int) -> None:
     ax2.legend(loc="upper right")
 
 
-def _draw_errors(ax1, ax2, trace: pd.DataFrame, cycle: int) -> None:
+def _draw_errors(
+    ax1, ax2, trace: pd.DataFrame, cycle: int, contact: str = "true contact force"
+) -> None:
     t = trace["t_s"].to_numpy()
     sw = _switches(trace)
     force = trace["mode"].to_numpy() > 0.5
@@ -132,7 +136,7 @@ def _draw_errors(ax1, ax2, trace: pd.DataFrame, cycle: int) -> None:
         lw=0.7,
         label="$F_d$ - estimated (Eq. 7)",
     )
-    ax2.plot(t, true_err, color=COLORS["true"], lw=0.8, label="$F_d$ - true contact force")
+    ax2.plot(t, true_err, color=COLORS["true"], lw=0.8, label=f"$F_d$ - {contact}")
     _mark_switches(ax2, sw)
     ax2.set_ylim(min(-30.0, float(np.nanpercentile(true_err, 1)) * 1.2), 60.0)
     ax2.set_ylabel("force error (N)")
@@ -155,17 +159,26 @@ def _draw_control(ax, trace: pd.DataFrame, cycle: int, u_max: float) -> None:
     ax.legend(loc="lower left", ncol=3)
 
 
-def cycle_figures(trace: pd.DataFrame, cycle: int, out_dir: Path, u_max: float) -> dict[str, Path]:
-    """The paper's Fig. 5-7 for one cycle (tracking, errors, control), as PNG files."""
+def cycle_figures(
+    trace: pd.DataFrame,
+    cycle: int,
+    out_dir: Path,
+    u_max: float,
+    contact: str = "true contact force",
+) -> dict[str, Path]:
+    """The paper's Fig. 5-7 for one cycle (tracking, errors, control), as PNG files.
+
+    ``contact`` names the contact-force signal: the simulation's truth, or on a real
+    bench what measures it (the load cell)."""
     plt = _plt()
     name = f"cycle-{cycle:06d}"
     out: dict[str, Path] = {}
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.6), sharex=True)
-    _draw_tracking(ax1, ax2, trace, cycle)
+    _draw_tracking(ax1, ax2, trace, cycle, contact)
     ax2.set_xlabel("time in the cycle (s)")
     out["tracking"] = _save(fig, out_dir / f"{name}-tracking.png")
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.6), sharex=True)
-    _draw_errors(ax1, ax2, trace, cycle)
+    _draw_errors(ax1, ax2, trace, cycle, contact)
     ax2.set_xlabel("time in the cycle (s)")
     out["errors"] = _save(fig, out_dir / f"{name}-errors.png")
     fig, ax = plt.subplots(figsize=(8, 3.2))
@@ -175,14 +188,16 @@ def cycle_figures(trace: pd.DataFrame, cycle: int, out_dir: Path, u_max: float) 
     return out
 
 
-def cycle_overview(trace: pd.DataFrame, cycle: int, path: Path, u_max: float) -> Path:
+def cycle_overview(
+    trace: pd.DataFrame, cycle: int, path: Path, u_max: float, contact: str = "true contact force"
+) -> Path:
     """All three of the paper's figures for one cycle in one tall PNG (``fatigue-bench plot``)."""
     plt = _plt()
     fig, axes = plt.subplots(
         5, 1, figsize=(8, 13), sharex=True, gridspec_kw={"height_ratios": [1, 1, 1, 1, 0.9]}
     )
-    _draw_tracking(axes[0], axes[1], trace, cycle)
-    _draw_errors(axes[2], axes[3], trace, cycle)
+    _draw_tracking(axes[0], axes[1], trace, cycle, contact)
+    _draw_errors(axes[2], axes[3], trace, cycle, contact)
     _draw_control(axes[4], trace, cycle, u_max)
     axes[4].set_xlabel("time in the cycle (s)")
     return _save(fig, path)

@@ -41,6 +41,14 @@ class RunData:
         return self.path.name
 
     @property
+    def contact_label(self) -> str:
+        """What the traces' contact force is: the simulation's truth or a bench's load cell."""
+        plant = self.manifest.get("plant", "simulated")
+        if plant == "simulated":
+            return "true contact force"
+        return "load cell" if plant.startswith("udp://") else "contact force (from the plant)"
+
+    @property
     def limits(self) -> dict[str, dict]:
         return {
             k: {"min": v["min"], "max": v["max"]}
@@ -250,7 +258,7 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
     cycle_figs: dict[int, dict[str, Path]] = {}
     for c in report_cycles(run):
         trace = pd.read_parquet(run.path / "traces" / f"cycle-{c:06d}.parquet")
-        cycle_figs[c] = plots.cycle_figures(trace, c, fig_dir, _u_max(run))
+        cycle_figs[c] = plots.cycle_figures(trace, c, fig_dir, _u_max(run), run.contact_label)
 
     m = run.manifest
     title = f"fatigue-bench report: {m.get('profile', run.name)}"
