@@ -157,6 +157,25 @@ def test_interrupted_link_run_resumes_on_the_same_bench(emulator, tmp_path):
     assert r.returncode == 2 and "same kind of bench" in r.stderr + r.stdout
 
 
+def test_a_bench_found_elsewhere_is_homed_before_the_first_cycle(tmp_path):
+    """The carriage waits at mid-stroke, 227 mm from the cycle's start: without homing the
+    following-error limit (60 mm) would stop the run at its first sample."""
+    proc, port = start_emulator("--start-position-m", "0.0")
+    try:
+        out = tmp_path / "rt"
+        r = run("smoke", "--cycles", "1", "--plant", f"udp://127.0.0.1:{port}", "--out", str(out))
+        assert r.returncode in (0, 1), r.stdout + r.stderr
+        row = pd.read_parquet(out / "cycles.parquet").iloc[0]
+        assert row.pos_mae_mm < 1.6 and row.u_sat_frac == 0.0
+        assert abs(row.static_err_fwd_mm) < 0.6 and abs(row.static_err_bwd_mm) < 0.6
+        homing = json.loads((out / "manifest.json").read_text())["sessions"][0]["homing"]
+        assert abs(homing["from_m"]) < 1e-3 and homing["to_m"] == -0.227
+        assert 1.0 < homing["duration_s"] < 3.0  # 227 mm at half the profile's speed, then rest
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+
+
 def start_emulator(*args, profile="smoke"):
     proc = subprocess.Popen(
         [
@@ -211,11 +230,13 @@ def test_faults_end_in_exit_3_with_the_data_kept(tmp_path, fault, profile_extra,
         assert time.time() - t0 < 60
         man = json.loads((out / "manifest.json").read_text())
         assert man["status"] == "aborted" and expected in man["reason"]
-        # the cycle cut short is kept as a partial trace, up to the breach
         partial = list((out / "traces").glob("cycle-*-partial.parquet"))
-        assert len(partial) == 1
-        sample = int(man["reason"].split("sample ")[1].split(":")[0])
-        assert len(pd.read_parquet(partial[0])) == sample
+        if "homing" in man["reason"]:  # before the first cycle: nothing of a cycle to keep
+            assert man["completed_cycles"] == 0 and not partial
+        else:  # the cycle cut short is kept as a partial trace, up to the breach
+            assert len(partial) == 1
+            sample = int(man["reason"].split("sample ")[1].split(":")[0])
+            assert len(pd.read_parquet(partial[0])) == sample
     finally:
         proc.kill()
         proc.communicate(timeout=30)

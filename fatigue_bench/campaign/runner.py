@@ -332,6 +332,8 @@ class CampaignRunner:
             end=end,
         )
         manifest["sessions"][-1].update(ended_utc=now, to_cycle=bench.next_cycle - 1, status=status)
+        if getattr(bench, "homing", None):  # a real bench brought to the start first
+            manifest["sessions"][-1]["homing"] = bench.homing
         self.folder.write_manifest(manifest)
         return RunOutcome(
             status, reason, self.folder.path, int(len(table)), self.planned, ver, summary

@@ -52,16 +52,33 @@ def emulate(
         float | None,
         typer.Option("--disconnect-after-s", help="Fault: the device stops answering."),
     ] = None,
+    start_position_m: Annotated[
+        float | None,
+        typer.Option(
+            "--start-position-m",
+            help="Where the carriage waits for the host (default: the cycle's start).",
+        ),
+    ] = None,
 ) -> None:
     """Serve PROFILE's simulated bench in real time over UDP (docs/hardware-link.md)."""
     from ..link.emulator import Emulator, EmulatorOptions
 
+    prof = load_profile(profile)
+    if start_position_m is not None:
+        low = -prof.bench.stroke_m / 2
+        high = min(prof.bench.stroke_m / 2, prof.bench.structure.position_m)
+        if not low < start_position_m < high:
+            raise InputError.single(
+                "--start-position-m",
+                f"{start_position_m} m is not inside the stroke, short of the structure: "
+                f"valid: {low:g} < y < {high:g} m",
+            )
     host, _, port = listen.rpartition(":")
     if not host or not port.isdigit():
         raise InputError.single("--listen", f"'{listen}' is not HOST:PORT")
     try:
         emu = Emulator(
-            load_profile(profile),
+            prof,
             host,
             int(port),
             EmulatorOptions(
@@ -72,6 +89,7 @@ def emulate(
                 supply_drop_after_s=supply_drop_after_s,
                 supply_drop_to_pa=supply_drop_to_pa,
                 disconnect_after_s=disconnect_after_s,
+                start_m=start_position_m,
             ),
         )
     except OSError as exc:

@@ -37,6 +37,7 @@ class EmulatorOptions:
     supply_drop_after_s: float | None = None  # the supply pressure falls ...
     supply_drop_to_pa: float = 3.0e5  # ... to this
     disconnect_after_s: float | None = None  # the device stops answering
+    start_m: float | None = None  # where the carriage waits (default: the cycle's start)
 
 
 def _wait_until(t: float) -> None:
@@ -83,7 +84,11 @@ class Emulator:
     def serve(self) -> None:
         """Wait for the host's first frame, then run the plant in real time."""
         p, s = self.bench.to_array(), self.sensors.to_array()
-        x = held_state(self.bench, self.profile.references.position.start_m)
+        o = self.options
+        x = held_state(
+            self.bench,
+            o.start_m if o.start_m is not None else self.profile.references.position.start_m,
+        )
         w = workspace()
         dt = self.profile.control.sample_period_s
         substeps = self.profile.control.substeps
@@ -95,7 +100,6 @@ class Emulator:
         u, quiet, k = 0.0, 0, 0
         t0 = time.perf_counter()
         noise = noise_stream(seed, 10_000_000, block)
-        o = self.options
         rng = np.random.default_rng(seed + 1)
         frozen_y = None
         in_transit: deque[tuple[float, bytes]] = deque()  # (due, frame), by --delay-ms

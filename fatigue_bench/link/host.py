@@ -10,6 +10,7 @@ records the load cell and the velocity estimate.
 from __future__ import annotations
 
 import gc
+import math
 import socket
 import sys
 import threading
@@ -44,6 +45,10 @@ from ..campaign.statistics import cycle_statistics
 from ..control.design import design_controller
 from ..control.pack import controller_constants, reference_rows
 from ..control.step import (
+    R_AD,
+    R_JD,
+    R_VD,
+    R_YD,
     S_DH,
     S_MODE,
     S_OFF,
@@ -58,6 +63,7 @@ from ..plant.params import BenchParams
 from ..plant.sensors import N_MEAS
 from ..profile.schema import Profile
 from ..references.cycle import build_cycle
+from ..references.motion import DoubleS
 from . import protocol as P
 
 
@@ -79,6 +85,11 @@ DEVICE_STOPS = (
 # frames answered before the status bits count: a device waits in its safe state
 # (watchdog, emergency stop) until the first enabling command of a session
 ARM_FRAMES = 3
+# homing, before the first cycle of a session: a double-S from where the carriage is to
+# the cycle's start at this share of the profile's speed and acceleration, then a rest
+HOMING_SHARE = 0.5
+SETTLE_S = 0.3
+
 # Python's default switch interval (5 ms) lets one thread hold the interpreter for five
 # periods: past a device's watchdog
 SWITCH_INTERVAL_S = 2e-4
@@ -146,6 +157,7 @@ class LinkedBench:
         force_eq7(4e5, 4e5, self._c)
         self.partial: tuple[int, np.ndarray] | None = None  # the cycle a stop cut short
         self._answered = 0  # frames answered with an enabling command this session
+        self.homing: dict | None = None
         self._lost_in_cycle = 0
         self._between: threading.Thread | None = None
         self._between_stop = threading.Event()
@@ -196,6 +208,8 @@ class LinkedBench:
         contact_threshold = max(5.0 * self.profile.bench.sensors.load_cell_noise_n, 1.0)
         if self._expected is None:  # hello: the device starts streaming when we are ready
             self.sock.send(P.pack_command(P.Command(0, P.FL_HEARTBEAT, 0.0)))
+        if self._answered == 0:
+            self._home(meas)
         self._lost_in_cycle = 0
         late_start = None
         for k in range(ref.n):
@@ -242,9 +256,47 @@ class LinkedBench:
         )
         return CycleResult(n, stats, rec)
 
-    def _exchange(self, row: np.ndarray, meas: np.ndarray) -> tuple[P.Sensor, float, float]:
-        """Answer the next sensor frame with the controller's command for reference ``row``;
-        return the frame, the command and when the frame arrived.
+    def _home(self, meas: np.ndarray) -> None:
+        """Bring the bench from wherever the session finds it to the cycle's start, under
+        position control, before the first cycle: a double-S at ``HOMING_SHARE`` of the
+        profile's speed and acceleration, then ``SETTLE_S`` at rest. Nothing of it is
+        recorded in a cycle; ``self.homing`` says what it did."""
+        rest = self._refs[0]
+        start = float(rest[R_YD])
+
+        def hold_here(s: P.Sensor) -> np.ndarray:
+            row = rest.copy()
+            row[R_YD], row[R_VD], row[R_AD], row[R_JD] = s.y_m, 0.0, 0.0, 0.0
+            return row
+
+        try:
+            s, _, _ = self._exchange(hold_here, meas)
+            y0 = s.y_m
+            pos = self.profile.references.position
+            dist = abs(start - y0)
+            rows = []
+            if dist > 1e-7:
+                # triangular acceleration (j = a^2/v): a move of d reaches v <= sqrt(a d / 2)
+                a = HOMING_SHARE * pos.a_max_m_s2
+                v = min(HOMING_SHARE * pos.v_max_m_s, 0.999 * math.sqrt(a * dist / 2))
+                move = DoubleS(y0, start, v, a, a * a / v)
+                t = np.arange(0.0, move.duration_s, self.reference.dt)
+                yd, vd, ad, jd = move.sample(t)
+                for k in range(t.size):
+                    row = rest.copy()
+                    row[R_YD], row[R_VD], row[R_AD], row[R_JD] = yd[k], vd[k], ad[k], jd[k]
+                    rows.append(row)
+            rows += [rest] * int(round(SETTLE_S / self.reference.dt))
+            for row in rows:
+                self._exchange(row, meas)
+        except SafetyStop as stop:
+            raise SafetyStop(f"homing to the start position: {stop}") from None
+        self.homing = {"from_m": y0, "to_m": start, "duration_s": len(rows) * self.reference.dt}
+
+    def _exchange(self, row, meas: np.ndarray) -> tuple[P.Sensor, float, float]:
+        """Answer the next sensor frame with the controller's command for reference ``row``
+        (a row, or a function of the frame giving it); return the frame, the command and
+        when the frame arrived.
 
         Raises :class:`SafetyStop` (after sending the device to its safe state) when the
         sensed signals, the lost frames or the device's status end the run.
@@ -260,6 +312,8 @@ class LinkedBench:
         self._lost_window[g] = False
         self._expected = s.seq + 1
         meas[0], meas[1], meas[2], meas[3] = s.y_m, s.p_p_pa, s.p_n_pa, s.load_n
+        if callable(row):
+            row = row(s)
         st = self.st
         u = controller_step(st, meas, row, self._c, self._pn)
         why = device_stop(s.status) if self._answered >= ARM_FRAMES else ""
