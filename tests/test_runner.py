@@ -222,10 +222,11 @@ def test_set_overrides_a_key_for_the_run(tmp_path):
         "campaign.seed=7",
         "--out",
         str(out),
-        "--quiet",
         "--no-report",
     )
     assert r.returncode in (0, 1), r.stderr
+    # the paper's threshold: the run says up front what its switch does to the force limit
+    assert "note: at the threshold (226.50 mm)" in r.stderr
     import yaml
 
     resolved = yaml.safe_load((out / "profile.yaml").read_text())

@@ -150,6 +150,12 @@ def run(
         folder = RunFolder.create(target)
         planned = prof.campaign.cycles
     plant = plant or "simulated"
+    if not quiet and resume is None:
+        from ..plant.design_report import switch_warning
+
+        note = switch_warning(prof)
+        if note:
+            err_console.print(f"[yellow]note[/]: {note}", highlight=False)
     command = shlex.join(["fatigue-bench", *sys.argv[1:]])
     factory = _bench_factory(plant)
     runner = CampaignRunner(
