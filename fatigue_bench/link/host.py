@@ -95,6 +95,15 @@ SETTLE_S = 0.3
 SWITCH_INTERVAL_S = 2e-4
 
 
+def _motion_rows(rest: np.ndarray, y, v=0.0, a=0.0, j=0.0) -> np.ndarray:
+    """Copies of the reference row ``rest`` with the motion references ``y_d, v_d, a_d, j_d``
+    set (scalars or arrays, one row per value of ``y``)."""
+    y = np.atleast_1d(np.asarray(y, dtype=float))
+    rows = np.repeat(rest[None, :], y.size, axis=0)
+    rows[:, R_YD], rows[:, R_VD], rows[:, R_AD], rows[:, R_JD] = y, v, a, j
+    return rows
+
+
 def device_stop(status: int) -> str:
     """Why the device's status bits end the run, or ''."""
     return "; ".join(why for bit, why in DEVICE_STOPS if status & bit)
@@ -162,7 +171,6 @@ class LinkedBench:
         self._between: threading.Thread | None = None
         self._between_stop = threading.Event()
         self._between_error: Exception | None = None
-        self._between_frames = 0
         # soft real time in Python: any other thread (the progress display, the one that
         # serves the bench between cycles) gets and gives back the interpreter within a
         # period, and the garbage collector no longer walks what is loaded already
@@ -261,37 +269,26 @@ class LinkedBench:
         position control, before the first cycle: a double-S at ``HOMING_SHARE`` of the
         profile's speed and acceleration, then ``SETTLE_S`` at rest. Nothing of it is
         recorded in a cycle; ``self.homing`` says what it did."""
-        rest = self._refs[0]
+        rest, dt = self._refs[0], self.reference.dt
         start = float(rest[R_YD])
-
-        def hold_here(s: P.Sensor) -> np.ndarray:
-            row = rest.copy()
-            row[R_YD], row[R_VD], row[R_AD], row[R_JD] = s.y_m, 0.0, 0.0, 0.0
-            return row
-
         try:
-            s, _, _ = self._exchange(hold_here, meas)
+            s, _, _ = self._exchange(lambda s: _motion_rows(rest, s.y_m)[0], meas)  # hold there
             y0 = s.y_m
             pos = self.profile.references.position
             dist = abs(start - y0)
-            rows = []
+            moving = np.empty((0, rest.size))
             if dist > 1e-7:
                 # triangular acceleration (j = a^2/v): a move of d reaches v <= sqrt(a d / 2)
                 a = HOMING_SHARE * pos.a_max_m_s2
                 v = min(HOMING_SHARE * pos.v_max_m_s, 0.999 * math.sqrt(a * dist / 2))
                 move = DoubleS(y0, start, v, a, a * a / v)
-                t = np.arange(0.0, move.duration_s, self.reference.dt)
-                yd, vd, ad, jd = move.sample(t)
-                for k in range(t.size):
-                    row = rest.copy()
-                    row[R_YD], row[R_VD], row[R_AD], row[R_JD] = yd[k], vd[k], ad[k], jd[k]
-                    rows.append(row)
-            rows += [rest] * int(round(SETTLE_S / self.reference.dt))
+                moving = _motion_rows(rest, *move.sample(np.arange(0.0, move.duration_s, dt)))
+            rows = np.vstack([moving, _motion_rows(rest, np.full(round(SETTLE_S / dt), start))])
             for row in rows:
                 self._exchange(row, meas)
         except SafetyStop as stop:
             raise SafetyStop(f"homing to the start position: {stop}") from None
-        self.homing = {"from_m": y0, "to_m": start, "duration_s": len(rows) * self.reference.dt}
+        self.homing = {"from_m": y0, "to_m": start, "duration_s": len(rows) * dt}
 
     def _exchange(self, row, meas: np.ndarray) -> tuple[P.Sensor, float, float]:
         """Answer the next sensor frame with the controller's command for reference ``row``
@@ -343,7 +340,6 @@ class LinkedBench:
             try:
                 while not self._between_stop.is_set():
                     self._exchange(row, meas)
-                    self._between_frames += 1
             except (LinkLost, SafetyStop) as exc:
                 self._between_error = type(exc)(
                     f"between cycles {self.next_cycle - 1} and {self.next_cycle}: {exc}"
