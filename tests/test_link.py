@@ -50,6 +50,17 @@ def emulator():
     proc.communicate(timeout=30)
 
 
+def spawn(*args) -> subprocess.Popen:
+    """``fatigue-bench ARGS`` in the background, its output captured as text."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "fatigue_bench", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+
+
 def run(*args):
     return subprocess.run(
         [sys.executable, "-m", "fatigue_bench", "run", *args],
@@ -97,26 +108,17 @@ def wait_for_a_cycle(out, proc, timeout_s=120.0):
 def test_lost_link_aborts_with_exit_3_and_keeps_the_data(emulator, tmp_path):
     proc, port = emulator
     out = tmp_path / "rt"
-    p = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "fatigue_bench",
-            "run",
-            "smoke",
-            "--cycles",
-            "5",
-            "--plant",
-            f"udp://127.0.0.1:{port}",
-            "--out",
-            str(out),
-            "--quiet",
-            "--no-report",
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
+    p = spawn(
+        "run",
+        "smoke",
+        "--cycles",
+        "5",
+        "--plant",
+        f"udp://127.0.0.1:{port}",
+        "--out",
+        str(out),
+        "--quiet",
+        "--no-report",
     )
     wait_for_a_cycle(out, p)
     proc.kill()  # the emulator dies mid-cycle
@@ -131,13 +133,15 @@ def test_interrupted_link_run_resumes_on_the_same_bench(emulator, tmp_path):
     """Ctrl-C on a bench run, then the printed resume command, against the same device."""
     _, port = emulator
     out = tmp_path / "rt"
-    p = subprocess.Popen(
-        [sys.executable, "-m", "fatigue_bench", "run", "smoke", "--plant"]
-        + [f"udp://127.0.0.1:{port}", "--out", str(out), "--quiet", "--no-report"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
+    p = spawn(
+        "run",
+        "smoke",
+        "--plant",
+        f"udp://127.0.0.1:{port}",
+        "--out",
+        str(out),
+        "--quiet",
+        "--no-report",
     )
     wait_for_a_cycle(out, p)
     p.send_signal(signal.SIGINT)
@@ -177,22 +181,7 @@ def test_a_bench_found_elsewhere_is_homed_before_the_first_cycle(tmp_path):
 
 
 def start_emulator(*args, profile="smoke"):
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "fatigue_bench",
-            "emulate",
-            profile,
-            "--listen",
-            "127.0.0.1:0",
-            *args,
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-    )
+    proc = spawn("emulate", profile, "--listen", "127.0.0.1:0", *args)
     line = proc.stdout.readline()
     assert line.startswith("listening on"), proc.stderr.read()
     return proc, int(line.rsplit(":", 1)[1])

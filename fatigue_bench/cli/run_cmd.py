@@ -116,7 +116,8 @@ def run(
                 "folder: give no PROFILE, --seed, --set or --out with it",
             )
         folder = RunFolder.open(resume)
-        ran_on = folder.read_manifest().get("plant", "simulated")
+        manifest = folder.read_manifest()
+        ran_on = manifest.get("plant", "simulated")
         if plant is None:
             plant = ran_on
         elif _plant_kind(plant) != _plant_kind(ran_on):
@@ -127,7 +128,7 @@ def run(
             )
         prof = load_profile(resume / "profile.yaml")
         prof = _with_overrides(prof, cycles, None)
-        ended = folder.read_manifest().get("end") or {}
+        ended = manifest.get("end") or {}
         if ended.get("how") in ("specimen-failure", "limit-stop"):
             raise InputError.single(
                 str(resume),

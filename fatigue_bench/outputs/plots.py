@@ -14,6 +14,9 @@ import pandas as pd
 from ..campaign.columns import STATISTICS
 
 DPI = 110
+#: the simulation's contact force; a bench's figures name what measured it instead
+TRUE_CONTACT = "true contact force"
+
 COLORS = {
     "ref": "#222222",
     "meas": "#1f77b4",
@@ -68,9 +71,7 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def _draw_tracking(
-    ax1, ax2, trace: pd.DataFrame, cycle: int, contact: str = "true contact force"
-) -> None:
+def _draw_tracking(ax1, ax2, trace: pd.DataFrame, cycle: int, contact: str = TRUE_CONTACT) -> None:
     t = trace["t_s"].to_numpy()
     sw = _switches(trace)
     force = trace["mode"].to_numpy() > 0.5
@@ -112,9 +113,7 @@ def _draw_tracking(
     ax2.legend(loc="upper right")
 
 
-def _draw_errors(
-    ax1, ax2, trace: pd.DataFrame, cycle: int, contact: str = "true contact force"
-) -> None:
+def _draw_errors(ax1, ax2, trace: pd.DataFrame, cycle: int, contact: str = TRUE_CONTACT) -> None:
     t = trace["t_s"].to_numpy()
     sw = _switches(trace)
     force = trace["mode"].to_numpy() > 0.5
@@ -164,7 +163,7 @@ def cycle_figures(
     cycle: int,
     out_dir: Path,
     u_max: float,
-    contact: str = "true contact force",
+    contact: str = TRUE_CONTACT,
 ) -> dict[str, Path]:
     """The paper's Fig. 5-7 for one cycle (tracking, errors, control), as PNG files.
 
@@ -189,7 +188,7 @@ def cycle_figures(
 
 
 def cycle_overview(
-    trace: pd.DataFrame, cycle: int, path: Path, u_max: float, contact: str = "true contact force"
+    trace: pd.DataFrame, cycle: int, path: Path, u_max: float, contact: str = TRUE_CONTACT
 ) -> Path:
     """All three of the paper's figures for one cycle in one tall PNG (``fatigue-bench plot``)."""
     plt = _plt()

@@ -45,7 +45,7 @@ class RunData:
         """What the traces' contact force is: the simulation's truth or a bench's load cell."""
         plant = self.manifest.get("plant", "simulated")
         if plant == "simulated":
-            return "true contact force"
+            return plots.TRUE_CONTACT
         return "load cell" if plant.startswith("udp://") else "contact force (from the plant)"
 
     @property

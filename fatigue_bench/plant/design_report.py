@@ -54,12 +54,12 @@ def switch_warning(profile: Profile) -> str:
             "expect every cycle to break it"
         )
     sw = switch_report(profile, bp)
-    force = abs(sw.get("force_to_follow_n", 0.0))
-    if force + 3 * sigma <= lim.max:
+    follow = sw.get("force_to_follow_n", 0.0)
+    if abs(follow) + 3 * sigma <= lim.max:
         return ""
     return (
         f"at the threshold ({sw['threshold_m'] * 1e3:.2f} mm) following the reference takes "
-        f"{sw['force_to_follow_n']:+.1f} N of pneumatic force at the switch, with F_d at the "
+        f"{follow:+.1f} N of pneumatic force at the switch, with F_d at the "
         f"baseline; with the pressure sensors' noise (sigma {sigma:.1f} N) many cycles will "
         f"break {limit}. That force crosses zero at y_d = "
         f"{sw['force_neutral_threshold_m'] * 1e3:.2f} mm (fatigue-bench design)"
