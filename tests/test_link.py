@@ -3,10 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
-import subprocess
-import sys
 import time
 
 import pandas as pd
@@ -14,7 +11,7 @@ import pytest
 
 from fatigue_bench.link import protocol as P
 
-ENV = {**os.environ, "COLUMNS": "100"}
+from .support.cli import cli, start, wait_rows
 
 
 def test_frames_round_trip_and_reject_garbage():
@@ -50,25 +47,8 @@ def emulator():
     proc.communicate(timeout=30)
 
 
-def spawn(*args) -> subprocess.Popen:
-    """``fatigue-bench ARGS`` in the background, its output captured as text."""
-    return subprocess.Popen(
-        [sys.executable, "-m", "fatigue_bench", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-    )
-
-
 def run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "fatigue_bench", "run", *args],
-        capture_output=True,
-        text=True,
-        env=ENV,
-        timeout=600,
-    )
+    return cli("run", *args)
 
 
 def test_smoke_over_the_link_agrees_with_the_offline_run(emulator, tmp_path):
@@ -96,19 +76,10 @@ def test_smoke_over_the_link_agrees_with_the_offline_run(emulator, tmp_path):
     assert man["plant"] == f"udp://127.0.0.1:{port}"
 
 
-def wait_for_a_cycle(out, proc, timeout_s=120.0):
-    """Until the run in ``out`` has journalled its first cycle (header + one row)."""
-    t0 = time.time()
-    journal = out / "cycles.csv"
-    while not journal.exists() or len(journal.read_text().splitlines()) < 2:
-        assert time.time() - t0 < timeout_s and proc.poll() is None
-        time.sleep(0.05)
-
-
 def test_lost_link_aborts_with_exit_3_and_keeps_the_data(emulator, tmp_path):
     proc, port = emulator
     out = tmp_path / "rt"
-    p = spawn(
+    p = start(
         "run",
         "smoke",
         "--cycles",
@@ -120,7 +91,7 @@ def test_lost_link_aborts_with_exit_3_and_keeps_the_data(emulator, tmp_path):
         "--quiet",
         "--no-report",
     )
-    wait_for_a_cycle(out, p)
+    wait_rows(out / "cycles.csv", 1, p)
     proc.kill()  # the emulator dies mid-cycle
     stdout, _ = p.communicate(timeout=60)
     assert p.returncode == 3 and "LinkLost" in stdout and "--resume" in stdout
@@ -133,7 +104,7 @@ def test_interrupted_link_run_resumes_on_the_same_bench(emulator, tmp_path):
     """Ctrl-C on a bench run, then the printed resume command, against the same device."""
     _, port = emulator
     out = tmp_path / "rt"
-    p = spawn(
+    p = start(
         "run",
         "smoke",
         "--plant",
@@ -143,7 +114,7 @@ def test_interrupted_link_run_resumes_on_the_same_bench(emulator, tmp_path):
         "--quiet",
         "--no-report",
     )
-    wait_for_a_cycle(out, p)
+    wait_rows(out / "cycles.csv", 1, p)
     p.send_signal(signal.SIGINT)
     stdout, _ = p.communicate(timeout=60)
     assert p.returncode == 3, stdout
@@ -181,7 +152,7 @@ def test_a_bench_found_elsewhere_is_homed_before_the_first_cycle(tmp_path):
 
 
 def start_emulator(*args, profile="smoke"):
-    proc = spawn("emulate", profile, "--listen", "127.0.0.1:0", *args)
+    proc = start("emulate", profile, "--listen", "127.0.0.1:0", *args)
     line = proc.stdout.readline()
     assert line.startswith("listening on"), proc.stderr.read()
     return proc, int(line.rsplit(":", 1)[1])

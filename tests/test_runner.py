@@ -3,11 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -18,39 +14,7 @@ import pytest
 from fatigue_bench.campaign.columns import STATISTICS
 from fatigue_bench.campaign.kernel import REC_NAMES
 
-ENV = {**os.environ, "COLUMNS": "100"}
-
-
-def cli(*args, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "fatigue_bench", *args],
-        capture_output=True,
-        text=True,
-        env=ENV,
-        timeout=600,
-        **kw,
-    )
-
-
-def start(*args) -> subprocess.Popen:
-    return subprocess.Popen(
-        [sys.executable, "-m", "fatigue_bench", *args],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=ENV,
-    )
-
-
-def wait_rows(csv: Path, rows: int, proc: subprocess.Popen, timeout: float = 120) -> None:
-    t0 = time.time()
-    while time.time() - t0 < timeout:
-        if csv.exists() and len(csv.read_text().splitlines()) > rows:
-            return
-        if proc.poll() is not None:
-            pytest.fail(f"run ended before {rows} cycles: {proc.stderr.read()}")
-        time.sleep(0.02)
-    pytest.fail("timed out waiting for cycles")
+from .support.cli import cli, start, wait_rows
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,48 @@
+"""Running the ``fatigue-bench`` command from tests, as a user would: in a subprocess."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ENV = {**os.environ, "COLUMNS": "100"}
+
+
+def cli(*args, **kw) -> subprocess.CompletedProcess:
+    """``fatigue-bench ARGS`` to its end, its output captured as text."""
+    return subprocess.run(
+        [sys.executable, "-m", "fatigue_bench", *args],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        timeout=600,
+        **kw,
+    )
+
+
+def start(*args) -> subprocess.Popen:
+    """``fatigue-bench ARGS`` in the background, its output captured as text."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "fatigue_bench", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=ENV,
+    )
+
+
+def wait_rows(csv: Path, rows: int, proc: subprocess.Popen, timeout: float = 120) -> None:
+    """Until the run journalling into ``csv`` has written more than ``rows`` lines."""
+    t0 = time.time()
+    while time.time() - t0 < timeout:
+        if csv.exists() and len(csv.read_text().splitlines()) > rows:
+            return
+        if proc.poll() is not None:
+            pytest.fail(f"run ended before {rows} cycles: {proc.stderr.read()}")
+        time.sleep(0.02)
+    pytest.fail("timed out waiting for cycles")
