@@ -140,7 +140,15 @@ def test_run_folder_is_never_overwritten(tmp_path):
     r = cli("run", "smoke", "--out", str(out))
     assert r.returncode == 2
     assert "never overwritten" in r.stderr and "Traceback" not in r.stderr
+    assert "--resume" not in r.stderr  # not a run folder: resuming it is no advice
     assert (out / "cycles.csv").read_text() == "precious\n"
+
+
+def test_an_earlier_run_folder_is_not_overwritten_either(reference_run):
+    before = (reference_run / "cycles.parquet").read_bytes()
+    r = cli("run", "smoke", "--out", str(reference_run))
+    assert r.returncode == 2 and f"--resume {reference_run}" in r.stderr
+    assert (reference_run / "cycles.parquet").read_bytes() == before
 
 
 def test_default_folders_do_not_collide(tmp_path):

@@ -57,6 +57,9 @@ def test_local_cluster_gives_the_identical_table(local_table, tmp_path, capsys):
     assert code == 0, text
     other = pd.read_parquet(tmp_path / "cl" / "variants.parquet")
     pd.testing.assert_frame_equal(table, other, check_exact=True)
+    for vid, status in zip(other.id, other.status, strict=True):  # a line per variant
+        assert f"{vid} {status}" in text
+    assert "4/4 variants" in text
 
 
 def test_a_failed_variant_does_not_stop_the_others(tmp_path, capsys):
@@ -71,6 +74,28 @@ def test_a_failed_variant_does_not_stop_the_others(tmp_path, capsys):
     assert table.loc[0.3, "status"] == "invalid" and "outside the move" in table.loc[0.3, "reason"]
     assert table.loc[0.2265, "status"] in ("completed", "failed-acceptance")
     assert "v0002: invalid" in text
+    assert "v0002 invalid" in text and "outside the move" in text  # said as it happened
+
+
+def test_quiet_sweep_prints_the_outcome_only(tmp_path, capsys):
+    code, text = sweep(
+        ["--vary", "references.switch.threshold_m=0.2265,0.2268", "--out", str(tmp_path / "q")]
+        + ["--quiet"],
+        capsys,
+    )
+    assert code == 0, text
+    assert "2 of 2 variants ran" in text and "v0001 " not in text and "variants in" not in text
+
+
+def test_a_bad_metric_is_refused_before_anything_runs(tmp_path, capsys):
+    out = tmp_path / "m"
+    code, text = sweep(
+        ["--vary", "references.switch.threshold_m=0.2265", "--metric", "force_max", "--out"]
+        + [str(out)],
+        capsys,
+    )
+    assert code == 2 and "force_max_err_n_max" in text and "Traceback" not in text
+    assert not out.exists()
 
 
 def test_resume_skips_completed_variants(tmp_path, capsys):

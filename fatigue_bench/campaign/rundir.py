@@ -73,10 +73,15 @@ class RunFolder:
     @classmethod
     def create(cls, path: Path) -> RunFolder:
         if path.exists() and (not path.is_dir() or any(path.iterdir())):
+            hint = (
+                f", or continue that run with --resume {path}"
+                if (path / "manifest.json").is_file()
+                else ""
+            )
             raise InputError.single(
                 str(path),
                 "already exists and is not empty: a run folder is never overwritten; "
-                "choose another --out, or continue that run with --resume " + str(path),
+                f"choose another --out{hint}",
             )
         try:
             path.mkdir(parents=True, exist_ok=True)

@@ -16,6 +16,7 @@ import math
 import os
 import sys
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -188,17 +189,35 @@ def _row(folder: Path, row: dict) -> dict:
     return row
 
 
-def execute(sweep_dir: Path, spec: SweepSpec, scheduler: str, workers: int) -> pd.DataFrame:
-    """Run every variant on dask and write the table of all variants."""
-    import dask
+def execute(
+    sweep_dir: Path,
+    spec: SweepSpec,
+    scheduler: str,
+    workers: int,
+    on_variant: Callable[[dict], None] | None = None,
+) -> pd.DataFrame:
+    """Run every variant on dask and write the table of all variants.
 
+    ``on_variant`` is called in this process with each variant's row as it finishes
+    (in completion order), for a progress display.
+    """
+    import dask
+    from dask.callbacks import Callback
+
+    notify = on_variant or (lambda row: None)
     args = [(str(sweep_dir), spec.base, spec.cycles, v) for v in spec.variants]
     if scheduler == "processes":
         tasks = [dask.delayed(run_variant, pure=False)(*a) for a in args]
+        keys = {t.key for t in tasks}
+
+        def posttask(key, result, dsk, state, worker_id):
+            if key in keys:
+                notify(result)
+
         # one variant a chunk: each is a long task (dask batches 6 by default); on Linux the
         # workers fork from this process, so they start with the package already imported
         context = "fork" if sys.platform.startswith("linux") else "spawn"
-        with dask.config.set({"multiprocessing.context": context}):
+        with dask.config.set({"multiprocessing.context": context}), Callback(posttask=posttask):
             rows = list(
                 dask.compute(*tasks, scheduler="processes", num_workers=workers, chunksize=1)
             )
@@ -214,8 +233,12 @@ def execute(sweep_dir: Path, spec: SweepSpec, scheduler: str, workers: int) -> p
                 f"({exc}); start one with 'dask scheduler' and workers "
                 "with 'dask worker ADDRESS'",
             ) from None
+        from distributed import as_completed
+
         with client:
             futures = client.map(lambda a: run_variant(*a), args, pure=False)
+            for future in as_completed(futures):
+                notify(future.result())
             rows = client.gather(futures)
     else:
         raise InputError.single(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -81,18 +82,29 @@ def sweep(
             "--resume", help="Continue this sweep folder; completed variants are skipped."
         ),
     ] = None,
+    quiet: Annotated[
+        bool,
+        typer.Option("--quiet", help="No progress display; print the outcome only."),
+    ] = False,
 ) -> None:
     """Run a sweep of variants of a profile and compare them."""
     from ..campaign import sweep as sw
+    from ..campaign.columns import HEADLINE
     from ..campaign.rundir import new_run_dir
     from ..outputs.sweep_report import build_sweep_report
 
+    st = _study(study) if study and resume is None else {}
+    chosen = metric or st.get("metric") or "force_max_err_n_max"
+    metrics = [f"{name}_{agg}" for name in HEADLINE for agg in ("mean", "max")]
+    if chosen not in metrics:  # said before the sweep runs, not after
+        raise InputError.single(
+            "--metric",
+            f"'{chosen}' is not a column of the sweep table; valid: {', '.join(metrics)}",
+        )
     if resume is not None:
         spec = sw.read_spec(resume)
         folder = resume
-        st = {}
     else:
-        st = _study(study) if study else {}
         base = load_profile(profile or st.get("profile") or "brun2000")
         grid = {}
         for item in vary or []:
@@ -138,7 +150,10 @@ def sweep(
         highlight=False,
     )
     try:
-        table = sw.execute(folder, spec, scheduler, workers)
+        if quiet:
+            table = sw.execute(folder, spec, scheduler, workers)
+        else:
+            table = _execute_with_display(folder, spec, scheduler, workers, keys, chosen)
     except KeyboardInterrupt:
         err_console.print(
             f"interrupted: the completed variants are kept in {folder}; "
@@ -146,13 +161,6 @@ def sweep(
             highlight=False,
         )
         raise typer.Exit(EXIT_ABORTED) from None
-    chosen = metric or st.get("metric") or "force_max_err_n_max"
-    if chosen not in table:
-        raise InputError.single(
-            "--metric",
-            f"'{chosen}' is not a column of the sweep table; "
-            f"valid: {', '.join(c for c in table.columns if c.endswith(('_mean', '_max')))}",
-        )
     page = build_sweep_report(folder, table, keys, chosen)
     ran = table["status"].isin(sw.DONE).sum()
     console.print(
@@ -171,3 +179,44 @@ def sweep(
             + f" ({b['id']})",
             highlight=False,
         )
+
+
+def _execute_with_display(folder, spec, scheduler, workers, keys, chosen):
+    """Run the sweep under a progress bar; one line per variant as it finishes."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    from ..campaign import sweep as sw
+
+    bar = Progress(
+        TextColumn("[bold]sweep[/]"),
+        BarColumn(bar_width=30),
+        MofNCompleteColumn(),
+        TextColumn("variants"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=err_console,
+    )
+    started = time.perf_counter()
+    with bar:
+        task = bar.add_task("variants", total=len(spec.variants))
+
+        def on_variant(row: dict) -> None:
+            params = ", ".join(f"{k.rsplit('.', 1)[-1]}={row.get(k)}" for k in keys)
+            value = row.get(chosen)
+            figure = f"{chosen} {value:.4g}" if isinstance(value, float) else row.get("reason", "")
+            bar.console.print(
+                f"  {row['id']} {row['status']:<17} {params}  {figure}"[:200],
+                highlight=False,
+            )
+            bar.advance(task)
+
+        table = sw.execute(folder, spec, scheduler, workers, on_variant)
+    err_console.print(f"  {len(table)} variants in {time.perf_counter() - started:.1f} s")
+    return table
