@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import signal
 
 import pandas as pd
 import pytest
 
+from .support.cli import cli, start, wait_rows
 from .test_profiles import run_cli
 
 GRID = [
@@ -139,3 +141,33 @@ def test_dispersion_is_seeded(tmp_path):
     assert a == b and len(a) == 4
     masses = [v["params"]["bench.mass_kg"] for v in a]
     assert all(17 * 0.95 <= m <= 17 * 1.05 for m in masses) and len(set(masses)) == 4
+
+
+LONG = ["sweep", "smoke", "--vary", "references.switch.threshold_m=0.2265,0.2268"]
+LONG += ["--cycles", "400", "--workers", "2", "--quiet"]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_a_signal_stops_the_workers_and_resume_is_identical(tmp_path, sig):
+    """The signal goes to the sweep's own process only (as from kill, or a job scheduler)."""
+    r = cli(*LONG, "--out", str(tmp_path / "ref"))
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "sw"
+    proc = start(*LONG, "--out", str(out))
+    wait_rows(out / "variants" / "v0001" / "cycles.csv", 20, proc)
+    proc.send_signal(sig)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 3, stderr
+    assert f"fatigue-bench sweep --resume {out}" in stderr and "Traceback" not in stderr
+    man = json.loads((out / "variants" / "v0001" / "manifest.json").read_text())
+    assert man["status"] == "interrupted" and 20 <= man["completed_cycles"] < 400
+    table = pd.read_parquet(out / "variants.parquet")
+    assert (table.status == "interrupted").all()  # the workers stopped: nothing ran on
+    r = cli("sweep", "--resume", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    for vid in ("v0001", "v0002"):
+        a = pd.read_parquet(tmp_path / "ref" / "variants" / vid / "cycles.parquet")
+        b = pd.read_parquet(out / "variants" / vid / "cycles.parquet")
+        pd.testing.assert_frame_equal(a, b, check_exact=True)
+    ref = pd.read_parquet(tmp_path / "ref" / "variants.parquet")
+    pd.testing.assert_frame_equal(ref, pd.read_parquet(out / "variants.parquet"), check_exact=True)

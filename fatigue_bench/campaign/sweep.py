@@ -10,11 +10,15 @@ and the others go on; a resumed sweep skips the variants already completed.
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import json
 import math
+import multiprocessing
 import os
+import signal
 import sys
+import threading
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -32,6 +36,24 @@ from .rundir import RunFolder, write_json_atomic
 from .runner import CampaignRunner
 
 DONE = ("completed", "failed-acceptance")
+INTERRUPTED = "interrupted"
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+# Set by SIGINT/SIGTERM in a worker process: its variant ends after the cycle in
+# progress (every completed cycle kept, the run folder resumable), and the variants
+# it is given afterwards do not start.
+_STOP = {"flag": False}
+
+
+def _on_stop_signal(signum, frame) -> None:
+    _STOP["flag"] = True
+
+
+def _catch_stop_signals() -> None:
+    """In a worker process's main thread, a stop signal ends the variant gracefully."""
+    if threading.current_thread() is threading.main_thread():
+        for s in STOP_SIGNALS:
+            signal.signal(s, _on_stop_signal)
 
 
 def parse_values(key: str, text: str) -> list:
@@ -149,6 +171,10 @@ def run_variant(sweep_dir: str, spec_base: dict, cycles: int, variant: dict) -> 
         "completed_cycles": 0,
         "failing_cycles": None,
     }
+    if _STOP["flag"]:
+        row.update(status=INTERRUPTED, reason="not started: the sweep was interrupted")
+        return row
+    _catch_stop_signals()
     try:
         base = Profile.model_validate(spec_base)
         prof = apply_overrides(base, {**variant["params"], "campaign.cycles": cycles})
@@ -160,7 +186,7 @@ def run_variant(sweep_dir: str, spec_base: dict, cycles: int, variant: dict) -> 
             runner = CampaignRunner(prof, RunFolder.open(folder), cycles, resume=True)
         else:
             runner = CampaignRunner(prof, RunFolder.create(folder), cycles)
-        runner.run()
+        runner.run(lambda: _STOP["flag"])
         return _row(folder, row)
     except InputError as exc:
         row.update(status="invalid", reason=str(exc).replace("\n", " "))
@@ -199,7 +225,10 @@ def execute(
     """Run every variant on dask and write the table of all variants.
 
     ``on_variant`` is called in this process with each variant's row as it finishes
-    (in completion order), for a progress display.
+    (in completion order), for a progress display. On this machine's pool, SIGINT or
+    SIGTERM is passed on to the workers: each ends its variant after the cycle in
+    progress and the rest do not start; the table then marks them ``interrupted``
+    (see :func:`interrupted`) and ``--resume`` continues them.
     """
     import dask
     from dask.callbacks import Callback
@@ -214,13 +243,29 @@ def execute(
             if key in keys:
                 notify(result)
 
+        def forward(signum, frame):  # also what a worker forked mid-signal inherits
+            _STOP["flag"] = True
+            for child in multiprocessing.active_children():
+                if child.pid is not None:
+                    with contextlib.suppress(ProcessLookupError):
+                        os.kill(child.pid, signal.SIGTERM)
+
         # one variant a chunk: each is a long task (dask batches 6 by default); on Linux the
         # workers fork from this process, so they start with the package already imported
         context = "fork" if sys.platform.startswith("linux") else "spawn"
-        with dask.config.set({"multiprocessing.context": context}), Callback(posttask=posttask):
-            rows = list(
-                dask.compute(*tasks, scheduler="processes", num_workers=workers, chunksize=1)
-            )
+        old = {s: signal.signal(s, forward) for s in STOP_SIGNALS}
+        try:
+            with (
+                dask.config.set({"multiprocessing.context": context}),
+                Callback(posttask=posttask),
+            ):
+                rows = list(
+                    dask.compute(*tasks, scheduler="processes", num_workers=workers, chunksize=1)
+                )
+        finally:
+            _STOP["flag"] = False
+            for s, h in old.items():
+                signal.signal(s, h)
     elif scheduler.startswith("tcp://") or scheduler.startswith("tls://"):
         from distributed import Client
 
@@ -235,11 +280,22 @@ def execute(
             ) from None
         from distributed import as_completed
 
-        with client:
-            futures = client.map(lambda a: run_variant(*a), args, pure=False)
-            for future in as_completed(futures):
-                notify(future.result())
-            rows = client.gather(futures)
+        def to_interrupt(signum, frame):
+            raise KeyboardInterrupt
+
+        old = signal.signal(signal.SIGTERM, to_interrupt)
+        try:
+            with client:
+                futures = client.map(lambda a: run_variant(*a), args, pure=False)
+                try:
+                    for future in as_completed(futures):
+                        notify(future.result())
+                except KeyboardInterrupt:
+                    client.cancel(futures)  # what a worker has begun, it finishes
+                    raise
+                rows = client.gather(futures)
+        finally:
+            signal.signal(signal.SIGTERM, old)
     else:
         raise InputError.single(
             "--scheduler",
@@ -253,6 +309,11 @@ def execute(
     os.replace(tmp, sweep_dir / "variants.parquet")
     table.to_csv(sweep_dir / "variants.csv", index=False)
     return table
+
+
+def interrupted(table: pd.DataFrame) -> bool:
+    """Whether a signal stopped some variants (the sweep is then to be resumed)."""
+    return bool((table["status"] == INTERRUPTED).any())
 
 
 def write_spec(sweep_dir: Path, spec: SweepSpec) -> None:

@@ -146,7 +146,7 @@ def sweep(
     keys = sorted({k for v in spec.variants for k in v["params"]})
     console.print(
         f"sweep of {len(spec.variants)} variants x {spec.cycles} cycles on "
-        f"{scheduler} ({workers} workers) into {folder}",
+        f"{scheduler}{f' ({workers} workers)' if scheduler == 'processes' else ''} into {folder}",
         highlight=False,
     )
     try:
@@ -155,12 +155,10 @@ def sweep(
         else:
             table = _execute_with_display(folder, spec, scheduler, workers, keys, chosen)
     except KeyboardInterrupt:
-        err_console.print(
-            f"interrupted: the completed variants are kept in {folder}; "
-            f"continue with 'fatigue-bench sweep --resume {folder}'",
-            highlight=False,
-        )
-        raise typer.Exit(EXIT_ABORTED) from None
+        _interrupted(folder)
+    if sw.interrupted(table):
+        stopped = int((table["status"] == sw.INTERRUPTED).sum())
+        _interrupted(folder, f" ({stopped} of {len(table)} variants stopped or not started)")
     page = build_sweep_report(folder, table, keys, chosen)
     ran = table["status"].isin(sw.DONE).sum()
     console.print(
@@ -179,6 +177,15 @@ def sweep(
             + f" ({b['id']})",
             highlight=False,
         )
+
+
+def _interrupted(folder: Path, detail: str = "") -> None:
+    err_console.print(
+        f"interrupted{detail}: every completed cycle of every variant is kept in {folder}; "
+        f"continue with 'fatigue-bench sweep --resume {folder}'",
+        highlight=False,
+    )
+    raise typer.Exit(EXIT_ABORTED)
 
 
 def _execute_with_display(folder, spec, scheduler, workers, keys, chosen):
