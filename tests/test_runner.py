@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 from pathlib import Path
 
@@ -212,3 +213,27 @@ def test_set_overrides_a_key_for_the_run(tmp_path):
     ref = build_cycle(load_profile(out / "profile.yaml"))
     assert t == pytest.approx(ref.k_switch_force * ref.dt, abs=1e-9)
     assert t < build_cycle(load_profile("smoke")).k_switch_force * ref.dt
+
+
+def test_a_stop_signal_during_the_journal_read_back_is_the_runners(tmp_path):
+    """pyarrow's own handler would cancel read_csv on SIGTERM (ArrowCancelled) and lose
+    the final write; the runner's handler must get the signal instead."""
+    import threading
+
+    from fatigue_bench.campaign.rundir import COLUMNS, RunFolder
+
+    folder = RunFolder(tmp_path)
+    rows = 300_000
+    body = pd.DataFrame({c: np.arange(rows) if c == "cycle" else np.ones(rows) for c in COLUMNS})
+    body.to_csv(folder.csv_path, index=False)
+    seen = []
+    old = signal.signal(signal.SIGTERM, lambda s, f: seen.append(s))
+    try:
+        for delay in (0.0, 0.002, 0.01, 0.03):
+            timer = threading.Timer(delay, os.kill, (os.getpid(), signal.SIGTERM))
+            timer.start()
+            assert len(folder.table()) == rows
+            timer.join()
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    assert len(seen) == 4

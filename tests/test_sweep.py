@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import signal
+import time
 
 import pandas as pd
 import pytest
@@ -143,26 +144,51 @@ def test_dispersion_is_seeded(tmp_path):
     assert all(17 * 0.95 <= m <= 17 * 1.05 for m in masses) and len(set(masses)) == 4
 
 
+def _outliving(procs, timeout: float = 30.0) -> list:
+    """The processes still running (not gone, not a zombie) after up to ``timeout`` s."""
+    import psutil
+
+    def running(p) -> bool:
+        try:
+            return p.status() != psutil.STATUS_ZOMBIE
+        except psutil.NoSuchProcess:
+            return False
+
+    t0 = time.time()
+    while (alive := [p for p in procs if running(p)]) and time.time() - t0 < timeout:
+        time.sleep(0.05)
+    return [(p.pid, p.status(), " ".join(p.cmdline()[:4])) for p in alive]
+
+
 LONG = ["sweep", "smoke", "--vary", "references.switch.threshold_m=0.2265,0.2268"]
 LONG += ["--cycles", "400", "--workers", "2", "--quiet"]
 
 
-@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+@pytest.mark.parametrize(
+    "sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=["SIGINT", "SIGTERM", "SIGKILL"]
+)
 def test_a_signal_stops_the_workers_and_resume_is_identical(tmp_path, sig):
     """The signal goes to the sweep's own process only (as from kill, or a job scheduler)."""
+    import psutil
+
     r = cli(*LONG, "--out", str(tmp_path / "ref"))
     assert r.returncode == 0, r.stderr
     out = tmp_path / "sw"
     proc = start(*LONG, "--out", str(out))
     wait_rows(out / "variants" / "v0001" / "cycles.csv", 20, proc)
+    pool = psutil.Process(proc.pid).children(recursive=True)
     proc.send_signal(sig)
     _, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 3, stderr
-    assert f"fatigue-bench sweep --resume {out}" in stderr and "Traceback" not in stderr
+    assert not _outliving(pool), "sweep workers outlived the sweep"
     man = json.loads((out / "variants" / "v0001" / "manifest.json").read_text())
     assert man["status"] == "interrupted" and 20 <= man["completed_cycles"] < 400
-    table = pd.read_parquet(out / "variants.parquet")
-    assert (table.status == "interrupted").all()  # the workers stopped: nothing ran on
+    if sig == signal.SIGKILL:  # the workers saw their sweep die and stopped, cycles kept
+        assert proc.returncode == -signal.SIGKILL
+    else:
+        assert proc.returncode == 3, stderr
+        assert f"fatigue-bench sweep --resume {out}" in stderr and "Traceback" not in stderr
+        table = pd.read_parquet(out / "variants.parquet")
+        assert (table.status == "interrupted").all()  # the workers stopped: nothing ran on
     r = cli("sweep", "--resume", str(out), "--quiet")
     assert r.returncode == 0, r.stderr
     for vid in ("v0001", "v0002"):

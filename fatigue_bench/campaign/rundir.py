@@ -34,6 +34,12 @@ from .columns import STATISTICS
 
 COLUMNS = list(STATISTICS)
 
+# pyarrow's long operations (read_csv among them) install a SIGINT/SIGTERM handler of
+# their own and raise ArrowCancelled when a signal arrives: a Ctrl-C during the final
+# write would then lose the run's summary. Stop signals belong to the runner, which
+# finishes the cycle in progress and writes everything before it stops.
+pa.enable_signal_handlers(False)
+
 
 def utc_now() -> str:
     return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ")

@@ -18,7 +18,6 @@ import multiprocessing
 import os
 import signal
 import sys
-import threading
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -31,29 +30,13 @@ import yaml
 from ..profile.errors import InputError
 from ..profile.loader import apply_overrides
 from ..profile.schema import Profile
+from . import workers
 from .columns import HEADLINE
 from .rundir import RunFolder, write_json_atomic
 from .runner import CampaignRunner
 
 DONE = ("completed", "failed-acceptance")
 INTERRUPTED = "interrupted"
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-# Set by SIGINT/SIGTERM in a worker process: its variant ends after the cycle in
-# progress (every completed cycle kept, the run folder resumable), and the variants
-# it is given afterwards do not start.
-_STOP = {"flag": False}
-
-
-def _on_stop_signal(signum, frame) -> None:
-    _STOP["flag"] = True
-
-
-def _catch_stop_signals() -> None:
-    """In a worker process's main thread, a stop signal ends the variant gracefully."""
-    if threading.current_thread() is threading.main_thread():
-        for s in STOP_SIGNALS:
-            signal.signal(s, _on_stop_signal)
 
 
 def parse_values(key: str, text: str) -> list:
@@ -171,10 +154,14 @@ def run_variant(sweep_dir: str, spec_base: dict, cycles: int, variant: dict) -> 
         "completed_cycles": 0,
         "failing_cycles": None,
     }
-    if _STOP["flag"]:
+    if workers.stop_requested():
         row.update(status=INTERRUPTED, reason="not started: the sweep was interrupted")
         return row
-    _catch_stop_signals()
+    with workers.variant_running():
+        return _run_variant(folder, spec_base, cycles, variant, row)
+
+
+def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row: dict) -> dict:
     try:
         base = Profile.model_validate(spec_base)
         prof = apply_overrides(base, {**variant["params"], "campaign.cycles": cycles})
@@ -186,7 +173,7 @@ def run_variant(sweep_dir: str, spec_base: dict, cycles: int, variant: dict) -> 
             runner = CampaignRunner(prof, RunFolder.open(folder), cycles, resume=True)
         else:
             runner = CampaignRunner(prof, RunFolder.create(folder), cycles)
-        runner.run(lambda: _STOP["flag"])
+        runner.run(workers.stop_requested)
         return _row(folder, row)
     except InputError as exc:
         row.update(status="invalid", reason=str(exc).replace("\n", " "))
@@ -219,7 +206,7 @@ def execute(
     sweep_dir: Path,
     spec: SweepSpec,
     scheduler: str,
-    workers: int,
+    n_workers: int,
     on_variant: Callable[[dict], None] | None = None,
 ) -> pd.DataFrame:
     """Run every variant on dask and write the table of all variants.
@@ -243,8 +230,8 @@ def execute(
             if key in keys:
                 notify(result)
 
-        def forward(signum, frame):  # also what a worker forked mid-signal inherits
-            _STOP["flag"] = True
+        def forward(signum, frame):
+            workers.request_stop()
             for child in multiprocessing.active_children():
                 if child.pid is not None:
                     with contextlib.suppress(ProcessLookupError):
@@ -253,17 +240,23 @@ def execute(
         # one variant a chunk: each is a long task (dask batches 6 by default); on Linux the
         # workers fork from this process, so they start with the package already imported
         context = "fork" if sys.platform.startswith("linux") else "spawn"
-        old = {s: signal.signal(s, forward) for s in STOP_SIGNALS}
+        old = {s: signal.signal(s, forward) for s in workers.STOP_SIGNALS}
         try:
             with (
                 dask.config.set({"multiprocessing.context": context}),
                 Callback(posttask=posttask),
             ):
                 rows = list(
-                    dask.compute(*tasks, scheduler="processes", num_workers=workers, chunksize=1)
+                    dask.compute(
+                        *tasks,
+                        scheduler="processes",
+                        num_workers=n_workers,
+                        chunksize=1,
+                        initializer=workers.start_worker,
+                    )
                 )
         finally:
-            _STOP["flag"] = False
+            workers.clear_stop()
             for s, h in old.items():
                 signal.signal(s, h)
     elif scheduler.startswith("tcp://") or scheduler.startswith("tls://"):
