@@ -242,3 +242,9 @@ def test_root_profile_with_empty_sections_takes_defaults(tmp_path):
     f.write_text(ROOT_MIN)
     p = load_profile(f)
     assert p.bench.mass_kg == 17.0 and p.campaign.cycles == 1000
+
+
+@pytest.mark.parametrize("name", ["[/]", "[bold]x", "x:smile:y", "a:x:0:b"])
+def test_names_with_markup_or_emoji_codes_print_as_written(name, tmp_path, capsys):
+    code, text = run_cli(["run", str(tmp_path / name)], capsys)
+    assert code == 2 and f"{tmp_path / name}: no such file" in text and "Traceback" not in text

@@ -197,3 +197,34 @@ def test_a_signal_stops_the_workers_and_resume_is_identical(tmp_path, sig):
         pd.testing.assert_frame_equal(a, b, check_exact=True)
     ref = pd.read_parquet(tmp_path / "ref" / "variants.parquet")
     pd.testing.assert_frame_equal(ref, pd.read_parquet(out / "variants.parquet"), check_exact=True)
+
+
+@pytest.mark.parametrize(
+    "text, where, expected",
+    [  # the file starts with "profile: smoke" on line 1
+        ("cycles: abc\n", ":2:1: field 'cycles'", "valid integer"),
+        ("cycles: 2\nvary: 5\n", ":3:1: field 'vary'", "valid dictionary"),
+        ("samples: x\n", ":2:1: field 'samples'", "valid integer"),
+        ("seed: -1\n", ":2:1: field 'seed'", "greater than or equal to 0"),
+        ("cycles: 2\nbogus: 1\n", ":3:1: field 'bogus'", "valid keys: profile, cycles"),
+        (
+            "vary:\n  references.switch.threshold_m: '0.2266:x:1'\n",
+            ":3:3: field 'vary.references.switch.threshold_m'",
+            "START:STOP:STEP of three numbers",
+        ),
+        ("disperse:\n  bench.mass_kg: '5%'\n", ":3:3: field 'disperse.bench.mass_kg'", "+-X%"),
+        (
+            "vary:\n  references.swich.threshold_m: [0.2266]\n",
+            ": field 'references.swich.threshold_m'",
+            "Did you mean 'switch'",
+        ),
+    ],
+)
+def test_a_wrong_study_file_names_file_line_and_field(text, where, expected, tmp_path, capsys):
+    study = tmp_path / "study.yaml"
+    study.write_text("profile: smoke\n" + text)
+    out = tmp_path / "out"
+    code, msg = run_cli(["sweep", "--study", str(study), "--out", str(out)], capsys)
+    assert code == 2 and "Traceback" not in msg, msg
+    assert f"{study}{where}" in msg and expected in msg, msg
+    assert not out.exists()

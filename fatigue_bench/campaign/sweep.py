@@ -92,13 +92,20 @@ def _base_value(data: dict, key: str):
 
 
 def build_variants(
-    base: Profile, vary: dict[str, list], disperse: dict[str, float], samples: int, seed: int
+    base: Profile,
+    vary: dict[str, list],
+    disperse: dict[str, float],
+    samples: int,
+    seed: int,
+    label: str = "--vary",
 ) -> list[dict]:
     """The grid of ``vary`` crossed with ``samples`` random dispersions (seeded)."""
     data = base.model_dump(mode="json")
     # every key must exist (one error lists all the wrong ones, with "did you mean")
     apply_overrides(
-        base, {k: _base_value(data, k) if _has(data, k) else None for k in [*vary, *disperse]}
+        base,
+        {k: _base_value(data, k) if _has(data, k) else None for k in [*vary, *disperse]},
+        label,
     )
     grid = (
         [dict(zip(vary, combo, strict=True)) for combo in itertools.product(*vary.values())]

@@ -22,15 +22,20 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-console = Console(soft_wrap=True)
-err_console = Console(stderr=True, soft_wrap=True)
+# Markup is off by default: paths, profile names and messages are the user's text, and
+# "[/]" or ":x:" in them must print as written (never a MarkupError, never an emoji).
+# The few styled lines ask for markup and escape what they interpolate.
+console = Console(soft_wrap=True, markup=False, emoji=False)
+err_console = Console(stderr=True, soft_wrap=True, markup=False, emoji=False)
 
 
 def report_input_error(exc: InputError) -> None:
     """Print every problem as one paragraph on stderr."""
     n = len(exc.problems)
     err_console.print(
-        f"[bold red]error:[/] {n} problem{'s' if n != 1 else ''} in the input:", highlight=False
+        f"[bold red]error:[/] {n} problem{'s' if n != 1 else ''} in the input:",
+        highlight=False,
+        markup=True,
     )
     for p in exc.problems:
         err_console.print(f"  {p.format()}", highlight=False, soft_wrap=True)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from ..plant.design_report import switch_warning
@@ -31,7 +32,8 @@ def validate(
         move = DoubleS(pos.start_m, pos.end_m, pos.v_max_m_s, pos.a_max_m_s2, pos.j_max_m_s3)
         s = prof.bench.structure
         console.print(
-            f"[green]ok[/] {spec}: '{prof.name}', {prof.campaign.cycles} cycles, "
+            f"[green]ok[/] {escape(str(spec))}: '{escape(prof.name)}', "
+            f"{prof.campaign.cycles} cycles, "
             f"move {pos.start_m * 1e3:+.1f} -> {pos.end_m * 1e3:+.1f} mm "
             f"in {move.duration_s:.3f} s, "
             f"plateau {frc.plateau_n:g} N on a {s.kind} structure at {s.position_m * 1e3:+.1f} mm, "
@@ -39,10 +41,11 @@ def validate(
             f"T = {prof.control.sample_period_s * 1e3:g} ms, "
             f"{len(prof.acceptance)} acceptance limit(s)",
             highlight=False,
+            markup=True,
         )
         note = switch_warning(prof)
         if note:
-            console.print(f"  [yellow]note[/]: {note}", highlight=False)
+            console.print(f"  [yellow]note[/]: {escape(note)}", highlight=False, markup=True)
     if failed:
         raise typer.Exit(EXIT_BAD_INPUT)
 

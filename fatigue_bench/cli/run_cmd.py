@@ -13,6 +13,7 @@ import typer
 from rich import box
 from rich.console import Group
 from rich.live import Live
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 from rich.text import Text
@@ -156,7 +157,7 @@ def run(
 
         note = switch_warning(prof)
         if note:
-            err_console.print(f"[yellow]note[/]: {note}", highlight=False)
+            err_console.print(f"[yellow]note[/]: {escape(note)}", highlight=False, markup=True)
     command = shlex.join(["fatigue-bench", *sys.argv[1:]])
     factory = _bench_factory(plant)
     runner = CampaignRunner(
@@ -241,7 +242,7 @@ def _run_with_display(
     unit = STATISTICS[prof.campaign.worst_statistic][0]
     # two lines, each within 80 columns: the progress, then the running worst and verdict
     bar = Progress(
-        TextColumn(f"[bold]{prof.name}[/]"),
+        TextColumn(f"[bold]{escape(prof.name)}[/]"),
         BarColumn(bar_width=30),
         MofNCompleteColumn(),
         TextColumn("{task.fields[rate]}"),
@@ -294,7 +295,11 @@ def _report(o: RunOutcome, prof: Profile, quiet: bool) -> None:
         INTERRUPTED: "[yellow]interrupted[/]",
         ABORTED: "[red]aborted[/]",
     }[o.status]
-    console.print(f"{head} - {o.completed}/{o.planned} cycles in {o.folder}", highlight=False)
+    console.print(
+        f"{head} - {o.completed}/{o.planned} cycles in {escape(str(o.folder))}",
+        highlight=False,
+        markup=True,
+    )
     if o.reason:
         console.print(f"  {o.reason}", highlight=False)
     jit = o.summary["statistics"].get("jitter_p99_us", {})
@@ -346,7 +351,7 @@ def _report(o: RunOutcome, prof: Profile, quiet: bool) -> None:
                 f"{s['max']:.3g}",
                 str(s["cycle_of_max"]),
                 lim_s,
-                f"[red]{fail}[/]" if fail else str(fail),
+                Text(str(fail), style="red" if fail else ""),
                 PAPER.get(name, ""),
             )
         console.print(t)

@@ -13,20 +13,6 @@ from ..profile import InputError, load_profile
 from .app import EXIT_ABORTED, app, console, err_console
 
 
-def _study(path: Path) -> dict:
-    from ..profile.yaml_source import load
-
-    data, _ = load(path)
-    allowed = {"profile", "cycles", "vary", "disperse", "samples", "metric", "seed"}
-    extra = set(data) - allowed
-    if extra:
-        raise InputError.single(
-            str(path),
-            f"unknown key(s) {', '.join(sorted(extra))}; valid: {', '.join(sorted(allowed))}",
-        )
-    return data
-
-
 @app.command()
 def sweep(
     profile: Annotated[
@@ -91,10 +77,11 @@ def sweep(
     from ..campaign import sweep as sw
     from ..campaign.columns import HEADLINE
     from ..campaign.rundir import new_run_dir
+    from ..campaign.study import Study, load_study
     from ..outputs.sweep_report import build_sweep_report
 
-    st = _study(study) if study and resume is None else {}
-    chosen = metric or st.get("metric") or "force_max_err_n_max"
+    st, st_grid, st_disp = load_study(study) if study and resume is None else (Study(), {}, {})
+    chosen = metric or st.metric or "force_max_err_n_max"
     metrics = [f"{name}_{agg}" for name in HEADLINE for agg in ("mean", "max")]
     if chosen not in metrics:  # said before the sweep runs, not after
         raise InputError.single(
@@ -105,25 +92,26 @@ def sweep(
         spec = sw.read_spec(resume)
         folder = resume
     else:
-        base = load_profile(profile or st.get("profile") or "brun2000")
+        base = load_profile(profile or st.profile or "brun2000")
         grid = {}
         for item in vary or []:
             key, text = sw.parse_assignment("--vary", item)
             grid[key] = sw.parse_values(key, text)
-        for key, val in (st.get("vary") or {}).items():
-            grid.setdefault(key, val if isinstance(val, list) else sw.parse_values(key, str(val)))
+        for key, values in st_grid.items():
+            grid.setdefault(key, values)
         disp = {}
         for item in disperse or []:
             key, text = sw.parse_assignment("--disperse", item)
             disp[key] = sw.parse_dispersion(text)
-        for key, val in (st.get("disperse") or {}).items():
-            disp.setdefault(key, sw.parse_dispersion(str(val)))
-        n_samples = samples if samples > 1 else int(st.get("samples", 1))
+        for key, frac in st_disp.items():
+            disp.setdefault(key, frac)
+        n_samples = samples if samples > 1 else st.samples
         if disp and n_samples < 2:
             n_samples = 2
-        seed = int(st.get("seed", base.campaign.seed))
-        ncyc = cycles or int(st.get("cycles", base.campaign.cycles))
-        variants = sw.build_variants(base, grid, disp, n_samples, seed)
+        seed = base.campaign.seed if st.seed is None else st.seed
+        ncyc = cycles or st.cycles or base.campaign.cycles
+        label = f"--vary or {study}" if study else "--vary"
+        variants = sw.build_variants(base, grid, disp, n_samples, seed, label)
         folder = out or new_run_dir(Path(base.outputs.directory), f"sweep-{base.name}")
         if folder.exists() and any(folder.iterdir()):
             raise InputError.single(
