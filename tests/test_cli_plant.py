@@ -104,6 +104,7 @@ def test_simulate_writes_the_response(tmp_path, capsys):
         ("t_s,u_v\n0,1\n0.2,1\n0.1,2\n", "does not increase"),
         ("", "is empty"),
         ("t_s,u_v\n", "no samples"),
+        ("t_s,u_v\n0,1\n0.1,-10.5\n", ":3:1: field 'u_v': u_v = -10.5 V is beyond"),
     ],
 )
 def test_simulate_bad_input_csv(tmp_path, capsys, content, expected):
@@ -144,3 +145,17 @@ def test_validate_warns_when_the_switch_alone_breaks_the_force_limit(tmp_path, c
     assert len(notes) == 2
     assert "226.50 mm" in notes[0] and "-13.0 N" in notes[0] and "226.89 mm" in notes[0]
     assert "contact strategy" in notes[1] and "F_c = 25 N" in notes[1]
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["emulate", "smoke", "--listen", "127.0.0.1:99999"], "port 99999 is not 0-65535"),
+        (["emulate", "smoke", "--listen", "nohost"], "'nohost': not HOST:PORT"),
+        (["run", "smoke", "--plant", "udp://h:70000"], "'udp://h:70000': port 70000 is not 1"),
+        (["run", "smoke", "--plant", "udp://h"], "'udp://h': not HOST:PORT"),
+    ],
+)
+def test_a_bad_address_exits_2(args, expected, capsys):
+    code, text = run_cli(args, capsys)
+    assert code == 2 and expected in text and "Traceback" not in text, text

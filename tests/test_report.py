@@ -123,3 +123,16 @@ def test_the_contact_force_is_named_for_what_recorded_it():
     assert label({}) == "true contact force"  # runs from before the manifest said
     assert label({"plant": "udp://10.0.0.2:8750"}) == "load cell"
     assert label({"plant": "mylab:rig-3"}) == "contact force (from the plant)"
+
+
+@pytest.mark.parametrize("where", ["report", "comparison", "plot"])
+def test_an_output_folder_that_cannot_be_made_exits_2(where, run_dir, tmp_path, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    args = {
+        "report": ["report", str(run_dir), "--out", str(blocker / "rep")],
+        "comparison": ["report", str(run_dir), str(run_dir), "--out", str(blocker / "cmp")],
+        "plot": ["plot", str(run_dir), "--cycle", "1", "--out", str(blocker / "x.png")],
+    }[where]
+    code, text = run_cli(args, capsys)
+    assert code == 2 and "cannot be created" in text and "Traceback" not in text, text

@@ -29,6 +29,18 @@ console = Console(soft_wrap=True, markup=False, emoji=False)
 err_console = Console(stderr=True, soft_wrap=True, markup=False, emoji=False)
 
 
+def parse_host_port(
+    option: str, text: str, example: str, scheme: str = "", lowest: int = 1
+) -> tuple[str, int]:
+    """``[SCHEME]HOST:PORT`` with a usable port, or an :class:`InputError` naming ``option``
+    (``lowest=0`` where port 0, any free port, makes sense: a server that says its port)."""
+    host, _, port = text.removeprefix(scheme).rpartition(":")
+    if host and port.isdigit() and lowest <= int(port) <= 65535:
+        return host, int(port)
+    why = f"port {port} is not {lowest}-65535" if host and port.isdigit() else "not HOST:PORT"
+    raise InputError.single(option, f"'{text}': {why} (e.g. {example})")
+
+
 def report_input_error(exc: InputError) -> None:
     """Print every problem as one paragraph on stderr."""
     n = len(exc.problems)

@@ -7,7 +7,7 @@ from typing import Annotated
 import typer
 
 from ..profile import InputError, load_profile
-from .app import EXIT_ABORTED, app, console
+from .app import EXIT_ABORTED, app, console, parse_host_port
 
 
 @app.command()
@@ -73,14 +73,12 @@ def emulate(
                 f"{start_position_m} m is not inside the stroke, short of the structure: "
                 f"valid: {low:g} < y < {high:g} m",
             )
-    host, _, port = listen.rpartition(":")
-    if not host or not port.isdigit():
-        raise InputError.single("--listen", f"'{listen}' is not HOST:PORT")
+    host, port = parse_host_port("--listen", listen, "127.0.0.1:5555", lowest=0)
     try:
         emu = Emulator(
             prof,
             host,
-            int(port),
+            port,
             EmulatorOptions(
                 watchdog_periods=watchdog_periods,
                 loss=loss,

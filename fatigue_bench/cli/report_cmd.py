@@ -47,7 +47,7 @@ def plot(
 ) -> None:
     """Draw one cycle's tracking, errors and control signal into one PNG."""
     from ..outputs.plots import cycle_overview
-    from ..outputs.report import _u_max, load_run, traced_in
+    from ..outputs.report import _u_max, load_run, traced_in, writable_dir
 
     run = load_run(run_dir)
     trace_path = run_dir / "traces" / f"cycle-{cycle:06d}.parquet"
@@ -62,5 +62,6 @@ def plot(
     path = out or run_dir / "figures" / f"cycle-{cycle:06d}.png"
     if path.suffix.lower() != ".png":
         raise InputError.single(str(path), "must be a .png file")
+    writable_dir(path.parent)
     cycle_overview(pd.read_parquet(trace_path), cycle, path, _u_max(run), run.contact_label)
     console.print(f"wrote {path}", highlight=False, soft_wrap=True)

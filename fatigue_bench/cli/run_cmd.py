@@ -25,7 +25,15 @@ from ..campaign.sweep import parse_assignment
 from ..profile import InputError, load_profile
 from ..profile.loader import apply_overrides
 from ..profile.schema import Profile
-from .app import EXIT_ABORTED, EXIT_FAILED_ACCEPTANCE, EXIT_OK, app, console, err_console
+from .app import (
+    EXIT_ABORTED,
+    EXIT_FAILED_ACCEPTANCE,
+    EXIT_OK,
+    app,
+    console,
+    err_console,
+    parse_host_port,
+)
 
 
 def _with_overrides(profile: Profile, cycles: int | None, seed: int | None) -> Profile:
@@ -222,12 +230,10 @@ def _bench_factory(plant: str):
     if plant == "simulated":
         return SimulatedBench
     if plant.startswith("udp://"):
-        host, _, port = plant[6:].rpartition(":")
-        if host and port.isdigit():
-            from ..link.host import LinkedBench
+        from ..link.host import LinkedBench
 
-            return lambda prof: LinkedBench(prof, host, int(port))
-        raise InputError.single("--plant", f"'{plant}': a link is udp://HOST:PORT")
+        host, port = parse_host_port("--plant", plant, "udp://127.0.0.1:5555", "udp://")
+        return lambda prof: LinkedBench(prof, host, port)
     from ..campaign.backend import plugin_factory
 
     name, _, argument = plant.partition(":")

@@ -33,7 +33,7 @@ def simulate(
         raise InputError.single(
             "--y0-m", f"{y0} m is outside the stroke; valid: -{half} .. +{half} m"
         )
-    t_in, u_in = read_voltage_csv(input_csv)
+    t_in, u_in = read_voltage_csv(input_csv, prof.bench.valve.u_max_v)
     dt = prof.control.sample_period_s
     u = hold_input(t_in, u_in, dt)
     df = simulate_open_loop(
@@ -50,5 +50,5 @@ def simulate(
     try:
         df.to_csv(out, index=False, float_format="%.9g")
     except OSError as exc:
-        raise InputError.single(str(out), f"cannot be written: {exc.strerror}") from None
+        raise InputError.single(str(out), f"cannot be written: {exc.strerror or exc}") from None
     console.print(f"wrote {len(df)} samples ({df.t_s.iloc[-1]:.3f} s) to {out}", highlight=False)

@@ -12,8 +12,9 @@ from ..profile.errors import InputError, Problem
 from ..profile.yaml_source import read_text
 
 
-def read_voltage_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
-    """``(t_s, u_v)`` arrays; times start at or after 0 and strictly increase."""
+def read_voltage_csv(path: Path, u_max_v: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
+    """``(t_s, u_v)`` arrays; times start at or after 0 and strictly increase, and
+    ``|u_v| <= u_max_v`` (the valve's saturation: a bench's amplifier clips beyond it)."""
     label = str(path)
     text = read_text(path, label)
     rows = list(csv.reader(text.splitlines()))
@@ -46,6 +47,17 @@ def read_voltage_csv(path: Path) -> tuple[np.ndarray, np.ndarray]:
         if t and tv <= t[-1]:
             problems.append(
                 Problem(label, f"t_s = {tv} does not increase (previous {t[-1]})", "t_s", n, 1)
+            )
+        if abs(uv) > u_max_v:
+            problems.append(
+                Problem(
+                    label,
+                    f"u_v = {uv} V is beyond the valve's saturation; valid: "
+                    f"-{u_max_v:g} <= u_v <= {u_max_v:g} V (bench.valve.u_max_v)",
+                    "u_v",
+                    n,
+                    1,
+                )
             )
         t.append(tv)
         u.append(uv)

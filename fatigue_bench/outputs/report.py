@@ -248,11 +248,20 @@ def _u_max(run: RunData) -> float:
     return float(yaml.safe_load(run.profile_text)["bench"]["valve"]["u_max_v"])
 
 
+def writable_dir(path: Path) -> Path:
+    """``path``, created with its parents, or an :class:`InputError` that says why not."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError.single(str(path), f"cannot be created: {exc.strerror or exc}") from None
+    return path
+
+
 def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
     """Write ``report.html``, ``summary.md`` and ``figures/`` for one run; return the paths."""
     run = load_run(run_dir)
     out_dir = out_dir or run_dir
-    fig_dir = out_dir / "figures"
+    fig_dir = writable_dir(out_dir / "figures")
     figs = plots.campaign_figures(run.table, run.limits, fig_dir)
     worst = int(run.summary.get("worst", {}).get("cycle") or 0)
     cycle_figs: dict[int, dict[str, Path]] = {}
@@ -325,7 +334,6 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
         + "</dl>"
     )
     parts.append("<h2>Resolved profile</h2><pre>" + html.escape(run.profile_text) + "</pre>")
-    out_dir.mkdir(parents=True, exist_ok=True)
     report = out_dir / "report.html"
     report.write_text(_page(title, "".join(parts)))
     md = out_dir / "summary.md"
@@ -384,7 +392,7 @@ def build_comparison(run_dirs: list[Path], out_dir: Path) -> dict[str, Path]:
         while label in labels:
             label += "'"
         labels.append(label)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    writable_dir(out_dir / "figures")
     fig = plots.comparison_figure(
         {lab: r.table for lab, r in zip(labels, runs, strict=True)}, out_dir / "figures"
     )
