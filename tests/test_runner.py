@@ -237,3 +237,19 @@ def test_a_stop_signal_during_the_journal_read_back_is_the_runners(tmp_path):
     finally:
         signal.signal(signal.SIGTERM, old)
     assert len(seen) == 4
+
+
+@pytest.mark.parametrize("damage", ["state", "manifest"])
+def test_a_damaged_run_folder_is_refused_not_rerun(reference_run, tmp_path, damage):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(reference_run, run)
+    if damage == "state":
+        (run / "state.bin").write_bytes(b"garbage\n")
+    else:
+        (run / "manifest.json").write_text("{bad json")
+    csv_before = (run / "cycles.csv").read_bytes()
+    r = cli("run", "--resume", str(run), "--cycles", "500", "--quiet")
+    assert r.returncode == 2 and "damaged" in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert (run / "cycles.csv").read_bytes() == csv_before  # nothing rerun, nothing dropped

@@ -198,7 +198,26 @@ class RunFolder:
             self._state = None
 
     def read_manifest(self) -> dict:
-        return json.loads(self.manifest_path.read_text())
+        try:
+            data = json.loads(self.manifest_path.read_text())
+            if not isinstance(data, dict) or "state_record_size" not in data:
+                raise ValueError("not the manifest of a run")
+            return data
+        except (OSError, ValueError) as exc:  # JSONDecodeError is a ValueError
+            raise InputError.single(
+                str(self.manifest_path),
+                f"is damaged and cannot be read ({exc}); the run folder cannot be resumed: "
+                "start a new run (its completed cycles stay in cycles.csv)",
+            ) from None
+
+    def journal_rows(self) -> int:
+        """Complete rows in ``cycles.csv`` (a line cut by a crash is not counted)."""
+        if not self.csv_path.exists():
+            return 0
+        with self.csv_path.open(newline="") as f:
+            reader = csv.reader(f)
+            next(reader, None)
+            return sum(1 for row in reader if len(row) == len(COLUMNS))
 
     def write_manifest(self, data: dict) -> None:
         write_json_atomic(self.manifest_path, data)
