@@ -60,6 +60,12 @@ def load_run(path: Path) -> RunData:
     """Read a run folder (raises :class:`InputError` if it is not one)."""
     need = ["manifest.json", "summary.json", "cycles.parquet", "profile.yaml"]
     missing = [n for n in need if not (path / n).is_file()]
+    if (path / "sweep.json").is_file():
+        raise InputError.single(
+            str(path),
+            f"is a sweep folder, not a run: 'fatigue-bench sweep' wrote its report, "
+            f"{path / 'report.html'}; each variant's run folder is under {path / 'variants'}",
+        )
     if not path.is_dir() or missing:
         raise InputError.single(
             str(path),
