@@ -106,6 +106,15 @@ class RunFolder:
                     f"is not a resumable run folder: {need.name} is missing "
                     "(give a folder written by 'fatigue-bench run')",
                 )
+        manifest = folder.read_manifest()  # refuses a damaged one
+        rows = folder.journal_rows()
+        if rows and folder.last_state(int(manifest["state_record_size"])) is None:
+            raise InputError.single(
+                str(folder.state_path),
+                f"holds no complete state record, yet cycles.csv has {rows} completed "
+                "cycles: the run folder is damaged and resuming would run them again from "
+                "the start; start a new run",
+            )
         return folder
 
     # --- journal ---------------------------------------------------------------

@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..profile.errors import InputError
 from ..profile.loader import dump_profile
 from ..profile.schema import Profile
 from .acceptance import Violation, cycle_violations, verdict
@@ -149,14 +148,7 @@ class CampaignRunner:
         size = STATE_HEAD + bench.snapshot_size
         if self.resume:
             manifest = self.folder.read_manifest()
-            rec = self.folder.last_state(size)
-            if rec is None and self.folder.journal_rows():
-                raise InputError.single(
-                    str(self.folder.state_path),
-                    f"holds no complete state record, yet cycles.csv has "
-                    f"{self.folder.journal_rows()} completed cycles: the run folder is damaged "
-                    "and resuming would run them again from the start; start a new run",
-                )
+            rec = self.folder.last_state(size)  # RunFolder.open checked it is there
             if rec is not None:
                 bench.restore(rec[STATE_HEAD:])
             worst_c = int(rec[0]) if rec is not None else 0
