@@ -21,6 +21,7 @@ from pydantic import (
 )
 
 from ..profile.errors import InputError, Problem
+from ..profile.loader import _mark_for
 from ..profile.yaml_source import load
 from .sweep import parse_dispersion, parse_values
 
@@ -44,13 +45,6 @@ class Study(BaseModel):
     seed: int | None = Field(None, ge=0, description="the dispersion's seed")
 
 
-def _where(marks, loc: tuple, file: str) -> tuple[str, int, int]:
-    for n in range(len(loc), -1, -1):
-        if loc[:n] in marks:
-            return marks[loc[:n]]
-    return (file, 0, 0)
-
-
 def load_study(path: Path) -> tuple[Study, dict[str, list], dict[str, float]]:
     """The study, its grid (key -> values) and its dispersions (key -> fraction)."""
     data, marks = load(path)
@@ -61,7 +55,7 @@ def load_study(path: Path) -> tuple[Study, dict[str, list], dict[str, float]]:
         problems = []
         for err in exc.errors():
             loc = tuple(err["loc"])
-            file, line, col = _where(marks, loc, label)
+            file, line, col = _mark_for(marks, loc, label)
             head = loc[0] if loc else ""
             if err["type"] == "extra_forbidden":
                 msg = f"unknown key '{head}'; valid keys: {', '.join(Study.model_fields)}"
@@ -80,7 +74,7 @@ def load_study(path: Path) -> tuple[Study, dict[str, list], dict[str, float]]:
                 else:
                     disp[key] = parse(val)
             except InputError as exc:
-                file, line, col = _where(marks, (section, key), label)
+                file, line, col = _mark_for(marks, (section, key), label)
                 for p in exc.problems:
                     problems.append(Problem(file, p.message, f"{section}.{key}", line, col))
     if problems:

@@ -311,9 +311,9 @@ def execute(
     return table
 
 
-def interrupted(table: pd.DataFrame) -> bool:
-    """Whether a signal stopped some variants (the sweep is then to be resumed)."""
-    return bool((table["status"] == INTERRUPTED).any())
+def interrupted(table: pd.DataFrame) -> int:
+    """How many variants a signal stopped or kept from starting (then resume the sweep)."""
+    return int((table["status"] == INTERRUPTED).sum())
 
 
 def write_spec(sweep_dir: Path, spec: SweepSpec) -> None:

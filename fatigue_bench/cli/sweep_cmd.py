@@ -144,8 +144,7 @@ def sweep(
             table = _execute_with_display(folder, spec, scheduler, workers, keys, chosen)
     except KeyboardInterrupt:
         _interrupted(folder)
-    if sw.interrupted(table):
-        stopped = int((table["status"] == sw.INTERRUPTED).sum())
+    if stopped := sw.interrupted(table):
         _interrupted(folder, f" ({stopped} of {len(table)} variants stopped or not started)")
     page = build_sweep_report(folder, table, keys, chosen)
     ran = table["status"].isin(sw.DONE).sum()
