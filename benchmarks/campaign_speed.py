@@ -29,9 +29,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fatigue_bench.campaign.engine import SimulatedBench  # noqa: E402
+from fatigue_bench.campaign.inputs import load_checked as load_profile  # noqa: E402
+from fatigue_bench.campaign.loop import CycleLoop, measuring  # noqa: E402
+from fatigue_bench.campaign.simulated import SimulatedBench  # noqa: E402
 from fatigue_bench.campaign.statistics import cycle_statistics  # noqa: E402
-from fatigue_bench.profile import load_profile  # noqa: E402
+from fatigue_bench.control.controller import Controller  # noqa: E402
 from tests.support.reference_loop import reference_cycle  # noqa: E402
 
 CLI = [sys.executable, "-m", "fatigue_bench"]
@@ -77,9 +79,9 @@ def peak_rss_mb(args: list[str]) -> float:
 
 def compare_with_solve_ivp(cycles: int) -> None:
     prof = load_profile("brun2000")
-    ours, theirs = SimulatedBench(prof), SimulatedBench(prof)
-    next(ours.cycles(1))  # warm the compiled kernel
-    ours = SimulatedBench(prof)
+    CycleLoop(prof, SimulatedBench(prof)).run_cycle(1)  # warm the compiled kernel
+    ours = CycleLoop(prof, SimulatedBench(prof))
+    theirs, theirs_ctl = SimulatedBench(prof), Controller(prof)
     print(
         f"\n2. The same closed loop with solve_ivp (Radau, rtol 1e-8) between samples, "
         f"{cycles} cycles"
@@ -101,12 +103,12 @@ def compare_with_solve_ivp(cycles: int) -> None:
     )
     for n in range(1, cycles + 1):
         t0 = time.perf_counter()
-        a = ours.run_cycle().stats
+        a = ours.run_cycle(n)
         t_ours = time.perf_counter() - t0
         t0 = time.perf_counter()
-        rec = reference_cycle(theirs, n)
+        rec = reference_cycle(theirs, theirs_ctl, n)
         t_ivp = time.perf_counter() - t0
-        b = cycle_statistics(n, rec, theirs.reference, theirs.bench.u_max_v)
+        b = cycle_statistics(rec, theirs_ctl.reference, measuring(prof, theirs))
         print(
             f"{n:5d} {t_ours:8.4f} {t_ivp:8.2f} {t_ivp / t_ours:7.0f}x  "
             + "  ".join(f"{a[k]:8.3f}/{b[k]:<8.3f}" for k in keys)
@@ -117,7 +119,7 @@ def compare_with_solve_ivp(cycles: int) -> None:
 def main() -> None:
     quick = "--quick" in sys.argv
     repeats = 2 if quick else 3
-    bench_s = SimulatedBench(load_profile("brun2000")).reference.duration_s * 1000
+    bench_s = Controller(load_profile("brun2000")).reference.duration_s * 1000
     print(
         "1. fatigue-bench run (profiles/brun2000.yaml, 1000 cycles, "
         f"{bench_s:.0f} s of bench time, writing everything)"

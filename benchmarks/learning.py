@@ -12,16 +12,15 @@ from pathlib import Path
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from fatigue_bench.campaign.engine import SimulatedBench  # noqa: E402
-from fatigue_bench.profile import load_profile  # noqa: E402
-from fatigue_bench.profile.loader import apply_overrides  # noqa: E402
+from fatigue_bench.campaign.inputs import apply_checked, load_checked  # noqa: E402
+from fatigue_bench.campaign.loop import simulate  # noqa: E402
 
 STATS = ["pos_mae_mm", "pos_max_err_mm", "force_mae_n", "force_max_err_n", "load_mae_n", "u_max_v"]
 
 
 def run(learning: bool, cycles: int = 20) -> pd.DataFrame:
-    prof = apply_overrides(load_profile("brun2000"), {"control.learning.enabled": learning})
-    return pd.DataFrame([r.stats for r in SimulatedBench(prof).cycles(cycles)])
+    prof = apply_checked(load_checked("brun2000"), {"control.learning.enabled": learning}, "--set")
+    return simulate(prof, cycles)[0]
 
 
 def main() -> None:

@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from fatigue_bench.plant.integrator import advance, workspace  # noqa: E402
+from fatigue_bench.campaign.inputs import load_checked as load_profile  # noqa: E402
+from fatigue_bench.plant.integrator import advance  # noqa: E402
 from fatigue_bench.plant.params import BenchParams  # noqa: E402
 from fatigue_bench.plant.simulate import rest_state  # noqa: E402
-from fatigue_bench.profile import load_profile  # noqa: E402
 from tests.support.reference_plant import reference_response  # noqa: E402
 
 DT = 1e-3
@@ -28,11 +28,11 @@ SEQ = np.concatenate(
 
 
 def fixed(bp, n):
-    p, x, w = bp.to_array(), rest_state(bp, -0.227), workspace()
+    p, x = bp.to_array(), rest_state(bp, -0.227)
     out = np.empty((len(SEQ), 6))
     for k in range(len(SEQ)):
         out[k] = x
-        advance(x, SEQ[k], p, DT, n, w)
+        advance(x, SEQ[k], p, DT, n)
     return out
 
 

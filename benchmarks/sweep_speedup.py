@@ -20,15 +20,18 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fatigue_bench.campaign import sweep as sw  # noqa: E402
-from fatigue_bench.profile import load_profile  # noqa: E402
+from fatigue_bench.campaign.inputs import load_checked as load_profile  # noqa: E402
 
 KERNEL = """
 import time, statistics
-from fatigue_bench.profile import load_profile
-from fatigue_bench.campaign.engine import SimulatedBench
-b = SimulatedBench(load_profile("brun2000")); next(b.cycles(1))
+from fatigue_bench.campaign.inputs import load_checked
+from fatigue_bench.campaign.loop import CycleLoop
+from fatigue_bench.campaign.simulated import SimulatedBench
+p = load_checked("brun2000")
+b = CycleLoop(p, SimulatedBench(p)); b.run_cycle(1)
 t = []
-for r in b.cycles(150):
+for n in range(2, 152):
+    b.run_cycle(n)
     t.append(time.perf_counter())
 print(statistics.median(b - a for a, b in zip(t, t[1:])))
 """

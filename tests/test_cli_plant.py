@@ -8,7 +8,7 @@ import math
 import pandas as pd
 import pytest
 
-from fatigue_bench.profile import load_profile
+from fatigue_bench.campaign.inputs import load_checked as load_profile
 
 from .test_profiles import run_cli
 
@@ -46,9 +46,9 @@ def test_design_names_the_force_at_the_switch(threshold):
     s = j tau^3/6 to go, v = j tau^2/2, a = -j tau. The pneumatic force that following
     the reference takes is M a + F_c + f_v v; it is zero where tau solves
     f_v j/2 tau^2 - M j tau + F_c = 0."""
-    from fatigue_bench.plant.design_report import switch_report
     from fatigue_bench.plant.params import BenchParams
     from fatigue_bench.profile.loader import apply_overrides
+    from fatigue_bench.references.switching import switch_report
 
     profile = apply_overrides(
         load_profile("brun2000"), {"references.switch.threshold_m": threshold}

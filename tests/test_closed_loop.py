@@ -11,15 +11,15 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from fatigue_bench.campaign.engine import SimulatedBench
-from fatigue_bench.profile import load_profile
+from fatigue_bench.campaign.inputs import load_checked as load_profile
+from fatigue_bench.campaign.loop import CycleLoop, simulate
+from fatigue_bench.campaign.simulated import SimulatedBench
 from fatigue_bench.references.cycle import build_cycle
 
 
 @pytest.fixture(scope="module")
 def first20() -> pd.DataFrame:
-    bench = SimulatedBench(load_profile("brun2000"))
-    return pd.DataFrame([r.stats for r in bench.cycles(20)])
+    return simulate(load_profile("brun2000"), 20)[0]
 
 
 def test_position_tracking_meets_the_paper(first20):
@@ -76,21 +76,18 @@ def test_a_rigid_walls_stiffness_is_not_measured(first20):
 
 def test_resume_from_snapshot_is_bit_identical():
     prof = load_profile("smoke")
-    a = SimulatedBench(prof)
-    stats_a = [r.stats for r in a.cycles(3)]
-    b = SimulatedBench(prof)
-    next(b.cycles(1))
-    snap = b.snapshot()
-    c = SimulatedBench(prof)
-    c.restore(snap)
-    stats_c = [stats_a[0]] + [r.stats for r in c.cycles(2)]
+    full, _ = simulate(prof, 3)
+    first, b = simulate(prof, 1)
+    c = CycleLoop(prof, SimulatedBench(prof))
+    c.restore(*b.snapshot())
+    rest, _ = simulate(prof, 2, first=2, loop=c)
     # exact equality, NaN (the rigid structure's stiffness) equal to NaN
-    pd.testing.assert_frame_equal(pd.DataFrame(stats_c), pd.DataFrame(stats_a), check_exact=True)
+    both = pd.concat([first, rest], ignore_index=True)
+    pd.testing.assert_frame_equal(both, full, check_exact=True)
 
 
 def test_contact_strategy_lands_softer_than_the_papers(first20):
-    bench = SimulatedBench(load_profile("contact"))
-    contact = pd.DataFrame([r.stats for r in bench.cycles(8)])
+    contact, _ = simulate(load_profile("contact"), 8)
     paper = first20.head(8)
     # the impact the paper could not see: an order of magnitude softer on contact
     assert contact.contact_peak_n.median() < 0.2 * paper.contact_peak_n.median()
@@ -104,14 +101,17 @@ def test_kernel_matches_a_tight_solve_ivp_loop_on_a_whole_cycle():
     """The first cycle of the paper's benchmark, the kernel against Radau with located
     stiction events between the same samples (same controller, sensors and noise): every
     statistic, the true contact force and the impact included."""
+    from fatigue_bench.campaign.loop import measuring
     from fatigue_bench.campaign.statistics import cycle_statistics
+    from fatigue_bench.control.controller import Controller
 
     from .support.reference_loop import reference_cycle
 
     prof = load_profile("brun2000")
-    ours = SimulatedBench(prof).run_cycle().stats
-    bench = SimulatedBench(prof)
-    theirs = cycle_statistics(1, reference_cycle(bench, 1), bench.reference, 10.0)
+    ours = simulate(prof, 1)[0].iloc[0]
+    bench, controller = SimulatedBench(prof), Controller(prof)
+    rec = reference_cycle(bench, controller, 1)
+    theirs = cycle_statistics(rec, controller.reference, measuring(prof, bench))
     tol = {
         "pos_mae_mm": 0.01,
         "pos_max_err_mm": 0.05,

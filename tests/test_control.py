@@ -7,25 +7,14 @@ import math
 import numpy as np
 import pytest
 
+from fatigue_bench.campaign.inputs import load_checked as load_profile
 from fatigue_bench.control.design import design_controller
+from fatigue_bench.control.layout import MODE_FORCE, MODE_POSITION, REF, R, S
 from fatigue_bench.control.pack import controller_constants
-from fatigue_bench.control.step import (
-    N_REF,
-    R_AD,
-    R_JD,
-    R_VD,
-    R_YD,
-    S_EA,
-    S_EV,
-    S_EY,
-    S_VH,
-    S_YH,
-    new_state,
-    position_law,
-)
+from fatigue_bench.control.step import new_state, position_law
+from fatigue_bench.control.strategies import supervise
 from fatigue_bench.plant.linear import force_point
 from fatigue_bench.plant.params import BenchParams
-from fatigue_bench.profile import load_profile
 
 
 @pytest.fixture(scope="module")
@@ -41,16 +30,16 @@ def test_position_error_dynamics_on_the_linear_model(setup):
     prof, bp, d, c = setup
     m = d.position.model
     w2, zw2, b = m.omega_ol_rad_s**2, 2 * m.zeta_ol * m.omega_ol_rad_s, m.b_m_s3_v
-    ref = np.zeros(N_REF)
-    ref[R_YD], ref[R_VD], ref[R_AD], ref[R_JD] = 0.01, 0.2, 1.0, 5.0
+    ref = np.zeros(REF.size)
+    ref[R.y_d], ref[R.v_d], ref[R.a_d], ref[R.j_d] = 0.01, 0.2, 1.0, 5.0
 
     def closed_loop(z):  # z = [y, v, a] with exact state feedback
         st = new_state()
-        st[S_YH], st[S_VH] = z[0], z[1]
-        u = position_law(st, z[2], ref, c)
+        st[S.y_hat], st[S.v_hat] = z[0], z[1]
+        u = position_law(st, z[2], ref, c, 0.0, 0.0)[0]
         return np.array([z[1], z[2], -w2 * z[1] - zw2 * z[2] + b * u])
 
-    z0 = np.array([ref[R_YD], ref[R_VD], ref[R_AD]])
+    z0 = np.array([ref[R.y_d], ref[R.v_d], ref[R.a_d]])
     jac = np.column_stack(
         [(closed_loop(z0 + h) - closed_loop(z0 - h)) / (2e-6) for h in np.eye(3) * 1e-6]
     )
@@ -62,19 +51,19 @@ def test_position_error_dynamics_on_the_linear_model(setup):
     w = 2 * math.pi * prof.control.position.bandwidth_hz
     np.testing.assert_allclose(np.abs(np.roots(char)), w, rtol=2e-3)  # triple pole at -w
     # on the reference with zero error the law commands exactly the feedforward jerk
-    assert closed_loop(z0)[2] == pytest.approx(ref[R_JD], rel=1e-9)
+    assert closed_loop(z0)[2] == pytest.approx(ref[R.j_d], rel=1e-9)
 
 
 def test_transfer_transient_makes_the_switch_seamless(setup):
     _, _, d, c = setup
-    ref = np.zeros(N_REF)
-    ref[R_YD], ref[R_VD] = 0.2265, -0.04
+    ref = np.zeros(REF.size)
+    ref[R.y_d], ref[R.v_d] = 0.2265, -0.04
     st = new_state()
-    st[S_YH], st[S_VH] = 0.2272, 0.0
+    st[S.y_hat], st[S.v_hat] = 0.2272, 0.0
     a_hat = 0.0
-    u_plain = position_law(st, a_hat, ref, c)
-    st[S_EY], st[S_EV], st[S_EA] = st[S_YH] - ref[R_YD], st[S_VH] - ref[R_VD], a_hat
-    u_reinit = position_law(st, a_hat, ref, c)
+    u_plain = position_law(st, a_hat, ref, c, 0.0, 0.0)[0]
+    st[S.e_y], st[S.e_v], st[S.e_a] = st[S.y_hat] - ref[R.y_d], st[S.v_hat] - ref[R.v_d], a_hat
+    u_reinit = position_law(st, a_hat, ref, c, 0.0, 0.0)[0]
     assert abs(u_reinit) < 0.2 * abs(u_plain)  # the re-initialised law does not jump
     # and its transient decays: A_d of the transfer is stable
     assert np.abs(np.linalg.eigvals(d.transfer.a_d)).max() < 1.0
@@ -111,39 +100,29 @@ def _contact_constants(prof_name="brun2000"):
 
 
 def test_contact_strategy_switches_on_sensed_contact_only():
-    from fatigue_bench.control.step import (
-        MODE_FORCE,
-        MODE_POSITION,
-        R_WANT,
-        S_APPK,
-        supervise,
-    )
-
     prof, c = _contact_constants()
     st = new_state()
-    ref = np.zeros(N_REF)
+    ref = np.zeros(REF.size)
     meas = np.array([0.2265, 4e5, 4e5, 0.0])  # y, p_P, p_N, load cell
-    assert supervise(st, meas, ref, c) == MODE_POSITION  # before the threshold
-    ref[R_WANT] = 1.0
+    assert supervise(st, meas, ref, c)[0] == MODE_POSITION  # before the threshold
+    ref[R.want_force] = 1.0
     for _ in range(50):  # approaching: no contact felt yet
-        assert supervise(st, meas, ref, c) == MODE_POSITION
-    assert st[S_APPK] == 49
+        assert supervise(st, meas, ref, c)[0] == MODE_POSITION
+    assert st[S.approach_k] == 49
     meas[3] = prof.references.switch.contact_detect_n + 1.0
-    assert supervise(st, meas, ref, c) == MODE_FORCE  # contact sensed
+    assert supervise(st, meas, ref, c)[0] == MODE_FORCE  # contact sensed
     meas[3] = 0.0
-    assert supervise(st, meas, ref, c) == MODE_FORCE  # and it stays in force control
-    ref[R_WANT] = 0.0
-    assert supervise(st, meas, ref, c) == MODE_POSITION  # back as the paper
-    assert st[S_APPK] == -1
+    assert supervise(st, meas, ref, c)[0] == MODE_FORCE  # and it stays in force control
+    ref[R.want_force] = 0.0
+    assert supervise(st, meas, ref, c)[0] == MODE_POSITION  # back as the paper
+    assert st[S.approach_k] == -1
 
 
 def test_contact_strategy_switches_anyway_when_the_ramp_is_due():
-    from fatigue_bench.control.step import MODE_FORCE, R_WANT, supervise
-
     prof, c = _contact_constants()
-    st, ref = new_state(), np.zeros(N_REF)
-    ref[R_WANT] = 1.0
+    st, ref = new_state(), np.zeros(REF.size)
+    ref[R.want_force] = 1.0
     meas = np.array([0.2265, 4e5, 4e5, 0.0])
     wait = round(prof.references.force.wait_s / prof.control.sample_period_s)
-    modes = [supervise(st, meas, ref, c) for _ in range(wait + 1)]
+    modes = [supervise(st, meas, ref, c)[0] for _ in range(wait + 1)]
     assert modes[-1] == MODE_FORCE and modes[-2] != MODE_FORCE

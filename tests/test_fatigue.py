@@ -113,17 +113,16 @@ def test_limit_with_stop_action_ends_the_test(tmp_path, capsys):
 
 
 def _learning(on: bool):
-    from fatigue_bench.profile import load_profile
-    from fatigue_bench.profile.loader import apply_overrides
+    from fatigue_bench.campaign.inputs import apply_checked, load_checked
 
-    return apply_overrides(load_profile("smoke"), {"control.learning.enabled": on})
+    return apply_checked(load_checked("smoke"), {"control.learning.enabled": on}, "--set")
 
 
 def test_learning_lowers_the_repeatable_errors():
-    from fatigue_bench.campaign.engine import SimulatedBench
+    from fatigue_bench.campaign.loop import simulate
 
-    plain = pd.DataFrame([r.stats for r in SimulatedBench(_learning(False)).cycles(8)])
-    learnt = pd.DataFrame([r.stats for r in SimulatedBench(_learning(True)).cycles(8)])
+    plain, _ = simulate(_learning(False), 8)
+    learnt, _ = simulate(_learning(True), 8)
     assert learnt.pos_mae_mm.iloc[0] == plain.pos_mae_mm.iloc[0]  # nothing learnt yet
     assert learnt.pos_mae_mm.iloc[-3:].mean() < 0.8 * plain.pos_mae_mm.iloc[-3:].mean()
     assert learnt.force_mae_n.iloc[-3:].mean() < plain.force_mae_n.iloc[-3:].mean()
@@ -131,16 +130,17 @@ def test_learning_lowers_the_repeatable_errors():
 
 
 def test_learning_resumes_bit_for_bit():
-    from fatigue_bench.campaign.engine import SimulatedBench
+    from fatigue_bench.campaign.loop import CycleLoop, simulate
+    from fatigue_bench.campaign.simulated import SimulatedBench
 
-    a = SimulatedBench(_learning(True))
-    full = pd.DataFrame([r.stats for r in a.cycles(4)])
-    b = SimulatedBench(_learning(True))
-    first = [r.stats for r in b.cycles(2)]
-    c = SimulatedBench(_learning(True))
-    c.restore(b.snapshot())
-    rest = [r.stats for r in c.cycles(2)]
-    pd.testing.assert_frame_equal(pd.DataFrame(first + rest), full, check_exact=True)
+    prof = _learning(True)
+    full, _ = simulate(prof, 4)
+    first, b = simulate(prof, 2)
+    c = CycleLoop(prof, SimulatedBench(prof))
+    c.restore(*b.snapshot())
+    rest, _ = simulate(prof, 2, first=3, loop=c)
+    both = pd.concat([first, rest], ignore_index=True)
+    pd.testing.assert_frame_equal(both, full, check_exact=True)
 
 
 def test_learning_rule_moves_the_feedback_into_the_feed_forward():

@@ -227,27 +227,29 @@ SEEN = {}
 
 def make_fake_bench(profile, argument):
     """A lab's plug-in, as an entry point would load it: here the simulated bench."""
-    from fatigue_bench.campaign.engine import SimulatedBench
+    from .support.fake_bench import FakeBench
 
     SEEN["argument"] = argument
-    return SimulatedBench(profile)
+    return FakeBench(profile)
 
 
 def test_a_bench_plug_in_is_found_by_its_entry_point(tmp_path, capsys, monkeypatch):
     from importlib.metadata import EntryPoint
 
     import fatigue_bench.campaign.backend as backend
-    from fatigue_bench.campaign.engine import SimulatedBench
+    from fatigue_bench.campaign.simulated import SimulatedBench
 
+    from .support.fake_bench import FakeBench
     from .test_profiles import run_cli
 
     ep = EntryPoint("fakedaq", "tests.test_link:make_fake_bench", backend.GROUP)
     monkeypatch.setattr(
         backend, "entry_points", lambda group: [ep] if group == backend.GROUP else []
     )
-    from fatigue_bench.profile import load_profile
+    from fatigue_bench.campaign.inputs import load_checked
 
-    assert isinstance(SimulatedBench(load_profile("smoke")), backend.BenchBackend)
+    for bench in (SimulatedBench, FakeBench):
+        assert isinstance(bench(load_checked("smoke")), backend.BenchBackend)
     code, text = run_cli(
         [
             "run",

@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from fatigue_bench.campaign.inputs import load_checked as load_profile
 from fatigue_bench.plant.flow import chamber_flow
-from fatigue_bench.plant.integrator import advance, workspace
+from fatigue_bench.plant.integrator import advance
 from fatigue_bench.plant.linear import force_of, force_point, position_model, zero_flow_pressure
 from fatigue_bench.plant.model import applied_force, contact_force, derivatives
 from fatigue_bench.plant.params import X_PN, X_PP, X_V, X_Y, BenchParams
 from fatigue_bench.plant.simulate import rest_state
-from fatigue_bench.profile import load_profile
 
 from .support.reference_plant import reference_response
 
@@ -26,11 +26,11 @@ def bp() -> BenchParams:
 
 
 def run_fixed(bp, x0, u, substeps=3):  # the default
-    p, x, w = bp.to_array(), np.array(x0, dtype=float), workspace()
+    p, x = bp.to_array(), np.array(x0, dtype=float)
     out = np.empty((len(u), x.size))
     for k in range(len(u)):
         out[k] = x
-        advance(x, u[k], p, DT, substeps, w)
+        advance(x, u[k], p, DT, substeps)
     return out
 
 
@@ -135,12 +135,11 @@ def test_breakaway_happens_when_applied_force_reaches_static_friction(bp):
         bp.area_n_m2 * x[X_PN] + (bp.area_p_m2 - bp.area_n_m2) * bp.atmospheric_pressure_pa
     ) / bp.area_p_m2
     u = np.full(3000, 0.05)  # a slow pressure build-up
-    w = workspace()
     for k in range(len(u)):
         if x[X_V] != 0.0:
             break
         f_before = applied_force(x, p)
-        advance(x, u[k], p, DT, 3, w)
+        advance(x, u[k], p, DT, 3)
     assert x[X_V] != 0.0
     assert abs(f_before) == pytest.approx(bp.static_n, abs=2.0)
 

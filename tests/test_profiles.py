@@ -7,9 +7,10 @@ from pathlib import Path
 import pytest
 import yaml
 
+from fatigue_bench.campaign.inputs import load_checked as load_profile
 from fatigue_bench.cli.app import main
-from fatigue_bench.profile import InputError, bundled_profiles, dump_profile, load_profile
-from fatigue_bench.profile.reference_doc import END, START, profile_reference_markdown
+from fatigue_bench.outputs.profile_reference import END, START, profile_reference_markdown
+from fatigue_bench.profile import InputError, bundled_profiles, dump_profile
 
 ROOT = Path(__file__).resolve().parents[1]
 BASE = "extends: brun2000\nname: t\n"
@@ -77,7 +78,7 @@ def test_readme_profile_reference_is_current():
     text = (ROOT / "README.md").read_text()
     generated = text[text.index(START) : text.index(END) + len(END)]
     assert generated == profile_reference_markdown(), (
-        "README is stale: run python -m fatigue_bench.profile.reference_doc README.md"
+        "README is stale: run python -m fatigue_bench.outputs.profile_reference README.md"
     )
 
 
@@ -99,7 +100,7 @@ BROKEN = [
     ("bad-indent", "name: x\n bench: {}\n  references: 1\n", ["YAML syntax error"]),
     ("tab-indent", "name: x\nbench:\n\tmass_kg: 3\n", ["YAML syntax error", ":3:"]),
     ("top-level-list", "- a\n- b\n", ["top level is a list"]),
-    ("top-level-scalar", "hello\n", ["top level is a str"]),
+    ("top-level-scalar", "hello\n", ["top level is a text, not a mapping"]),
     ("binary-garbage", b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\xff\xfe", ["binary file"]),
     ("latin1", "name: caf\xe9\n".encode("latin-1"), ["not UTF-8"]),
     ("directory", "<dir>", ["is a directory"]),

@@ -7,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from fatigue_bench.campaign.inputs import load_checked as load_profile
 from fatigue_bench.plant.linear import force_of
 from fatigue_bench.plant.params import BenchParams
-from fatigue_bench.profile import load_profile
 from fatigue_bench.references.cycle import build_cycle, force_profile
 from fatigue_bench.references.motion import DoubleS, min_distance_for_velocity
 
@@ -88,10 +88,13 @@ def test_cycle_schedule_and_switching_logic():
 def test_force_reference_trajectory_satisfies_the_model():
     prof = load_profile("brun2000")
     bp = BenchParams.from_bench(prof.bench)
+    from fatigue_bench.control.force_reference import force_state_reference
+
     ref = build_cycle(prof, bp)
+    fsr = force_state_reference(bp, ref)
     sl = slice(ref.k_switch_force, ref.k_force_end + 1)
-    est = force_of(bp, ref.p_pd[sl], ref.p_nd[sl])
+    est = force_of(bp, fsr.p_pd[sl], fsr.p_nd[sl])
     np.testing.assert_allclose(est, ref.f_d[sl], atol=1e-6)  # Eq. 7 holds at every instant
-    assert np.all(np.abs(ref.u_d[sl]) < bp.u_max_v)
-    pr = np.concatenate([ref.p_pd[sl], ref.p_nd[sl]])
+    assert np.all(np.abs(fsr.u_d[sl]) < bp.u_max_v)
+    pr = np.concatenate([fsr.p_pd[sl], fsr.p_nd[sl]])
     assert pr.min() > bp.atmospheric_pressure_pa and pr.max() < bp.supply_pressure_pa

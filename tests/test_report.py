@@ -7,10 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from fatigue_bench.campaign.rundir import RunFolder
-from fatigue_bench.campaign.runner import CampaignRunner
+from fatigue_bench.campaign.inputs import apply_checked, load_checked
+from fatigue_bench.campaign.session import new_run
+from fatigue_bench.campaign.simulated import SimulatedBench
 from fatigue_bench.outputs.report import build_comparison, build_report
-from fatigue_bench.profile import load_profile
 
 from .test_profiles import run_cli
 
@@ -22,13 +22,12 @@ def make_run(
     stop_after: int | None = None,
     threshold: float | None = None,
 ) -> Path:
-    prof = load_profile("smoke")
-    camp = {"cycles": cycles, **({"seed": seed} if seed is not None else {})}
-    prof = prof.model_copy(update={"campaign": prof.campaign.model_copy(update=camp)})
+    changes = {"campaign.cycles": cycles}
+    if seed is not None:
+        changes["campaign.seed"] = seed
     if threshold is not None:
-        refs = prof.references
-        sw = refs.switch.model_copy(update={"threshold_m": threshold})
-        prof = prof.model_copy(update={"references": refs.model_copy(update={"switch": sw})})
+        changes["references.switch.threshold_m"] = threshold
+    prof = apply_checked(load_checked("smoke"), changes, "--set")
     done = {"n": 0}
 
     def stop():
@@ -37,7 +36,7 @@ def make_run(
     def on_cycle(p):
         done["n"] = p.done
 
-    CampaignRunner(prof, RunFolder.create(path), cycles).run(stop, on_cycle)
+    new_run(prof, SimulatedBench, out=path).run(stop, on_cycle)
     return path
 
 

@@ -12,8 +12,8 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from fatigue_bench.campaign.columns import STATISTICS
-from fatigue_bench.campaign.kernel import REC_NAMES
+from fatigue_bench.control.record import REC_NAMES
+from fatigue_bench.spec.statistics import STATISTICS
 
 from .support.cli import cli, start, wait_rows
 
@@ -34,9 +34,9 @@ def test_outputs_match_their_schema(reference_run):
     assert table["cycle"].tolist() == list(range(1, 401))
     assert str(table["cycle"].dtype) == "int64"
     assert all(str(table[c].dtype) == "float64" for c in STATISTICS if c != "cycle")
-    from fatigue_bench.campaign.rundir import RunFolder
-
-    pd.testing.assert_frame_equal(RunFolder(run).table(), table, check_exact=True)
+    # the CSV mirror holds the same numbers, exactly
+    csv = pd.read_csv(run / "cycles.csv", engine="pyarrow")
+    pd.testing.assert_frame_equal(csv, table, check_exact=True)
     man = json.loads((run / "manifest.json").read_text())
     for key in (
         "version",
@@ -67,10 +67,10 @@ def test_outputs_match_their_schema(reference_run):
     for col in ("t_s", "y_d_m", "f_d_n", *REC_NAMES):
         assert col in trace
     # one row per control period of the cycle, which the resolved profile defines
-    from fatigue_bench.profile import load_profile
+    from fatigue_bench.campaign.inputs import load_checked
     from fatigue_bench.references.cycle import build_cycle
 
-    ref = build_cycle(load_profile(run / "profile.yaml"))
+    ref = build_cycle(load_checked(run / "profile.yaml"))
     assert len(trace) == ref.n > 5000
     assert trace["t_s"].to_numpy() == pytest.approx(ref.dt * np.arange(ref.n))
     # the resolved profile is itself a loadable profile
@@ -102,11 +102,8 @@ def test_kill_9_loses_at_most_the_cycle_in_progress_and_resumes(reference_run, t
     wait_rows(out / "cycles.csv", 40, proc)
     proc.kill()
     proc.communicate(timeout=30)
-    from fatigue_bench.campaign.rundir import RunFolder
-
     rows = len((out / "cycles.csv").read_text().splitlines()) - 1
-    saved = RunFolder(out).completed_cycles()
-    assert saved >= rows - 1 and saved >= 40  # at most the cycle in progress lost
+    assert rows >= 40  # at most the cycle in progress lost: the journal is a record ahead
     r = cli("run", "--resume", str(out), "--quiet")
     assert r.returncode in (0, 1), r.stderr
     a = pd.read_parquet(reference_run / "cycles.parquet")
@@ -166,10 +163,11 @@ def test_default_folders_do_not_collide(tmp_path):
     [
         (["run", "--resume", "/nonexistent/run"], "not a resumable run folder"),
         (["run", "smoke", "--resume", "."], "give no PROFILE"),
-        (["run", "smoke", "--cycles", "0"], "Invalid value"),
+        (["run", "smoke", "--set", "references.swich.threshold_m=0.2265"], "Did you mean 'switch'"),
         (["run", "nosuchprofile"], "not a bundled profile"),
         (["run", "smoke", "--set", "threshold"], "is not KEY=VALUE"),
-        (["run", "smoke", "--set", "references.swich.threshold_m=0.2265"], "Did you mean 'switch'"),
+        (["run", "smoke", "--cycles", "0"], "field 'campaign.cycles'"),
+        (["run", "smoke", "--cycles", "20000000"], "<= 10000000"),
         (["run", "smoke", "--set", "references.switch.threshold_m=0.3"], "outside the move"),
         (["run", "smoke", "--set", "campaign.cycles=many"], "campaign.cycles"),
         (["run", "--resume", ".", "--set", "campaign.seed=1"], "give no PROFILE, --seed, --set"),
@@ -206,7 +204,7 @@ def test_set_overrides_a_key_for_the_run(tmp_path):
     assert resolved["references"]["switch"]["threshold_m"] == 0.2265
     assert resolved["campaign"]["seed"] == 7
     # the switch happens where the set threshold says, earlier than the profile's
-    from fatigue_bench.profile import load_profile
+    from fatigue_bench.campaign.inputs import load_checked as load_profile
     from fatigue_bench.references.cycle import build_cycle
 
     t = pd.read_parquet(out / "cycles.parquet").t_switch_force_s.iloc[0]
@@ -215,28 +213,31 @@ def test_set_overrides_a_key_for_the_run(tmp_path):
     assert t < build_cycle(load_profile("smoke")).k_switch_force * ref.dt
 
 
-def test_a_stop_signal_during_the_journal_read_back_is_the_runners(tmp_path):
-    """pyarrow's own handler would cancel read_csv on SIGTERM (ArrowCancelled) and lose
-    the final write; the runner's handler must get the signal instead."""
+def test_a_stop_signal_during_the_final_table_write_is_the_runners(tmp_path):
+    """pyarrow's own handler would cancel a long read or write on SIGTERM (ArrowCancelled)
+    and lose the final write; the runner's handler must get the signal instead."""
     import threading
 
-    from fatigue_bench.campaign.rundir import COLUMNS, RunFolder
+    from fatigue_bench.campaign.journal import COLUMNS, HEAD, Journal, JournalLayout
 
-    folder = RunFolder(tmp_path)
-    rows = 300_000
-    body = pd.DataFrame({c: np.arange(rows) if c == "cycle" else np.ones(rows) for c in COLUMNS})
-    body.to_csv(folder.csv_path, index=False)
+    journal = Journal(tmp_path, JournalLayout(1, 0), csv=False)
+    journal.start(np.zeros(HEAD.size), np.zeros(1), np.zeros(0))
+    rows = 20_000
+    for n in range(1, rows + 1):
+        journal.append(n, np.r_[n, np.ones(len(COLUMNS) - 1)], np.zeros(HEAD.size), [0.0], [])
     seen = []
     old = signal.signal(signal.SIGTERM, lambda s, f: seen.append(s))
     try:
         for delay in (0.0, 0.002, 0.01, 0.03):
             timer = threading.Timer(delay, os.kill, (os.getpid(), signal.SIGTERM))
             timer.start()
-            assert len(folder.table()) == rows
+            assert journal.write_table(tmp_path / "cycles.parquet") == rows
             timer.join()
     finally:
         signal.signal(signal.SIGTERM, old)
+        journal.close()
     assert len(seen) == 4
+    assert pq.read_table(tmp_path / "cycles.parquet").num_rows == rows
 
 
 @pytest.mark.parametrize("damage", ["state", "manifest"])
@@ -246,7 +247,7 @@ def test_a_damaged_run_folder_is_refused_not_rerun(reference_run, tmp_path, dama
     run = tmp_path / "run"
     shutil.copytree(reference_run, run)
     if damage == "state":
-        (run / "state.bin").write_bytes(b"garbage\n")
+        (run / "journal.bin").write_bytes(b"garbage\n")
     else:
         (run / "manifest.json").write_text("{bad json")
     csv_before = (run / "cycles.csv").read_bytes()

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
+import numpy as np
 import pandas as pd
 
 from ..profile.schema import Limit
@@ -15,46 +15,47 @@ class Violation:
     cycle: int
     statistic: str
     value: float
-    limit: str  # "max 1.6" / "min -0.6"
+    limit: str  # "<=1.6" / ">=-0.6 <=0.6"
 
 
 def cycle_violations(stats: dict, limits: dict[str, Limit]) -> list[Violation]:
     """The limits one cycle breaks (a NaN statistic breaks every limit on it)."""
-    out = []
-    for name, lim in limits.items():
-        v = stats[name]
-        if lim.max is not None and (math.isnan(v) or v > lim.max):
-            out.append(Violation(int(stats["cycle"]), name, v, f"max {lim.max:g}"))
-        if lim.min is not None and (math.isnan(v) or v < lim.min):
-            out.append(Violation(int(stats["cycle"]), name, v, f"min {lim.min:g}"))
-    return out
+    return [
+        Violation(int(stats["cycle"]), name, stats[name], lim.text())
+        for name, lim in limits.items()
+        if lim.breaks(stats[name])
+    ]
 
 
 def verdict(table: pd.DataFrame, limits: dict[str, Limit]) -> dict:
-    """Per limit: how many cycles fail it and which; overall pass/fail."""
+    """Per limit: how many cycles fail it and which; overall pass/fail.
+
+    ``judged`` is False when the profile has no acceptance limit: nothing was judged,
+    which is not the same as every cycle passing."""
     per_limit = {}
-    failing: set[int] = set()
+    failing = np.zeros(len(table), dtype=bool)
+    cycles_all = table["cycle"].to_numpy(dtype=np.int64) if len(table) else np.zeros(0, int)
     for name, lim in limits.items():
-        col = table[name]
-        bad = col.isna()
-        if lim.max is not None:
-            bad |= col > lim.max
-        if lim.min is not None:
-            bad |= col < lim.min
-        cycles = table.loc[bad, "cycle"].astype(int).tolist()
-        failing.update(cycles)
+        col = table[name].to_numpy(dtype=float)
+        bad = lim.breaks(col)
+        failing |= bad
+        cycles = cycles_all[bad]
+        finite = col[np.isfinite(col)]
         per_limit[name] = {
             "min": lim.min,
             "max": lim.max,
-            "failing_cycles": len(cycles),
-            "first_failing": cycles[:50],
+            "action": lim.action,
+            "failing_cycles": int(bad.sum()),
+            "first_failing": cycles[:50].tolist(),
             "worst_value": None
-            if col.empty
-            else float(col.max() if lim.max is not None else col.min()),
+            if finite.size == 0
+            else float(finite.max() if lim.max is not None else finite.min()),
         }
+    failing_list = cycles_all[failing]
     return {
-        "passed": not failing,
-        "failing_cycles": len(failing),
-        "failing_cycle_list": sorted(failing)[:200],
+        "judged": bool(limits),
+        "passed": not failing.any(),
+        "failing_cycles": int(failing.sum()),
+        "failing_cycle_list": failing_list[:200].tolist(),
         "limits": per_limit,
     }

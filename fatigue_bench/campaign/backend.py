@@ -1,17 +1,20 @@
-"""The contract of a bench backend, and the plug-in point for a lab's own.
+"""The contract between the campaign runner and a bench, and the plug-in point for a lab's own.
 
-A backend is what the campaign runner drives, one cycle at a time. The built-in
-ones are :class:`~fatigue_bench.campaign.engine.SimulatedBench` and
-:class:`~fatigue_bench.link.host.LinkedBench`. A lab adds its own (an NI-DAQmx
-card, an EtherCAT drive, an FMU co-simulation) as a Python package that declares
-an entry point in the group ``fatigue_bench.plants``::
+The runner owns the campaign: it makes the :class:`~fatigue_bench.control.controller.Controller`,
+measures every cycle from its recorded signals, judges it, detects a specimen's failure,
+applies learning and writes the run folder, the same way for every bench. A backend
+only executes cycles on its bench. The built-in ones are
+:class:`~fatigue_bench.campaign.simulated.SimulatedBench` and
+:class:`~fatigue_bench.link.host.LinkedBench`. A lab adds its own (an NI-DAQmx card, an
+EtherCAT drive, an FMU co-simulation) as a Python package that declares an entry point
+in the group ``fatigue_bench.plants``::
 
     [project.entry-points."fatigue_bench.plants"]
     mydaq = "mylab.fatigue:make_bench"
 
-where ``make_bench(profile, argument)`` returns an object with the attributes and
-methods of :class:`BenchBackend`; ``fatigue-bench run PROFILE --plant mydaq:ARGUMENT``
-then uses it (``ARGUMENT`` is the text after the colon, possibly empty).
+where ``make_bench(profile, argument)`` returns a :class:`BenchBackend` (subclassing
+:class:`Bench` gives the optional parts their defaults); ``fatigue-bench run PROFILE
+--plant mydaq:ARGUMENT`` then uses it (``ARGUMENT`` is the text after the colon).
 """
 
 from __future__ import annotations
@@ -21,36 +24,61 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ..plant.params import BenchParams
+from ..control.controller import Controller
 from ..profile.errors import InputError
-from ..profile.schema import Profile
-from ..references.cycle import CycleReference
 
 GROUP = "fatigue_bench.plants"
 
 
-@runtime_checkable
-class BenchBackend(Protocol):
-    """What the runner needs from a bench.
+class BenchStop(RuntimeError):
+    """The bench had to stop in the middle of a cycle (a safety limit, a lost link, a fault).
 
-    * ``run_cycle()`` runs the next cycle and returns a ``CycleResult``: the cycle
-      number, its statistics (:func:`~fatigue_bench.campaign.statistics.cycle_statistics`
-      of the recorded signals) and the record, one row of ``REC_NAMES`` a sample.
-      It raises an exception (any) when the bench must stop; the runner keeps
-      every completed cycle and marks the run aborted with the exception's text.
-    * ``snapshot()`` / ``restore(vector)`` / ``snapshot_size``: everything a later
-      cycle depends on, as a float vector of fixed size, for resume.
-    * ``close()`` (optional): put the bench in its safe state and release it.
+    ``samples`` is how many samples of the cycle's record were run: the runner keeps them
+    as the cycle's partial trace. The message says why; the runner keeps every completed
+    cycle and marks the run aborted with it.
     """
 
-    profile: Profile
-    bench: BenchParams
-    reference: CycleReference
-    next_cycle: int
-    ages: bool
-    learns: bool
+    def __init__(self, message: str, samples: int = 0):
+        super().__init__(message)
+        self.samples = samples
 
-    def run_cycle(self): ...
+
+class BenchUnavailable(RuntimeError):
+    """No bench answers: nothing has been written, and the run does not start."""
+
+
+@runtime_checkable
+class BenchBackend(Protocol):
+    """What the runner needs from a bench, in the order it uses it.
+
+    * ``kind``: ``simulated``, ``udp`` or a plug-in's name (a run resumes on the same kind).
+    * ``knows_truth``: True when the record's true-signal columns are filled (a simulation);
+      a real bench leaves them NaN and the runner measures on the sensed signals.
+    * ``connect(controller)``: reach the bench before anything is written (and keep it
+      under ``controller`` from then on); raise :class:`BenchUnavailable` when nothing
+      answers.
+    * ``home(controller)``: bring the bench to the cycle's start before the first cycle of a
+      session; returns what it did (stored in the manifest) or None.
+    * ``run_cycle(cycle, controller, record)``: execute cycle ``cycle``: every sample, sense,
+      ``controller_step`` with the controller's arrays, actuate; fill ``record`` (shape
+      ``(n, REC.size)``: :func:`~fatigue_bench.control.record.record_sample` for every row,
+      the truth columns too when ``knows_truth``). Returns the statistics only the bench
+      knows (the ``bench`` columns of the catalogue: the simulated specimen's damage, the
+      link's timing); the runner sets the others NaN. Raises :class:`BenchStop` when the
+      bench must stop.
+    * ``snapshot()`` / ``restore(vector)`` / ``snapshot_size``: what a later cycle depends on
+      besides the controller (the simulated plant's state), a float vector of fixed size.
+    * ``close()``: put the bench in its safe state and release it (always called).
+    """
+
+    kind: str
+    knows_truth: bool
+
+    def connect(self, controller: Controller) -> None: ...
+
+    def home(self, controller: Controller) -> dict | None: ...
+
+    def run_cycle(self, cycle: int, controller: Controller, record: np.ndarray) -> dict: ...
 
     def snapshot(self) -> np.ndarray: ...
 
@@ -58,6 +86,35 @@ class BenchBackend(Protocol):
 
     @property
     def snapshot_size(self) -> int: ...
+
+    def close(self) -> None: ...
+
+
+class Bench:
+    """Defaults for the optional parts of :class:`BenchBackend`: nothing to connect, home,
+    carry over or close."""
+
+    kind = "plug-in"
+    knows_truth = False
+
+    def connect(self, controller: Controller) -> None:
+        return None
+
+    def home(self, controller: Controller) -> dict | None:
+        return None
+
+    def snapshot(self) -> np.ndarray:
+        return np.zeros(0)
+
+    def restore(self, snap: np.ndarray) -> None:
+        return None
+
+    @property
+    def snapshot_size(self) -> int:
+        return 0
+
+    def close(self) -> None:
+        return None
 
 
 def plugin_factory(name: str, argument: str):

@@ -1,15 +1,19 @@
 """Per-cycle statistics: pure functions of the recorded signals (measuring, not judging).
 
-Definitions are in :mod:`fatigue_bench.campaign.columns`; this module computes
-them from one cycle's record and references.
+Definitions are in :mod:`fatigue_bench.spec.statistics`; this module computes the
+``record`` columns of it from one cycle's record and references. On a simulated bench
+the load on the structure and the carriage's speed are the simulation's truth; on a real
+bench they are what its sensors give (the load cell, the velocity estimate).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from ..control.record import K
 from ..references.cycle import CycleReference
-from .kernel import REC_FC, REC_FCPK, REC_FEST, REC_LOAD, REC_MODE, REC_U, REC_V, REC_YM
 
 STATIC_WINDOW_S = 0.1
 IMPACT_WINDOW_S = 0.2
@@ -17,15 +21,28 @@ SWITCH_WINDOW_S = 0.02
 MIN_STIFFNESS_R2 = 0.9
 
 
-def measured_stiffness(
-    rec: np.ndarray, ref: CycleReference, plateau_n: float, resolution_m: float, load_cell: bool
-) -> float:
+@dataclass(frozen=True)
+class Measuring:
+    """What turns a record into statistics besides the record itself."""
+
+    u_max: float
+    plateau_n: float
+    resolution_m: float  # the encoder's
+    load_cell: bool
+    #: True: the record's truth columns are known (simulation); else the sensed signals
+    truth: bool = True
+    #: on a real bench, load-cell readings below this are noise, not load (N)
+    load_floor_n: float = 1.0
+
+
+def measured_stiffness(rec: np.ndarray, ref: CycleReference, m: Measuring) -> float:
     """Slope (N/mm) of the measured force against the measured position over the ramp-up,
     20-80 % of the plateau.
 
     NaN when the encoder cannot see the deflection: when it spans fewer than 5 encoder
     steps, or when the position explains less than 90 % of the force's variance (a rigid
     wall: what moves is noise, stick-slip and the impact's bounce, not a deflection)."""
+    plateau_n = m.plateau_n
     k0 = ref.k_switch_force + ref.k_ramp_offset
     sl = slice(k0, ref.k_force_end + 1)
     f_d = ref.f_d[sl] - ref.base_n
@@ -34,9 +51,9 @@ def measured_stiffness(
     k = k0 + np.flatnonzero(rising & (f_d >= 0.2 * plateau_n) & (f_d <= 0.8 * plateau_n))
     if k.size < 10:
         return float("nan")
-    y = rec[k, REC_YM]
-    force = rec[k, REC_LOAD] if load_cell else rec[k, REC_FEST]
-    if np.ptp(y) < 5 * max(resolution_m, 1e-9):
+    y = rec[k, K.y_meas_m]
+    force = rec[k, K.load_meas_n] if m.load_cell else rec[k, K.force_est_n]
+    if np.ptp(y) < 5 * max(m.resolution_m, 1e-9):
         return float("nan")
     r = np.corrcoef(y, force)[0, 1]
     if not r**2 >= MIN_STIFFNESS_R2:
@@ -45,18 +62,22 @@ def measured_stiffness(
     return float(slope * 1e-3)
 
 
-def cycle_statistics(
-    cycle: int,
-    rec: np.ndarray,
-    ref: CycleReference,
-    u_max: float,
-    plateau_n: float = 250.0,
-    resolution_m: float = 1e-5,
-    load_cell: bool = True,
-) -> dict:
+def _load_signals(rec: np.ndarray, m: Measuring) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The load on the structure, its peak until the next sample, and the carriage's
+    speed: the truth in simulation, else the load cell (above its noise floor) and the
+    velocity estimate."""
+    if m.truth:
+        return rec[:, K.contact_force_n], rec[:, K.contact_peak_in_period_n], rec[:, K.v_m_s]
+    load = rec[:, K.load_meas_n]
+    load = np.where(np.isfinite(load) & (load >= m.load_floor_n), load, 0.0)
+    return load, load, rec[:, K.v_est_m_s]
+
+
+def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict:
+    """The ``record`` statistics of one cycle (every column of that origin)."""
     dt = ref.dt
-    y_err_mm = (rec[:, REC_YM] - ref.y_d) * 1e3
-    mode = rec[:, REC_MODE]
+    y_err_mm = (rec[:, K.y_meas_m] - ref.y_d) * 1e3
+    mode = rec[:, K.mode]
     pos = mode < 0.5
     kf0, kf1 = ref.k_forward
     kb0, kb1 = ref.k_backward
@@ -70,19 +91,20 @@ def cycle_statistics(
     k_sw_pos = int(ks[1]) if ks.size > 1 else -1
     nwin = max(1, int(round(STATIC_WINDOW_S / dt)))
     k_ramp = ref.k_switch_force + ref.k_ramp_offset
-    f_err = np.abs(ref.f_d - rec[:, REC_FEST])[force_phase]
-    l_err = np.abs(ref.f_d - rec[:, REC_FC])[force_phase]
+    load, load_peak, speed = _load_signals(rec, m)
+    f_err = np.abs(ref.f_d - rec[:, K.force_est_n])[force_phase]
+    l_err = np.abs(ref.f_d - load)[force_phase]
     # between two samples the contact force can peak higher than at either (impacts)
-    l_over = (rec[:, REC_FCPK] - ref.f_d)[force_phase]
-    u = rec[:, REC_U]
-    measured_f = rec[:, REC_LOAD] if load_cell else rec[:, REC_FEST]
+    l_over = (load_peak - ref.f_d)[force_phase]
+    u = rec[:, K.u_v]
+    measured_f = rec[:, K.load_meas_n] if m.load_cell else rec[:, K.force_est_n]
     du = np.abs(np.diff(u, prepend=u[0]))
-    contact = rec[:, REC_FC] > 0.0
+    contact = load > 0.0
     if contact.any():
         k_c = int(np.argmax(contact))
-        impact = abs(rec[max(k_c - 1, 0), REC_V]) * 1e3
+        impact = abs(speed[max(k_c - 1, 0)]) * 1e3
         sl = slice(k_c, min(k_c + int(round(IMPACT_WINDOW_S / dt)), ref.n))
-        peak = float(np.max(rec[sl, REC_FCPK] - ref.f_d[sl]))
+        peak = float(np.max(load_peak[sl] - ref.f_d[sl]))
     else:
         impact, peak = 0.0, 0.0
     win = int(round(SWITCH_WINDOW_S / dt))
@@ -93,39 +115,27 @@ def cycle_statistics(
     switch_du = max(
         (float(du[k : k + win].max()) for k in (k_sw_force, k_sw_pos) if k > 0), default=0.0
     )
+    nan = float("nan")
     return {
-        "cycle": cycle,
         "pos_mae_mm": float(np.mean(np.abs(y_err_mm[moves]))),
         "pos_max_err_mm": float(np.max(np.abs(y_err_mm[moves]))),
         "static_err_fwd_mm": float(np.mean(y_err_mm[k_ramp - nwin : k_ramp])),
         "static_err_bwd_mm": float(np.mean(y_err_mm[-nwin:])),
-        "force_mae_n": float(np.mean(f_err)) if f_err.size else float("nan"),
-        "force_max_err_n": float(np.max(f_err)) if f_err.size else float("nan"),
-        "load_mae_n": float(np.mean(l_err)) if l_err.size else float("nan"),
-        "load_max_err_n": float(max(np.max(l_err), np.max(l_over))) if l_err.size else float("nan"),
+        "force_mae_n": float(np.mean(f_err)) if f_err.size else nan,
+        "force_max_err_n": float(np.max(f_err)) if f_err.size else nan,
+        "load_mae_n": float(np.mean(l_err)) if l_err.size else nan,
+        "load_max_err_n": float(max(np.max(l_err), np.max(l_over))) if l_err.size else nan,
         "impact_speed_mm_s": impact,
         "contact_peak_n": max(peak, 0.0),
-        "force_peak_n": float(np.max(measured_f[force_phase]))
-        if force_phase.any()
-        else float("nan"),
-        "force_valley_n": float(np.min(measured_f[force_phase]))
-        if force_phase.any()
-        else float("nan"),
-        "pos_peak_mm": float(np.max(rec[:, REC_YM]) * 1e3),
-        "pos_valley_mm": float(np.min(rec[:, REC_YM]) * 1e3),
-        "stiffness_n_mm": measured_stiffness(rec, ref, plateau_n, resolution_m, load_cell),
-        "stiffness_ratio": float("nan"),  # against the reference cycle: set by the runner
-        "damage": 0.0,  # the simulated specimen's: set by the engine
-        # timing of a real-time link: set by the link's host side
-        "jitter_p50_us": float("nan"),
-        "jitter_p99_us": float("nan"),
-        "jitter_max_us": float("nan"),
-        "lost_frames": float("nan"),
-        "late_commands": float("nan"),
+        "force_peak_n": float(np.max(measured_f[force_phase])) if force_phase.any() else nan,
+        "force_valley_n": float(np.min(measured_f[force_phase])) if force_phase.any() else nan,
+        "pos_peak_mm": float(np.max(rec[:, K.y_meas_m]) * 1e3),
+        "pos_valley_mm": float(np.min(rec[:, K.y_meas_m]) * 1e3),
+        "stiffness_n_mm": measured_stiffness(rec, ref, m),
         "u_max_v": float(np.max(np.abs(u))),
-        "u_sat_frac": float(np.mean(np.abs(u) >= u_max * (1 - 1e-9))),
+        "u_sat_frac": float(np.mean(np.abs(u) >= m.u_max * (1 - 1e-9))),
         "switch_du_v": switch_du,
         "track_du_max_v": float(np.max(du[ordinary])),
-        "t_switch_force_s": k_sw_force * dt if k_sw_force > 0 else float("nan"),
-        "t_switch_position_s": k_sw_pos * dt if k_sw_pos > 0 else float("nan"),
+        "t_switch_force_s": k_sw_force * dt if k_sw_force > 0 else nan,
+        "t_switch_position_s": k_sw_pos * dt if k_sw_pos > 0 else nan,
     }

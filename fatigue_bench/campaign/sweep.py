@@ -28,12 +28,13 @@ import pandas as pd
 import yaml
 
 from ..profile.errors import InputError
-from ..profile.loader import apply_overrides
 from ..profile.schema import Profile
+from ..spec.statistics import HEADLINE
 from . import workers
-from .columns import HEADLINE
-from .rundir import RunFolder, write_json_atomic
-from .runner import CampaignRunner
+from .files import write_json_atomic
+from .inputs import apply_checked, load_checked
+from .session import new_run, resume_run
+from .simulated import SimulatedBench
 
 DONE = ("completed", "failed-acceptance")
 INTERRUPTED = "interrupted"
@@ -60,15 +61,6 @@ def parse_values(key: str, text: str) -> list:
     if not values:
         raise InputError.single("--vary", f"{key}={text}: give at least one value")
     return values
-
-
-def parse_assignment(
-    option: str, text: str, example: str = "references.switch.threshold_m=0.2260:0.2270:0.0001"
-) -> tuple[str, str]:
-    key, sep, value = text.partition("=")
-    if not sep or not key.strip() or not value.strip():
-        raise InputError.single(option, f"'{text}' is not KEY=VALUE (e.g. {example})")
-    return key.strip(), value.strip()
 
 
 def parse_dispersion(text: str) -> float:
@@ -102,7 +94,7 @@ def build_variants(
     """The grid of ``vary`` crossed with ``samples`` random dispersions (seeded)."""
     data = base.model_dump(mode="json")
     # every key must exist (one error lists all the wrong ones, with "did you mean")
-    apply_overrides(
+    apply_checked(
         base,
         {k: _base_value(data, k) if _has(data, k) else None for k in [*vary, *disperse]},
         label,
@@ -171,16 +163,23 @@ def run_variant(sweep_dir: str, spec_base: dict, cycles: int, variant: dict) -> 
 def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row: dict) -> dict:
     try:
         base = Profile.model_validate(spec_base)
-        prof = apply_overrides(base, {**variant["params"], "campaign.cycles": cycles})
-        prof = prof.model_copy(update={"name": f"{base.name}-{variant['id']}"})
+        prof = apply_checked(
+            base,
+            {
+                **variant["params"],
+                "campaign.cycles": cycles,
+                "name": f"{base.name}-{variant['id']}",
+            },
+            "--vary",
+        )
         if (folder / "manifest.json").is_file():
             status = json.loads((folder / "manifest.json").read_text()).get("status")
             if status in DONE:
                 return _row(folder, row)
-            runner = CampaignRunner(prof, RunFolder.open(folder), cycles, resume=True)
+            session = resume_run(folder, load_checked, lambda _plant: SimulatedBench)
         else:
-            runner = CampaignRunner(prof, RunFolder.create(folder), cycles)
-        runner.run(workers.stop_requested)
+            session = new_run(prof, SimulatedBench, "simulated", folder)
+        session.run(workers.stop_requested)
         return _row(folder, row)
     except InputError as exc:
         row.update(status="invalid", reason=str(exc).replace("\n", " "))

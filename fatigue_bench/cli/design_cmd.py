@@ -10,8 +10,7 @@ import typer
 from rich import box
 from rich.table import Table
 
-from ..plant.design_report import design_report
-from ..profile import load_profile
+from ..campaign.inputs import load_checked
 from .app import app, console
 
 
@@ -21,7 +20,9 @@ def design(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Print the linearised model (paper Eq. 2-5, 11-12) and the controller gains."""
-    rep = design_report(load_profile(profile))
+    from ..control.design_report import design_report
+
+    rep = design_report(load_checked(profile))
     if as_json:
         typer.echo(json.dumps(rep, indent=2))
         return

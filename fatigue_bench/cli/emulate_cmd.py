@@ -6,7 +6,8 @@ from typing import Annotated
 
 import typer
 
-from ..profile import InputError, load_profile
+from ..campaign.inputs import load_checked
+from ..profile import InputError
 from .app import EXIT_ABORTED, app, console, parse_host_port
 
 
@@ -63,7 +64,7 @@ def emulate(
     """Serve PROFILE's simulated bench in real time over UDP (docs/hardware-link.md)."""
     from ..link.emulator import Emulator, EmulatorOptions
 
-    prof = load_profile(profile)
+    prof = load_checked(profile)
     if start_position_m is not None:
         low = -prof.bench.stroke_m / 2
         high = min(prof.bench.stroke_m / 2, prof.bench.structure.position_m)

@@ -8,10 +8,11 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from ..plant.design_report import switch_warning
-from ..profile import InputError, bundled_profiles, dump_profile, load_profile
+from ..campaign.inputs import load_checked
+from ..profile import InputError, bundled_profiles, dump_profile
 from ..profile.yaml_source import load as load_yaml
 from ..references.motion import DoubleS
+from ..references.switching import switch_warning
 from .app import EXIT_BAD_INPUT, app, console, report_input_error
 
 
@@ -23,7 +24,7 @@ def validate(
     failed = 0
     for spec in profiles:
         try:
-            prof = load_profile(spec)
+            prof = load_checked(spec)
         except InputError as exc:
             report_input_error(exc)
             failed += 1
@@ -53,7 +54,7 @@ def validate(
 @app.command()
 def show(profile: Annotated[str, typer.Argument(help="Profile file or bundled name.")]) -> None:
     """Print the fully resolved profile as YAML, every default filled in."""
-    typer.echo(dump_profile(load_profile(profile)), nl=False)
+    typer.echo(dump_profile(load_checked(profile)), nl=False)
 
 
 @app.command("profiles")

@@ -7,11 +7,12 @@ from typing import Annotated
 
 import typer
 
+from ..campaign.inputs import load_checked
 from ..outputs.input_csv import read_voltage_csv
 from ..plant.params import BenchParams
 from ..plant.sensors import SensorParams
 from ..plant.simulate import hold_input, simulate_open_loop
-from ..profile import InputError, load_profile
+from ..profile import InputError
 from .app import app, console
 
 
@@ -26,7 +27,7 @@ def simulate(
     ] = None,
 ) -> None:
     """Open-loop response to a held voltage sequence, from rest, chambers at u = 0 equilibrium."""
-    prof = load_profile(profile)
+    prof = load_checked(profile)
     y0 = prof.references.position.start_m if y0_m is None else y0_m
     half = prof.bench.stroke_m / 2
     if not -half <= y0 <= half:

@@ -9,8 +9,9 @@ from typing import Annotated
 
 import typer
 
-from ..profile import InputError, load_profile
+from ..profile import InputError
 from .app import EXIT_ABORTED, app, console, err_console
+from .options import parse_assignment
 
 
 @app.command()
@@ -75,10 +76,11 @@ def sweep(
 ) -> None:
     """Run a sweep of variants of a profile and compare them."""
     from ..campaign import sweep as sw
-    from ..campaign.columns import HEADLINE
+    from ..campaign.inputs import load_checked
     from ..campaign.rundir import new_run_dir
     from ..campaign.study import Study, load_study
     from ..outputs.sweep_report import build_sweep_report
+    from ..spec.statistics import HEADLINE
 
     st, st_grid, st_disp = load_study(study) if study and resume is None else (Study(), {}, {})
     chosen = metric or st.metric or "force_max_err_n_max"
@@ -92,16 +94,16 @@ def sweep(
         spec = sw.read_spec(resume)
         folder = resume
     else:
-        base = load_profile(profile or st.profile or "brun2000")
+        base = load_checked(profile or st.profile or "brun2000")
         grid = {}
         for item in vary or []:
-            key, text = sw.parse_assignment("--vary", item)
+            key, text = parse_assignment("--vary", item)
             grid[key] = sw.parse_values(key, text)
         for key, values in st_grid.items():
             grid.setdefault(key, values)
         disp = {}
         for item in disperse or []:
-            key, text = sw.parse_assignment("--disperse", item)
+            key, text = parse_assignment("--disperse", item)
             disp[key] = sw.parse_dispersion(text)
         for key, frac in st_disp.items():
             disp.setdefault(key, frac)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..plant.integrator import advance, workspace
+from ..plant.integrator import advance
 from ..plant.params import P_PS, BenchParams
 from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS, SensorParams, measure, noise_stream
 from ..plant.simulate import held_state
@@ -78,7 +78,6 @@ class Emulator:
             self.bench.to_array(),
             self.profile.control.sample_period_s,
             self.profile.control.substeps,
-            workspace(),
         )
 
     def serve(self) -> None:
@@ -89,7 +88,6 @@ class Emulator:
             self.bench,
             o.start_m if o.start_m is not None else self.profile.references.position.start_m,
         )
-        w = workspace()
         dt = self.profile.control.sample_period_s
         substeps = self.profile.control.substeps
         meas = np.zeros(N_MEAS)
@@ -146,7 +144,7 @@ class Emulator:
             if quiet >= self.options.watchdog_periods:
                 self.status = (self.status | P.ST_WATCHDOG) & ~P.ST_ENABLED
                 u = 0.0  # the safe state
-            advance(x, u, p, dt, substeps, w)
+            advance(x, u, p, dt, substeps)
             k += 1
             _wait_until(t0 + k * dt)
 

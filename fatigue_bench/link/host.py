@@ -1,10 +1,9 @@
 """The host side of a campaign over the hardware link: the same controller step, in real time.
 
-:class:`LinkedBench` has the interface of :class:`~fatigue_bench.campaign.engine.SimulatedBench`
-(``run_cycle``, ``snapshot``, ``restore``), so the runner, the statistics and the
-reports are the same. It records only what a real bench gives: the sensed signals;
-where the simulation records a true signal (the contact force, the velocity) it
-records the load cell and the velocity estimate.
+:class:`LinkedBench` is a bench backend (:mod:`fatigue_bench.campaign.backend`): the
+runner hands it the controller for each cycle and measures, judges and journals as for
+the simulated bench. It records only what a real bench gives, the sensed signals; the
+record's true-signal columns stay NaN.
 """
 
 from __future__ import annotations
@@ -18,60 +17,22 @@ import time
 
 import numpy as np
 
-from ..campaign.engine import CycleResult
-from ..campaign.kernel import (
-    N_REC,
-    REC_DH,
-    REC_FC,
-    REC_FCPK,
-    REC_FEST,
-    REC_LOAD,
-    REC_MODE,
-    REC_PN,
-    REC_PNM,
-    REC_PP,
-    REC_PPM,
-    REC_SPOOL,
-    REC_U,
-    REC_UFB,
-    REC_ULAW,
-    REC_UOFF,
-    REC_V,
-    REC_VH,
-    REC_Y,
-    REC_YM,
-)
-from ..campaign.statistics import cycle_statistics
-from ..control.design import design_controller
-from ..control.pack import controller_constants, reference_rows
-from ..control.step import (
-    R_AD,
-    R_JD,
-    R_VD,
-    R_YD,
-    S_DH,
-    S_MODE,
-    S_OFF,
-    S_UFB,
-    S_ULAW,
-    S_VH,
-    controller_step,
-    force_eq7,
-    new_state,
-)
-from ..plant.params import BenchParams
+from ..campaign.backend import Bench, BenchStop, BenchUnavailable
+from ..control.controller import Controller
+from ..control.layout import R, S
+from ..control.record import REC, clear_truth, record_sample
+from ..control.step import controller_step
 from ..plant.sensors import N_MEAS
 from ..profile.schema import Profile
-from ..references.cycle import build_cycle
 from ..references.motion import DoubleS
 from . import protocol as P
 
 
-class LinkLost(RuntimeError):
+class LinkLost(BenchStop):
     """No sensor frame for longer than the link timeout."""
 
 
-class SafetyStop(RuntimeError):
+class SafetyStop(BenchStop):
     """A safety limit was breached; the bench has been sent to its safe state."""
 
 
@@ -82,13 +43,16 @@ DEVICE_STOPS = (
     (P.ST_FAULT, "the device reports a fault"),
     (P.ST_SUPPLY_LOW, "the device reports the supply pressure low"),
 )
-# frames answered before the status bits count: a device waits in its safe state
-# (watchdog, emergency stop) until the first enabling command of a session
-ARM_FRAMES = 3
+# a device waits in its safe state (watchdog, emergency stop) until the first enabling
+# command of a session: its status bits count once it reports itself enabled, and it
+# must do so within this many answered frames
+ARM_FRAMES = 200
 # homing, before the first cycle of a session: a double-S from where the carriage is to
 # the cycle's start at this share of the profile's speed and acceleration, then a rest
 HOMING_SHARE = 0.5
 SETTLE_S = 0.3
+#: how long the first sensor frame may take to come (the device's start)
+CONNECT_TIMEOUT_S = 5.0
 
 # Python's default switch interval (5 ms) lets one thread hold the interpreter for five
 # periods: past a device's watchdog
@@ -100,7 +64,7 @@ def _motion_rows(rest: np.ndarray, y, v=0.0, a=0.0, j=0.0) -> np.ndarray:
     set (scalars or arrays, one row per value of ``y``)."""
     y = np.atleast_1d(np.asarray(y, dtype=float))
     rows = np.repeat(rest[None, :], y.size, axis=0)
-    rows[:, R_YD], rows[:, R_VD], rows[:, R_AD], rows[:, R_JD] = y, v, a, j
+    rows[:, R.y_d], rows[:, R.v_d], rows[:, R.a_d], rows[:, R.j_d] = y, v, a, j
     return rows
 
 
@@ -132,66 +96,91 @@ def safety_breach(safety, meas: np.ndarray, y_d: float, position_mode: bool) -> 
     return ""
 
 
-class LinkedBench:
+class LinkedBench(Bench):
     """A bench behind the hardware link at ``host:port``."""
 
-    ages = False
-    learns = False
+    kind = "udp"
+    knows_truth = False
 
     def __init__(self, profile: Profile, host: str, port: int, timeout_s: float | None = None):
-        timeout_s = profile.safety.link_timeout_s if timeout_s is None else timeout_s
         self.profile = profile
-        self.bench = BenchParams.from_bench(profile.bench)
-        self.reference = build_cycle(profile, self.bench)
-        self.design = design_controller(profile, self.bench)
-        self._c = controller_constants(profile, self.bench, self.design)
-        self._refs = reference_rows(self.reference, self.design)
-        self._pn = self.bench.to_array()
-        self._rec = np.zeros((self.reference.n, N_REC))
-        self.st = new_state()
-        self.next_cycle = 1
-        self.damage = 0.0
-        self.timeout_s = timeout_s
+        self.timeout_s = profile.safety.link_timeout_s if timeout_s is None else timeout_s
         self.peer = (host, port)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.settimeout(timeout_s)
-        self.sock.connect(self.peer)
+        self.sock.settimeout(self.timeout_s)
         self._expected = None
         self._lost_window = np.zeros(100, dtype=bool)
-        # load (or, with a cold cache, compile) what runs every sample now: the device
-        # streams from our hello on, and a second spent compiling trips its watchdog
-        controller_step(
-            new_state(), np.array([0.0, 4e5, 4e5, 0.0]), self._refs[0], self._c, self._pn
-        )
-        force_eq7(4e5, 4e5, self._c)
-        self.partial: tuple[int, np.ndarray] | None = None  # the cycle a stop cut short
         self._answered = 0  # frames answered with an enabling command this session
-        self.homing: dict | None = None
+        self._armed = False  # the device has reported itself enabled this session
         self._lost_in_cycle = 0
         self._between: threading.Thread | None = None
         self._between_stop = threading.Event()
         self._between_error: Exception | None = None
+        self._live_st: np.ndarray | None = None
+        self._controller: Controller | None = None
+
+    # --- reaching the bench ------------------------------------------------------------
+    def connect(self, controller: Controller) -> None:
+        """Say hello and wait for the device's first sensor frame (BenchUnavailable when
+        none comes); then leave it in its safe state until homing starts."""
+        self._controller = controller
+        # load (or, with a cold cache, compile) what runs every sample before the device
+        # is answered: a second spent compiling would trip its watchdog
+        st = controller.st.copy()
+        meas = np.array([0.0, 4e5, 4e5, 0.0])
+        u = controller_step(st, meas, controller.refs[0].copy(), controller.c, controller.pn)
+        record_sample(np.zeros(REC.size), meas, u, st, controller.c)
+        try:
+            self.sock.connect(self.peer)
+            self.sock.send(P.pack_command(P.Command(0, P.FL_HEARTBEAT, 0.0)))
+            self.sock.settimeout(CONNECT_TIMEOUT_S)
+            first = self._receive_first()
+            self.sock.send(P.pack_command(P.Command(first.seq, P.FL_ESTOP, 0.0)))
+        except OSError as exc:
+            raise BenchUnavailable(self._unavailable(f"({exc.strerror or exc})")) from None
         # soft real time in Python: any other thread (the progress display, the one that
         # serves the bench between cycles) gets and gives back the interpreter within a
         # period, and the garbage collector no longer walks what is loaded already
         sys.setswitchinterval(SWITCH_INTERVAL_S)
         gc.freeze()
 
-    # the resumable state is the controller's (the bench itself goes on physically)
-    def snapshot(self) -> np.ndarray:
-        return np.concatenate([[float(self.next_cycle), 0.0], self.st])
+    def _drain(self) -> None:
+        """Drop the frames that came while nobody answered; count gaps from the next one."""
+        self.sock.setblocking(False)
+        try:
+            while True:
+                self.sock.recv(64)
+        except (BlockingIOError, ConnectionRefusedError):
+            pass
+        finally:
+            self.sock.settimeout(self.timeout_s)
+        self._expected = None
+        self._lost_window[:] = False
+        self._armed = False
+        self._answered = 0
 
-    def restore(self, snap: np.ndarray) -> None:
-        self.next_cycle = int(snap[0])
-        self.st = np.asarray(snap[2:], dtype=float).copy()
+    def _unavailable(self, detail: str = "") -> str:
+        h, p = self.peer
+        return (
+            f"no bench answered at {h}:{p} {detail}: is it running and listening there? "
+            f"(try 'fatigue-bench emulate PROFILE --listen {h}:{p}')"
+        ).replace("  ", " ")
 
-    @property
-    def snapshot_size(self) -> int:
-        return 2 + self.st.size
+    def _receive_first(self) -> P.Sensor:
+        while True:
+            try:
+                data = self.sock.recv(64)
+            except (TimeoutError, ConnectionRefusedError):
+                raise BenchUnavailable(
+                    self._unavailable(f"within {CONNECT_TIMEOUT_S:g} s")
+                ) from None
+            try:
+                return P.unpack_sensor(data)
+            except P.FrameError:
+                continue
 
     def _receive(self) -> P.Sensor:
-        # the first frame may take the device a moment (connect), later ones may not
-        self.sock.settimeout(self.timeout_s if self._expected is not None else 5.0)
+        self.sock.settimeout(self.timeout_s)
         while True:
             try:
                 data = self.sock.recv(64)
@@ -205,74 +194,45 @@ class LinkedBench:
             except P.FrameError:
                 continue
 
-    def run_cycle(self) -> CycleResult:
-        n = self.next_cycle
-        ref, refs, c, st, rec = self.reference, self._refs, self._c, self.st, self._rec
-        self._stop_serving_between()
-        if self._between_error is not None:  # no sample of cycle n was run
+    # --- a cycle -------------------------------------------------------------------
+    def run_cycle(self, cycle: int, controller: Controller, record: np.ndarray) -> dict:
+        self._stop_serving_between(controller)
+        if self._between_error is not None:  # no sample of the cycle was run
             raise self._between_error
+        ref, refs, c, st = controller.reference, controller.refs, controller.c, controller.st
         meas = np.zeros(N_MEAS)
         arrivals = np.empty(ref.n)
-        contact_threshold = max(5.0 * self.profile.bench.sensors.load_cell_noise_n, 1.0)
-        if self._expected is None:  # hello: the device starts streaming when we are ready
-            self.sock.send(P.pack_command(P.Command(0, P.FL_HEARTBEAT, 0.0)))
-        if self._answered == 0:
-            self._home(meas)
+        clear_truth(record)
         self._lost_in_cycle = 0
         late_start = None
         for k in range(ref.n):
             try:
-                s, u, arrivals[k] = self._exchange(refs[k], meas)
-            except SafetyStop as stop:
-                self.partial = (n, rec[:k].copy())
-                raise SafetyStop(f"safety limit at cycle {n}, sample {k}: {stop}") from None
+                s, u, arrivals[k] = self._exchange(refs[k], meas, st)
+            except BenchStop as stop:
+                raise type(stop)(f"at cycle {cycle}, sample {k}: {stop}", samples=k) from None
             late_start = s.late if late_start is None else late_start
-            # contact: the load cell above five sigma of its noise (the rest is noise, not load)
-            load = 0.0 if np.isnan(s.load_n) or s.load_n < contact_threshold else s.load_n
-            r = rec[k]
-            r[REC_Y], r[REC_YM], r[REC_PP], r[REC_PPM] = s.y_m, s.y_m, s.p_p_pa, s.p_p_pa
-            r[REC_PN], r[REC_PNM], r[REC_LOAD] = s.p_n_pa, s.p_n_pa, s.load_n
-            r[REC_FC] = r[REC_FCPK] = max(load, 0.0)
-            r[REC_V], r[REC_VH], r[REC_DH] = st[S_VH], st[S_VH], st[S_DH]
-            r[REC_U], r[REC_MODE] = u, st[S_MODE]
-            r[REC_FEST] = force_eq7(s.p_p_pa, s.p_n_pa, c)
-            r[REC_ULAW], r[REC_UOFF], r[REC_UFB], r[REC_SPOOL] = (
-                st[S_ULAW],
-                st[S_OFF],
-                st[S_UFB],
-                np.nan,
-            )
-        self.next_cycle += 1
-        self._serve_between(refs[-1])
-        sens = self.profile.bench.sensors
-        stats = cycle_statistics(
-            n,
-            rec,
-            ref,
-            self.bench.u_max_v,
-            self.profile.references.force.plateau_n,
-            sens.position_resolution_m,
-            sens.load_cell,
-        )
+            record_sample(record[k], meas, u, st, c)
+        self._serve_between(refs[-1], controller)
         jitter = np.abs(np.diff(arrivals) - ref.dt) * 1e6
-        stats.update(
-            jitter_p50_us=float(np.percentile(jitter, 50)),
-            jitter_p99_us=float(np.percentile(jitter, 99)),
-            jitter_max_us=float(jitter.max()),
-            lost_frames=float(self._lost_in_cycle),
-            late_commands=float(s.late - late_start),
-        )
-        return CycleResult(n, stats, rec)
+        return {
+            "jitter_p50_us": float(np.percentile(jitter, 50)),
+            "jitter_p99_us": float(np.percentile(jitter, 99)),
+            "jitter_max_us": float(jitter.max()),
+            "lost_frames": float(self._lost_in_cycle),
+            "late_commands": float(s.late - late_start),
+        }
 
-    def _home(self, meas: np.ndarray) -> None:
+    def home(self, controller: Controller) -> dict:
         """Bring the bench from wherever the session finds it to the cycle's start, under
         position control, before the first cycle: a double-S at ``HOMING_SHARE`` of the
         profile's speed and acceleration, then ``SETTLE_S`` at rest. Nothing of it is
-        recorded in a cycle; ``self.homing`` says what it did."""
-        rest, dt = self._refs[0], self.reference.dt
-        start = float(rest[R_YD])
+        recorded in a cycle; what it did goes into the manifest."""
+        self._drain()
+        rest, dt, st = controller.refs[0], controller.reference.dt, controller.st
+        start = float(rest[R.y_d])
+        meas = np.zeros(N_MEAS)
         try:
-            s, _, _ = self._exchange(lambda s: _motion_rows(rest, s.y_m)[0], meas)  # hold there
+            s, _, _ = self._exchange(lambda s: _motion_rows(rest, s.y_m)[0], meas, st)
             y0 = s.y_m
             pos = self.profile.references.position
             dist = abs(start - y0)
@@ -285,12 +245,13 @@ class LinkedBench:
                 moving = _motion_rows(rest, *move.sample(np.arange(0.0, move.duration_s, dt)))
             rows = np.vstack([moving, _motion_rows(rest, np.full(round(SETTLE_S / dt), start))])
             for row in rows:
-                self._exchange(row, meas)
+                self._exchange(row, meas, st)
         except SafetyStop as stop:
             raise SafetyStop(f"homing to the start position: {stop}") from None
-        self.homing = {"from_m": y0, "to_m": start, "duration_s": len(rows) * dt}
+        self._serve_between(rest, controller)
+        return {"from_m": y0, "to_m": start, "duration_s": len(rows) * dt}
 
-    def _exchange(self, row, meas: np.ndarray) -> tuple[P.Sensor, float, float]:
+    def _exchange(self, row, meas: np.ndarray, st: np.ndarray) -> tuple[P.Sensor, float, float]:
         """Answer the next sensor frame with the controller's command for reference ``row``
         (a row, or a function of the frame giving it); return the frame, the command and
         when the frame arrived.
@@ -298,6 +259,7 @@ class LinkedBench:
         Raises :class:`SafetyStop` (after sending the device to its safe state) when the
         sensed signals, the lost frames or the device's status end the run.
         """
+        ctl = self._controller
         s = self._receive()
         arrival = time.perf_counter()
         gap = s.seq - self._expected if self._expected is not None else 0
@@ -311,48 +273,65 @@ class LinkedBench:
         meas[0], meas[1], meas[2], meas[3] = s.y_m, s.p_p_pa, s.p_n_pa, s.load_n
         if callable(row):
             row = row(s)
-        st = self.st
-        u = controller_step(st, meas, row, self._c, self._pn)
-        why = device_stop(s.status) if self._answered >= ARM_FRAMES else ""
+        u = controller_step(st, meas, row, ctl.c, ctl.pn)
+        self._armed = self._armed or bool(s.status & P.ST_ENABLED)
+        why = device_stop(s.status) if self._armed else ""
+        if not self._armed and self._answered >= ARM_FRAMES:
+            why = (
+                f"the device stays in its safe state after {ARM_FRAMES} enabling commands "
+                f"({device_stop(s.status) or 'not enabled'})"
+            )
         if not why:
-            why = safety_breach(self.profile.safety, meas, row[0], st[S_MODE] < 0.5)
+            why = safety_breach(self.profile.safety, meas, row[R.y_d], st[S.mode] < 0.5)
         if not why and self._lost_window.mean() > self.profile.safety.max_lost_fraction:
             why = (
                 f"{self._lost_window.mean():.0%} of the last 100 sensor frames lost "
                 f"(limit {self.profile.safety.max_lost_fraction:.0%})"
             )
         if why:
-            self.close()  # the safe state at once
+            self._safe_state()
             raise SafetyStop(why)
         self.sock.send(P.pack_command(P.Command(s.seq, P.FL_ENABLE, u)))
         self._answered += 1
         return s, u, arrival
 
-    def _serve_between(self, row: np.ndarray) -> None:
+    # --- between cycles ------------------------------------------------------------
+    def _serve_between(self, row: np.ndarray, controller: Controller | None = None) -> None:
         """Keep answering the device while the runner writes the cycle away: the bench
-        rests on ``row`` (the end of the cycle) under control, its watchdog never trips,
-        and the next cycle starts on a fresh frame rather than on a backlog."""
+        rests on ``row`` under control on a copy of the controller's state (the runner
+        journals the state the cycle ended in), its watchdog never trips, and the next
+        cycle starts on a fresh frame rather than on a backlog."""
+        ctl = controller or self._controller
         self._between_stop.clear()
         self._between_error = None
+        self._live_st = ctl.st.copy()
 
         def serve() -> None:
             meas = np.zeros(N_MEAS)
             try:
                 while not self._between_stop.is_set():
-                    self._exchange(row, meas)
-            except (LinkLost, SafetyStop) as exc:
-                self._between_error = type(exc)(
-                    f"between cycles {self.next_cycle - 1} and {self.next_cycle}: {exc}"
-                )
+                    self._exchange(row, meas, self._live_st)
+            except BenchStop as exc:
+                self._between_error = type(exc)(f"between cycles: {exc}")
 
         self._between = threading.Thread(target=serve, name="link-between-cycles", daemon=True)
         self._between.start()
 
-    def _stop_serving_between(self) -> None:
+    def _stop_serving_between(self, controller: Controller | None = None) -> None:
         if self._between is not None:
             self._between_stop.set()
             self._between.join()
             self._between = None
+            if controller is not None and self._live_st is not None:
+                controller.st[:] = self._live_st  # the state goes on from where it is now
+
+    # --- the end -------------------------------------------------------------------
+    def _safe_state(self) -> None:
+        try:
+            for _ in range(3):  # UDP: say it more than once
+                self.sock.send(P.pack_command(P.Command(self._expected or 0, P.FL_ESTOP, 0.0)))
+        except OSError:
+            pass
 
     def close(self) -> None:
         """Ask the device for its safe state, then let go of the link."""
@@ -360,9 +339,6 @@ class LinkedBench:
             self._stop_serving_between()
         if self.sock.fileno() < 0:
             return
-        try:
-            for _ in range(3):  # UDP: say it more than once
-                self.sock.send(P.pack_command(P.Command(self._expected or 0, P.FL_ESTOP, 0.0)))
-        except OSError:
-            pass
+        if self._expected is not None:
+            self._safe_state()
         self.sock.close()

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..campaign.columns import STATISTICS
+from ..spec.statistics import STATISTICS
 
 DPI = 110
 #: the simulation's contact force; a bench's figures name what measured it instead
@@ -256,7 +256,7 @@ def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[s
                     lw=1.0,
                     label=f"limit {key} {lim[key]:g}",
                 )
-        unit = STATISTICS[name][0]
+        unit = STATISTICS[name].unit
         ax.set_title(f"{name} ({unit})", loc="left")
         ax.ticklabel_format(axis="y", useOffset=False)
         if lim:
@@ -299,7 +299,7 @@ def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[s
                 ax.axvline(
                     lim[key], color=COLORS["limit"], ls="--", lw=1.0, label=f"limit {lim[key]:g}"
                 )
-        ax.set_title(f"{name} ({STATISTICS[name][0]})", loc="left")
+        ax.set_title(f"{name} ({STATISTICS[name].unit})", loc="left")
         ax.set_ylabel("cycles")
         if lim:
             ax.legend(loc="best", fontsize=7)
@@ -316,7 +316,7 @@ def comparison_figure(tables: dict[str, pd.DataFrame], out_dir: Path) -> Path:
     for ax, name in zip(axes.ravel(), stats, strict=False):
         for label, table in tables.items():
             ax.plot(table["cycle"], table[name], lw=0.9, label=label)
-        ax.set_title(f"{name} ({STATISTICS[name][0]})", loc="left")
+        ax.set_title(f"{name} ({STATISTICS[name].unit})", loc="left")
     axes.ravel()[0].legend(loc="best", fontsize=7)
     for ax in axes[-1]:
         ax.set_xlabel("cycle")

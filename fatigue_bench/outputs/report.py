@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..campaign.columns import HEADLINE, PAPER, STATISTICS
 from ..profile.errors import InputError
+from ..spec.statistics import HEADLINE, PAPER, STATISTICS
 from . import plots
 
 VERDICT = {
@@ -122,7 +122,7 @@ def summary_rows(run: RunData) -> list[dict]:
         rows.append(
             {
                 "statistic": name,
-                "unit": STATISTICS[name][0],
+                "unit": STATISTICS[name].unit,
                 "mean": s["mean"],
                 "p99": s["p99"],
                 "max": s["max"],
@@ -130,7 +130,7 @@ def summary_rows(run: RunData) -> list[dict]:
                 "limit": acc.get(name),
                 "failing": acc.get(name, {}).get("failing_cycles"),
                 "paper": PAPER.get(name, ""),
-                "definition": STATISTICS[name][1],
+                "definition": STATISTICS[name].definition,
             }
         )
     return rows
@@ -417,7 +417,7 @@ def build_comparison(run_dirs: list[Path], out_dir: Path) -> dict[str, Path]:
             cells.append(f"<td>{val}</td>")
             mcells.append(val)
         rows.append(
-            f"<tr><td>{name} ({html.escape(STATISTICS[name][0])})</td>" + "".join(cells) + "</tr>"
+            f"<tr><td>{name} ({html.escape(STATISTICS[name].unit)})</td>" + "".join(cells) + "</tr>"
         )
         md.append(f"| {name} | " + " | ".join(mcells) + " |")
     verdicts = "".join(

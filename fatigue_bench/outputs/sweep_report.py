@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..campaign.columns import STATISTICS
+from ..spec.statistics import STATISTICS
 from . import plots
 from .report import _img, _page
 
@@ -27,7 +27,8 @@ SWEEP_STATS = [
 
 
 def _unit(col: str) -> str:
-    for stat, (unit, _) in STATISTICS.items():
+    for stat, info in STATISTICS.items():
+        unit = info.unit
         if col.startswith(stat + "_"):
             return unit
     return "cycles" if col == "failing_cycles" else ""

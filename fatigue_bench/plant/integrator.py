@@ -7,11 +7,10 @@ per control period.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 from .model import applied_force_s, contact_force, rates, stop_force
-from .params import N_STATE, P_FS, P_VSTICK
+from .params import P_FS, P_VSTICK
 
 #: A substep in which a contact opens or closes is redone in this many smaller steps,
 #: so that the kink of the contact force does not cost RK4 its accuracy.
@@ -20,11 +19,6 @@ CONTACT_REFINE = 16
 #: IMPACT_REFINE: a bounce on a 5e7 N/m wall rings at ~270 Hz with the default mass.
 IMPACT_SPEED = 1e-3
 IMPACT_REFINE = 4
-
-
-def workspace() -> np.ndarray:
-    """Scratch memory for :func:`advance`, shape (7, N_STATE)."""
-    return np.zeros((7, N_STATE))
 
 
 @njit(cache=True)
@@ -80,15 +74,7 @@ def _rk4(a0, a1, a2, a3, a4, a5, u, p, h):
 
 
 @njit(cache=True)
-def rk4_step(x, u: float, p, h: float, w) -> None:
-    """One classical RK4 step of length ``h`` (s), in place on ``x`` (``w`` is unused)."""
-    r = _rk4(x[0], x[1], x[2], x[3], x[4], x[5], u, p, h)
-    for i in range(6):
-        x[i] = r[i]
-
-
-@njit(cache=True)
-def advance(x, u: float, p, dt: float, substeps: int, w) -> float:
+def advance(x, u: float, p, dt: float, substeps: int) -> float:
     """Advance the plant state ``x`` by one control period ``dt`` under a held command ``u``.
 
     Returns the largest contact force on the structure at the substep ends (N),

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 from numba import njit
 
-from .integrator import advance, workspace
+from .integrator import advance
 from .linear import force_point, zero_flow_pressure
 from .model import contact_force
 from .params import N_STATE, X_PN, X_PP, X_V, X_XV, X_Y, BenchParams
@@ -52,7 +52,6 @@ def held_state(bp: BenchParams, y0_m: float) -> np.ndarray:
 
 @njit(cache=True)
 def _open_loop(x, u_seq, p, s, noise, dt, substeps, out) -> None:
-    w = np.zeros((7, x.shape[0]))
     meas = np.zeros(N_MEAS)
     for k in range(u_seq.shape[0]):
         measure(x, p, s, noise[k], meas)
@@ -65,7 +64,7 @@ def _open_loop(x, u_seq, p, s, noise, dt, substeps, out) -> None:
         out[k, 6] = contact_force(x[X_Y], x[X_V], p)
         out[k, 7] = x[X_XV]
         out[k, 8:12] = meas
-        advance(x, u_seq[k], p, dt, substeps, w)
+        advance(x, u_seq[k], p, dt, substeps)
 
 
 def hold_input(t_in: np.ndarray, u_in: np.ndarray, dt: float) -> np.ndarray:
@@ -95,4 +94,4 @@ def simulate_open_loop(
     return pd.DataFrame(out, columns=COLUMNS)
 
 
-__all__ = ["COLUMNS", "hold_input", "rest_state", "simulate_open_loop", "workspace"]
+__all__ = ["COLUMNS", "hold_input", "rest_state", "simulate_open_loop"]

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import difflib
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from ..campaign.columns import STATISTICS
+from ..spec.statistics import STATISTICS
 from . import yaml_source
+from .checks import check_campaign
 from .errors import InputError, Problem
 from .schema import REQUIRED_ROOT_SECTIONS, Profile
 from .yaml_source import Key, Marks
@@ -79,6 +81,15 @@ def _read_chain(path: Path, label: str, chain: tuple[Path, ...]) -> tuple[dict, 
             label,
             f"'extends' must name a bundled profile ({', '.join(bundled_profiles())}) "
             f"or a path to a .yaml file; given {parent_spec!r}",
+            path="extends",
+            line=line,
+            column=col,
+        )
+    if parent_spec not in bundled_profiles() and not parent_spec.endswith((".yaml", ".yml")):
+        raise InputError.single(
+            label,
+            f"'extends: {parent_spec[:80]}' is neither a bundled profile "
+            f"({', '.join(bundled_profiles())}) nor a path to a .yaml file",
             path="extends",
             line=line,
             column=col,
@@ -205,10 +216,21 @@ def _acceptance_problems(data: dict, marks: Marks, label: str) -> list[Problem]:
     return problems
 
 
-def load_profile(spec: str | Path) -> Profile:
-    """Read, merge, validate and physically check a profile; raise :class:`InputError`."""
-    from .physics import check_physics
+#: a check of a valid profile: ``profile -> [(dotted field path, reason), ...]``
+Check = Callable[[Profile], list[tuple[str, str]]]
 
+
+def run_checks(profile: Profile, checks: Sequence[Check]) -> list[tuple[str, str]]:
+    out = []
+    for check in checks:
+        out += check(profile)
+    return out
+
+
+def load_profile(spec: str | Path, checks: Sequence[Check] = ()) -> Profile:
+    """Read, merge and validate a profile, then run ``checks`` on it (the plant's, the
+    references', the controller's: the layers above pass theirs); raise :class:`InputError`
+    with every problem, each at its file position."""
     path = locate(str(spec))
     label = str(spec)
     if not path.exists() and "/" not in str(spec) and not str(spec).endswith((".yaml", ".yml")):
@@ -223,7 +245,7 @@ def load_profile(spec: str | Path) -> Profile:
         profile = Profile.model_validate(data)
     except ValidationError as exc:
         raise InputError(_sorted(_pydantic_problems(exc, marks, label) + problems, label)) from None
-    for dotted, msg in check_physics(profile):
+    for dotted, msg in run_checks(profile, (check_campaign, *checks)):
         loc = tuple(int(k) if k.isdigit() else k for k in dotted.split("."))
         file, line, col = _mark_for(marks, loc, label)
         problems.append(Problem(file, msg, dotted, line, col))
@@ -255,14 +277,15 @@ def dump_profile(profile: Profile) -> str:
     return yaml.safe_dump(profile.model_dump(mode="json"), sort_keys=False, width=100)
 
 
-def apply_overrides(profile: Profile, overrides: dict, label: str = "--vary") -> Profile:
-    """``profile`` with dotted keys set to new values, validated like a file (schema, physics).
+def apply_overrides(
+    profile: Profile, overrides: dict, label: str = "--vary", checks: Sequence[Check] = ()
+) -> Profile:
+    """``profile`` with dotted keys set to new values, validated like a file (the schema
+    and ``checks``).
 
     Raises :class:`InputError` naming the key, with "did you mean" for a key that
     does not exist.
     """
-    from .physics import check_physics
-
     data = profile.model_dump(mode="json")
     problems = []
     for key, value in overrides.items():
@@ -291,7 +314,9 @@ def apply_overrides(profile: Profile, overrides: dict, label: str = "--vary") ->
         result = Profile.model_validate(data)
     except ValidationError as exc:
         raise InputError(_pydantic_problems(exc, {}, label)) from None
-    physics = [Problem(label, msg, path) for path, msg in check_physics(result)]
+    physics = [
+        Problem(label, msg, path) for path, msg in run_checks(result, (check_campaign, *checks))
+    ]
     if physics:
         raise InputError(physics)
     return result

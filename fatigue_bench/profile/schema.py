@@ -10,11 +10,15 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from ..campaign.columns import STATISTICS
+from ..spec.statistics import STATISTICS
 
 StatisticName = Literal[tuple(k for k in STATISTICS if k != "cycle")]  # type: ignore[valid-type]
+
+#: the longest campaign (cycles) a profile or --cycles may ask for
+MAX_CYCLES = 10_000_000
 
 # --- helpers -----------------------------------------------------------------
 
@@ -188,10 +192,11 @@ class ForceReference(Section):
 class Switching(Section):
     """The hybrid supervisor: when to go from position to force control and back."""
 
-    strategy: Literal["desired-position", "contact"] = _f(
+    strategy: str = _f(
         "desired-position",
         "desired-position: the paper's (switch when y_d crosses the threshold); contact: from "
         "there, creep on to the structure in position control and switch on sensed contact",
+        max_length=64,
     )
     threshold_m: float = _f(
         0.2268,
@@ -282,7 +287,7 @@ class Control(Section):
 class Campaign(Section):
     """How many cycles, the seed, and which cycles keep full traces."""
 
-    cycles: int = _f(1000, "Number of cycles", ge=1, le=10_000_000)
+    cycles: int = _f(1000, "Number of cycles", ge=1, le=MAX_CYCLES)
     seed: int = _f(2000, "Seed of every random stream (sensor noise)", ge=0)
     trace_schedule: Literal["log", "none"] = _f(
         "log", "log: first, last, 1-2-5 per decade and the worst; none: only trace_cycles"
@@ -327,6 +332,24 @@ class Limit(Section):
         if self.min is not None and self.max is not None and self.min > self.max:
             raise ValueError(f"min ({self.min}) is larger than max ({self.max})")
         return self
+
+    def breaks(self, values):
+        """Where ``values`` (a number or an array) break the limit; NaN breaks every limit."""
+        v = np.asarray(values, dtype=float)
+        bad = np.isnan(v)
+        if self.max is not None:
+            bad |= v > self.max
+        if self.min is not None:
+            bad |= v < self.min
+        return bad
+
+    def text(self, ge: str = ">=", le: str = "<=") -> str:
+        """The limit as people read it: ``>=-0.6 <=0.6``, ``<=1.6``."""
+        parts = [
+            f"{ge}{self.min:g}" if self.min is not None else "",
+            f"{le}{self.max:g}" if self.max is not None else "",
+        ]
+        return " ".join(x for x in parts if x)
 
 
 class Outputs(Section):

@@ -1,18 +1,36 @@
-"""Read a YAML file into plain data plus the file position of every key.
+"""Read a YAML file into plain data plus the file position of every key, within bounds.
 
 PyYAML's composer keeps a mark on every node; walking the node tree ourselves
 gives, for each key path, the line and column where it was written, and lets us
 refuse duplicate keys (which plain ``yaml.safe_load`` silently overwrites).
+
+Every input is bounded, so that a small file cannot take the machine: only regular
+files of at most :data:`MAX_FILE_BYTES` are read (never a device, a FIFO or a
+directory), and the walk stops at :data:`MAX_NODES` values (aliases count each time
+they are used: a "billion laughs" file stops there) or :data:`MAX_DEPTH` levels (a
+recursive alias stops there). Merge keys (``<<``) are refused: ``extends`` is the
+profile's way to share settings.
 """
 
 from __future__ import annotations
 
+import errno
+import os
+import stat
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from .errors import InputError, Problem
+
+#: the largest profile or study file read
+MAX_FILE_BYTES = 1024 * 1024
+#: the most values (mapping entries and list items, aliases expanded) in one file
+MAX_NODES = 100_000
+#: the deepest nesting of mappings and lists
+MAX_DEPTH = 32
+_MERGE = "tag:yaml.org,2002:merge"
 
 Key = tuple[str | int, ...]
 #: key path -> (file, line, column), 1-based
@@ -23,16 +41,42 @@ def _mark(file: str, node: yaml.Node) -> tuple[str, int, int]:
     return (file, node.start_mark.line + 1, node.start_mark.column + 1)
 
 
-def read_text(path: Path, label: str) -> str:
-    """The file's text, or an :class:`InputError` that says why it cannot be read."""
-    if not path.exists():
-        raise InputError.single(label, "no such file")
-    if path.is_dir():
-        raise InputError.single(label, "is a directory, not a profile file (give a .yaml file)")
+def read_bytes(path: Path, label: str, limit: int = MAX_FILE_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes, or an :class:`InputError`
+    that says why not (opening never blocks: a FIFO or a device is refused, not read)."""
     try:
-        raw = path.read_bytes()
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+    except FileNotFoundError:
+        raise InputError.single(label, "no such file") from None
     except OSError as exc:
+        if exc.errno == errno.EISDIR:
+            raise InputError.single(
+                label, "is a directory, not a file (give a .yaml file)"
+            ) from None
         raise InputError.single(label, f"cannot be read: {exc.strerror}") from None
+    mode = os.fstat(fd).st_mode
+    if not stat.S_ISREG(mode):
+        os.close(fd)
+        if stat.S_ISDIR(mode):
+            raise InputError.single(label, "is a directory, not a file (give a .yaml file)")
+        raise InputError.single(
+            label, "is not a regular file (a device, a pipe or a socket): give a file"
+        )
+    with os.fdopen(fd, "rb") as f:
+        try:
+            raw = f.read(limit + 1)
+        except OSError as exc:
+            raise InputError.single(label, f"cannot be read: {exc.strerror}") from None
+    if len(raw) > limit:
+        raise InputError.single(
+            label, f"is larger than {limit // 1024} KiB: not a file of this kind, or far too long"
+        )
+    return raw
+
+
+def read_text(path: Path, label: str, limit: int = MAX_FILE_BYTES) -> str:
+    """The file's text, or an :class:`InputError` that says why it cannot be read."""
+    raw = read_bytes(path, label, limit)
     if b"\x00" in raw:
         raise InputError.single(label, "is a binary file, not YAML text (it contains NUL bytes)")
     try:
@@ -50,7 +94,35 @@ def load(path: Path, label: str | None = None) -> tuple[dict[str, Any], Marks]:
     duplicate keys, an empty document or a top level that is not a mapping.
     """
     label = label or str(path)
-    text = read_text(path, label)
+    return parse(read_text(path, label), label)
+
+
+def parse(text: str, label: str) -> tuple[dict[str, Any], Marks]:
+    """:func:`load` of a text already read."""
+    data, marks = _walk(text, label)
+    if not isinstance(data, dict):
+        kind = {list: "list", str: "text", int: "number", float: "number"}.get(type(data), "value")
+        raise InputError.single(
+            label,
+            f"the top level is a {kind}, not a mapping: a profile is a YAML mapping of keys "
+            "such as name, extends, bench, references, control, campaign",
+            line=1,
+            column=1,
+        )
+    return data, marks
+
+
+def scalar(label: str, key: str, text: str):
+    """One value written on a command line (``--set KEY=VALUE``), read as a YAML scalar."""
+    value, _ = _walk(text, label)
+    if isinstance(value, (dict, list)):
+        raise InputError.single(
+            label, f"'{key}={text}': the value is not a YAML scalar (a number, true/false, text)"
+        )
+    return value
+
+
+def _walk(text: str, label: str) -> tuple[Any, Marks]:
     loader = yaml.SafeLoader(text)
     problems: list[Problem] = []
     marks: Marks = {}
@@ -63,11 +135,44 @@ def load(path: Path, label: str | None = None) -> tuple[dict[str, Any], Marks]:
                 "or the sections bench, references and campaign",
             )
 
+        count = [0]
+
         def build(node: yaml.Node, key: Key) -> Any:
+            count[0] += 1
+            if count[0] > MAX_NODES or len(key) > MAX_DEPTH:
+                what = (
+                    f"more than {MAX_NODES} values (aliases expanded)"
+                    if count[0] > MAX_NODES
+                    else f"nested deeper than {MAX_DEPTH} levels (a recursive alias?)"
+                )
+                line, col = _mark(label, node)[1:]
+                raise InputError(
+                    [Problem(label, f"holds {what}: no profile is that large", "", line, col)]
+                )
             if isinstance(node, yaml.MappingNode):
-                loader.flatten_mapping(node)
                 out: dict[Any, Any] = {}
                 for k_node, v_node in node.value:
+                    if k_node.tag == _MERGE:
+                        problems.append(
+                            Problem(
+                                label,
+                                "YAML merge keys (<<) are not read in profiles: use "
+                                "'extends: OTHER_PROFILE' to share settings",
+                                ".".join(map(str, key)),
+                                *_mark(label, k_node)[1:],
+                            )
+                        )
+                        continue
+                    if not isinstance(k_node, yaml.ScalarNode):
+                        problems.append(
+                            Problem(
+                                label,
+                                "keys must be text, not a list or a mapping",
+                                ".".join(map(str, key)),
+                                *_mark(label, k_node)[1:],
+                            )
+                        )
+                        continue
                     k = loader.construct_object(k_node, deep=True)
                     if not isinstance(k, str):
                         problems.append(
@@ -116,13 +221,4 @@ def load(path: Path, label: str | None = None) -> tuple[dict[str, Any], Marks]:
         loader.dispose()
     if problems:
         raise InputError(problems)
-    if not isinstance(data, dict):
-        kind = type(data).__name__
-        raise InputError.single(
-            label,
-            f"the top level is a {kind} ({data!r:.40}), but a profile must be a mapping "
-            "of keys such as name, extends, bench, references, control, campaign",
-            line=1,
-            column=1,
-        )
     return data, marks

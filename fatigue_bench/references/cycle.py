@@ -12,7 +12,6 @@ import numpy as np
 
 from ..plant.params import BenchParams
 from ..profile.schema import Profile
-from .force_trajectory import force_state_reference
 from .motion import DoubleS
 
 
@@ -51,9 +50,6 @@ class CycleReference:
     a_d: np.ndarray
     j_d: np.ndarray
     f_d: np.ndarray
-    p_pd: np.ndarray
-    p_nd: np.ndarray
-    u_d: np.ndarray
     want_force: np.ndarray
     base_n: float
     k_switch_force: int
@@ -114,12 +110,6 @@ def build_cycle(profile: Profile, bp: BenchParams | None = None) -> CycleReferen
         frc.hold_s,
         frc.ramp_down_s,
     )
-    p_pd, p_nd, u_d = force_state_reference(bp, f_d[k_sw : k_fend + 1], dt)
-    full = [np.full(n, np.nan) for _ in range(3)]
-    for arr, part in zip(full, (p_pd, p_nd, u_d), strict=True):
-        arr[k_sw : k_fend + 1] = part
-        arr[k_fend + 1 :] = part[-1]
-
     want = np.zeros(n, dtype=bool)
     after = np.arange(n) > k_fend
     k_back = int(np.argmax(after & (y <= thr + 1e-12)))
@@ -132,9 +122,6 @@ def build_cycle(profile: Profile, bp: BenchParams | None = None) -> CycleReferen
         a,
         j,
         f_d,
-        full[0],
-        full[1],
-        full[2],
         want,
         base,
         k_sw,

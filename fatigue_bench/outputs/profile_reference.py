@@ -12,8 +12,12 @@ from pathlib import Path
 
 from pydantic import BaseModel
 
-from ..campaign.columns import STATISTICS
-from .schema import Profile
+from ..control.strategy_table import STRATEGIES
+from ..profile.schema import Profile
+from ..spec.statistics import STATISTICS
+
+#: keys whose valid values a table of the code gives (the schema takes text)
+CHOICES = {"references.switch.strategy": " \\| ".join(f"`{k}`" for k in STRATEGIES)}
 
 START = "<!-- profile-reference:start (generated from the schema; do not edit) -->"
 END = "<!-- profile-reference:end -->"
@@ -47,9 +51,10 @@ def _rows(model: type[BaseModel], prefix: str):
             yield from _rows(ann, key + ".")
             continue
         default = "required" if info.is_required() else f"`{info.default!r}`"
+        kind = CHOICES[key] if key in CHOICES else _type_name(ann)
         if isinstance(info.default, float):
             default = f"`{info.default:.6g}`"
-        yield f"| `{key}` | {_type_name(ann)} | {default} | {_range(info)} | {info.description} |"
+        yield f"| `{key}` | {kind} | {default} | {_range(info)} | {info.description} |"
 
 
 def profile_reference_markdown() -> str:
@@ -63,7 +68,9 @@ def profile_reference_markdown() -> str:
         "| statistic | unit | definition |",
         "|---|---|---|",
     ]
-    lines += [f"| `{k}` | {u} | {d} |" for k, (u, d) in STATISTICS.items() if k != "cycle"]
+    lines += [
+        f"| `{k}` | {s.unit} | {s.definition} |" for k, s in STATISTICS.items() if k != "cycle"
+    ]
     lines += ["", END]
     return "\n".join(lines)
 

@@ -10,6 +10,8 @@ dynamics, which are stable.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 
@@ -29,6 +31,7 @@ from ..plant.params import (
     P_YS,
     BenchParams,
 )
+from ..references.cycle import CycleReference
 
 
 @njit(cache=True)
@@ -80,7 +83,7 @@ def _integrate(f_d, dt, pn0, base, p, p_pd, p_nd, u_d):
         pn += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
-def force_state_reference(
+def force_state_trajectory(
     bp: BenchParams, f_d: np.ndarray, dt: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(p_Pd, p_Nd, u_d)`` along the desired force ``f_d`` sampled every ``dt``."""
@@ -92,3 +95,24 @@ def force_state_reference(
     out = [np.empty_like(f_d) for _ in range(3)]
     _integrate(f_d, dt, start.p_n_pa, base, bp.to_array(), *out)
     return out[0], out[1], out[2]
+
+
+@dataclass(frozen=True)
+class ForceStateReference:
+    """``(p_Pd, p_Nd, u_d)`` over a whole cycle (arrays of shape (n,)): NaN before the
+    switch to force control, the trajectory over the force phase, held after it."""
+
+    p_pd: np.ndarray
+    p_nd: np.ndarray
+    u_d: np.ndarray
+
+
+def force_state_reference(bp: BenchParams, ref: CycleReference) -> ForceStateReference:
+    """The reference of state and input for the force phase of the cycle ``ref``."""
+    k_sw, k_fend = ref.k_switch_force, ref.k_force_end
+    parts = force_state_trajectory(bp, ref.f_d[k_sw : k_fend + 1], ref.dt)
+    full = [np.full(ref.n, np.nan) for _ in range(3)]
+    for arr, part in zip(full, parts, strict=True):
+        arr[k_sw : k_fend + 1] = part
+        arr[k_fend + 1 :] = part[-1]
+    return ForceStateReference(*full)

@@ -1,0 +1,177 @@
+"""Writing and reading inside a run folder without ever leaving it, and one writer at a time.
+
+* No file of a run folder is followed through a symbolic link: appends open with
+  ``O_NOFOLLOW``, replacements write a fresh temporary file (``O_EXCL``) and rename it
+  over the name, which replaces a link instead of writing through it.
+* Reads are of regular files only, bounded in size.
+* :class:`FolderLock` is an exclusive ``fcntl`` lock held for a writer's whole life; the
+  kernel releases it when the process dies, even by ``kill -9``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import fcntl
+import json
+import os
+import socket
+import stat
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+from ..profile.errors import InputError
+
+#: the largest JSON or YAML file of a run folder that is read back
+MAX_METADATA_BYTES = 64 * 1024 * 1024
+
+
+class NotInFolder(InputError):
+    """A file of the run folder is not what it should be (a link, not a regular file)."""
+
+
+def _refuse_link(path: Path) -> None:
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return
+    if stat.S_ISLNK(st.st_mode):
+        raise NotInFolder.single(
+            str(path),
+            "is a symbolic link: a run folder's files are written in the folder itself, "
+            "never through a link; remove the link",
+        )
+
+
+def open_append(path: Path, binary: bool = True):
+    """``path`` opened for appending (created if missing), never through a link."""
+    flags = os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC
+    try:
+        fd = os.open(path, flags, 0o644)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            _refuse_link(path)
+        raise
+    return os.fdopen(fd, "ab" if binary else "a", newline=None if binary else "")
+
+
+@contextlib.contextmanager
+def atomic_writer(path: Path, fsync: bool = True) -> Iterator:
+    """A binary file that replaces ``path`` in one step when the block ends without error."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            yield f
+            f.flush()
+            if fsync:
+                os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def write_atomic(path: Path, data: bytes, fsync: bool = True) -> None:
+    with atomic_writer(path, fsync) as f:
+        f.write(data)
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    write_atomic(path, (json.dumps(data, indent=2, allow_nan=True) + "\n").encode())
+
+
+def read_regular(path: Path, limit: int = MAX_METADATA_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes, never through a link."""
+    flags = os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK | os.O_CLOEXEC
+    try:
+        fd = os.open(path, flags)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            _refuse_link(path)
+        raise
+    with os.fdopen(fd, "rb") as f:
+        st = os.fstat(f.fileno())
+        if not stat.S_ISREG(st.st_mode):
+            raise NotInFolder.single(str(path), "is not a regular file")
+        data = f.read(limit + 1)
+    if len(data) > limit:
+        raise NotInFolder.single(str(path), f"is larger than {limit} bytes: not a run's file")
+    return data
+
+
+def fsync_dir(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def real_dir(path: Path) -> None:
+    """Refuse a sub-folder of a run folder that is a link (writes would leave the folder)."""
+    _refuse_link(path)
+
+
+class FolderLock:
+    """An exclusive lock on a folder, held by one writer (a run, a resume, a sweep).
+
+    The lock file says who holds it (process, host, command, since); a second writer
+    is refused with exit 2, naming that process.
+    """
+
+    def __init__(self, folder: Path, name: str = "run.lock"):
+        self.path = folder / name
+        self._fd: int | None = None
+
+    def acquire(self, command: str, since: str) -> None:
+        flags = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC
+        try:
+            fd = os.open(self.path, flags, 0o644)
+        except OSError as exc:
+            if exc.errno == errno.ELOOP:
+                _refuse_link(self.path)
+            raise InputError.single(
+                str(self.path.parent), f"cannot be locked for writing: {exc.strerror}"
+            ) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = self._holder(fd)
+            os.close(fd)
+            raise InputError.single(
+                str(self.path.parent),
+                f"is being written by another process ({holder}): one writer at a time, "
+                "so two runs never mix their cycles in one folder; wait for it to end, "
+                "or stop it",
+            ) from None
+        info = {
+            "pid": os.getpid(),
+            "host": socket.gethostname(),
+            "command": command,
+            "since": since,
+        }
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, (json.dumps(info) + "\n").encode(), 0)
+        self._fd = fd
+
+    @staticmethod
+    def _holder(fd: int) -> str:
+        try:
+            info = json.loads(os.pread(fd, 4096, 0).decode() or "{}")
+            return (
+                f"process {info.get('pid')} on {info.get('host')}, "
+                f"'{info.get('command')}', since {info.get('since')}"
+            )
+        except (ValueError, OSError):
+            return "a process that did not say who it is"
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor releases the lock
+            self._fd = None
+
+    @property
+    def held(self) -> bool:
+        return self._fd is not None

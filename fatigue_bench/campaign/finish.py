@@ -1,0 +1,146 @@
+"""How a campaign ends, and writing its end: the table, the summary, the final manifest.
+
+:func:`finalize` depends only on the run folder and its journal, so it is idempotent: a
+run killed after its last cycle, or that found the disk full at its last write, is
+finished by ``--resume``, with the same result.
+"""
+
+from __future__ import annotations
+
+import errno
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import pyarrow.parquet as pq
+
+from ..profile.schema import Profile
+from .acceptance import Violation, cycle_violations, verdict
+from .damage import failure_reason
+from .files import write_json_atomic
+from .journal import END_LIMIT_STOP, END_RUNNING, END_SPECIMEN_FAILURE, H, Journal
+from .rundir import RunFolder, utc_now
+from .summary import aggregates_of_file
+
+COMPLETED, FAILED_ACCEPTANCE, INTERRUPTED, ABORTED = (
+    "completed",
+    "failed-acceptance",
+    "interrupted",
+    "aborted",
+)
+HOW = {END_SPECIMEN_FAILURE: "specimen-failure", END_LIMIT_STOP: "limit-stop"}
+
+
+@dataclass
+class RunOutcome:
+    status: str
+    reason: str
+    folder: Path
+    completed: int
+    planned: int
+    verdict: dict
+    summary: dict
+
+
+def disk_reason(exc: OSError) -> str:
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG):
+        return (
+            f"the disk is full ({exc.strerror}) writing {exc.filename or 'the run folder'}: "
+            "free some space and resume"
+        )
+    return f"{type(exc).__name__}: {exc}"
+
+
+class FinishError(RuntimeError):
+    """The run's end could not be written (a full disk): resume to finish it."""
+
+
+def end_of_test(profile: Profile, stats: dict, violations: list[Violation]) -> tuple[float, str]:
+    """Whether a cycle ends the test, and why: a specimen's failure (judged on the
+    measured stiffness and load, on any bench), or a limit whose action is stop."""
+    s = profile.bench.structure
+    if s.kind == "specimen":
+        why = failure_reason(
+            stats["stiffness_ratio"],
+            stats["force_peak_n"],
+            profile.references.force.plateau_n,
+            s.damage.failure_stiffness_ratio,
+            s.damage.failure_load_ratio,
+        )
+        if why:
+            return END_SPECIMEN_FAILURE, why
+    stops = [v for v in violations if profile.acceptance[v.statistic].action == "stop"]
+    if stops:
+        v = stops[0]
+        return (
+            END_LIMIT_STOP,
+            f"{v.statistic} = {v.value:.4g} breaks its limit {v.limit} (action: stop)",
+        )
+    return END_RUNNING, ""
+
+
+def finalize(
+    folder: RunFolder,
+    journal: Journal,
+    profile: Profile,
+    manifest: dict,
+    planned: int,
+    status: str,
+    reason: str,
+):
+    """Write ``cycles.parquet``, ``summary.json`` and the final manifest; the outcome."""
+    try:
+        done = journal.write_table(folder.parquet_path)
+        last = journal.last_row()
+        head = journal.head
+        code = float(head[H.end_code])
+        columns = ["cycle", *profile.acceptance]
+        table = pq.read_table(folder.parquet_path, columns=columns).to_pandas()
+        ver = verdict(table, profile.acceptance)
+        if code != END_RUNNING and last is not None:
+            _, why = end_of_test(profile, last, cycle_violations(last, profile.acceptance))
+            end = {"how": HOW[code], "cycle": int(last["cycle"]), "reason": why}
+            if status == COMPLETED:
+                reason = f"{why} at cycle {end['cycle']}"
+        elif status == COMPLETED and done >= planned:
+            end = {
+                "how": "run-out",
+                "cycle": done,
+                "reason": f"run-out: {done} cycles without failure",
+            }
+        else:
+            end = {"how": status, "cycle": done, "reason": reason}
+        if status == COMPLETED and not ver["passed"]:
+            status = FAILED_ACCEPTANCE
+            fail = f"{ver['failing_cycles']} of {done} cycles fail the acceptance limits"
+            reason = f"{reason}; {fail}" if reason else fail
+        worst_cycle = int(head[H.worst_cycle])
+        worst_value = float(head[H.worst_value])
+        summary = {
+            "profile": profile.name,
+            "status": status,
+            "end": end,
+            "completed_cycles": done,
+            "planned_cycles": planned,
+            "partial": bool(done < planned and code == END_RUNNING),
+            "worst": {
+                "statistic": profile.campaign.worst_statistic,
+                "cycle": worst_cycle,
+                "value": worst_value if math.isfinite(worst_value) else None,
+            },
+            "statistics": aggregates_of_file(folder.parquet_path),
+            "acceptance": ver,
+            "traces": sorted(p.name for p in folder.traces.glob("cycle-*.parquet")),
+        }
+        write_json_atomic(folder.summary_path, summary)
+        now = utc_now()
+        manifest.update(status=status, reason=reason, completed_cycles=done, ended_utc=now, end=end)
+        manifest["planned_cycles"] = planned
+        manifest["sessions"][-1].update(ended_utc=now, to_cycle=done, status=status)
+        folder.write_manifest(manifest)
+    except OSError as exc:
+        raise FinishError(
+            f"the run's end could not be written ({disk_reason(exc)}); every completed cycle is "
+            f"kept: once that is fixed, 'fatigue-bench run --resume {folder.path}' finishes it"
+        ) from None
+    return RunOutcome(status, reason, folder.path, done, planned, ver, summary)

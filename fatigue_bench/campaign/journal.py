@@ -1,0 +1,426 @@
+"""The run's journal: every completed cycle's row and the state after it, self-verifying.
+
+Files of a run folder written here::
+
+    journal.bin       fixed-size records, one per completed cycle (and one for the start):
+                      a header (magic, cycle, CRC-32 of the payload) and the payload
+                      [row of the cycle | head | controller snapshot | bench snapshot]
+    cycles.parts/     the rows in parquet parts of ``part_rows`` cycles each, written once
+                      when a part is complete: part-00000001-00001000.parquet, ...
+    cycles.csv        the same rows as text, appended and flushed cycle by cycle (a mirror
+                      for people and scripts; ``outputs.csv: false`` leaves it out)
+
+Per cycle the record is appended (and handed to the OS) first, then the CSV line; every
+``part_rows`` cycles the part is written and the journal is compacted to its last record,
+so appending and resuming cost the same after ten cycles or ten million. A crash (even
+``kill -9``) loses at most the cycle in progress; a power cut at most the cycles since the
+last part.
+
+:meth:`Journal.recover` verifies all of it before a resume: parts consecutive from cycle
+1, records whose checksums hold and whose cycles follow one another, a finite state; a
+damaged tail goes back to the last record that verifies (those cycles run again, and it
+says so); the CSV mirror is repaired from the journal. What cannot be repaired is refused
+with the reason, never resumed into a different table.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import struct
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from ..profile.errors import InputError
+from ..spec.layout import Field, Layout
+from ..spec.statistics import STATISTICS
+from .files import atomic_writer, fsync_dir, open_append, real_dir
+
+COLUMNS = list(STATISTICS)
+_MAGIC = b"FBJ1"
+_HEADER = struct.Struct("<4sIII")  # magic, cycle, crc32 of the payload, payload floats
+
+#: what the runner carries across cycles besides the controller and the bench
+HEAD = Layout(
+    "journal_head",
+    1,
+    [
+        Field(
+            "worst_cycle", "the cycle with the worst value of campaign.worst_statistic (0: none)"
+        ),
+        Field("worst_value", "that value (NaN: none yet)"),
+        Field("reference_stiffness", "stiffness measured in the reference cycle (N/mm)"),
+        Field("failing_cycles", "cycles so far that break an acceptance limit"),
+        Field("end_code", "0 running on; 1 the specimen failed; 2 a limit with action stop"),
+    ],
+)
+H = HEAD.index
+END_RUNNING, END_SPECIMEN_FAILURE, END_LIMIT_STOP = 0.0, 1.0, 2.0
+
+PART_BYTES = 4 * 1024 * 1024  # the journal is compacted once about this much is written
+_PART = re.compile(r"^part-(\d{8})-(\d{8})\.parquet$")
+_SCHEMA = pa.schema([(c, pa.int64() if c == "cycle" else pa.float64()) for c in COLUMNS])
+
+
+class JournalDamaged(InputError):
+    """The journal cannot be resumed from: the message says what is wrong."""
+
+
+@dataclass(frozen=True)
+class JournalLayout:
+    """Sizes of a journal record; sealed in the manifest, checked on every resume."""
+
+    controller_floats: int
+    bench_floats: int
+
+    @property
+    def floats(self) -> int:
+        return len(COLUMNS) + HEAD.size + self.controller_floats + self.bench_floats
+
+    @property
+    def record_bytes(self) -> int:
+        return _HEADER.size + 8 * self.floats
+
+    @property
+    def part_rows(self) -> int:
+        """Cycles per parquet part: 1000, fewer when records are large (learning)."""
+        for rows in (1000, 500, 200, 100, 50, 20, 10):
+            if rows * self.record_bytes <= PART_BYTES:
+                return rows
+        return 10
+
+    @property
+    def signature(self) -> str:
+        cols = ",".join(COLUMNS)
+        return (
+            f"journal/v1/row:{len(COLUMNS)}:{zlib.crc32(cols.encode()):08x}/{HEAD.signature}"
+            f"/controller:{self.controller_floats}/bench:{self.bench_floats}"
+        )
+
+
+@dataclass
+class Entry:
+    """One verified record: the cycle it closes, its row, head and snapshots."""
+
+    cycle: int
+    row: np.ndarray
+    head: np.ndarray
+    controller: np.ndarray
+    bench: np.ndarray
+
+
+@dataclass
+class Recovery:
+    """What a resume starts from, and what verifying the journal repaired."""
+
+    last: Entry
+    notes: list[str] = field(default_factory=list)
+
+
+def _row_text(row: np.ndarray) -> str:
+    return ",".join(
+        repr(int(v)) if c == "cycle" else repr(float(v)) for c, v in zip(COLUMNS, row, strict=True)
+    )
+
+
+class Journal:
+    def __init__(self, folder: Path, layout: JournalLayout, csv: bool = True):
+        self.folder = folder
+        self.layout = layout
+        self.csv = csv
+        self.path = folder / "journal.bin"
+        self.parts = folder / "cycles.parts"
+        self.csv_path = folder / "cycles.csv"
+        self._file = None
+        self._csv = None
+        self._tail: list[np.ndarray] = []  # rows since the last part
+        self._last_record: bytes | None = None
+        #: the head of the last record (what the runner carries across cycles)
+        self.head = np.zeros(HEAD.size)
+
+    # --- records -------------------------------------------------------------------
+    def _pack(self, cycle: int, row, head, controller, bench) -> bytes:
+        payload = np.concatenate([np.asarray(row, float), head, controller, bench]).astype(
+            "<f8", copy=False
+        )
+        if payload.size != self.layout.floats:
+            raise ValueError(
+                f"journal record of {payload.size} floats, layout says {self.layout.floats}"
+            )
+        data = payload.tobytes()
+        return _HEADER.pack(_MAGIC, cycle, zlib.crc32(data), payload.size) + data
+
+    def _unpack(self, raw: bytes) -> Entry | None:
+        """The entry of a record, or None when it does not verify."""
+        if len(raw) != self.layout.record_bytes:
+            return None
+        magic, cycle, crc, n = _HEADER.unpack_from(raw)
+        data = raw[_HEADER.size :]
+        if magic != _MAGIC or n != self.layout.floats or zlib.crc32(data) != crc:
+            return None
+        v = np.frombuffer(data, dtype="<f8").astype(float)
+        a = len(COLUMNS)
+        b = a + HEAD.size
+        c = b + self.layout.controller_floats
+        return Entry(cycle, v[:a], v[a:b], v[b:c], v[c:])
+
+    def _read_records(self) -> tuple[list[Entry], int, int]:
+        """Verified consecutive entries from the start of journal.bin; the bytes they span
+        and the file's size."""
+        size = self.path.stat().st_size if self.path.exists() else 0
+        rb = self.layout.record_bytes
+        out: list[Entry] = []
+        with open(self.path, "rb") if size else open(os.devnull, "rb") as f:
+            while True:
+                raw = f.read(rb)
+                if len(raw) < rb:
+                    break
+                e = self._unpack(raw)
+                if e is None or (out and e.cycle != out[-1].cycle + 1):
+                    break
+                out.append(e)
+        return out, len(out) * rb, size
+
+    # --- a new run ---------------------------------------------------------------------
+    def start(self, head: np.ndarray, controller: np.ndarray, bench: np.ndarray) -> None:
+        """A new journal: the record of the state before cycle 1."""
+        self.parts.mkdir(exist_ok=True)
+        row = np.full(len(COLUMNS), np.nan)
+        row[0] = 0
+        rec = self._pack(0, row, head, controller, bench)
+        self.head = np.asarray(head, float).copy()
+        with atomic_writer(self.path) as f:
+            f.write(rec)
+        self._last_record = rec
+        if self.csv:
+            with atomic_writer(self.csv_path) as f:
+                f.write((",".join(COLUMNS) + "\n").encode())
+        self._open()
+
+    def _open(self) -> None:
+        real_dir(self.parts)
+        self._file = open_append(self.path)
+        if self.csv:
+            self._csv = open_append(self.csv_path, binary=False)
+
+    # --- resume ----------------------------------------------------------------------
+    def recover(self) -> Recovery:
+        """Verify the journal and the parts, repair a damaged tail, return the last state."""
+        real_dir(self.parts)
+        notes: list[str] = []
+        parts = self._part_ranges()
+        last_part = parts[-1][1] if parts else 0
+        entries, good_bytes, size = self._read_records()
+        if not entries:
+            raise JournalDamaged.single(
+                str(self.path),
+                "holds no record that verifies (missing, emptied or overwritten): the "
+                "state the run stopped in is lost and the run cannot be resumed; its "
+                f"completed cycles stay in {self.parts.name}/ and {self.csv_path.name}; "
+                "start a new run",
+            )
+        first, last = entries[0], entries[-1]
+        if first.cycle > last_part:
+            raise JournalDamaged.single(
+                str(self.parts),
+                f"ends at cycle {last_part}, but the journal goes on from cycle {first.cycle}: "
+                f"the rows of cycles {last_part + 1}-{first.cycle} are missing (a part was "
+                "deleted); the run cannot be resumed into a complete table",
+            )
+        if size > good_bytes:
+            bad = last.cycle + 1
+            kind = (
+                "was cut short (a crash while writing it)"
+                if size - good_bytes < self.layout.record_bytes
+                else "does not verify (damaged)"
+            )
+            notes.append(
+                f"journal.bin: the record after cycle {last.cycle} {kind}; going back to "
+                f"cycle {last.cycle}: cycles from {bad} on run again"
+            )
+            with open(self.path, "r+b") as f:
+                f.truncate(good_bytes)
+        if last.cycle < last_part:  # a part written, its records lost: should not happen
+            raise JournalDamaged.single(
+                str(self.path),
+                f"ends at cycle {last.cycle}, before the last part of the table (cycle "
+                f"{last_part}): the state after cycle {last_part} is lost",
+            )
+        for e in entries:
+            if e.cycle and int(e.row[0]) != e.cycle:
+                raise JournalDamaged.single(
+                    str(self.path), f"record {e.cycle} holds row {e.row[0]}"
+                )
+        state = np.concatenate([last.controller, last.bench])
+        if not np.all(np.isfinite(state)):
+            raise JournalDamaged.single(
+                str(self.path),
+                f"the state after cycle {last.cycle} is not finite (NaN or infinity): it cannot "
+                "be resumed from; start a new run",
+            )
+        self._tail = [e.row for e in entries if e.cycle > last_part]
+        self._last_record = None
+        if self.csv:
+            notes += self._repair_csv(last.cycle)
+        self._open()
+        self.head = last.head.copy()
+        return Recovery(last, notes)
+
+    def _part_ranges(self) -> list[tuple[int, int]]:
+        if not self.parts.is_dir():
+            return []
+        ranges = []
+        for p in self.parts.iterdir():
+            m = _PART.match(p.name)
+            if m:
+                ranges.append((int(m[1]), int(m[2])))
+            elif not p.name.startswith("."):
+                raise JournalDamaged.single(str(p), "is not a part of the cycle table")
+        ranges.sort()
+        expect = 1
+        for a, b in ranges:
+            if a != expect or b < a:
+                raise JournalDamaged.single(
+                    str(self.parts),
+                    f"has a gap: the part of cycles {expect}- is missing (found {a}-{b}); "
+                    "the run cannot be resumed into a complete table",
+                )
+            expect = b + 1
+        return ranges
+
+    def _repair_csv(self, last_cycle: int) -> list[str]:
+        """Make cycles.csv hold exactly rows 1..last_cycle, from the journal and the parts."""
+        if not self.csv_path.exists():
+            self._rewrite_csv()
+            return ["cycles.csv was missing: rewritten from the journal"]
+        with open(self.csv_path, "rb") as f:
+            size = f.seek(0, os.SEEK_END)
+            start = max(0, size - (1 << 16))
+            f.seek(start)
+            window = f.read()
+        notes = []
+        keep = size
+        if window and not window.endswith(b"\n"):  # a line cut by a crash
+            cut = window.rfind(b"\n")
+            keep = start + cut + 1 if cut >= 0 else 0
+            notes.append("cycles.csv: a line cut short by a crash was removed")
+        complete = window[: keep - start].splitlines() if keep > start else []
+        last_line = complete[-1] if complete else b""
+        try:
+            csv_cycle = 0 if last_line.startswith(b"cycle") else int(last_line.split(b",")[0])
+        except ValueError:
+            csv_cycle = -1
+        behind = last_cycle - csv_cycle
+        if csv_cycle < 0 or behind < 0 or behind > len(self._tail):
+            self._rewrite_csv()
+            return [*notes, "cycles.csv did not match the journal: rewritten from it"]
+        with open(self.csv_path, "r+b") as f:
+            f.truncate(keep)
+        if behind:
+            with open_append(self.csv_path, binary=False) as f:
+                f.writelines(_row_text(r) + "\n" for r in self._tail[len(self._tail) - behind :])
+            notes.append(f"cycles.csv: {behind} row(s) that the journal holds were added")
+        return notes
+
+    def _rewrite_csv(self) -> None:
+        with atomic_writer(self.csv_path) as f:
+            f.write((",".join(COLUMNS) + "\n").encode())
+            for batch in self._part_batches():
+                for row in np.column_stack([batch[c].to_numpy() for c in COLUMNS]):
+                    f.write((_row_text(row) + "\n").encode())
+            for r in self._tail:
+                f.write((_row_text(r) + "\n").encode())
+
+    # --- the loop --------------------------------------------------------------------
+    def append(self, cycle: int, row: np.ndarray, head, controller, bench) -> None:
+        """Journal one completed cycle: the record first, then the CSV line, then (every
+        ``part_rows`` cycles) the part and the compaction."""
+        rec = self._pack(cycle, row, head, controller, bench)
+        self._file.write(rec)
+        self._file.flush()
+        self._last_record = rec
+        self.head = np.asarray(head, float).copy()
+        if self._csv is not None:
+            self._csv.write(_row_text(row) + "\n")
+            self._csv.flush()
+        self._tail.append(np.asarray(row, float).copy())
+        if cycle % self.layout.part_rows == 0:
+            self._write_part(cycle)
+
+    def _write_part(self, cycle: int) -> None:
+        rows = np.vstack(self._tail)
+        first = int(rows[0, 0])
+        table = _table(rows)
+        with atomic_writer(self.parts / f"part-{first:08d}-{cycle:08d}.parquet") as f:
+            pq.write_table(table, f, compression="zstd")
+        fsync_dir(self.parts)
+        if self._csv is not None:
+            os.fsync(self._csv.fileno())
+        # compact: the journal keeps the record of this cycle only
+        self._file.close()
+        with atomic_writer(self.path) as f:
+            f.write(self._last_record)
+        fsync_dir(self.folder)
+        self._file = open_append(self.path)
+        self._tail = []
+
+    def close(self) -> None:
+        for f in (self._file, self._csv):
+            if f is not None:
+                f.close()
+        self._file = self._csv = None
+
+    # --- the table -------------------------------------------------------------------
+    def _part_batches(self):
+        for a, b in self._part_ranges():
+            path = self.parts / f"part-{a:08d}-{b:08d}.parquet"
+            try:
+                t = pq.read_table(path)
+            except (OSError, pa.ArrowException) as exc:
+                raise JournalDamaged.single(str(path), f"cannot be read ({exc})") from None
+            cyc = t.column("cycle").to_numpy()
+            if t.num_rows != b - a + 1 or cyc[0] != a or cyc[-1] != b:
+                raise JournalDamaged.single(str(path), f"does not hold cycles {a}-{b}")
+            yield t.select(COLUMNS).cast(_SCHEMA)
+
+    def write_table(self, path: Path) -> int:
+        """Every completed row into one parquet file (streamed part by part: memory stays
+        that of a part); returns the number of rows."""
+        n = 0
+        with atomic_writer(path) as f:
+            with pq.ParquetWriter(f, _SCHEMA, compression="zstd") as w:
+                for t in self._part_batches():
+                    w.write_table(t)
+                    n += t.num_rows
+                if self._tail:
+                    w.write_table(_table(np.vstack(self._tail)))
+                    n += len(self._tail)
+        return n
+
+    def last_row(self) -> dict | None:
+        """The row of the last completed cycle, or None before the first."""
+        if self._tail:
+            row = self._tail[-1]
+        else:
+            ranges = self._part_ranges()
+            if not ranges:
+                return None
+            a, b = ranges[-1]
+            t = pq.read_table(self.parts / f"part-{a:08d}-{b:08d}.parquet")
+            row = np.array([t.column(c)[-1].as_py() for c in COLUMNS], dtype=float)
+        return dict(zip(COLUMNS, row.tolist(), strict=True))
+
+
+def _table(rows: np.ndarray) -> pa.Table:
+    arrays = [
+        pa.array(
+            rows[:, i].astype(np.int64) if c == "cycle" else rows[:, i], type=_SCHEMA.field(c).type
+        )
+        for i, c in enumerate(COLUMNS)
+    ]
+    return pa.Table.from_arrays(arrays, schema=_SCHEMA)

@@ -1,0 +1,86 @@
+"""One cycle after another on a bench, measured the same way for every bench.
+
+:class:`CycleLoop` is the core of a campaign without its files: the bench executes the
+cycle under the controller, the loop measures it from the recorded signals, adds the
+statistics across cycles (the stiffness against the reference cycle's) and those only
+the bench knows, and applies learning. The :class:`~fatigue_bench.campaign.runner.CampaignRunner`
+adds judging, traces and the journal; :func:`simulate` runs it in memory (scripts, tests).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from ..control.controller import Controller
+from ..control.record import REC
+from ..profile.schema import Profile
+from ..spec.statistics import BY_ORIGIN
+from .backend import BenchBackend
+from .statistics import Measuring, cycle_statistics
+
+
+def measuring(profile: Profile, bench: BenchBackend) -> Measuring:
+    sens = profile.bench.sensors
+    return Measuring(
+        u_max=profile.bench.valve.u_max_v,
+        plateau_n=profile.references.force.plateau_n,
+        resolution_m=sens.position_resolution_m,
+        load_cell=sens.load_cell,
+        truth=bench.knows_truth,
+        load_floor_n=max(5.0 * sens.load_cell_noise_n, 1.0),
+    )
+
+
+class CycleLoop:
+    """``profile``'s controller on ``bench``: :meth:`run_cycle` gives each cycle's row."""
+
+    def __init__(self, profile: Profile, bench: BenchBackend, controller: Controller | None = None):
+        self.profile = profile
+        self.bench = bench
+        self.controller = controller or Controller(profile)
+        self.measuring = measuring(profile, bench)
+        self.record = np.zeros((self.controller.reference.n, REC.size))
+        #: the stiffness measured in the reference cycle (N/mm), NaN until then
+        self.reference_stiffness = float("nan")
+
+    def run_cycle(self, n: int) -> dict:
+        """Cycle ``n`` on the bench; its statistics, every column filled once (the record
+        of the cycle stays in :attr:`record` until the next one)."""
+        extras = self.bench.run_cycle(n, self.controller, self.record)
+        stats = cycle_statistics(self.record, self.controller.reference, self.measuring)
+        stats["cycle"] = n
+        ref_cycle = self.profile.campaign.reference_cycle
+        if n == ref_cycle:
+            self.reference_stiffness = stats["stiffness_n_mm"]
+        ref_k = self.reference_stiffness
+        ratio = float("nan")
+        if n >= ref_cycle and math.isfinite(ref_k) and ref_k > 0:
+            ratio = stats["stiffness_n_mm"] / ref_k
+        stats["stiffness_ratio"] = ratio
+        unknown = set(extras) - set(BY_ORIGIN["bench"])
+        if unknown:
+            raise ValueError(f"the bench returned statistics it does not own: {sorted(unknown)}")
+        for name in BY_ORIGIN["bench"]:
+            stats[name] = float(extras.get(name, float("nan")))
+        self.controller.learn_from(self.record, REC.offset("u_feedback_v"), REC.offset("mode"))
+        return stats
+
+    def snapshot(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.controller.snapshot(), self.bench.snapshot()
+
+    def restore(self, controller: np.ndarray, bench: np.ndarray) -> None:
+        self.controller.restore(controller)
+        self.bench.restore(bench)
+
+
+def simulate(profile: Profile, cycles: int, first: int = 1, loop: CycleLoop | None = None):
+    """Cycles ``first .. first + cycles - 1`` on the simulated bench, in memory: a table
+    of their statistics (and the loop, to go on or to snapshot)."""
+    from .simulated import SimulatedBench
+
+    loop = loop or CycleLoop(profile, SimulatedBench(profile))
+    rows = [loop.run_cycle(n) for n in range(first, first + cycles)]
+    return pd.DataFrame(rows), loop

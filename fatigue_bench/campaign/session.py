@@ -1,0 +1,286 @@
+"""Starting and resuming a campaign: every rule about run folders, in one place.
+
+:func:`new_run` reaches the bench before anything is written, then creates the run
+folder (never over an existing one), seals the manifest and starts the journal.
+:func:`resume_run` takes the folder's lock, checks that nothing a resume relies on has
+changed (the resolved profile, the journal's layout, the tool's version, the kind of
+bench), verifies the journal and goes on from its last good cycle, or only finishes
+the run when its cycles are all done. The CLI calls these and prints.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata as md
+import json
+import platform
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..control.controller import Controller
+from ..profile.errors import InputError
+from ..profile.loader import dump_profile
+from ..profile.schema import MAX_CYCLES, Profile
+from .backend import BenchBackend
+from .finish import COMPLETED, FAILED_ACCEPTANCE, RunOutcome
+from .journal import END_RUNNING, HEAD, H, Journal
+from .rundir import RunFolder, new_run_dir, utc_now
+from .runner import CampaignRunner, Progress, journal_layout
+
+DEPENDENCIES = (
+    "numpy",
+    "scipy",
+    "numba",
+    "pandas",
+    "pyarrow",
+    "pydantic",
+    "PyYAML",
+    "typer",
+    "rich",
+    "matplotlib",
+)
+#: what a resume may change: the number of cycles (extend the campaign)
+RESUMABLE_CHANGES = ("campaign.cycles",)
+
+BenchFactory = Callable[[Profile], BenchBackend]
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for name in DEPENDENCIES:
+        try:
+            out[name] = md.version(name)
+        except md.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def _flat(data: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in data.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and v:
+            out.update(_flat(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def sealed_profile(profile: Profile) -> dict:
+    """The resolved profile as plain data, without what a resume may change."""
+    flat = _flat(profile.model_dump(mode="json"))
+    return {k: v for k, v in flat.items() if k not in RESUMABLE_CHANGES}
+
+
+def profile_hash(profile: Profile) -> str:
+    text = json.dumps(sealed_profile(profile), sort_keys=True, allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def plant_kind(plant: str) -> str:
+    """simulated, udp, or a plug-in's name: what must match for a run to resume."""
+    if plant == "simulated":
+        return plant
+    return "udp" if plant.startswith("udp://") else plant.partition(":")[0]
+
+
+@dataclass
+class Session:
+    """A campaign ready to run (new or resumed), and what preparing it had to say."""
+
+    runner: CampaignRunner
+    done_before: int
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def folder(self) -> Path:
+        return self.runner.folder.path
+
+    def run(
+        self,
+        should_stop: Callable[[], bool] = lambda: False,
+        on_cycle: Callable[[Progress], None] | None = None,
+    ) -> RunOutcome:
+        try:
+            return self.runner.run(should_stop, on_cycle)
+        finally:
+            self.runner.folder.close()
+
+
+def check_cycles(option: str, cycles: int) -> None:
+    if not 1 <= cycles <= MAX_CYCLES:
+        raise InputError.single(option, f"{cycles}: valid: 1 to {MAX_CYCLES} cycles")
+
+
+def new_run(
+    profile: Profile,
+    bench_factory: BenchFactory,
+    plant: str = "simulated",
+    out: Path | None = None,
+    command: str = "",
+) -> Session:
+    """A new campaign of ``profile``: the bench is reached first, then the folder is made."""
+    controller = Controller(profile)
+    bench = bench_factory(profile)
+    try:
+        bench.connect(controller)  # BenchUnavailable: nothing has been written
+        target = (
+            out if out is not None else new_run_dir(Path(profile.outputs.directory), profile.name)
+        )
+        folder = RunFolder.create(target, command)
+    except BaseException:
+        bench.close()
+        raise
+    layout = journal_layout(controller, bench)
+    now = utc_now()
+    folder.write_profile(dump_profile(profile))
+    manifest = {
+        "tool": "fatigue-bench",
+        "version": __version__,
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        "dependencies": _versions(),
+        "profile": profile.name,
+        "seed": profile.campaign.seed,
+        "plant": plant,
+        "seal": {
+            "profile_sha256": profile_hash(profile),
+            "journal": layout.signature,
+            "record_bytes": layout.record_bytes,
+            "part_rows": layout.part_rows,
+            "tool_version": __version__,
+        },
+        "resolved_profile": sealed_profile(profile),
+        "planned_cycles": profile.campaign.cycles,
+        "completed_cycles": 0,
+        "status": "running",
+        "reason": "",
+        "started_utc": now,
+        "ended_utc": None,
+        "sessions": [{"started_utc": now, "from_cycle": 1, "plant": plant, "command": command}],
+        "command": command,
+    }
+    head = np.zeros(HEAD.size)
+    head[H.worst_value] = head[H.reference_stiffness] = np.nan
+    journal = Journal(folder.path, layout, csv=profile.outputs.csv)
+    folder.write_manifest(manifest)
+    journal.start(head, controller.snapshot(), bench.snapshot())
+    runner = CampaignRunner(
+        profile, folder, bench, controller, journal, manifest, head, 1, profile.campaign.cycles
+    )
+    return Session(runner, 0)
+
+
+def _refuse_changes(path: Path, manifest: dict, profile: Profile) -> None:
+    seal = manifest["seal"]
+    if seal.get("tool_version") != __version__:
+        raise InputError.single(
+            str(path),
+            f"was started with fatigue-bench {seal.get('tool_version')}, this is {__version__}: "
+            "a resume goes on with the version that started the run, so that every cycle is "
+            "computed the same way; install that version to resume it",
+        )
+    if seal.get("profile_sha256") == profile_hash(profile):
+        return
+    was, now = manifest.get("resolved_profile", {}), sealed_profile(profile)
+    changed = sorted(k for k in set(was) | set(now) if was.get(k) != now.get(k))
+    detail = "; ".join(f"{k}: {was.get(k)!r} -> {now.get(k)!r}" for k in changed[:8])
+    raise InputError.single(
+        str(path / "profile.yaml"),
+        f"was changed since the run started ({detail or 'its content'}): a resumed run goes on "
+        "exactly as it began, or its table would mix two campaigns; only campaign.cycles "
+        "may change (--cycles N extends a run); undo the edit, or start a new run",
+    )
+
+
+def resume_run(
+    path: Path,
+    load: Callable[[Path], Profile],
+    bench_factory_for: Callable[[str], BenchFactory],
+    plant: str | None = None,
+    cycles: int | None = None,
+    command: str = "",
+) -> Session:
+    """Go on with the run in ``path``, or finish it if its cycles are all done."""
+    folder = RunFolder.open(path, command)
+    try:
+        return _resume(folder, load, bench_factory_for, plant, cycles, command)
+    except BaseException:
+        folder.close()
+        raise
+
+
+def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
+    path = folder.path
+    manifest = folder.read_manifest()
+    ran_on = manifest.get("plant", "simulated")
+    if plant is None:
+        plant = ran_on
+    elif plant_kind(plant) != plant_kind(ran_on):
+        raise InputError.single(
+            "--plant",
+            f"'{plant}': {path} ran on '{ran_on}'; a run resumes on the same kind "
+            f"of bench (leave --plant out, or give another address of the same kind)",
+        )
+    profile = load(folder.profile_path)
+    _refuse_changes(path, manifest, profile)
+    planned = profile.campaign.cycles if cycles is None else cycles
+    check_cycles("--cycles", planned)
+    bench = bench_factory_for(plant)(profile)
+    try:
+        controller = Controller(profile)
+        layout = journal_layout(controller, bench)
+        if layout.signature != manifest["seal"].get("journal"):
+            raise InputError.single(
+                str(path),
+                f"was written with another journal layout ({manifest['seal'].get('journal')}, "
+                f"this version writes {layout.signature}): it cannot be resumed by this version",
+            )
+        journal = Journal(path, layout, csv=profile.outputs.csv)
+        recovery = journal.recover()
+        last = recovery.last
+        done = last.cycle
+        ended = last.head[H.end_code] != END_RUNNING
+        final = manifest.get("status") in (COMPLETED, FAILED_ACCEPTANCE)
+        if final and (ended or done >= planned):
+            end = manifest.get("end") or {}
+            journal.close()
+            if ended:
+                raise InputError.single(
+                    str(path),
+                    f"ended at cycle {end.get('cycle')} ({end.get('reason')}): nothing to resume",
+                )
+            raise InputError.single(
+                str(path),
+                f"is already complete ({done} of {planned} cycles): nothing to resume; give "
+                f"--cycles N with N > {done} to extend it",
+            )
+        if done > planned:
+            journal.close()
+            raise InputError.single(
+                "--cycles", f"{planned}: the run has {done} cycles already; give more to extend it"
+            )
+        controller.restore(last.controller)
+        bench.restore(last.bench)
+        if done < planned and not ended:
+            bench.connect(controller)
+    except BaseException:
+        bench.close()
+        raise
+    manifest["sessions"].append(
+        {"started_utc": utc_now(), "from_cycle": done + 1, "plant": plant, "command": command}
+    )
+    if recovery.notes:
+        manifest["sessions"][-1]["repairs"] = recovery.notes
+    manifest["planned_cycles"] = planned
+    manifest["status"] = "running"
+    folder.write_manifest(manifest)
+    runner = CampaignRunner(
+        profile, folder, bench, controller, journal, manifest, last.head, done + 1, planned
+    )
+    return Session(runner, done, recovery.notes)

@@ -1,0 +1,162 @@
+"""What ``run`` shows: a two-line progress display, then the outcome and its table."""
+
+from __future__ import annotations
+
+import math
+import shlex
+import time
+
+from rich import box
+from rich.console import Group
+from rich.live import Live
+from rich.markup import escape
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+from rich.text import Text
+
+from ..campaign.finish import ABORTED, FAILED_ACCEPTANCE, INTERRUPTED, RunOutcome
+from ..campaign.session import Session
+from ..profile.schema import Profile
+from ..spec.statistics import HEADLINE, PAPER, STATISTICS
+from .app import console, err_console
+
+
+def _g(value: float) -> str:
+    return (
+        "n/a"
+        if value is None or (isinstance(value, float) and math.isnan(value))
+        else f"{value:.3g}"
+    )
+
+
+class _StatusLine:
+    """A line under the progress bar that the display redraws with it."""
+
+    def __init__(self) -> None:
+        self.text = Text("")
+
+    def __rich__(self) -> Text:
+        return self.text
+
+
+def run_with_display(session: Session, quiet: bool, should_stop) -> RunOutcome:
+    if quiet:
+        return session.run(should_stop)
+    prof = session.runner.profile
+    unit = STATISTICS[prof.campaign.worst_statistic].unit
+    judged = bool(prof.acceptance)
+    # two lines, each within 80 columns: the progress, then the running worst and verdict
+    bar = Progress(
+        TextColumn(f"[bold]{escape(prof.name[:24])}[/]"),
+        BarColumn(bar_width=30),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[rate]}"),
+        TimeRemainingColumn(),
+        console=err_console,
+    )
+    status = _StatusLine()
+    with Live(Group(bar, status), console=err_console, refresh_per_second=10, transient=False):
+        task = bar.add_task("cycles", total=session.runner.planned, rate="")
+        bar.update(task, completed=session.done_before)
+        last = {"t": 0.0}
+
+        def on_cycle(p):
+            now = time.perf_counter()
+            if now - last["t"] < 0.1 and p.done < p.planned:
+                return
+            last["t"] = now
+            rate = (p.done - p.first_cycle + 1) / max(now - p.started, 1e-9)
+            if not judged:
+                acc = "nothing judged"
+            else:
+                acc = "[green]all pass[/]" if not p.failing else f"[red]{p.failing} failing[/]"
+            bar.update(task, completed=p.done, rate=f"{rate:.0f} cycles/s")
+            status.text = Text.from_markup(
+                f"  worst {p.worst_name} {_g(p.worst_value)} {unit} (cycle {p.worst_cycle}), {acc}"
+            )
+
+        outcome = session.run(should_stop, on_cycle)
+        bar.update(task, completed=outcome.completed)
+    if not err_console.is_terminal:  # a terminal gets its line break from the display
+        err_console.line()
+    return outcome
+
+
+def _headline(o: RunOutcome, judged: bool) -> str:
+    if o.status == "completed" and not judged:
+        return "[yellow]completed: nothing judged (the profile has no acceptance limits)[/]"
+    return {
+        "completed": "[green]completed: every cycle passed[/]",
+        FAILED_ACCEPTANCE: "[red]completed, but failed acceptance[/]",
+        INTERRUPTED: "[yellow]interrupted[/]",
+        ABORTED: "[red]aborted[/]",
+    }[o.status]
+
+
+def _table(o: RunOutcome, prof: Profile) -> Table:
+    stats = o.summary["statistics"]
+    t = Table(
+        title="Per-cycle statistics over the campaign",
+        title_justify="left",
+        box=box.SIMPLE_HEAD,
+        pad_edge=False,
+    )
+    t.add_column("statistic", no_wrap=True)
+    for col in ("mean", "worst", "at #", "limit", "fail", "paper"):
+        t.add_column(col, justify="right", no_wrap=True)
+    for name in HEADLINE:
+        s = stats.get(name, {})
+        if not s.get("count"):
+            continue
+        lim = prof.acceptance.get(name)
+        fail = o.verdict["limits"].get(name, {}).get("failing_cycles", "")
+        t.add_row(
+            name,
+            f"{s['mean']:.3g}",
+            f"{s['worst']:.3g}",
+            str(s["cycle_of_worst"]),
+            "" if lim is None else lim.text(),
+            Text(str(fail), style="red" if fail else ""),
+            PAPER.get(name, ""),
+        )
+    return t
+
+
+def report_outcome(o: RunOutcome, prof: Profile, quiet: bool) -> None:
+    console.print(
+        f"{_headline(o, bool(prof.acceptance))} - {o.completed}/{o.planned} cycles in "
+        f"{escape(str(o.folder))}",
+        highlight=False,
+        markup=True,
+    )
+    if o.reason:
+        console.print(f"  {o.reason}", highlight=False)
+    s = o.summary["statistics"]
+    jit = s.get("jitter_p99_us", {})
+    if jit.get("count"):
+        console.print(
+            f"  real-time link: p99 jitter {jit['max']:.0f} us at worst (median "
+            f"{s['jitter_p50_us']['mean']:.0f} us), "
+            f"{s['late_commands']['mean'] * o.completed:.0f} late commands, "
+            f"{s['lost_frames']['mean'] * o.completed:.0f} lost frames",
+            highlight=False,
+        )
+    end = o.summary.get("end", {})
+    if end.get("how") in ("specimen-failure", "limit-stop"):
+        console.print(f"  the test ended at cycle {end['cycle']}: {end['reason']}", highlight=False)
+    if not quiet and o.completed:
+        console.print(_table(o, prof))
+    if o.status == FAILED_ACCEPTANCE:
+        lst = o.verdict["failing_cycle_list"]
+        more = "" if len(lst) >= o.verdict["failing_cycles"] else " ..."
+        console.print(
+            f"  failing cycles: {', '.join(map(str, lst[:20]))}{more} "
+            f"(all in {o.folder / 'summary.json'})",
+            highlight=False,
+        )
+    if o.status in (INTERRUPTED, ABORTED):
+        console.print(
+            f"  every completed cycle is kept; resume with:\n"
+            f"    fatigue-bench run --resume {shlex.quote(str(o.folder))}",
+            highlight=False,
+        )

@@ -1,0 +1,86 @@
+"""The steps of ``run`` after parsing: open the session, run it with its display, report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rich.markup import escape
+
+from ..campaign.backend import BenchUnavailable
+from ..campaign.finish import FinishError
+from ..campaign.inputs import load_checked, load_for_run
+from ..campaign.session import Session, new_run, resume_run
+from ..profile.errors import InputError
+from ..profile.schema import Profile
+from .app import EXIT_ABORTED, EXIT_BAD_INPUT, console, err_console
+from .benches import bench_factory
+from .options import settings as parse_settings
+from .run_display import report_outcome, run_with_display
+
+
+def open_session(
+    profile, cycles, out, seed, resume, plant, settings, command
+) -> tuple[Session, Profile]:
+    import typer
+
+    try:
+        if resume is not None:
+            if profile is not None or seed is not None or out is not None or settings:
+                raise InputError.single(
+                    "--resume",
+                    "takes the run's own profile.yaml, seed and folder: give no PROFILE, "
+                    "--seed, --set or --out with it",
+                )
+            session = resume_run(resume, load_checked, bench_factory, plant, cycles, command)
+        else:
+            prof = load_for_run(profile or "brun2000", parse_settings(settings), cycles, seed)
+            factory = bench_factory(plant or "simulated")
+            session = new_run(prof, factory, plant or "simulated", out, command)
+    except BenchUnavailable as exc:
+        err_console.print(f"error: {exc}", highlight=False)
+        raise typer.Exit(EXIT_BAD_INPUT) from None
+    for note in session.notes:
+        err_console.print(f"[yellow]note[/]: {escape(note)}", highlight=False, markup=True)
+    prof = session.runner.profile
+    if resume is None:
+        from ..references.switching import switch_warning
+
+        note = switch_warning(prof)
+        if note:
+            err_console.print(f"[yellow]note[/]: {escape(note)}", highlight=False, markup=True)
+    return session, prof
+
+
+def run_session(session: Session, prof: Profile, quiet: bool, should_stop):
+    import typer
+
+    try:
+        outcome = run_with_display(session, quiet, should_stop)
+    except FinishError as exc:
+        err_console.print(f"error: {exc}", highlight=False)
+        raise typer.Exit(EXIT_ABORTED) from None
+    report_outcome(outcome, prof, quiet)
+    return outcome
+
+
+def draw_report(folder: Path) -> None:
+    import typer
+
+    from ..outputs.report import build_report
+
+    try:
+        paths = build_report(folder)
+        console.print(f"  report: {paths['report']}", highlight=False, soft_wrap=True)
+    except KeyboardInterrupt:
+        err_console.print(
+            f"  report skipped (interrupted); the data is intact: draw it "
+            f"with 'fatigue-bench report {folder}'",
+            highlight=False,
+        )
+        raise typer.Exit(EXIT_ABORTED) from None
+    except Exception as exc:  # noqa: BLE001  (the data is safe; say so and go on)
+        err_console.print(
+            f"  the report could not be drawn ({type(exc).__name__}: {exc}); the data is "
+            f"intact: rebuild it with 'fatigue-bench report {folder}'",
+            highlight=False,
+        )

@@ -1,0 +1,93 @@
+"""The controller's flat arrays, declared once: the reference row, the constants, the state.
+
+The compiled step reads them by name (``ref[R.y_d]``, ``c[C.k_y]``, ``st[S.mode]``).
+The state is a float vector because it is what a run stores to resume bit for bit;
+its discrete entries (the mode, flags, sample counters) hold small whole numbers,
+compared with the named constants below.
+"""
+
+from __future__ import annotations
+
+from ..spec.layout import Field, Layout
+
+REF = Layout(
+    "reference_row",
+    1,
+    [
+        Field("y_d", "desired position (m)"),
+        Field("v_d", "desired velocity (m/s)"),
+        Field("a_d", "desired acceleration (m/s^2)"),
+        Field("j_d", "desired jerk (m/s^3)"),
+        Field("f_d", "desired force, Eq. 7 (N, the baseline included)"),
+        Field("p_pd", "reference pressure of chamber P along the force reference (Pa)"),
+        Field("p_nd", "reference pressure of chamber N (Pa)"),
+        Field("u_d", "reference command along the force reference (V)"),
+        Field("k_p", "scheduled gain K_P of Eq. 16 (V/Pa)"),
+        Field("k_n", "scheduled gain K_N of Eq. 16 (V/Pa)"),
+        Field("want_force", "1 where the paper's supervisor wants force control, else 0"),
+        Field("u_ff", "feed-forward learnt from cycle to cycle (V; 0 without learning)"),
+    ],
+)
+
+CONST = Layout(
+    "controller_constants",
+    1,
+    [
+        Field("dt", "control period T (s)"),
+        Field("w2", "omega_ol^2 of the position model (1/s^2)"),
+        Field("two_zw", "2 zeta_ol omega_ol (1/s)"),
+        Field("b", "input gain b of the position model (m/s^3/V)"),
+        Field("k_y", "position error gain K_y2 (1/s^3)"),
+        Field("k_v", "velocity error gain K_v2 (1/s^2)"),
+        Field("k_a", "acceleration error gain K_a2 (1/s)"),
+        Field("mass", "moving mass M (kg)"),
+        Field("f_v", "viscous friction f_v (N s/m)"),
+        Field("s_p", "piston area S_P (m^2)"),
+        Field("s_n", "annulus area S_N (m^2)"),
+        Field("f_pn0", "(S_P - S_N) p_atm: the pneumatic force's atmospheric offset (N)"),
+        Field("f_eq7", "(S_P - S_N - S_stop) p_atm: the offset of Eq. 7 (N)"),
+        Field("u_max", "command saturation (V)"),
+        Field("strategy", "switching strategy code (control/strategies.py)"),
+        Field("k_pf", "correction gain of the model-based pressure filter (0..1)"),
+        Field("obs_a", "observer A_d, 4x4 row-major", 16),
+        Field("obs_b", "observer B_d (input: pneumatic force)", 4),
+        Field("obs_l", "observer gain L", 4),
+        Field("tr_a", "transfer transient: discrete A, 3x3 row-major", 9),
+        Field("tr_k", "transfer transient gains [k_y, k_v, k_a]", 3),
+        Field("decay", "per-period decay of the bumpless offset, exp(-T / tau_b)"),
+        Field("v_app", "contact strategy: approach speed (m/s)"),
+        Field("f_detect", "contact strategy: force that counts as contact (N)"),
+        Field("n_app", "contact strategy: longest approach (samples) before switching anyway"),
+        Field("load_cell", "1 if a load cell is fitted, else 0"),
+        Field("fs_nominal", "nominal static friction (N), for contact detection on the observer"),
+    ],
+)
+
+STATE = Layout(
+    "controller_state",
+    1,
+    [
+        Field("y_hat", "observer: position (m)"),
+        Field("v_hat", "observer: velocity (m/s)"),
+        Field("d_hat", "observer: unknown force (dry friction, contact, model error) (N)"),
+        Field("u_prev", "the command of the previous period (V)"),
+        Field("mode", "the acting law: MODE_POSITION or MODE_FORCE"),
+        Field("u_offset", "bumpless-transfer offset (V)"),
+        Field("f_prev", "pneumatic force estimate of the previous period (N)"),
+        Field("started", "1 once the first sample has been seen"),
+        Field("u_law", "the acting law's command, before offset and feed-forward (V)"),
+        Field("p_p_hat", "filtered pressure of chamber P (Pa)"),
+        Field("p_n_hat", "filtered pressure of chamber N (Pa)"),
+        Field("dd_hat", "observer: rate of the unknown force (N/s)"),
+        Field("e_y", "transfer transient: position (m)"),
+        Field("e_v", "transfer transient: velocity (m/s)"),
+        Field("e_a", "transfer transient: acceleration (m/s^2)"),
+        Field("approach_k", "contact strategy: samples since the approach began (-1: none)"),
+        Field("contact_seen", "contact strategy: 1 once contact is sensed in this force phase"),
+        Field("u_feedback", "the feedback part of the acting law's command (V)"),
+    ],
+)
+
+R, C, S = REF.index, CONST.index, STATE.index
+
+MODE_POSITION, MODE_FORCE = 0.0, 1.0

@@ -1,0 +1,148 @@
+"""The per-cycle statistics: names, units, definitions and where each comes from.
+
+This catalogue is the schema of ``cycles.parquet`` (one row per cycle, these columns in
+this order); acceptance limits in a profile may name any of them. ``origin`` says who
+fills a column, exactly once per cycle:
+
+* ``record``: computed from the cycle's recorded signals (campaign/statistics.py);
+* ``runner``: computed by the campaign runner across cycles (the reference cycle);
+* ``bench``: what only the bench backend knows (the simulated specimen's damage, the
+  real-time link's timing); NaN where a backend does not know it.
+
+``signed`` marks a statistic whose sign matters (a static error): its worst cycle is the
+one of largest magnitude, and its extreme is reported with its sign.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+
+class Statistic(NamedTuple):
+    unit: str
+    definition: str
+    origin: str = "record"
+    signed: bool = False
+
+
+STATISTICS: dict[str, Statistic] = {
+    "cycle": Statistic("-", "Cycle number, from 1", "runner"),
+    "pos_mae_mm": Statistic("mm", "Mean |y_d - y_meas| over both moves (position control active)"),
+    "pos_max_err_mm": Statistic("mm", "Largest |y_d - y_meas| over both moves"),
+    "static_err_fwd_mm": Statistic(
+        "mm",
+        "y_meas - y_d averaged over the 0.1 s before the force ramp "
+        "starts (carriage at rest at the forward end)",
+        signed=True,
+    ),
+    "static_err_bwd_mm": Statistic(
+        "mm", "y_meas - y_d averaged over the last 0.1 s of the cycle", signed=True
+    ),
+    "force_mae_n": Statistic(
+        "N", "Mean |F_d - F_est| over the force phase, F_est from pressures (Eq. 7)"
+    ),
+    "force_max_err_n": Statistic("N", "Largest |F_d - F_est| over the force phase"),
+    "load_mae_n": Statistic(
+        "N",
+        "Mean |F_d - F_load| over the force phase, F_load the load on the structure "
+        "(the simulation's truth, or a bench's load cell)",
+    ),
+    "load_max_err_n": Statistic(
+        "N", "Largest |F_d - F_load| over the force phase (peaks between samples included)"
+    ),
+    "impact_speed_mm_s": Statistic(
+        "mm/s", "Carriage speed at the first contact of the cycle (0: none)"
+    ),
+    "contact_peak_n": Statistic(
+        "N",
+        "Largest contact force above the reference in the first 0.2 s of "
+        "contact, including peaks between control samples",
+    ),
+    "u_max_v": Statistic("V", "Largest |u| commanded in the cycle"),
+    "u_sat_frac": Statistic("-", "Fraction of samples with |u| at the saturation u_max"),
+    "switch_du_v": Statistic("V", "Largest |u[k] - u[k-1]| within 20 ms after either switch"),
+    "track_du_max_v": Statistic(
+        "V",
+        "Largest |u[k] - u[k-1]| in ordinary tracking (the moves, away from "
+        "the switches): the yardstick for switch_du_v",
+    ),
+    "force_peak_n": Statistic(
+        "N", "Largest measured force of the force phase (load cell if fitted, else Eq. 7)"
+    ),
+    "force_valley_n": Statistic("N", "Smallest measured force of the force phase"),
+    "pos_peak_mm": Statistic("mm", "Largest measured position of the cycle"),
+    "pos_valley_mm": Statistic("mm", "Smallest measured position of the cycle"),
+    "stiffness_n_mm": Statistic(
+        "N/mm",
+        "Specimen stiffness measured in the cycle: slope of the measured "
+        "force against the measured position over the force ramp-up, 20-80 % "
+        "of the plateau (NaN when the encoder cannot see a deflection: below 5 encoder "
+        "steps, or a fit that explains less than 90 % of the force's variance)",
+    ),
+    "stiffness_ratio": Statistic(
+        "-", "stiffness_n_mm against that of the reference cycle", "runner"
+    ),
+    "damage": Statistic(
+        "-",
+        "Damage of the simulated specimen after the cycle (the simulation's "
+        "truth, 0 for a rigid structure; NaN on a real bench)",
+        "bench",
+    ),
+    "jitter_p50_us": Statistic(
+        "us",
+        "Real-time link: median |period - T| between sensor frames (NaN in simulation)",
+        "bench",
+    ),
+    "jitter_p99_us": Statistic("us", "Real-time link: 99th percentile of |period - T|", "bench"),
+    "jitter_max_us": Statistic("us", "Real-time link: largest |period - T|", "bench"),
+    "lost_frames": Statistic(
+        "-", "Real-time link: sensor frames never received in the cycle", "bench"
+    ),
+    "late_commands": Statistic(
+        "-", "Real-time link: commands the device received too late", "bench"
+    ),
+    "t_switch_force_s": Statistic("s", "Instant of the position -> force switch within the cycle"),
+    "t_switch_position_s": Statistic(
+        "s", "Instant of the force -> position switch within the cycle"
+    ),
+}
+
+#: the columns each origin fills
+BY_ORIGIN: dict[str, tuple[str, ...]] = {
+    o: tuple(k for k, s in STATISTICS.items() if s.origin == o)
+    for o in ("record", "runner", "bench")
+}
+
+#: the statistics a run's closing table and report lead with, in this order
+HEADLINE = [
+    "pos_mae_mm",
+    "pos_max_err_mm",
+    "static_err_fwd_mm",
+    "static_err_bwd_mm",
+    "force_mae_n",
+    "force_max_err_n",
+    "load_mae_n",
+    "load_max_err_n",
+    "impact_speed_mm_s",
+    "contact_peak_n",
+    "u_max_v",
+    "u_sat_frac",
+    "switch_du_v",
+]
+
+#: what the paper measured on its bench, in each statistic's unit
+PAPER = {
+    "pos_mae_mm": "1.6",
+    "static_err_fwd_mm": "+0.4",
+    "static_err_bwd_mm": "-0.6",
+    "pos_max_err_mm": "38",
+    "force_mae_n": "3.5",
+    "force_max_err_n": "~14",
+    "u_sat_frac": "0",
+    "switch_du_v": "no jump",
+    "contact_peak_n": "not seen",
+}
+
+
+def unit(name: str) -> str:
+    return STATISTICS[name].unit
