@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from fatigue_bench.campaign.inputs import load_checked as load_profile  # noqa: E402
 from fatigue_bench.plant.params import BenchParams  # noqa: E402
 from fatigue_bench.plant.sensors import SensorParams  # noqa: E402
 from fatigue_bench.plant.simulate import simulate_open_loop  # noqa: E402
-from fatigue_bench.campaign.inputs import load_checked as load_profile  # noqa: E402
 
 
 def main(repeats: int = 15):
