@@ -31,7 +31,7 @@ def local_table(tmp_path_factory):
 
     with pytest.raises(SystemExit) as exc:
         main(["sweep", "smoke", "--cycles", "3", *GRID, "--out", str(out), "--workers", "2"])
-    assert exc.value.code in (0, None)
+    assert exc.value.code == 1  # the 0.2265 variants fail the paper's 14 N on the smoke run
     return out, pd.read_parquet(out / "variants.parquet")
 
 
@@ -57,7 +57,7 @@ def test_local_cluster_gives_the_identical_table(local_table, tmp_path, capsys):
         code, text = sweep(
             [*GRID, "--out", str(tmp_path / "cl"), "--scheduler", cluster.scheduler_address], capsys
         )
-    assert code == 0, text
+    assert code == 1, text
     other = pd.read_parquet(tmp_path / "cl" / "variants.parquet")
     pd.testing.assert_frame_equal(table, other, check_exact=True)
     for vid, status in zip(other.id, other.status, strict=True):  # a line per variant
@@ -70,7 +70,7 @@ def test_a_failed_variant_does_not_stop_the_others(tmp_path, capsys):
         ["--vary", "references.switch.threshold_m=0.2265,0.3", "--out", str(tmp_path / "sw")],
         capsys,
     )
-    assert code == 0
+    assert code == 2  # a variant is invalid
     table = pd.read_parquet(tmp_path / "sw" / "variants.parquet").set_index(
         "references.switch.threshold_m"
     )
@@ -86,7 +86,7 @@ def test_quiet_sweep_prints_the_outcome_only(tmp_path, capsys):
         + ["--quiet"],
         capsys,
     )
-    assert code == 0, text
+    assert code == 1, text  # 0.2265 fails acceptance
     assert "2 of 2 variants ran" in text and "v0001 " not in text and "variants in" not in text
 
 
@@ -111,7 +111,7 @@ def test_resume_skips_completed_variants(tmp_path, capsys):
 
     shutil.rmtree(out / "variants" / "v0002")
     code, text = run_cli(["sweep", "--resume", str(out)], capsys)
-    assert code == 0, text
+    assert code == 1, text
     again = json.loads((out / "variants" / "v0001" / "manifest.json").read_text())
     assert again["sessions"] == first["sessions"]  # skipped, not re-run
     assert len(pd.read_parquet(out / "variants.parquet")) == 2
@@ -172,7 +172,7 @@ def test_a_signal_stops_the_workers_and_resume_is_identical(tmp_path, sig):
     import psutil
 
     r = cli(*LONG, "--out", str(tmp_path / "ref"))
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 1, r.stderr  # 0.2265 fails acceptance
     out = tmp_path / "sw"
     proc = start(*LONG, "--out", str(out))
     wait_rows(out / "variants" / "v0001" / "cycles.csv", 20, proc)
@@ -190,7 +190,7 @@ def test_a_signal_stops_the_workers_and_resume_is_identical(tmp_path, sig):
         table = pd.read_parquet(out / "variants.parquet")
         assert (table.status == "interrupted").all()  # the workers stopped: nothing ran on
     r = cli("sweep", "--resume", str(out), "--quiet")
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == 1, r.stderr
     for vid in ("v0001", "v0002"):
         a = pd.read_parquet(tmp_path / "ref" / "variants" / vid / "cycles.parquet")
         b = pd.read_parquet(out / "variants" / vid / "cycles.parquet")

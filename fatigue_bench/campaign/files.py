@@ -109,7 +109,7 @@ def fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
-def real_dir(path: Path) -> None:
+def not_a_link(path: Path) -> None:
     """Refuse a sub-folder of a run folder that is a link (writes would leave the folder)."""
     _refuse_link(path)
 

@@ -39,7 +39,7 @@ import pyarrow.parquet as pq
 from ..profile.errors import InputError
 from ..spec.layout import Field, Layout
 from ..spec.statistics import STATISTICS
-from .files import atomic_writer, fsync_dir, open_append, real_dir
+from .files import atomic_writer, fsync_dir, not_a_link, open_append
 
 COLUMNS = list(STATISTICS)
 _MAGIC = b"FBJ1"
@@ -203,7 +203,7 @@ class Journal:
         self._open()
 
     def _open(self) -> None:
-        real_dir(self.parts)
+        not_a_link(self.parts)
         self._file = open_append(self.path)
         if self.csv:
             self._csv = open_append(self.csv_path, binary=False)
@@ -211,7 +211,7 @@ class Journal:
     # --- resume ----------------------------------------------------------------------
     def recover(self) -> Recovery:
         """Verify the journal and the parts, repair a damaged tail, return the last state."""
-        real_dir(self.parts)
+        not_a_link(self.parts)
         notes: list[str] = []
         parts = self._part_ranges()
         last_part = parts[-1][1] if parts else 0

@@ -30,8 +30,8 @@ from ..profile.errors import InputError
 from .files import (
     FolderLock,
     atomic_writer,
+    not_a_link,
     read_regular,
-    real_dir,
     write_atomic,
     write_json_atomic,
 )
@@ -43,6 +43,20 @@ from .files import (
 pa.enable_signal_handlers(False)
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
+#: what a run folder holds (none of it may be a link out of the folder)
+RUN_FILES = (
+    "manifest.json",
+    "profile.yaml",
+    "journal.bin",
+    "cycles.csv",
+    "cycles.parts",
+    "cycles.parquet",
+    "summary.json",
+    "summary.md",
+    "report.html",
+    "figures",
+    "traces",
+)
 
 
 def utc_now() -> str:
@@ -122,7 +136,8 @@ class RunFolder:
                 )
         folder.lock.acquire(command, utc_now())
         try:
-            real_dir(folder.traces)
+            for name in RUN_FILES:
+                not_a_link(path / name)  # nothing of the folder is written through a link
             folder.traces.mkdir(exist_ok=True)
             folder.read_manifest()  # refuses a damaged one
         except BaseException:

@@ -324,3 +324,30 @@ def read_spec(sweep_dir: Path) -> SweepSpec:
     if not path.is_file():
         raise InputError.single(str(sweep_dir), "is not a sweep folder (no sweep.json)")
     return SweepSpec.from_json(json.loads(path.read_text()))
+
+
+@dataclass(frozen=True)
+class SweepVerdict:
+    """What a finished sweep table says: the best passing variant and the exit code."""
+
+    ran: int
+    best: dict | None  # the passing variant with the smallest metric, or None
+    exit_code: int  # 0 all pass; 1 some fail acceptance; 2 some are invalid; 3 some failed
+
+
+def judge(table: pd.DataFrame, metric: str) -> SweepVerdict:
+    status = table["status"]
+    ran = int(status.isin(DONE).sum())
+    passing = table[status == "completed"]
+    best = None
+    if len(passing) and metric in passing and passing[metric].notna().any():
+        best = passing.loc[passing[metric].idxmin()].to_dict()
+    if (status == "invalid").any():
+        code = 2
+    elif status.isin(["error", "aborted"]).any():
+        code = 3
+    elif (status == "failed-acceptance").any():
+        code = 1
+    else:
+        code = 0
+    return SweepVerdict(ran, best, code)

@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import os
-import time
+import shlex
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
-from ..profile import InputError
-from .app import EXIT_ABORTED, app, console, err_console
+from .app import app
 from .options import parse_assignment
 
 
@@ -75,144 +75,22 @@ def sweep(
     ] = False,
 ) -> None:
     """Run a sweep of variants of a profile and compare them."""
-    from ..campaign import sweep as sw
-    from ..campaign.inputs import load_checked
-    from ..campaign.rundir import new_run_dir
-    from ..campaign.study import Study, load_study
-    from ..outputs.sweep_report import build_sweep_report
-    from ..spec.statistics import HEADLINE
+    from ..campaign.sweep_plan import SweepRequest, plan, reopen
+    from .sweep_flow import run_sweep
 
-    st, st_grid, st_disp = load_study(study) if study and resume is None else (Study(), {}, {})
-    chosen = metric or st.metric or "force_max_err_n_max"
-    metrics = [f"{name}_{agg}" for name in HEADLINE for agg in ("mean", "max")]
-    if chosen not in metrics:  # said before the sweep runs, not after
-        raise InputError.single(
-            "--metric",
-            f"'{chosen}' is not a column of the sweep table; valid: {', '.join(metrics)}",
-        )
+    command = shlex.join(["fatigue-bench", *sys.argv[1:]])
     if resume is not None:
-        spec = sw.read_spec(resume)
-        folder = resume
+        sweep_plan = reopen(resume, metric, command)
     else:
-        base = load_checked(profile or st.profile or "brun2000")
-        grid = {}
-        for item in vary or []:
-            key, text = parse_assignment("--vary", item)
-            grid[key] = sw.parse_values(key, text)
-        for key, values in st_grid.items():
-            grid.setdefault(key, values)
-        disp = {}
-        for item in disperse or []:
-            key, text = parse_assignment("--disperse", item)
-            disp[key] = sw.parse_dispersion(text)
-        for key, frac in st_disp.items():
-            disp.setdefault(key, frac)
-        n_samples = samples if samples > 1 else st.samples
-        if disp and n_samples < 2:
-            n_samples = 2
-        seed = base.campaign.seed if st.seed is None else st.seed
-        ncyc = cycles or st.cycles or base.campaign.cycles
-        label = f"--vary or {study}" if study else "--vary"
-        variants = sw.build_variants(base, grid, disp, n_samples, seed, label)
-        folder = out or new_run_dir(Path(base.outputs.directory), f"sweep-{base.name}")
-        if folder.exists() and any(folder.iterdir()):
-            raise InputError.single(
-                str(folder),
-                "already exists and is not empty: a sweep "
-                f"folder is never overwritten; continue it with --resume "
-                f"{folder}",
-            )
-        folder.mkdir(parents=True, exist_ok=True)
-        spec = sw.SweepSpec(
-            base.model_dump(mode="json"),
-            ncyc,
-            variants,
-            {k: list(v) for k, v in grid.items()},
-            disp,
-            n_samples,
-            seed,
+        request = SweepRequest(
+            profile,
+            dict(parse_assignment("--vary", v) for v in vary or []),
+            dict(parse_assignment("--disperse", d) for d in disperse or []),
+            samples,
+            cycles,
+            out,
+            study,
+            metric,
         )
-        sw.write_spec(folder, spec)
-    keys = sorted({k for v in spec.variants for k in v["params"]})
-    console.print(
-        f"sweep of {len(spec.variants)} variants x {spec.cycles} cycles on "
-        f"{scheduler}{f' ({workers} workers)' if scheduler == 'processes' else ''} into {folder}",
-        highlight=False,
-    )
-    try:
-        if quiet:
-            table = sw.execute(folder, spec, scheduler, workers)
-        else:
-            table = _execute_with_display(folder, spec, scheduler, workers, keys, chosen)
-    except KeyboardInterrupt:
-        _interrupted(folder)
-    if stopped := sw.interrupted(table):
-        _interrupted(folder, f" ({stopped} of {len(table)} variants stopped or not started)")
-    page = build_sweep_report(folder, table, keys, chosen)
-    ran = table["status"].isin(sw.DONE).sum()
-    console.print(
-        f"{ran} of {len(table)} variants ran; table: {folder / 'variants.parquet'}; report: {page}",
-        highlight=False,
-    )
-    bad = table[~table["status"].isin(sw.DONE)]
-    for _, r in bad.iterrows():
-        console.print(f"  {r['id']}: {r['status']}: {r['reason']}", highlight=False)
-    if len(table) and ran:
-        ok = table[table["status"].isin(sw.DONE)]
-        b = ok.loc[ok[chosen].idxmin()]
-        console.print(
-            f"  smallest {chosen}: {b[chosen]:.4g} at "
-            + ", ".join(f"{k} = {b[k]}" for k in keys)
-            + f" ({b['id']})",
-            highlight=False,
-        )
-
-
-def _interrupted(folder: Path, detail: str = "") -> None:
-    err_console.print(
-        f"interrupted{detail}: every completed cycle of every variant is kept in {folder}; "
-        f"continue with 'fatigue-bench sweep --resume {folder}'",
-        highlight=False,
-    )
-    raise typer.Exit(EXIT_ABORTED)
-
-
-def _execute_with_display(folder, spec, scheduler, workers, keys, chosen):
-    """Run the sweep under a progress bar; one line per variant as it finishes."""
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    from ..campaign import sweep as sw
-
-    bar = Progress(
-        TextColumn("[bold]sweep[/]"),
-        BarColumn(bar_width=30),
-        MofNCompleteColumn(),
-        TextColumn("variants"),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=err_console,
-    )
-    started = time.perf_counter()
-    with bar:
-        task = bar.add_task("variants", total=len(spec.variants))
-
-        def on_variant(row: dict) -> None:
-            params = ", ".join(f"{k.rsplit('.', 1)[-1]}={row.get(k)}" for k in keys)
-            value = row.get(chosen)
-            figure = f"{chosen} {value:.4g}" if isinstance(value, float) else row.get("reason", "")
-            bar.console.print(
-                f"  {row['id']} {row['status']:<17} {params}  {figure}"[:200],
-                highlight=False,
-            )
-            bar.advance(task)
-
-        table = sw.execute(folder, spec, scheduler, workers, on_variant)
-    err_console.print(f"  {len(table)} variants in {time.perf_counter() - started:.1f} s")
-    return table
+        sweep_plan = plan(request, command)
+    raise typer.Exit(run_sweep(sweep_plan, scheduler, workers, quiet))

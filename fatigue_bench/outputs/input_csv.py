@@ -11,12 +11,15 @@ import numpy as np
 from ..profile.errors import InputError, Problem
 from ..profile.yaml_source import read_text
 
+#: the largest voltage sequence read (about three million samples)
+MAX_CSV_BYTES = 64 * 1024 * 1024
+
 
 def read_voltage_csv(path: Path, u_max_v: float = math.inf) -> tuple[np.ndarray, np.ndarray]:
     """``(t_s, u_v)`` arrays; times start at or after 0 and strictly increase, and
     ``|u_v| <= u_max_v`` (the valve's saturation: a bench's amplifier clips beyond it)."""
     label = str(path)
-    text = read_text(path, label)
+    text = read_text(path, label, MAX_CSV_BYTES)
     rows = list(csv.reader(text.splitlines()))
     if not rows:
         raise InputError.single(label, "is empty; expected a header t_s,u_v and one row a sample")

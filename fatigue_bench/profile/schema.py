@@ -8,10 +8,11 @@ misspelt key is an error, never silently ignored.
 
 from __future__ import annotations
 
+import re
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from ..spec.statistics import STATISTICS
 
@@ -26,11 +27,23 @@ MAX_CYCLES = 10_000_000
 class Section(BaseModel):
     """Base of every profile section: frozen, no unknown keys."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False
+    )
 
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
+
+
+NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,63}")
+
+
+def printable(v: str) -> str:
+    """``v`` if it has no control characters (they would reach a terminal or a path)."""
+    if any(ord(ch) < 32 or 127 <= ord(ch) < 160 for ch in v):
+        raise ValueError("contains control characters (escape sequences, newlines, tabs)")
+    return v
 
 
 def _f(default, description: str, **limits):
@@ -45,8 +58,12 @@ class Valve(Section):
 
     c_max_m3_s_pa: float = _f(1.0e-8, "Sonic conductance at full opening", gt=0, le=1e-5)
     critical_ratio: float = _f(0.3, "Critical pressure ratio b of ISO 6358", gt=0, lt=0.999)
-    c_leak_in_m3_s_pa: float = _f(2.0e-10, "Leak conductance from supply, closed spool", ge=0)
-    c_leak_out_m3_s_pa: float = _f(3.0e-10, "Leak conductance to exhaust, closed spool", ge=0)
+    c_leak_in_m3_s_pa: float = _f(
+        2.0e-10, "Leak conductance from supply, closed spool", ge=0, le=1e-6
+    )
+    c_leak_out_m3_s_pa: float = _f(
+        3.0e-10, "Leak conductance to exhaust, closed spool", ge=0, le=1e-6
+    )
     laminar_ratio: float = _f(
         0.999, "Pressure ratio above which the flow is laminar (linear)", gt=0.9, lt=1.0
     )
@@ -59,10 +76,10 @@ class Valve(Section):
 class Friction(Section):
     """Viscous friction plus dry friction with stiction (Karnopp stick band)."""
 
-    viscous_n_s_m: float = _f(70.0, "Viscous friction coefficient f_v", ge=0)
-    coulomb_n: float = _f(25.0, "Coulomb (sliding) friction F_c", ge=0)
-    static_n: float = _f(35.0, "Static (breakaway) friction F_s, at least F_c", ge=0)
-    stribeck_velocity_m_s: float = _f(0.01, "Stribeck velocity v_s", gt=0)
+    viscous_n_s_m: float = _f(70.0, "Viscous friction coefficient f_v", ge=0, le=1e5)
+    coulomb_n: float = _f(25.0, "Coulomb (sliding) friction F_c", ge=0, le=1e5)
+    static_n: float = _f(35.0, "Static (breakaway) friction F_s, at least F_c", ge=0, le=1e5)
+    stribeck_velocity_m_s: float = _f(0.01, "Stribeck velocity v_s", gt=0, le=10)
     stick_velocity_m_s: float = _f(
         1.0e-4, "Below this speed the carriage may stick (Karnopp band)", gt=0, le=0.01
     )
@@ -79,8 +96,8 @@ class Friction(Section):
 class EndStops(Section):
     """The cylinder's own end stops at +-stroke/2 (stiff spring-dampers)."""
 
-    stiffness_n_m: float = _f(5.0e7, "End-stop contact stiffness", gt=0)
-    damping_n_s_m: float = _f(2.0e3, "End-stop contact damping", ge=0)
+    stiffness_n_m: float = _f(5.0e7, "End-stop contact stiffness", gt=0, le=1e10)
+    damping_n_s_m: float = _f(2.0e3, "End-stop contact damping", ge=0, le=1e7)
 
 
 class Damage(Section):
@@ -88,10 +105,10 @@ class Damage(Section):
 
     enabled: bool = _f(False, "Let the specimen's stiffness fall with accumulated damage")
     reference_force_n: float = _f(
-        250.0, "F_ref: the peak force of the reference fatigue life", gt=0
+        250.0, "F_ref: the peak force of the reference fatigue life", gt=0, le=1e7
     )
     reference_cycles: float = _f(
-        1.0e6, "N_ref: cycles to failure at F_ref, without acceleration", gt=0
+        1.0e6, "N_ref: cycles to failure at F_ref, without acceleration", gt=0, le=1e12
     )
     exponent: float = _f(4.0, "m: exponent of the damage law (Basquin)", gt=0, le=50)
     failure_stiffness_ratio: float = _f(
@@ -109,11 +126,11 @@ class Structure(Section):
     """What the carriage presses on: a rigid wall or a compliant specimen."""
 
     kind: Literal["rigid", "specimen"] = _f("rigid", "rigid wall or compliant specimen")
-    position_m: float = _f(0.2272, "Contact position y_s (0 = mid-stroke)")
-    stiffness_n_m: float = _f(5.0e7, "Contact stiffness k_s", gt=0)
-    damping_n_s_m: float = _f(2.0e3, "Contact damping c_s", ge=0)
+    position_m: float = _f(0.2272, "Contact position y_s (0 = mid-stroke)", ge=-5, le=5)
+    stiffness_n_m: float = _f(5.0e7, "Contact stiffness k_s", gt=0, le=1e10)
+    damping_n_s_m: float = _f(2.0e3, "Contact damping c_s", ge=0, le=1e7)
     stop_area_m2: float = _f(
-        0.0, "S_stop of the paper's Eq. 7 (area of the structure under atmosphere)", ge=0
+        0.0, "S_stop of the paper's Eq. 7 (area of the structure under atmosphere)", ge=0, le=1
     )
     damage: Damage = Damage()
 
@@ -121,27 +138,31 @@ class Structure(Section):
 class Sensors(Section):
     """What a real bench measures; the controller sees only these."""
 
-    position_resolution_m: float = _f(1.0e-5, "Encoder resolution (quantisation step)", ge=0)
-    position_noise_m: float = _f(1.0e-5, "Position noise, 1 sigma", ge=0)
-    pressure_noise_pa: float = _f(1.0e3, "Noise of each chamber pressure sensor, 1 sigma", ge=0)
+    position_resolution_m: float = _f(
+        1.0e-5, "Encoder resolution (quantisation step)", ge=0, le=0.01
+    )
+    position_noise_m: float = _f(1.0e-5, "Position noise, 1 sigma", ge=0, le=0.01)
+    pressure_noise_pa: float = _f(
+        1.0e3, "Noise of each chamber pressure sensor, 1 sigma", ge=0, le=1e5
+    )
     load_cell: bool = _f(True, "A load cell measures the contact force (truth for the report)")
-    load_cell_noise_n: float = _f(0.5, "Load-cell noise, 1 sigma", ge=0)
+    load_cell_noise_n: float = _f(0.5, "Load-cell noise, 1 sigma", ge=0, le=1e4)
 
 
 class Bench(Section):
     """The electropneumatic bench (``BENCH.md`` section 1)."""
 
     stroke_m: float = _f(0.5, "Cylinder stroke L; position runs from -L/2 to +L/2", gt=0, le=5)
-    mass_kg: float = _f(17.0, "Total moving mass M", gt=0)
+    mass_kg: float = _f(17.0, "Total moving mass M", gt=0, le=1e4)
     bore_m: float = _f(0.040, "Piston diameter", gt=0, le=1)
     rod_m: float = _f(0.016, "Rod diameter (on the N side)", ge=0, le=1)
-    dead_volume_p_m3: float = _f(2.0e-5, "Dead volume of chamber P", gt=0)
-    dead_volume_n_m3: float = _f(2.0e-5, "Dead volume of chamber N", gt=0)
+    dead_volume_p_m3: float = _f(2.0e-5, "Dead volume of chamber P", gt=0, le=1)
+    dead_volume_n_m3: float = _f(2.0e-5, "Dead volume of chamber N", gt=0, le=1)
     supply_pressure_pa: float = _f(7.0e5, "Supply pressure (absolute)", gt=0, le=5e6)
-    atmospheric_pressure_pa: float = _f(1.0e5, "Atmospheric pressure (absolute)", gt=0)
+    atmospheric_pressure_pa: float = _f(1.0e5, "Atmospheric pressure (absolute)", gt=0, le=2e5)
     polytropic_index: float = _f(1.2, "Polytropic coefficient k", ge=1, le=1.4)
-    gas_constant_j_kg_k: float = _f(287.0, "Gas constant r of air", gt=0)
-    temperature_k: float = _f(293.15, "Supply and chamber temperature T", gt=0)
+    gas_constant_j_kg_k: float = _f(287.0, "Gas constant r of air", gt=0, le=1e4)
+    temperature_k: float = _f(293.15, "Supply and chamber temperature T", gt=0, le=600)
     valve: Valve = Valve()
     friction: Friction = Friction()
     end_stops: EndStops = EndStops()
@@ -168,25 +189,25 @@ class Bench(Section):
 class PositionReference(Section):
     """The jerk-limited (double S) point-to-point move and the rests around it."""
 
-    start_m: float = _f(-0.227, "Rest position at the start and end of a cycle")
-    end_m: float = _f(0.227, "End of the forward move, next to the structure")
-    v_max_m_s: float = _f(0.48, "Velocity limit", gt=0)
-    a_max_m_s2: float = _f(5.8, "Acceleration limit", gt=0)
+    start_m: float = _f(-0.227, "Rest position at the start and end of a cycle", ge=-5, le=5)
+    end_m: float = _f(0.227, "End of the forward move, next to the structure", ge=-5, le=5)
+    v_max_m_s: float = _f(0.48, "Velocity limit", gt=0, le=10)
+    a_max_m_s2: float = _f(5.8, "Acceleration limit", gt=0, le=1e3)
     j_max_m_s3: float = _f(
-        5.8**2 / 0.48, "Jerk limit (a_max^2/v_max: triangular acceleration)", gt=0
+        5.8**2 / 0.48, "Jerk limit (a_max^2/v_max: triangular acceleration)", gt=0, le=1e6
     )
-    rest_before_s: float = _f(0.7, "Rest at start_m before the forward move", ge=0)
-    rest_after_s: float = _f(0.6, "Rest at start_m after the backward move", ge=0)
+    rest_before_s: float = _f(0.7, "Rest at start_m before the forward move", ge=0, le=3600)
+    rest_after_s: float = _f(0.6, "Rest at start_m after the backward move", ge=0, le=3600)
 
 
 class ForceReference(Section):
     """The force profile applied after the switch to force control."""
 
-    wait_s: float = _f(0.4, "Hold the baseline force after the switch", ge=0)
-    ramp_up_s: float = _f(0.5, "Linear ramp from the baseline to the plateau", gt=0)
-    hold_s: float = _f(0.5, "Plateau duration", ge=0)
-    ramp_down_s: float = _f(0.5, "Linear ramp back to the baseline", gt=0)
-    plateau_n: float = _f(250.0, "Plateau force above the atmospheric-force baseline", gt=0)
+    wait_s: float = _f(0.4, "Hold the baseline force after the switch", ge=0, le=3600)
+    ramp_up_s: float = _f(0.5, "Linear ramp from the baseline to the plateau", gt=0, le=3600)
+    hold_s: float = _f(0.5, "Plateau duration", ge=0, le=3600)
+    ramp_down_s: float = _f(0.5, "Linear ramp back to the baseline", gt=0, le=3600)
+    plateau_n: float = _f(250.0, "Plateau force above the atmospheric-force baseline", gt=0, le=1e6)
 
 
 class Switching(Section):
@@ -202,12 +223,17 @@ class Switching(Section):
         0.2268,
         "Switch when the desired position crosses this value (the paper: best at or above "
         "0.2265; `fatigue-bench design` prints the force error it sets at the switch)",
+        ge=-5,
+        le=5,
     )
     approach_speed_m_s: float = _f(
         0.0005, "contact strategy: speed of the creep towards the structure", gt=0, le=0.05
     )
     contact_detect_n: float = _f(
-        5.0, "contact strategy: force that counts as contact (load cell, else observer)", gt=0
+        5.0,
+        "contact strategy: force that counts as contact (load cell, else observer)",
+        gt=0,
+        le=1e5,
     )
 
 
@@ -229,7 +255,9 @@ class PositionControl(Section):
     polynomial: Literal["triple", "butterworth"] = _f(
         "triple", "Error polynomial: (s+w)^3 or third-order Butterworth at w"
     )
-    design_position_m: float = _f(0.0, "Position of the linearisation (mid-stroke by default)")
+    design_position_m: float = _f(
+        0.0, "Position of the linearisation (mid-stroke by default)", ge=-5, le=5
+    )
     transfer_bandwidth_hz: float = _f(
         3.0,
         "After a switch into position control, the reference re-joins y_d at this rate",
@@ -269,7 +297,7 @@ class Control(Section):
     """Sampling and controller design choices (``BENCH.md`` section 4)."""
 
     sample_period_s: float = _f(
-        1.0e-3, "Control period (the controller runs once per period)", gt=0
+        1.0e-3, "Control period (the controller runs once per period)", gt=0, le=1
     )
     substeps: int = _f(3, "RK4 substeps of the plant per control period", ge=1, le=1000)
     bumpless_s: float = _f(
@@ -288,13 +316,19 @@ class Campaign(Section):
     """How many cycles, the seed, and which cycles keep full traces."""
 
     cycles: int = _f(1000, "Number of cycles", ge=1, le=MAX_CYCLES)
-    seed: int = _f(2000, "Seed of every random stream (sensor noise)", ge=0)
+    seed: int = _f(2000, "Seed of every random stream (sensor noise)", ge=0, le=2**63 - 1)
     trace_schedule: Literal["log", "none"] = _f(
         "log", "log: first, last, 1-2-5 per decade and the worst; none: only trace_cycles"
     )
-    trace_cycles: list[Annotated[int, Field(ge=1)]] = _f([], "Extra cycles to keep full traces of")
-    trace_every: int = _f(0, "Also keep the full trace of every N-th cycle (0: none)", ge=0)
-    reference_cycle: int = _f(1, "The cycle whose measured stiffness is the reference", ge=1)
+    trace_cycles: list[Annotated[int, Field(ge=1, le=MAX_CYCLES)]] = _f(
+        [], "Extra cycles to keep full traces of", max_length=10_000
+    )
+    trace_every: int = _f(
+        0, "Also keep the full trace of every N-th cycle (0: none)", ge=0, le=MAX_CYCLES
+    )
+    reference_cycle: int = _f(
+        1, "The cycle whose measured stiffness is the reference", ge=1, le=MAX_CYCLES
+    )
     worst_statistic: StatisticName = _f(
         "force_max_err_n", "The statistic whose largest value names the worst cycle (traced)"
     )
@@ -303,14 +337,16 @@ class Campaign(Section):
 class Safety(Section):
     """Limits checked on the sensed signals every sample on a real bench (--plant udp://)."""
 
-    position_min_m: float = _f(-0.245, "Lowest position allowed (the end stop is at -L/2)")
-    position_max_m: float = _f(0.245, "Highest position allowed")
-    max_pressure_pa: float = _f(7.5e5, "Highest chamber pressure allowed (absolute)", gt=0)
-    max_contact_force_n: float = _f(1500.0, "Highest load-cell force allowed", gt=0)
-    max_following_error_m: float = _f(
-        0.06, "Largest |y - y_d| allowed under position control", gt=0
+    position_min_m: float = _f(
+        -0.245, "Lowest position allowed (the end stop is at -L/2)", ge=-5, le=5
     )
-    link_timeout_s: float = _f(0.05, "No sensor frame for this long: the link is lost", gt=0)
+    position_max_m: float = _f(0.245, "Highest position allowed", ge=-5, le=5)
+    max_pressure_pa: float = _f(7.5e5, "Highest chamber pressure allowed (absolute)", gt=0, le=1e7)
+    max_contact_force_n: float = _f(1500.0, "Highest load-cell force allowed", gt=0, le=1e7)
+    max_following_error_m: float = _f(
+        0.06, "Largest |y - y_d| allowed under position control", gt=0, le=5
+    )
+    link_timeout_s: float = _f(0.05, "No sensor frame for this long: the link is lost", gt=0, le=60)
     max_lost_fraction: float = _f(
         0.1, "Largest share of lost sensor frames over the last 100 samples", gt=0, le=1
     )
@@ -319,8 +355,8 @@ class Safety(Section):
 class Limit(Section):
     """An acceptance limit on one per-cycle statistic."""
 
-    min: float | None = _f(None, "Smallest acceptable value")
-    max: float | None = _f(None, "Largest acceptable value")
+    min: float | None = _f(None, "Smallest acceptable value", ge=-1e12, le=1e12)
+    max: float | None = _f(None, "Largest acceptable value", ge=-1e12, le=1e12)
     action: Literal["indicate", "stop"] = _f(
         "indicate", "indicate: the cycle fails acceptance; stop: the test ends at that cycle"
     )
@@ -355,7 +391,15 @@ class Limit(Section):
 class Outputs(Section):
     """Where and what a run writes."""
 
-    directory: str = _f("reports", "Parent folder of run folders (relative to the working dir)")
+    directory: str = _f(
+        "reports", "Parent folder of run folders (relative to the working dir)", max_length=1024
+    )
+
+    @field_validator("directory")
+    @classmethod
+    def _printable(cls, v: str) -> str:
+        return printable(v)
+
     csv: bool = _f(True, "Also write cycles.csv beside cycles.parquet")
     report: bool = _f(True, "Write plots and the HTML report at the end of a run")
 
@@ -364,12 +408,28 @@ class Profile(Section):
     """A fatigue-test profile."""
 
     name: str = _f(..., "Short name of the profile (used in run folder names)", min_length=1)
-    description: str = _f("", "One line saying what the profile is for")
+    description: str = _f("", "One line saying what the profile is for", max_length=300)
     bench: Bench = Bench()
     references: References = References()
     control: Control = Control()
     campaign: Campaign = Campaign()
     acceptance: dict[str, Limit] = _f({}, "Per-cycle statistic name -> {min, max}")
+
+    @field_validator("name")
+    @classmethod
+    def _safe_name(cls, v: str) -> str:
+        if not NAME.fullmatch(v):
+            raise ValueError(
+                "a name is 1 to 64 letters, digits, '.', '_', '-' or '+', starting with a letter "
+                "or digit: it names the run folders (no '/', spaces or control characters)"
+            )
+        return v
+
+    @field_validator("description")
+    @classmethod
+    def _printable_description(cls, v: str) -> str:
+        return printable(v)
+
     safety: Safety = Safety()
     outputs: Outputs = Outputs()
 

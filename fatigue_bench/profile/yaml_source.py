@@ -6,8 +6,9 @@ refuse duplicate keys (which plain ``yaml.safe_load`` silently overwrites).
 
 Every input is bounded, so that a small file cannot take the machine: only regular
 files of at most :data:`MAX_FILE_BYTES` are read (never a device, a FIFO or a
-directory), and the walk stops at :data:`MAX_NODES` values (aliases count each time
-they are used: a "billion laughs" file stops there) or :data:`MAX_DEPTH` levels (a
+directory), composing stops at :data:`MAX_WRITTEN` values, and the walk at
+:data:`MAX_NODES` values (aliases count each time they are used: a "billion laughs"
+file stops there) or :data:`MAX_DEPTH` levels (a
 recursive alias stops there). Merge keys (``<<``) are refused: ``extends`` is the
 profile's way to share settings.
 """
@@ -25,9 +26,11 @@ import yaml
 from .errors import InputError, Problem
 
 #: the largest profile or study file read
-MAX_FILE_BYTES = 1024 * 1024
-#: the most values (mapping entries and list items, aliases expanded) in one file
-MAX_NODES = 100_000
+MAX_FILE_BYTES = 256 * 1024
+#: the most values written in one file (mapping keys, values and list items)
+MAX_WRITTEN = 20_000
+#: the most values once aliases are expanded
+MAX_NODES = 50_000
 #: the deepest nesting of mappings and lists
 MAX_DEPTH = 32
 _MERGE = "tag:yaml.org,2002:merge"
@@ -122,8 +125,27 @@ def scalar(label: str, key: str, text: str):
     return value
 
 
+class _TooLarge(Exception):
+    def __init__(self, mark):
+        self.mark = mark
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, counting the nodes it composes (before any is expanded)."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self.composed = 0
+
+    def compose_node(self, parent, index):
+        self.composed += 1
+        if self.composed > MAX_WRITTEN:
+            raise _TooLarge(self.peek_event().start_mark)
+        return super().compose_node(parent, index)
+
+
 def _walk(text: str, label: str) -> tuple[Any, Marks]:
-    loader = yaml.SafeLoader(text)
+    loader = _BoundedLoader(text)
     problems: list[Problem] = []
     marks: Marks = {}
     try:
@@ -143,7 +165,7 @@ def _walk(text: str, label: str) -> tuple[Any, Marks]:
                 what = (
                     f"more than {MAX_NODES} values (aliases expanded)"
                     if count[0] > MAX_NODES
-                    else f"nested deeper than {MAX_DEPTH} levels (a recursive alias?)"
+                    else f"values nested deeper than {MAX_DEPTH} levels (a recursive alias?)"
                 )
                 line, col = _mark(label, node)[1:]
                 raise InputError(
@@ -208,6 +230,18 @@ def _walk(text: str, label: str) -> tuple[Any, Marks]:
 
         marks[()] = _mark(label, node)
         data = build(node, ())
+    except _TooLarge as exc:
+        raise InputError(
+            [
+                Problem(
+                    label,
+                    f"holds more than {MAX_WRITTEN} values: no profile is that large",
+                    "",
+                    exc.mark.line + 1,
+                    exc.mark.column + 1,
+                )
+            ]
+        ) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         what = exc.problem or "YAML syntax error"

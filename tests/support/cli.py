@@ -15,12 +15,12 @@ ENV = {**os.environ, "COLUMNS": "100"}
 
 def cli(*args, **kw) -> subprocess.CompletedProcess:
     """``fatigue-bench ARGS`` to its end, its output captured as text."""
+    kw.setdefault("timeout", 600)
     return subprocess.run(
         [sys.executable, "-m", "fatigue_bench", *args],
         capture_output=True,
         text=True,
         env=ENV,
-        timeout=600,
         **kw,
     )
 

@@ -1,0 +1,109 @@
+"""The steps of ``sweep`` after parsing: run the variants with a display, report, judge."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import typer
+
+from ..campaign import sweep as sw
+from ..campaign.sweep_plan import SweepPlan
+from .app import EXIT_ABORTED, console, err_console
+
+
+def run_sweep(p: SweepPlan, scheduler: str, workers: int, quiet: bool) -> int:
+    """Run the sweep ``p``; print its outcome; the exit code."""
+    from ..outputs.sweep_report import build_sweep_report
+
+    folder, spec, keys, metric = p.folder, p.spec, p.keys, p.metric
+    console.print(
+        f"sweep of {len(spec.variants)} variants x {spec.cycles} cycles on "
+        f"{scheduler}{f' ({workers} workers)' if scheduler == 'processes' else ''} into {folder}",
+        highlight=False,
+    )
+    try:
+        if quiet:
+            table = sw.execute(folder, spec, scheduler, workers)
+        else:
+            table = _execute_with_display(folder, spec, scheduler, workers, keys, metric)
+    except KeyboardInterrupt:
+        _interrupted(folder)
+    if stopped := sw.interrupted(table):
+        _interrupted(folder, f" ({stopped} of {len(table)} variants stopped or not started)")
+    verdict = sw.judge(table, metric)
+    page = build_sweep_report(folder, table, keys, metric)
+    console.print(
+        f"{verdict.ran} of {len(table)} variants ran; table: {folder / 'variants.parquet'}; "
+        f"report: {page}",
+        highlight=False,
+    )
+    for _, r in table[~table["status"].isin(sw.DONE)].iterrows():
+        console.print(f"  {r['id']}: {r['status']}: {r['reason']}", highlight=False)
+    failing = int((table["status"] == "failed-acceptance").sum())
+    if failing:
+        console.print(f"  {failing} variant(s) fail their acceptance limits", highlight=False)
+    if verdict.best is not None:
+        b = verdict.best
+        console.print(
+            f"  smallest {metric} among the passing variants: {b[metric]:.4g} at "
+            + ", ".join(f"{k} = {_value(b[k])}" for k in keys)
+            + f" ({b['id']})",
+            highlight=False,
+        )
+    elif verdict.ran:
+        console.print("  no variant passes its acceptance limits", highlight=False)
+    p.lock.release()
+    return verdict.exit_code
+
+
+def _value(v) -> str:
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def _interrupted(folder: Path, detail: str = "") -> None:
+    err_console.print(
+        f"interrupted{detail}: every completed cycle of every variant is kept in {folder}; "
+        f"continue with 'fatigue-bench sweep --resume {folder}'",
+        highlight=False,
+    )
+    raise typer.Exit(EXIT_ABORTED)
+
+
+def _execute_with_display(folder, spec, scheduler, workers, keys, chosen):
+    """Run the sweep under a progress bar; one line per variant as it finishes."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    bar = Progress(
+        TextColumn("[bold]sweep[/]"),
+        BarColumn(bar_width=30),
+        MofNCompleteColumn(),
+        TextColumn("variants"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=err_console,
+    )
+    started = time.perf_counter()
+    with bar:
+        task = bar.add_task("variants", total=len(spec.variants))
+
+        def on_variant(row: dict) -> None:
+            params = ", ".join(f"{k.rsplit('.', 1)[-1]}={row.get(k)}" for k in keys)
+            value = row.get(chosen)
+            figure = f"{chosen} {value:.4g}" if isinstance(value, float) else row.get("reason", "")
+            bar.console.print(
+                f"  {row['id']} {row['status']:<17} {params}  {figure}"[:200],
+                highlight=False,
+            )
+            bar.advance(task)
+
+        table = sw.execute(folder, spec, scheduler, workers, on_variant)
+    err_console.print(f"  {len(table)} variants in {time.perf_counter() - started:.1f} s")
+    return table
