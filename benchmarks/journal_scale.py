@@ -1,15 +1,16 @@
 """Does the journal cost the same after a thousand cycles and after ten million?
 
-For each size N (1e3 ... 1e7) a synthetic run folder is built: N rows in parquet parts of
-1000 cycles and the journal's record of cycle N, as a real run leaves them. Then, in a
-fresh process each: the resume (verifying the parts and the journal, restoring the state)
-and 2000 appended cycles, with the peak memory of that process. The final table
-(cycles.parquet, written once at the end of a run) is linear by nature; its time is
-printed too. The CSV mirror is left out here (ten million rows are 7 GB of text); its
-share of a resume is reading its last 64 KiB.
+For each size N (1e3 ... 1e7) a synthetic run folder is built: N rows in parquet parts
+of 1000 cycles and the journal's record of cycle N, as a real run leaves them. Then, in
+a fresh process each: the resume (verifying the parts and the journal, restoring the
+state) and 3000 appended cycles (three parts written), with the peak memory of that
+process. The final table (cycles.parquet, written once at the end of a run) is linear by
+nature; its time is printed too. The CSV mirror is left out here (ten million rows are
+7 GB of text); its share of a resume is reading its last 64 KiB.
 
     python benchmarks/journal_scale.py            # 1e3 .. 1e7
     python benchmarks/journal_scale.py --quick    # 1e3 .. 1e5
+    python benchmarks/journal_scale.py --durable  # as on a real bench: parts synced to disk
 """
 
 from __future__ import annotations
@@ -39,13 +40,13 @@ from fatigue_bench.campaign.journal import COLUMNS, HEAD, Journal, JournalLayout
 folder, n = sys.argv[1], int(sys.argv[2])
 from pathlib import Path
 t0 = time.perf_counter()
-j = Journal(Path(folder), JournalLayout(18, 7), csv=False)
+j = Journal(Path(folder), JournalLayout(18, 7), csv=False, durable={durable})
 rec = j.recover()
 t_resume = time.perf_counter() - t0
 assert rec.last.cycle == n, rec.last.cycle
 row = np.ones(len(COLUMNS)); head = np.zeros(HEAD.size); c = np.zeros(18); b = np.zeros(7)
 times = []
-for k in range(n + 1, n + 2001):
+for k in range(n + 1, n + 3001):
     row[0] = k
     t = time.perf_counter()
     j.append(k, row, head, c, b)
@@ -56,7 +57,8 @@ print(json.dumps({{
     "resume_s": t_resume,
     "append_median_us": float(np.median(times) * 1e6),
     "append_p99_us": float(np.percentile(times, 99) * 1e6),
-    "part_write_ms": float(times.max() * 1e3),
+    # the last part's write (the first one of a process also loads pyarrow's writer)
+    "part_write_ms": float(times[-1] * 1e3),
     "rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
 }}))
 """
@@ -96,6 +98,7 @@ def final_table_s(folder: Path) -> float:
 
 def main() -> None:
     quick = "--quick" in sys.argv
+    durable = "--durable" in sys.argv
     sizes = [10**3, 10**4, 10**5] if quick else [10**3, 10**4, 10**5, 10**6, 10**7]
     print(
         f"journal of the paper's benchmark: {LAYOUT.record_bytes} bytes a record, parts of "
@@ -110,8 +113,9 @@ def main() -> None:
         with tempfile.TemporaryDirectory(dir=ROOT / "reports") as tmp:
             folder = Path(tmp) / "run"
             build(folder, n)
+            child = CHILD.format(root=str(ROOT), durable=durable)
             out = subprocess.run(
-                [sys.executable, "-c", CHILD.format(root=str(ROOT)), str(folder), str(n)],
+                [sys.executable, "-c", child, str(folder), str(n)],
                 capture_output=True,
                 text=True,
                 check=True,

@@ -13,8 +13,9 @@ Files of a run folder written here::
 Per cycle the record is appended (and handed to the OS) first, then the CSV line; every
 ``part_rows`` cycles the part is written and the journal is compacted to its last record,
 so appending and resuming cost the same after ten cycles or ten million. A crash (even
-``kill -9``) loses at most the cycle in progress; a power cut at most the cycles since the
-last part.
+``kill -9``) loses at most the cycle in progress. On a real bench (``durable``) parts and
+compactions are synced to the disk, so a power cut loses at most the cycles since the last
+part; a simulation, which can always run its cycles again, leaves that to the OS.
 
 :meth:`Journal.recover` verifies all of it before a resume: parts consecutive from cycle
 1, records whose checksums hold and whose cycles follow one another, a finite state; a
@@ -129,10 +130,12 @@ def _row_text(row: np.ndarray) -> str:
 
 
 class Journal:
-    def __init__(self, folder: Path, layout: JournalLayout, csv: bool = True):
+    def __init__(self, folder: Path, layout: JournalLayout, csv: bool = True, durable: bool = True):
         self.folder = folder
         self.layout = layout
         self.csv = csv
+        #: sync parts and compactions to the disk (a real bench: its cycles cannot be rerun)
+        self.durable = durable
         self.path = folder / "journal.bin"
         self.parts = folder / "cycles.parts"
         self.csv_path = folder / "cycles.csv"
@@ -356,16 +359,19 @@ class Journal:
         rows = np.vstack(self._tail)
         first = int(rows[0, 0])
         table = _table(rows)
-        with atomic_writer(self.parts / f"part-{first:08d}-{cycle:08d}.parquet") as f:
+        durable = self.durable
+        with atomic_writer(self.parts / f"part-{first:08d}-{cycle:08d}.parquet", durable) as f:
             pq.write_table(table, f, compression="zstd")
-        fsync_dir(self.parts)
-        if self._csv is not None:
-            os.fsync(self._csv.fileno())
+        if durable:
+            fsync_dir(self.parts)
+            if self._csv is not None:
+                os.fsync(self._csv.fileno())
         # compact: the journal keeps the record of this cycle only
         self._file.close()
-        with atomic_writer(self.path) as f:
+        with atomic_writer(self.path, durable) as f:
             f.write(self._last_record)
-        fsync_dir(self.folder)
+        if durable:
+            fsync_dir(self.folder)
         self._file = open_append(self.path)
         self._tail = []
 

@@ -167,7 +167,7 @@ def new_run(
     }
     head = np.zeros(HEAD.size)
     head[H.worst_value] = head[H.reference_stiffness] = np.nan
-    journal = Journal(folder.path, layout, csv=profile.outputs.csv)
+    journal = Journal(folder.path, layout, profile.outputs.csv, durable=bench.kind != "simulated")
     folder.write_manifest(manifest)
     journal.start(head, controller.snapshot(), bench.snapshot())
     runner = CampaignRunner(
@@ -241,7 +241,7 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
                 f"was written with another journal layout ({manifest['seal'].get('journal')}, "
                 f"this version writes {layout.signature}): it cannot be resumed by this version",
             )
-        journal = Journal(path, layout, csv=profile.outputs.csv)
+        journal = Journal(path, layout, profile.outputs.csv, durable=bench.kind != "simulated")
         recovery = journal.recover()
         last = recovery.last
         done = last.cycle

@@ -15,54 +15,30 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..plant.flow import chamber_flow
 from ..plant.linear import force_point
-from ..plant.model import volumes
-from ..plant.params import (
-    P_K,
-    P_KS,
-    P_PATM,
-    P_R,
-    P_SN,
-    P_SP,
-    P_SSTOP,
-    P_T,
-    P_UMAX,
-    P_YS,
-    BenchParams,
-)
+from ..plant.model import chamber_rates, eq7_pressure_p
+from ..plant.params import P_KS, P_PATM, P_SN, P_SP, P_SSTOP, P_UMAX, P_YS, BenchParams
 from ..references.cycle import CycleReference
-
-
-@njit(cache=True)
-def _chamber_rates(u, pp, pn, y, v, p):
-    vp, vn = volumes(y, p)
-    krt = p[P_K] * p[P_R] * p[P_T]
-    qp, _ = chamber_flow(u, pp, p)
-    qn, _ = chamber_flow(-u, pn, p)
-    dpp = krt / vp * qp - p[P_K] * p[P_SP] * pp * v / vp
-    dpn = krt / vn * qn + p[P_K] * p[P_SN] * pn * v / vn
-    return dpp, dpn
 
 
 @njit(cache=True)
 def _zero_dynamics(pn, f, df, base, p):
     """``(dp_N/dt, u_d, p_P)`` on the constraint ``F(p_P, p_N) = f`` with ``dF/dt = df``."""
     sp, sn = p[P_SP], p[P_SN]
-    pp = (f + sn * pn + (sp - sn - p[P_SSTOP]) * p[P_PATM]) / sp
+    pp = eq7_pressure_p(f, pn, sp, sn, (sp - sn - p[P_SSTOP]) * p[P_PATM])
     y = p[P_YS] + (f - base) / p[P_KS]
     v = df / p[P_KS]
     lo, hi = -p[P_UMAX], p[P_UMAX]
     # S_P dp_P/dt - S_N dp_N/dt increases with u: bisect for the force rate
     for _ in range(80):
         mid = 0.5 * (lo + hi)
-        dpp, dpn = _chamber_rates(mid, pp, pn, y, v, p)
+        dpp, dpn, _, _ = chamber_rates(mid, pp, pn, y, v, p)
         if sp * dpp - sn * dpn < df:
             lo = mid
         else:
             hi = mid
     u = 0.5 * (lo + hi)
-    _, dpn = _chamber_rates(u, pp, pn, y, v, p)
+    _, dpn, _, _ = chamber_rates(u, pp, pn, y, v, p)
     return dpn, u, pp
 
 

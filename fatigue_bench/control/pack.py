@@ -29,8 +29,8 @@ def controller_constants(profile: Profile, bp: BenchParams, d: ControllerDesign)
     c[C.k_y], c[C.k_v], c[C.k_a] = d.position.k_y, d.position.k_v, d.position.k_a
     c[C.mass], c[C.f_v] = bp.mass_kg, bp.viscous_n_s_m
     c[C.s_p], c[C.s_n] = bp.area_p_m2, bp.area_n_m2
-    c[C.f_pn0] = (bp.area_p_m2 - bp.area_n_m2) * bp.atmospheric_pressure_pa
-    c[C.f_eq7] = (bp.area_p_m2 - bp.area_n_m2 - bp.stop_area_m2) * bp.atmospheric_pressure_pa
+    c[C.f_pn0] = bp.pneumatic_offset_n
+    c[C.f_eq7] = bp.eq7_offset_n
     c[C.u_max] = bp.u_max_v
     c[C.decay] = math.exp(-dt / profile.control.bumpless_s)
     sw = profile.references.switch

@@ -14,9 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..plant.flow import chamber_flow
-from ..plant.model import volumes
-from ..plant.params import P_K, P_R, P_SN, P_SP, P_T
+from ..plant.model import chamber_rates, eq7_force
 from ..plant.sensors import M_PN, M_PP, M_Y
 from .layout import MODE_FORCE, MODE_POSITION, STATE, C, R, S
 from .strategies import supervise
@@ -48,20 +46,12 @@ def filter_pressures(st, meas, c, pn) -> None:
         st[S.p_p_hat], st[S.p_n_hat] = meas[M_PP], meas[M_PN]
         return
     dt = c[C.dt]
-    krt = pn[P_K] * pn[P_R] * pn[P_T]
-    vp, vn = volumes(st[S.y_hat], pn)
-    v = st[S.v_hat]
-    u = st[S.u_prev]
-    # chamber P
-    q, dq = chamber_flow(u, st[S.p_p_hat], pn)
-    f = krt / vp * q - pn[P_K] * pn[P_SP] * st[S.p_p_hat] * v / vp
-    df = krt / vp * dq - pn[P_K] * pn[P_SP] * v / vp
-    pp = st[S.p_p_hat] + dt * f / (1.0 - dt * df)
-    # chamber N (its valve sees -u)
-    q, dq = chamber_flow(-u, st[S.p_n_hat], pn)
-    f = krt / vn * q + pn[P_K] * pn[P_SN] * st[S.p_n_hat] * v / vn
-    df = krt / vn * dq + pn[P_K] * pn[P_SN] * v / vn
-    pnn = st[S.p_n_hat] + dt * f / (1.0 - dt * df)
+    fp, fn, jp, jn = chamber_rates(
+        st[S.u_prev], st[S.p_p_hat], st[S.p_n_hat], st[S.y_hat], st[S.v_hat], pn
+    )
+    # one linearly implicit Euler step of each chamber
+    pp = st[S.p_p_hat] + dt * fp / (1.0 - dt * jp)
+    pnn = st[S.p_n_hat] + dt * fn / (1.0 - dt * jn)
     g = c[C.k_pf]
     st[S.p_p_hat] = pp + g * (meas[M_PP] - pp)
     st[S.p_n_hat] = pnn + g * (meas[M_PN] - pnn)
@@ -70,13 +60,13 @@ def filter_pressures(st, meas, c, pn) -> None:
 @njit(cache=True)
 def pneumatic_force_est(st, c) -> float:
     """Net pneumatic force from the filtered pressures (N)."""
-    return c[C.s_p] * st[S.p_p_hat] - c[C.s_n] * st[S.p_n_hat] - c[C.f_pn0]
+    return eq7_force(st[S.p_p_hat], st[S.p_n_hat], c[C.s_p], c[C.s_n], c[C.f_pn0])
 
 
 @njit(cache=True)
 def force_eq7(pp: float, pn: float, c) -> float:
     """The paper's Eq. 7 force estimate from two pressures (N)."""
-    return c[C.s_p] * pp - c[C.s_n] * pn - c[C.f_eq7]
+    return eq7_force(pp, pn, c[C.s_p], c[C.s_n], c[C.f_eq7])
 
 
 @njit(cache=True)

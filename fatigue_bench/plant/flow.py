@@ -96,10 +96,3 @@ def chamber_flow_du(u: float, pc: float, p, side: float) -> float:
         return m
     m, _, _ = mass_flow(g, pc, p[P_PATM], p)
     return m
-
-
-@njit(cache=True, inline="always")
-def chamber_flow_value(u: float, pc: float, p) -> float:
-    """Net mass flow into a chamber (kg/s): :func:`chamber_flow` without the derivative."""
-    q, _ = chamber_flow(u, pc, p)
-    return q

@@ -16,6 +16,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .flow import chamber_flow, chamber_flow_du
+from .model import eq7_force
 from .params import BenchParams
 
 
@@ -122,13 +123,9 @@ class ForcePoint:
     b_n_pa_s_v: float  # krT G_uN / V_N
 
 
-def force_of(bp: BenchParams, pp: float, pn: float) -> float:
-    """The paper's Eq. 7: force estimated from the chamber pressures (N)."""
-    return (
-        bp.area_p_m2 * pp
-        - bp.area_n_m2 * pn
-        - (bp.area_p_m2 - bp.area_n_m2 - bp.stop_area_m2) * bp.atmospheric_pressure_pa
-    )
+def force_of(bp: BenchParams, pp, pn):
+    """The paper's Eq. 7: force estimated from the chamber pressures (N; arrays too)."""
+    return eq7_force(pp, pn, bp.area_p_m2, bp.area_n_m2, bp.eq7_offset_n)
 
 
 def force_point(bp: BenchParams, force_n: float, y_m: float | None = None) -> ForcePoint:

@@ -12,7 +12,7 @@ import math
 
 from numba import njit
 
-from .flow import chamber_flow_value
+from .flow import chamber_flow
 from .params import (
     P_CS,
     P_CSTOP,
@@ -66,9 +66,25 @@ def stop_force(y: float, v: float, p) -> float:
 
 
 @njit(cache=True, inline="always")
+def eq7_force(pp: float, pn: float, s_p: float, s_n: float, offset: float) -> float:
+    """The force of two chamber pressures, ``S_P p_P - S_N p_N - offset`` (N, towards +y).
+
+    With ``offset = (S_P - S_N) p_atm`` it is the net pneumatic force on the piston (the
+    rod side under atmosphere); with ``offset = (S_P - S_N - S_stop) p_atm`` it is the
+    paper's Eq. 7, the force on the structure estimated from the pressures."""
+    return s_p * pp - s_n * pn - offset
+
+
+@njit(cache=True, inline="always")
+def eq7_pressure_p(force: float, pn: float, s_p: float, s_n: float, offset: float) -> float:
+    """The chamber P pressure that makes :func:`eq7_force` equal ``force`` with ``pn``."""
+    return (force + s_n * pn + offset) / s_p
+
+
+@njit(cache=True, inline="always")
 def pneumatic_force(pp: float, pn: float, p) -> float:
     """Net pneumatic force on the piston (N, towards +y), atmosphere on the rod side."""
-    return p[P_SP] * pp - p[P_SN] * pn - (p[P_SP] - p[P_SN]) * p[P_PATM]
+    return eq7_force(pp, pn, p[P_SP], p[P_SN], (p[P_SP] - p[P_SN]) * p[P_PATM])
 
 
 @njit(cache=True, inline="always")
@@ -108,6 +124,23 @@ def volumes(y: float, p) -> tuple[float, float]:
     return vp, vn
 
 
+@njit(cache=True, inline="always")
+def chamber_rates(u: float, pp: float, pn: float, y: float, v: float, p):
+    """The chamber equations (the pressure rates, Pa/s) and their partials in the
+    pressures, ``(dp_P, dp_N, d(dp_P)/dp_P, d(dp_N)/dp_N)``, for the valve opening ``u``
+    (V; chamber N's valve sees ``-u``), at position ``y`` and velocity ``v``."""
+    vp, vn = volumes(y, p)
+    krt, k = p[P_KRT], p[P_K]
+    qp, dqp = chamber_flow(u, pp, p)
+    qn, dqn = chamber_flow(-u, pn, p)
+    return (
+        (krt * qp - k * p[P_SP] * pp * v) / vp,
+        (krt * qn + k * p[P_SN] * pn * v) / vn,
+        (krt * dqp - k * p[P_SP] * v) / vp,
+        (krt * dqn + k * p[P_SN] * v) / vn,
+    )
+
+
 @njit(cache=True)
 def rates(pp, pn, v, y, xv_s, xvd, u, p):
     """The plant's right-hand side as a pure function of scalars.
@@ -126,12 +159,7 @@ def rates(pp, pn, v, y, xv_s, xvd, u, p):
         xv = uc
         d_xv = 0.0
         d_xvd = 0.0
-    vp, vn = volumes(y, p)
-    krt = p[P_KRT]
-    qp = chamber_flow_value(xv, pp, p)
-    qn = chamber_flow_value(-xv, pn, p)
-    d_pp = (krt * qp - p[P_K] * p[P_SP] * pp * v) / vp
-    d_pn = (krt * qn + p[P_K] * p[P_SN] * pn * v) / vn
+    d_pp, d_pn, _, _ = chamber_rates(xv, pp, pn, y, v, p)
     f_app = applied_force_s(pp, pn, v, y, p)
     d_v = (f_app - dry_friction(v, f_app, p)) * p[P_INVM]
     return d_pp, d_pn, d_v, v, d_xv, d_xvd
