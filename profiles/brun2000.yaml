@@ -1,4 +1,4 @@
-# The paper's benchmark (Brun, Thomasset, Scavarda), on the default bench card of BENCH.md.
+# The paper's benchmark (Brun, Thomasset, Scavarda), on the default bench card of docs/bench.md.
 name: brun2000
 description: "Paper benchmark: -227 -> +227 mm move, 250 N plateau on a rigid structure, 1000 cycles"
 
@@ -44,7 +44,7 @@ campaign:
   cycles: 1000
   seed: 2000
 
-# The paper's measured results (BENCH.md section 5): every cycle must reach them.
+# The paper's measured results (docs/bench.md section 5): every cycle must reach them.
 acceptance:
   pos_mae_mm: {max: 1.6}
   static_err_fwd_mm: {min: -0.6, max: 0.6}

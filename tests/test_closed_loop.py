@@ -2,7 +2,7 @@
 
 Valve dynamics, dry friction and sensor noise on; the controller designed from
 the nominal linear models only. The bounds are the paper's measured results
-(BENCH.md section 5) where the simulation reaches them; where it does not, the
+(docs/bench.md section 5) where the simulation reaches them; where it does not, the
 bound states what is reached and the test says so.
 """
 

@@ -43,7 +43,7 @@ PRESS_RELEASE = np.concatenate(
 def test_u0_equilibrium(bp):
     p = bp.to_array()
     pe = zero_flow_pressure(bp, 0.0)
-    assert pe == pytest.approx(4.2e5, rel=0.01)  # BENCH.md: "near 4.2 bar"
+    assert pe == pytest.approx(4.2e5, rel=0.01)  # docs/bench.md: "near 4.2 bar"
     assert abs(chamber_flow(0.0, pe, p)[0]) < 1e-15
     x = rest_state(bp, 0.0)
     dx = np.zeros(6)

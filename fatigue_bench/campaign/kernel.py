@@ -18,7 +18,7 @@ from ..plant.sensors import N_MEAS, measure
 
 
 @njit(cache=True)
-def run_cycle(x, st, p, s, c, pn, refs, noise, dt, substeps, rec) -> None:
+def run_cycle(x, st, p, s, c, p_nom, refs, noise, dt, substeps, rec) -> None:
     """Run one cycle in place on ``x`` (plant) and ``st`` (controller), filling ``rec``.
 
     Parameters
@@ -26,7 +26,7 @@ def run_cycle(x, st, p, s, c, pn, refs, noise, dt, substeps, rec) -> None:
     x : ndarray, shape (6,), plant state, advanced in place
     st : ndarray, shape (STATE.size,), controller state, advanced in place
     p, s, c : plant, sensor and controller constants
-    pn : the nominal plant parameters the controller's model uses
+    p_nom : the nominal plant parameters the controller's model uses
     refs : ndarray, shape (n, REF.size), references and scheduled gains
     noise : ndarray, shape (n, N_MEAS), standard normal draws of this cycle
     rec : ndarray, shape (n, REC.size), output
@@ -34,7 +34,7 @@ def run_cycle(x, st, p, s, c, pn, refs, noise, dt, substeps, rec) -> None:
     meas = np.zeros(N_MEAS)
     for k in range(refs.shape[0]):
         measure(x, p, s, noise[k], meas)
-        u = controller_step(st, meas, refs[k], c, pn)
+        u = controller_step(st, meas, refs[k], c, p_nom)
         row = rec[k]
         record_truth(row, x, p)
         record_sample(row, meas, u, st, c)

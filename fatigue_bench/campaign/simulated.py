@@ -78,7 +78,7 @@ class SimulatedBench(Bench):
             self._p,
             self._s,
             controller.c,
-            controller.pn,
+            controller.p_nom,
             controller.refs,
             noise,
             ref.dt,

@@ -35,7 +35,7 @@ class Controller:
         #: the constants, the reference rows and the nominal model the step reads
         self.c = controller_constants(profile, self.bench, self.design)
         self.refs = reference_rows(self.reference, self.force_reference, self.design)
-        self.pn = self.bench.to_array()
+        self.p_nom = self.bench.to_array()
         self.st = new_state()
         self.learns = profile.control.learning.enabled
 

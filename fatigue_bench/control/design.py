@@ -1,6 +1,6 @@
 """Gain design from the nominal linear models only (the controller never sees the plant).
 
-* Position (paper Eq. 13-15, signs as ``BENCH.md`` section 4): the first loop
+* Position (paper Eq. 13-15, signs as ``docs/bench.md`` section 4): the first loop
   cancels the open-loop dynamics of the third-order model at the design
   position; the second loop places the error dynamics on a chosen polynomial.
 * Force (Eq. 16): ``u = u_d - K_P (p_P - p_Pd) - K_N (p_N - p_Nd)`` with

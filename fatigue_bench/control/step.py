@@ -1,10 +1,10 @@
 """The controller step: observer, hybrid supervisor, position and force laws, bumpless transfer.
 
-``u = controller_step(st, meas, ref, c, pn)`` is compiled and shared: the simulated
+``u = controller_step(st, meas, ref, c, p_nom)`` is compiled and shared: the simulated
 campaign calls it inside its compiled loop, the real-time link once per period against
 a real bench. It sees only the sensed signals ``meas`` (position, two pressures, load
 cell), the reference row ``ref`` of the current sample, the design constants ``c`` and
-the nominal bench model ``pn``; everything it remembers lives in ``st`` (so a run can
+the nominal bench model ``p_nom``; everything it remembers lives in ``st`` (so a run can
 stop after any cycle and resume bit for bit). The layouts of ``ref``, ``c`` and ``st``
 are declared in :mod:`fatigue_bench.control.layout`.
 """
@@ -39,7 +39,7 @@ def _row3(c, at: int, z0: float, z1: float, z2: float) -> float:
 
 
 @njit(cache=True)
-def filter_pressures(st, meas, c, pn) -> None:
+def filter_pressures(st, meas, c, p_nom) -> None:
     """Model-based pressure filter: predict with the chamber equations of the nominal model
     under the last command, correct with the sensors (a fixed-gain Kalman-like filter)."""
     if st[S.started] == 0.0:
@@ -47,7 +47,7 @@ def filter_pressures(st, meas, c, pn) -> None:
         return
     dt = c[C.dt]
     fp, fn, jp, jn = chamber_rates(
-        st[S.u_prev], st[S.p_p_hat], st[S.p_n_hat], st[S.y_hat], st[S.v_hat], pn
+        st[S.u_prev], st[S.p_p_hat], st[S.p_n_hat], st[S.y_hat], st[S.v_hat], p_nom
     )
     # one linearly implicit Euler step of each chamber
     pp = st[S.p_p_hat] + dt * fp / (1.0 - dt * jp)
@@ -70,13 +70,13 @@ def force_eq7(pp: float, pn: float, c) -> float:
 
 
 @njit(cache=True)
-def observe(st, meas, c, pn) -> float:
+def observe(st, meas, c, p_nom) -> float:
     """Update the pressure, position, velocity and unknown-force estimates.
 
     Returns the acceleration estimate: pneumatic force minus viscous friction
     minus the estimated unknown force (dry friction, contact), over the mass.
     """
-    filter_pressures(st, meas, c, pn)
+    filter_pressures(st, meas, c, p_nom)
     fpn = pneumatic_force_est(st, c)
     if st[S.started] == 0.0:
         st[S.y_hat], st[S.v_hat], st[S.d_hat], st[S.dd_hat] = meas[M_Y], 0.0, fpn, 0.0
@@ -141,13 +141,13 @@ def force_law(st, ref) -> tuple[float, float]:
 
 
 @njit(cache=True)
-def controller_step(st, meas, ref, c, pn) -> float:
+def controller_step(st, meas, ref, c, p_nom) -> float:
     """One control period: the command ``u`` (V) for the sensed signals ``meas``.
 
-    ``pn`` is the nominal bench model the controller was designed with (the
+    ``p_nom`` is the nominal bench model the controller was designed with (the
     simulated plant may differ from it).
     """
-    a_hat = observe(st, meas, c, pn)
+    a_hat = observe(st, meas, c, p_nom)
     mode, dy, dv = supervise(st, meas, ref, c)
     if mode == MODE_POSITION and st[S.mode] != MODE_POSITION:
         # re-initialise the position reference on the carriage's current state

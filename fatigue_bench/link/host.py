@@ -128,7 +128,7 @@ class LinkedBench(Bench):
         # is answered: a second spent compiling would trip its watchdog
         st = controller.st.copy()
         meas = np.array([0.0, 4e5, 4e5, 0.0])
-        u = controller_step(st, meas, controller.refs[0].copy(), controller.c, controller.pn)
+        u = controller_step(st, meas, controller.refs[0].copy(), controller.c, controller.p_nom)
         record_sample(np.zeros(REC.size), meas, u, st, controller.c)
         try:
             self.sock.connect(self.peer)
@@ -273,7 +273,7 @@ class LinkedBench(Bench):
         meas[0], meas[1], meas[2], meas[3] = s.y_m, s.p_p_pa, s.p_n_pa, s.load_n
         if callable(row):
             row = row(s)
-        u = controller_step(st, meas, row, ctl.c, ctl.pn)
+        u = controller_step(st, meas, row, ctl.c, ctl.p_nom)
         self._armed = self._armed or bool(s.status & P.ST_ENABLED)
         why = device_stop(s.status) if self._armed else ""
         if not self._armed and self._answered >= ARM_FRAMES:

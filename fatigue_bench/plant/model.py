@@ -1,4 +1,4 @@
-"""The nonlinear electropneumatic plant (``BENCH.md`` section 1) as pure compiled functions.
+"""The nonlinear electropneumatic plant (``docs/bench.md`` section 1) as pure compiled functions.
 
 State ``x : ndarray, shape (6,)``: ``[p_P (Pa), p_N (Pa), v (m/s), y (m), x_v (V), dx_v/dt (V/s)]``
 where ``x_v`` is the spool opening in volts (it follows the command through a

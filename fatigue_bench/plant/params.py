@@ -19,7 +19,7 @@ T0 = 293.15  # K, ISO 6358 reference temperature
 
 @dataclass(frozen=True)
 class BenchParams:
-    """Every plant parameter in SI (``BENCH.md`` section 1)."""
+    """Every plant parameter in SI (``docs/bench.md`` section 1)."""
 
     stroke_m: float
     mass_kg: float

@@ -16,7 +16,7 @@ from .model import contact_force
 from .params import X_PN, X_PP, X_V, X_Y
 
 # layout of the sensor parameter array and of a measurement
-S_RES, S_SIG_Y, S_SIG_P, S_SIG_F, S_LOAD = range(5)
+SENS_RES, SENS_SIG_Y, SENS_SIG_P, SENS_SIG_F, SENS_LOAD = range(5)
 M_Y, M_PP, M_PN, M_F = range(4)
 N_MEAS = 4
 
@@ -60,12 +60,12 @@ def noise_stream(seed: int, cycle: int, n_samples: int) -> np.ndarray:
 @njit(cache=True)
 def measure(x, p, s, noise_row, out) -> None:
     """Sensor readings of state ``x`` into ``out`` (shape (N_MEAS,)); NaN load without a cell."""
-    y = x[X_Y] + s[S_SIG_Y] * noise_row[M_Y]
-    res = s[S_RES]
+    y = x[X_Y] + s[SENS_SIG_Y] * noise_row[M_Y]
+    res = s[SENS_RES]
     out[M_Y] = np.round(y / res) * res if res > 0.0 else y
-    out[M_PP] = x[X_PP] + s[S_SIG_P] * noise_row[M_PP]
-    out[M_PN] = x[X_PN] + s[S_SIG_P] * noise_row[M_PN]
-    if s[S_LOAD] > 0.0:
-        out[M_F] = contact_force(x[X_Y], x[X_V], p) + s[S_SIG_F] * noise_row[M_F]
+    out[M_PP] = x[X_PP] + s[SENS_SIG_P] * noise_row[M_PP]
+    out[M_PN] = x[X_PN] + s[SENS_SIG_P] * noise_row[M_PN]
+    if s[SENS_LOAD] > 0.0:
+        out[M_F] = contact_force(x[X_Y], x[X_V], p) + s[SENS_SIG_F] * noise_row[M_F]
     else:
         out[M_F] = np.nan

@@ -43,7 +43,3 @@ class InputError(Exception):
         cls, file: str, message: str, path: str = "", line: int = 0, column: int = 0
     ) -> InputError:
         return cls([Problem(file, message, path, line, column)])
-
-
-#: Kept for readability at call sites that deal with profiles only.
-ProfileError = InputError

@@ -1,6 +1,6 @@
 """The test profile: every setting of a campaign, with units in the key names.
 
-The defaults are the default bench card and the paper's benchmark (``BENCH.md``
+The defaults are the default bench card and the paper's benchmark (``docs/bench.md``
 sections 1 and 3). A profile file overrides only what differs; ``extends``
 chains profiles. Validation is pydantic v2 with ``extra="forbid"`` so that a
 misspelt key is an error, never silently ignored.
@@ -150,7 +150,7 @@ class Sensors(Section):
 
 
 class Bench(Section):
-    """The electropneumatic bench (``BENCH.md`` section 1)."""
+    """The electropneumatic bench (``docs/bench.md`` section 1)."""
 
     stroke_m: float = _f(0.5, "Cylinder stroke L; position runs from -L/2 to +L/2", gt=0, le=5)
     mass_kg: float = _f(17.0, "Total moving mass M", gt=0, le=1e4)
@@ -238,7 +238,7 @@ class Switching(Section):
 
 
 class References(Section):
-    """Position move, force profile and switching (``BENCH.md`` section 3)."""
+    """Position move, force profile and switching (``docs/bench.md`` section 3)."""
 
     position: PositionReference = PositionReference()
     force: ForceReference = ForceReference()
@@ -294,7 +294,7 @@ class Learning(Section):
 
 
 class Control(Section):
-    """Sampling and controller design choices (``BENCH.md`` section 4)."""
+    """Sampling and controller design choices (``docs/bench.md`` section 4)."""
 
     sample_period_s: float = _f(
         1.0e-3, "Control period (the controller runs once per period)", gt=0, le=1

@@ -25,7 +25,7 @@ def reference_cycle(bench: SimulatedBench, controller: Controller, cycle: int) -
     """One cycle of the same closed loop with solve_ivp between the samples; its record."""
     ref, prof = controller.reference, bench.profile
     p, s = bench._p, bench._s
-    c, pn, refs, st = controller.c, controller.pn, controller.refs, controller.st
+    c, p_nom, refs, st = controller.c, controller.p_nom, controller.refs, controller.st
     noise = noise_stream(prof.campaign.seed, cycle, ref.n)
     rec = np.zeros((ref.n, REC.size))
     meas = np.zeros(N_MEAS)
@@ -35,7 +35,7 @@ def reference_cycle(bench: SimulatedBench, controller: Controller, cycle: int) -
     sub = dt * np.arange(1, 11) / 10
     for k in range(ref.n):
         measure(x, p, s, noise[k], meas)
-        u = controller_step(st, meas, refs[k], c, pn)
+        u = controller_step(st, meas, refs[k], c, p_nom)
         record_truth(rec[k], x, p)
         record_sample(rec[k], meas, u, st, c)
         x, states = _hybrid_segment(x, u, p, k * dt, (k + 1) * dt, k * dt + sub, 1e-8, atol, dx)
