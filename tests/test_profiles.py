@@ -75,10 +75,11 @@ def test_extends_by_relative_path_overrides_only_what_differs(tmp_path):
 
 
 def test_readme_profile_reference_is_current():
-    text = (ROOT / "README.md").read_text()
+    text = (ROOT / "docs" / "profile-reference.md").read_text()
     generated = text[text.index(START) : text.index(END) + len(END)]
     assert generated == profile_reference_markdown(), (
-        "README is stale: run python -m fatigue_bench.outputs.profile_reference README.md"
+        "docs/profile-reference.md is stale: run "
+        "python -m fatigue_bench.outputs.profile_reference docs/profile-reference.md"
     )
 
 

@@ -119,7 +119,7 @@ def test_comparison_via_library(tmp_path, run_dir):
 def test_the_contact_force_is_named_for_what_recorded_it():
     import pandas as pd
 
-    from fatigue_bench.outputs.report import RunData
+    from fatigue_bench.outputs.run_data import RunData
 
     def label(manifest):
         return RunData(Path("r"), manifest, {}, pd.DataFrame(), "").contact_label

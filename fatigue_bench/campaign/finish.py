@@ -79,6 +79,43 @@ def end_of_test(profile: Profile, stats: dict, violations: list[Violation]) -> t
     return END_RUNNING, ""
 
 
+def _ending(journal: Journal, profile: Profile, planned: int, done: int, status, reason):
+    """How the campaign ended: ``(end, status, reason)`` from the journal's last record."""
+    last = journal.last_row()
+    code = float(journal.head[H.end_code])
+    if code != END_RUNNING and last is not None:
+        _, why = end_of_test(profile, last, cycle_violations(last, profile.acceptance))
+        end = {"how": HOW[code], "cycle": int(last["cycle"]), "reason": why}
+        if status == COMPLETED:
+            reason = f"{why} at cycle {end['cycle']}"
+    elif status == COMPLETED and done >= planned:
+        end = {"how": "run-out", "cycle": done, "reason": f"run-out: {done} cycles without failure"}
+    else:
+        end = {"how": status, "cycle": done, "reason": reason}
+    return end, status, reason
+
+
+def _summary(folder, journal, profile, planned, done, status, end, ver) -> dict:
+    head = journal.head
+    worst_value = float(head[H.worst_value])
+    return {
+        "profile": profile.name,
+        "status": status,
+        "end": end,
+        "completed_cycles": done,
+        "planned_cycles": planned,
+        "partial": bool(done < planned and float(head[H.end_code]) == END_RUNNING),
+        "worst": {
+            "statistic": profile.campaign.worst_statistic,
+            "cycle": int(head[H.worst_cycle]),
+            "value": worst_value if math.isfinite(worst_value) else None,
+        },
+        "statistics": aggregates_of_file(folder.parquet_path),
+        "acceptance": ver,
+        "traces": sorted(p.name for p in folder.traces.glob("cycle-*.parquet")),
+    }
+
+
 def finalize(
     folder: RunFolder,
     journal: Journal,
@@ -91,47 +128,15 @@ def finalize(
     """Write ``cycles.parquet``, ``summary.json`` and the final manifest; the outcome."""
     try:
         done = journal.write_table(folder.parquet_path)
-        last = journal.last_row()
-        head = journal.head
-        code = float(head[H.end_code])
         columns = ["cycle", *profile.acceptance]
         table = pq.read_table(folder.parquet_path, columns=columns).to_pandas()
         ver = verdict(table, profile.acceptance)
-        if code != END_RUNNING and last is not None:
-            _, why = end_of_test(profile, last, cycle_violations(last, profile.acceptance))
-            end = {"how": HOW[code], "cycle": int(last["cycle"]), "reason": why}
-            if status == COMPLETED:
-                reason = f"{why} at cycle {end['cycle']}"
-        elif status == COMPLETED and done >= planned:
-            end = {
-                "how": "run-out",
-                "cycle": done,
-                "reason": f"run-out: {done} cycles without failure",
-            }
-        else:
-            end = {"how": status, "cycle": done, "reason": reason}
+        end, status, reason = _ending(journal, profile, planned, done, status, reason)
         if status == COMPLETED and not ver["passed"]:
             status = FAILED_ACCEPTANCE
             fail = f"{ver['failing_cycles']} of {done} cycles fail the acceptance limits"
             reason = f"{reason}; {fail}" if reason else fail
-        worst_cycle = int(head[H.worst_cycle])
-        worst_value = float(head[H.worst_value])
-        summary = {
-            "profile": profile.name,
-            "status": status,
-            "end": end,
-            "completed_cycles": done,
-            "planned_cycles": planned,
-            "partial": bool(done < planned and code == END_RUNNING),
-            "worst": {
-                "statistic": profile.campaign.worst_statistic,
-                "cycle": worst_cycle,
-                "value": worst_value if math.isfinite(worst_value) else None,
-            },
-            "statistics": aggregates_of_file(folder.parquet_path),
-            "acceptance": ver,
-            "traces": sorted(p.name for p in folder.traces.glob("cycle-*.parquet")),
-        }
+        summary = _summary(folder, journal, profile, planned, done, status, end, ver)
         write_json_atomic(folder.summary_path, summary)
         now = utc_now()
         manifest.update(status=status, reason=reason, completed_cycles=done, ended_utc=now, end=end)

@@ -40,6 +40,7 @@ import pyarrow.parquet as pq
 from ..profile.errors import InputError
 from ..spec.layout import Field, Layout
 from ..spec.statistics import STATISTICS
+from . import csv_mirror
 from .files import atomic_writer, fsync_dir, not_a_link, open_append
 
 COLUMNS = list(STATISTICS)
@@ -121,12 +122,6 @@ class Recovery:
 
     last: Entry
     notes: list[str] = field(default_factory=list)
-
-
-def _row_text(row: np.ndarray) -> str:
-    return ",".join(
-        repr(int(v)) if c == "cycle" else repr(float(v)) for c, v in zip(COLUMNS, row, strict=True)
-    )
 
 
 class Journal:
@@ -215,10 +210,34 @@ class Journal:
     def recover(self) -> Recovery:
         """Verify the journal and the parts, repair a damaged tail, return the last state."""
         not_a_link(self.parts)
-        notes: list[str] = []
         parts = self._part_ranges()
         last_part = parts[-1][1] if parts else 0
         entries, good_bytes, size = self._read_records()
+        last = self._check(entries, last_part)
+        notes = []
+        if size > good_bytes:
+            kind = (
+                "was cut short (a crash while writing it)"
+                if size - good_bytes < self.layout.record_bytes
+                else "does not verify (damaged)"
+            )
+            notes.append(
+                f"journal.bin: the record after cycle {last.cycle} {kind}; going back to "
+                f"cycle {last.cycle}: cycles from {last.cycle + 1} on run again"
+            )
+            with open(self.path, "r+b") as f:
+                f.truncate(good_bytes)
+        self._tail = [e.row for e in entries if e.cycle > last_part]
+        self._last_record = None
+        if self.csv:
+            notes += csv_mirror.repair(self.csv_path, last.cycle, self._tail, self.all_rows())
+        self._open()
+        self.head = last.head.copy()
+        return Recovery(last, notes)
+
+    def _check(self, entries: list[Entry], last_part: int) -> Entry:
+        """The last entry, once the verified entries and the parts make one table and a
+        finite state (JournalDamaged otherwise)."""
         if not entries:
             raise JournalDamaged.single(
                 str(self.path),
@@ -235,20 +254,7 @@ class Journal:
                 f"the rows of cycles {last_part + 1}-{first.cycle} are missing (a part was "
                 "deleted); the run cannot be resumed into a complete table",
             )
-        if size > good_bytes:
-            bad = last.cycle + 1
-            kind = (
-                "was cut short (a crash while writing it)"
-                if size - good_bytes < self.layout.record_bytes
-                else "does not verify (damaged)"
-            )
-            notes.append(
-                f"journal.bin: the record after cycle {last.cycle} {kind}; going back to "
-                f"cycle {last.cycle}: cycles from {bad} on run again"
-            )
-            with open(self.path, "r+b") as f:
-                f.truncate(good_bytes)
-        if last.cycle < last_part:  # a part written, its records lost: should not happen
+        if last.cycle < last_part:
             raise JournalDamaged.single(
                 str(self.path),
                 f"ends at cycle {last.cycle}, before the last part of the table (cycle "
@@ -259,20 +265,13 @@ class Journal:
                 raise JournalDamaged.single(
                     str(self.path), f"record {e.cycle} holds row {e.row[0]}"
                 )
-        state = np.concatenate([last.controller, last.bench])
-        if not np.all(np.isfinite(state)):
+        if not np.all(np.isfinite(np.concatenate([last.controller, last.bench]))):
             raise JournalDamaged.single(
                 str(self.path),
                 f"the state after cycle {last.cycle} is not finite (NaN or infinity): it cannot "
                 "be resumed from; start a new run",
             )
-        self._tail = [e.row for e in entries if e.cycle > last_part]
-        self._last_record = None
-        if self.csv:
-            notes += self._repair_csv(last.cycle)
-        self._open()
-        self.head = last.head.copy()
-        return Recovery(last, notes)
+        return last
 
     def _part_ranges(self) -> list[tuple[int, int]]:
         if not self.parts.is_dir():
@@ -296,49 +295,6 @@ class Journal:
             expect = b + 1
         return ranges
 
-    def _repair_csv(self, last_cycle: int) -> list[str]:
-        """Make cycles.csv hold exactly rows 1..last_cycle, from the journal and the parts."""
-        if not self.csv_path.exists():
-            self._rewrite_csv()
-            return ["cycles.csv was missing: rewritten from the journal"]
-        with open(self.csv_path, "rb") as f:
-            size = f.seek(0, os.SEEK_END)
-            start = max(0, size - (1 << 16))
-            f.seek(start)
-            window = f.read()
-        notes = []
-        keep = size
-        if window and not window.endswith(b"\n"):  # a line cut by a crash
-            cut = window.rfind(b"\n")
-            keep = start + cut + 1 if cut >= 0 else 0
-            notes.append("cycles.csv: a line cut short by a crash was removed")
-        complete = window[: keep - start].splitlines() if keep > start else []
-        last_line = complete[-1] if complete else b""
-        try:
-            csv_cycle = 0 if last_line.startswith(b"cycle") else int(last_line.split(b",")[0])
-        except ValueError:
-            csv_cycle = -1
-        behind = last_cycle - csv_cycle
-        if csv_cycle < 0 or behind < 0 or behind > len(self._tail):
-            self._rewrite_csv()
-            return [*notes, "cycles.csv did not match the journal: rewritten from it"]
-        with open(self.csv_path, "r+b") as f:
-            f.truncate(keep)
-        if behind:
-            with open_append(self.csv_path, binary=False) as f:
-                f.writelines(_row_text(r) + "\n" for r in self._tail[len(self._tail) - behind :])
-            notes.append(f"cycles.csv: {behind} row(s) that the journal holds were added")
-        return notes
-
-    def _rewrite_csv(self) -> None:
-        with atomic_writer(self.csv_path) as f:
-            f.write((",".join(COLUMNS) + "\n").encode())
-            for batch in self._part_batches():
-                for row in np.column_stack([batch[c].to_numpy() for c in COLUMNS]):
-                    f.write((_row_text(row) + "\n").encode())
-            for r in self._tail:
-                f.write((_row_text(r) + "\n").encode())
-
     # --- the loop --------------------------------------------------------------------
     def append(self, cycle: int, row: np.ndarray, head, controller, bench) -> None:
         """Journal one completed cycle: the record first, then the CSV line, then (every
@@ -349,7 +305,7 @@ class Journal:
         self._last_record = rec
         self.head = np.asarray(head, float).copy()
         if self._csv is not None:
-            self._csv.write(_row_text(row) + "\n")
+            self._csv.write(csv_mirror.row_text(row) + "\n")
             self._csv.flush()
         self._tail.append(np.asarray(row, float).copy())
         if cycle % self.layout.part_rows == 0:
@@ -393,6 +349,12 @@ class Journal:
             if t.num_rows != b - a + 1 or cyc[0] != a or cyc[-1] != b:
                 raise JournalDamaged.single(str(path), f"does not hold cycles {a}-{b}")
             yield t.select(COLUMNS).cast(_SCHEMA)
+
+    def all_rows(self):
+        """Every completed row, in order, part by part (memory: one part)."""
+        for batch in self._part_batches():
+            yield from np.column_stack([batch[c].to_numpy() for c in COLUMNS])
+        yield from self._tail
 
     def write_table(self, path: Path) -> int:
         """Every completed row into one parquet file (streamed part by part: memory stays

@@ -215,18 +215,45 @@ def resume_run(
         raise
 
 
-def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
-    path = folder.path
-    manifest = folder.read_manifest()
+def _same_plant(path: Path, manifest: dict, plant: str | None) -> str:
+    """The plant a resume goes on with: the run's own, or another of the same kind."""
     ran_on = manifest.get("plant", "simulated")
     if plant is None:
-        plant = ran_on
-    elif plant_kind(plant) != plant_kind(ran_on):
+        return ran_on
+    if plant_kind(plant) != plant_kind(ran_on):
         raise InputError.single(
             "--plant",
             f"'{plant}': {path} ran on '{ran_on}'; a run resumes on the same kind "
             f"of bench (leave --plant out, or give another address of the same kind)",
         )
+    return plant
+
+
+def _refuse_finished(path: Path, manifest: dict, done: int, ended: bool, planned: int) -> None:
+    """A finished run has nothing to resume (but a run not finished off is finished)."""
+    final = manifest.get("status") in (COMPLETED, FAILED_ACCEPTANCE)
+    if final and ended:
+        end = manifest.get("end") or {}
+        raise InputError.single(
+            str(path),
+            f"ended at cycle {end.get('cycle')} ({end.get('reason')}): nothing to resume",
+        )
+    if final and done >= planned:
+        raise InputError.single(
+            str(path),
+            f"is already complete ({done} of {planned} cycles): nothing to resume; give "
+            f"--cycles N with N > {done} to extend it",
+        )
+    if done > planned:
+        raise InputError.single(
+            "--cycles", f"{planned}: the run has {done} cycles already; give more to extend it"
+        )
+
+
+def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
+    path = folder.path
+    manifest = folder.read_manifest()
+    plant = _same_plant(path, manifest, plant)
     profile = load(folder.profile_path)
     _refuse_changes(path, manifest, profile)
     planned = profile.campaign.cycles if cycles is None else cycles
@@ -243,28 +270,13 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
             )
         journal = Journal(path, layout, profile.outputs.csv, durable=bench.kind != "simulated")
         recovery = journal.recover()
-        last = recovery.last
-        done = last.cycle
+        last, done = recovery.last, recovery.last.cycle
         ended = last.head[H.end_code] != END_RUNNING
-        final = manifest.get("status") in (COMPLETED, FAILED_ACCEPTANCE)
-        if final and (ended or done >= planned):
-            end = manifest.get("end") or {}
+        try:
+            _refuse_finished(path, manifest, done, ended, planned)
+        except InputError:
             journal.close()
-            if ended:
-                raise InputError.single(
-                    str(path),
-                    f"ended at cycle {end.get('cycle')} ({end.get('reason')}): nothing to resume",
-                )
-            raise InputError.single(
-                str(path),
-                f"is already complete ({done} of {planned} cycles): nothing to resume; give "
-                f"--cycles N with N > {done} to extend it",
-            )
-        if done > planned:
-            journal.close()
-            raise InputError.single(
-                "--cycles", f"{planned}: the run has {done} cycles already; give more to extend it"
-            )
+            raise
         controller.restore(last.controller)
         bench.restore(last.bench)
         if done < planned and not ended:

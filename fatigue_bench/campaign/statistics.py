@@ -73,18 +73,43 @@ def _load_signals(rec: np.ndarray, m: Measuring) -> tuple[np.ndarray, np.ndarray
     return load, load, rec[:, K.v_est_m_s]
 
 
+def _contact(load, load_peak, speed, ref: CycleReference) -> tuple[float, float]:
+    """The impact speed (mm/s) at the first contact of the cycle, and the largest load
+    above the reference in the contact's first ``IMPACT_WINDOW_S`` (peaks between samples
+    included)."""
+    contact = load > 0.0
+    if not contact.any():
+        return 0.0, 0.0
+    k_c = int(np.argmax(contact))
+    impact = abs(speed[max(k_c - 1, 0)]) * 1e3
+    sl = slice(k_c, min(k_c + int(round(IMPACT_WINDOW_S / ref.dt)), ref.n))
+    return impact, max(float(np.max(load_peak[sl] - ref.f_d[sl])), 0.0)
+
+
+def _switch_steps(u, moves, switches: tuple[int, int], dt: float) -> tuple[float, float]:
+    """The largest command step right after either switch, and in ordinary tracking (the
+    moves, away from the switches): ``(switch_du_v, track_du_max_v)``."""
+    du = np.abs(np.diff(u, prepend=u[0]))
+    win = int(round(SWITCH_WINDOW_S / dt))
+    ordinary = moves.copy()
+    for k in switches:
+        if k > 0:
+            ordinary[max(k - win, 0) : k + 5 * win] = False
+    switch_du = max((float(du[k : k + win].max()) for k in switches if k > 0), default=0.0)
+    return switch_du, float(np.max(du[ordinary]))
+
+
 def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict:
     """The ``record`` statistics of one cycle (every column of that origin)."""
     dt = ref.dt
     y_err_mm = (rec[:, K.y_meas_m] - ref.y_d) * 1e3
     mode = rec[:, K.mode]
-    pos = mode < 0.5
     kf0, kf1 = ref.k_forward
     kb0, kb1 = ref.k_backward
     moves = np.zeros(ref.n, dtype=bool)
     moves[kf0 : kf1 + 1] = True
     moves[kb0 : kb1 + 1] = True
-    moves &= pos
+    moves &= mode < 0.5
     force_phase = mode > 0.5
     ks = np.flatnonzero(np.diff(mode) != 0) + 1
     k_sw_force = int(ks[0]) if ks.size else -1
@@ -97,24 +122,9 @@ def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict
     # between two samples the contact force can peak higher than at either (impacts)
     l_over = (load_peak - ref.f_d)[force_phase]
     u = rec[:, K.u_v]
-    measured_f = rec[:, K.load_meas_n] if m.load_cell else rec[:, K.force_est_n]
-    du = np.abs(np.diff(u, prepend=u[0]))
-    contact = load > 0.0
-    if contact.any():
-        k_c = int(np.argmax(contact))
-        impact = abs(speed[max(k_c - 1, 0)]) * 1e3
-        sl = slice(k_c, min(k_c + int(round(IMPACT_WINDOW_S / dt)), ref.n))
-        peak = float(np.max(load_peak[sl] - ref.f_d[sl]))
-    else:
-        impact, peak = 0.0, 0.0
-    win = int(round(SWITCH_WINDOW_S / dt))
-    ordinary = moves.copy()
-    for k in (k_sw_force, k_sw_pos):
-        if k > 0:
-            ordinary[max(k - win, 0) : k + 5 * win] = False
-    switch_du = max(
-        (float(du[k : k + win].max()) for k in (k_sw_force, k_sw_pos) if k > 0), default=0.0
-    )
+    measured_f = (rec[:, K.load_meas_n] if m.load_cell else rec[:, K.force_est_n])[force_phase]
+    impact, peak = _contact(load, load_peak, speed, ref)
+    switch_du, track_du = _switch_steps(u, moves, (k_sw_force, k_sw_pos), dt)
     nan = float("nan")
     return {
         "pos_mae_mm": float(np.mean(np.abs(y_err_mm[moves]))),
@@ -126,16 +136,16 @@ def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict
         "load_mae_n": float(np.mean(l_err)) if l_err.size else nan,
         "load_max_err_n": float(max(np.max(l_err), np.max(l_over))) if l_err.size else nan,
         "impact_speed_mm_s": impact,
-        "contact_peak_n": max(peak, 0.0),
-        "force_peak_n": float(np.max(measured_f[force_phase])) if force_phase.any() else nan,
-        "force_valley_n": float(np.min(measured_f[force_phase])) if force_phase.any() else nan,
+        "contact_peak_n": peak,
+        "force_peak_n": float(np.max(measured_f)) if measured_f.size else nan,
+        "force_valley_n": float(np.min(measured_f)) if measured_f.size else nan,
         "pos_peak_mm": float(np.max(rec[:, K.y_meas_m]) * 1e3),
         "pos_valley_mm": float(np.min(rec[:, K.y_meas_m]) * 1e3),
         "stiffness_n_mm": measured_stiffness(rec, ref, m),
         "u_max_v": float(np.max(np.abs(u))),
         "u_sat_frac": float(np.mean(np.abs(u) >= m.u_max * (1 - 1e-9))),
         "switch_du_v": switch_du,
-        "track_du_max_v": float(np.max(du[ordinary])),
+        "track_du_max_v": track_du,
         "t_switch_force_s": k_sw_force * dt if k_sw_force > 0 else nan,
         "t_switch_position_s": k_sw_pos * dt if k_sw_pos > 0 else nan,
     }

@@ -208,6 +208,79 @@ def _row(folder: Path, row: dict) -> dict:
     return row
 
 
+def _local(args: list[tuple], n_workers: int, notify: Callable[[dict], None]) -> list[dict]:
+    """Run the variants on dask's process scheduler on this machine; SIGINT or SIGTERM is
+    passed on to the workers (each ends its variant after the cycle in progress)."""
+    import dask
+    from dask.callbacks import Callback
+
+    tasks = [dask.delayed(run_variant, pure=False)(*a) for a in args]
+    keys = {t.key for t in tasks}
+
+    def posttask(key, result, dsk, state, worker_id):
+        if key in keys:
+            notify(result)
+
+    def forward(signum, frame):
+        workers.request_stop()
+        for child in multiprocessing.active_children():
+            if child.pid is not None:
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(child.pid, signal.SIGTERM)
+
+    # one variant a chunk: each is a long task (dask batches 6 by default); on Linux the
+    # workers fork from this process, so they start with the package already imported
+    context = "fork" if sys.platform.startswith("linux") else "spawn"
+    old = {s: signal.signal(s, forward) for s in workers.STOP_SIGNALS}
+    try:
+        with dask.config.set({"multiprocessing.context": context}), Callback(posttask=posttask):
+            return list(
+                dask.compute(
+                    *tasks,
+                    scheduler="processes",
+                    num_workers=n_workers,
+                    chunksize=1,
+                    initializer=workers.start_worker,
+                )
+            )
+    finally:
+        workers.clear_stop()
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def _cluster(args: list[tuple], scheduler: str, notify: Callable[[dict], None]) -> list[dict]:
+    """Run the variants on a dask.distributed cluster; Ctrl-C or SIGTERM cancels what has
+    not begun (what a worker has begun, it finishes)."""
+    from distributed import Client, as_completed
+
+    try:
+        client = Client(scheduler, timeout="10s")
+    except OSError as exc:
+        raise InputError.single(
+            "--scheduler",
+            f"no dask scheduler answers at {scheduler} ({exc}); start one with "
+            "'dask scheduler' and workers with 'dask worker ADDRESS'",
+        ) from None
+
+    def to_interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, to_interrupt)
+    try:
+        with client:
+            futures = client.map(lambda a: run_variant(*a), args, pure=False)
+            try:
+                for future in as_completed(futures):
+                    notify(future.result())
+            except KeyboardInterrupt:
+                client.cancel(futures)
+                raise
+            return client.gather(futures)
+    finally:
+        signal.signal(signal.SIGTERM, old)
+
+
 def execute(
     sweep_dir: Path,
     spec: SweepSpec,
@@ -218,88 +291,21 @@ def execute(
     """Run every variant on dask and write the table of all variants.
 
     ``on_variant`` is called in this process with each variant's row as it finishes
-    (in completion order), for a progress display. On this machine's pool, SIGINT or
-    SIGTERM is passed on to the workers: each ends its variant after the cycle in
-    progress and the rest do not start; the table then marks them ``interrupted``
-    (see :func:`interrupted`) and ``--resume`` continues them.
+    (in completion order), for a progress display. A signal stops the variants in
+    progress after their cycle; the table then marks them ``interrupted`` (see
+    :func:`interrupted`) and ``--resume`` continues them.
     """
-    import dask
-    from dask.callbacks import Callback
-
     notify = on_variant or (lambda row: None)
     args = [(str(sweep_dir), spec.base, spec.cycles, v) for v in spec.variants]
     if scheduler == "processes":
-        tasks = [dask.delayed(run_variant, pure=False)(*a) for a in args]
-        keys = {t.key for t in tasks}
-
-        def posttask(key, result, dsk, state, worker_id):
-            if key in keys:
-                notify(result)
-
-        def forward(signum, frame):
-            workers.request_stop()
-            for child in multiprocessing.active_children():
-                if child.pid is not None:
-                    with contextlib.suppress(ProcessLookupError):
-                        os.kill(child.pid, signal.SIGTERM)
-
-        # one variant a chunk: each is a long task (dask batches 6 by default); on Linux the
-        # workers fork from this process, so they start with the package already imported
-        context = "fork" if sys.platform.startswith("linux") else "spawn"
-        old = {s: signal.signal(s, forward) for s in workers.STOP_SIGNALS}
-        try:
-            with (
-                dask.config.set({"multiprocessing.context": context}),
-                Callback(posttask=posttask),
-            ):
-                rows = list(
-                    dask.compute(
-                        *tasks,
-                        scheduler="processes",
-                        num_workers=n_workers,
-                        chunksize=1,
-                        initializer=workers.start_worker,
-                    )
-                )
-        finally:
-            workers.clear_stop()
-            for s, h in old.items():
-                signal.signal(s, h)
-    elif scheduler.startswith("tcp://") or scheduler.startswith("tls://"):
-        from distributed import Client
-
-        try:
-            client = Client(scheduler, timeout="10s")
-        except OSError as exc:
-            raise InputError.single(
-                "--scheduler",
-                f"no dask scheduler answers at {scheduler} "
-                f"({exc}); start one with 'dask scheduler' and workers "
-                "with 'dask worker ADDRESS'",
-            ) from None
-        from distributed import as_completed
-
-        def to_interrupt(signum, frame):
-            raise KeyboardInterrupt
-
-        old = signal.signal(signal.SIGTERM, to_interrupt)
-        try:
-            with client:
-                futures = client.map(lambda a: run_variant(*a), args, pure=False)
-                try:
-                    for future in as_completed(futures):
-                        notify(future.result())
-                except KeyboardInterrupt:
-                    client.cancel(futures)  # what a worker has begun, it finishes
-                    raise
-                rows = client.gather(futures)
-        finally:
-            signal.signal(signal.SIGTERM, old)
+        rows = _local(args, n_workers, notify)
+    elif scheduler.startswith(("tcp://", "tls://")):
+        rows = _cluster(args, scheduler, notify)
     else:
         raise InputError.single(
             "--scheduler",
-            f"'{scheduler}': valid: processes, or the "
-            "address of a dask scheduler such as tcp://HOST:8786",
+            f"'{scheduler}': valid: processes, or the address of a dask scheduler such as "
+            "tcp://HOST:8786",
         )
     table = pd.DataFrame(rows).sort_values("id").reset_index(drop=True)
     table = table.drop(columns=[c for c in ("trace",) if c in table])

@@ -26,6 +26,13 @@ def design(
     if as_json:
         typer.echo(json.dumps(rep, indent=2))
         return
+    for table in (_position_table(rep), _force_table(rep), _gains_table(rep)):
+        if table is not None:
+            console.print(table)
+    console.print(_switch_text(rep["switch"]), highlight=False)
+
+
+def _position_table(rep: dict) -> Table:
     pos = Table(
         title=f"Position model at y = {rep['design_position_m'] * 1e3:+.1f} mm, u = 0 "
         "(paper Eq. 2-5)",
@@ -52,7 +59,10 @@ def design(
     ]
     for name, val, unit in rows:
         pos.add_row(name, val if isinstance(val, str) else f"{val:.4g}", unit)
-    console.print(pos)
+    return pos
+
+
+def _force_table(rep: dict) -> Table:
     frc = Table(
         title="Force model at rest on the structure (Eq. 6-7, 11-12); G/C in bar/V",
         box=box.SIMPLE_HEAD,
@@ -80,17 +90,20 @@ def design(
             f"{pt['g_r_p_pa_v'] / 1e5:.4g}",
             f"{pt['g_r_n_pa_v'] / 1e5:.4g}",
         )
-    console.print(frc)
+    return frc
+
+
+def _gains_table(rep: dict) -> Table | None:
     gains = rep.get("gains")
-    if gains:
-        g = Table(title="Controller gains")
-        g.add_column("gain")
-        g.add_column("value", justify="right")
-        g.add_column("unit")
-        for name, (val, unit) in gains.items():
-            g.add_row(name, f"{val:.5g}", unit)
-        console.print(g)
-    console.print(_switch_text(rep["switch"]), highlight=False)
+    if not gains:
+        return None
+    g = Table(title="Controller gains")
+    g.add_column("gain")
+    g.add_column("value", justify="right")
+    g.add_column("unit")
+    for name, (val, unit) in gains.items():
+        g.add_row(name, f"{val:.5g}", unit)
+    return g
 
 
 def _switch_text(sw: dict) -> str:

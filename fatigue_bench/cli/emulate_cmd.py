@@ -10,56 +10,65 @@ from ..campaign.inputs import load_checked
 from ..profile import InputError
 from .app import EXIT_ABORTED, app, console, parse_host_port
 
+_Profile = Annotated[str, typer.Argument(help="Profile (the bench to emulate).")]
+_Listen = Annotated[
+    str,
+    typer.Option("--listen", help="HOST:PORT to serve on (port 0: any free port, printed)."),
+]
+_WatchdogPeriods = Annotated[
+    int,
+    typer.Option(
+        "--watchdog-periods",
+        min=1,
+        help="Safe state after this many periods without a command.",
+    ),
+]
+_Loss = Annotated[
+    float,
+    typer.Option("--loss", min=0.0, max=1.0, help="Fault: share of sensor frames dropped."),
+]
+_DelayMs = Annotated[
+    float,
+    typer.Option(
+        "--delay-ms",
+        min=0.0,
+        help="Fault: transit latency of each sensor frame (sent at the first period after).",
+    ),
+]
+_FreezePositionAfterS = Annotated[
+    float | None,
+    typer.Option("--freeze-position-after-s", help="Fault: the encoder stops updating."),
+]
+_SupplyDropAfterS = Annotated[
+    float | None,
+    typer.Option("--supply-drop-after-s", help="Fault: the supply falls to --supply-drop-to-pa."),
+]
+_SupplyDropToPa = Annotated[float, typer.Option("--supply-drop-to-pa", min=0.0)]
+_DisconnectAfterS = Annotated[
+    float | None,
+    typer.Option("--disconnect-after-s", help="Fault: the device stops answering."),
+]
+_StartPositionM = Annotated[
+    float | None,
+    typer.Option(
+        "--start-position-m",
+        help="Where the carriage waits for the host (default: the cycle's start).",
+    ),
+]
+
 
 @app.command()
 def emulate(
-    profile: Annotated[str, typer.Argument(help="Profile (the bench to emulate).")],
-    listen: Annotated[
-        str,
-        typer.Option("--listen", help="HOST:PORT to serve on (port 0: any free port, printed)."),
-    ] = "127.0.0.1:8750",
-    watchdog_periods: Annotated[
-        int,
-        typer.Option(
-            "--watchdog-periods",
-            min=1,
-            help="Safe state after this many periods without a command.",
-        ),
-    ] = 20,
-    loss: Annotated[
-        float,
-        typer.Option("--loss", min=0.0, max=1.0, help="Fault: share of sensor frames dropped."),
-    ] = 0.0,
-    delay_ms: Annotated[
-        float,
-        typer.Option(
-            "--delay-ms",
-            min=0.0,
-            help="Fault: transit latency of each sensor frame (sent at the first period after).",
-        ),
-    ] = 0.0,
-    freeze_position_after_s: Annotated[
-        float | None,
-        typer.Option("--freeze-position-after-s", help="Fault: the encoder stops updating."),
-    ] = None,
-    supply_drop_after_s: Annotated[
-        float | None,
-        typer.Option(
-            "--supply-drop-after-s", help="Fault: the supply falls to --supply-drop-to-pa."
-        ),
-    ] = None,
-    supply_drop_to_pa: Annotated[float, typer.Option("--supply-drop-to-pa", min=0.0)] = 3.0e5,
-    disconnect_after_s: Annotated[
-        float | None,
-        typer.Option("--disconnect-after-s", help="Fault: the device stops answering."),
-    ] = None,
-    start_position_m: Annotated[
-        float | None,
-        typer.Option(
-            "--start-position-m",
-            help="Where the carriage waits for the host (default: the cycle's start).",
-        ),
-    ] = None,
+    profile: _Profile,
+    listen: _Listen = "127.0.0.1:8750",
+    watchdog_periods: _WatchdogPeriods = 20,
+    loss: _Loss = 0.0,
+    delay_ms: _DelayMs = 0.0,
+    freeze_position_after_s: _FreezePositionAfterS = None,
+    supply_drop_after_s: _SupplyDropAfterS = None,
+    supply_drop_to_pa: _SupplyDropToPa = 3.0e5,
+    disconnect_after_s: _DisconnectAfterS = None,
+    start_position_m: _StartPositionM = None,
 ) -> None:
     """Serve PROFILE's simulated bench in real time over UDP (docs/hardware-link.md)."""
     from ..link.emulator import Emulator, EmulatorOptions

@@ -47,7 +47,7 @@ def plot(
 ) -> None:
     """Draw one cycle's tracking, errors and control signal into one PNG."""
     from ..outputs.plots import cycle_overview
-    from ..outputs.report import _u_max, load_run, traced_in, writable_dir
+    from ..outputs.run_data import _u_max, load_run, traced_in, writable_dir
 
     run = load_run(run_dir)
     trace_path = run_dir / "traces" / f"cycle-{cycle:06d}.parquet"

@@ -16,45 +16,52 @@ from .options import PlantOption, SetOption
 _STOP = {"flag": False}
 
 
+_Profile = Annotated[
+    str | None,
+    typer.Argument(help="Profile file or bundled name (default: brun2000, the paper's benchmark)."),
+]
+_Cycles = Annotated[
+    int | None, typer.Option("--cycles", help="Number of cycles (overrides the profile).")
+]
+_Out = Annotated[
+    Path | None,
+    typer.Option(
+        "--out", help="Run folder to create (default: reports/<profile>-<UTC timestamp>)."
+    ),
+]
+_Seed = Annotated[
+    int | None, typer.Option("--seed", help="Seed of the sensor noise (overrides the profile).")
+]
+_Resume = Annotated[
+    Path | None,
+    typer.Option(
+        "--resume",
+        help="Continue the run in this folder from its last completed cycle (or finish it).",
+    ),
+]
+_Quiet = Annotated[
+    bool, typer.Option("--quiet", help="No progress display; print the verdict only.")
+]
+_NoReport = Annotated[
+    bool,
+    typer.Option(
+        "--no-report",
+        help="Do not draw the figures and report.html at the end "
+        "(outputs.report: false does the same).",
+    ),
+]
+
+
 @app.command()
 def run(
-    profile: Annotated[
-        str | None,
-        typer.Argument(
-            help="Profile file or bundled name (default: brun2000, the paper's benchmark)."
-        ),
-    ] = None,
-    cycles: Annotated[
-        int | None, typer.Option("--cycles", help="Number of cycles (overrides the profile).")
-    ] = None,
-    out: Annotated[
-        Path | None,
-        typer.Option(
-            "--out", help="Run folder to create (default: reports/<profile>-<UTC timestamp>)."
-        ),
-    ] = None,
-    seed: Annotated[
-        int | None, typer.Option("--seed", help="Seed of the sensor noise (overrides the profile).")
-    ] = None,
-    resume: Annotated[
-        Path | None,
-        typer.Option(
-            "--resume",
-            help="Continue the run in this folder from its last completed cycle (or finish it).",
-        ),
-    ] = None,
-    quiet: Annotated[
-        bool, typer.Option("--quiet", help="No progress display; print the verdict only.")
-    ] = False,
+    profile: _Profile = None,
+    cycles: _Cycles = None,
+    out: _Out = None,
+    seed: _Seed = None,
+    resume: _Resume = None,
+    quiet: _Quiet = False,
     plant: PlantOption = None,
-    no_report: Annotated[
-        bool,
-        typer.Option(
-            "--no-report",
-            help="Do not draw the figures and report.html at the end "
-            "(outputs.report: false does the same).",
-        ),
-    ] = False,
+    no_report: _NoReport = False,
     settings: SetOption = None,
 ) -> None:
     """Run a fatigue campaign (on the simulated bench unless --plant) and judge every cycle."""

@@ -13,66 +13,72 @@ import typer
 from .app import app
 from .options import parse_assignment
 
+CORES = os.cpu_count() or 1
+_Profile = Annotated[str | None, typer.Argument(help="Base profile (file or bundled name).")]
+_Vary = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--vary",
+        help="KEY=V1,V2,... or KEY=START:STOP:STEP (a dotted profile key); repeat for a grid.",
+    ),
+]
+_Samples = Annotated[
+    int,
+    typer.Option("--samples", min=1, help="Random variants per grid point (with --disperse)."),
+]
+_Disperse = Annotated[
+    list[str] | None,
+    typer.Option("--disperse", help="KEY=+-X%: draw KEY uniformly within X % of its value."),
+]
+_Cycles = Annotated[int | None, typer.Option("--cycles", min=1, help="Cycles per variant.")]
+_Out = Annotated[
+    Path | None,
+    typer.Option("--out", help="Sweep folder (default: reports/sweep-<profile>-<UTC timestamp>)."),
+]
+_Scheduler = Annotated[
+    str,
+    typer.Option(
+        "--scheduler",
+        help="processes (this machine) or the address of a dask scheduler, tcp://HOST:PORT.",
+    ),
+]
+_Workers = Annotated[
+    int, typer.Option("--workers", min=1, help="Local processes (default: all cores).")
+]
+_Study = Annotated[
+    Path | None,
+    typer.Option(
+        "--study", help="A study file (YAML: profile, cycles, vary, disperse, samples, metric)."
+    ),
+]
+_Metric = Annotated[
+    str | None,
+    typer.Option("--metric", help="The statistic of interest, e.g. force_max_err_n_max."),
+]
+_Resume = Annotated[
+    Path | None,
+    typer.Option("--resume", help="Continue this sweep folder; completed variants are skipped."),
+]
+_Quiet = Annotated[
+    bool,
+    typer.Option("--quiet", help="No progress display; print the outcome only."),
+]
+
 
 @app.command()
 def sweep(
-    profile: Annotated[
-        str | None, typer.Argument(help="Base profile (file or bundled name).")
-    ] = None,
-    vary: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--vary",
-            help="KEY=V1,V2,... or KEY=START:STOP:STEP (a dotted profile key); repeat for a grid.",
-        ),
-    ] = None,
-    samples: Annotated[
-        int,
-        typer.Option("--samples", min=1, help="Random variants per grid point (with --disperse)."),
-    ] = 1,
-    disperse: Annotated[
-        list[str] | None,
-        typer.Option("--disperse", help="KEY=+-X%: draw KEY uniformly within X % of its value."),
-    ] = None,
-    cycles: Annotated[
-        int | None, typer.Option("--cycles", min=1, help="Cycles per variant.")
-    ] = None,
-    out: Annotated[
-        Path | None,
-        typer.Option(
-            "--out", help="Sweep folder (default: reports/sweep-<profile>-<UTC timestamp>)."
-        ),
-    ] = None,
-    scheduler: Annotated[
-        str,
-        typer.Option(
-            "--scheduler",
-            help="processes (this machine) or the address of a dask scheduler, tcp://HOST:PORT.",
-        ),
-    ] = "processes",
-    workers: Annotated[
-        int, typer.Option("--workers", min=1, help="Local processes (default: all cores).")
-    ] = os.cpu_count() or 1,
-    study: Annotated[
-        Path | None,
-        typer.Option(
-            "--study", help="A study file (YAML: profile, cycles, vary, disperse, samples, metric)."
-        ),
-    ] = None,
-    metric: Annotated[
-        str | None,
-        typer.Option("--metric", help="The statistic of interest, e.g. force_max_err_n_max."),
-    ] = None,
-    resume: Annotated[
-        Path | None,
-        typer.Option(
-            "--resume", help="Continue this sweep folder; completed variants are skipped."
-        ),
-    ] = None,
-    quiet: Annotated[
-        bool,
-        typer.Option("--quiet", help="No progress display; print the outcome only."),
-    ] = False,
+    profile: _Profile = None,
+    vary: _Vary = None,
+    samples: _Samples = 1,
+    disperse: _Disperse = None,
+    cycles: _Cycles = None,
+    out: _Out = None,
+    scheduler: _Scheduler = "processes",
+    workers: _Workers = CORES,
+    study: _Study = None,
+    metric: _Metric = None,
+    resume: _Resume = None,
+    quiet: _Quiet = False,
 ) -> None:
     """Run a sweep of variants of a profile and compare them."""
     from ..campaign.sweep_plan import SweepRequest, plan, reopen

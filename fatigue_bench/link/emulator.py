@@ -81,7 +81,11 @@ class Emulator:
         )
 
     def serve(self) -> None:
-        """Wait for the host's first frame, then run the plant in real time."""
+        """Wait for the host's first frame, then run the plant in real time.
+
+        Long because it is the device's one real-time loop: every period it injects the
+        faults asked for, senses, sends, awaits the command and steps the plant, in that
+        order; split up, that timeline would be scattered over functions."""
         p, s = self.bench.to_array(), self.sensors.to_array()
         o = self.options
         x = held_state(

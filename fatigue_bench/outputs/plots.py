@@ -206,61 +206,59 @@ def cycle_overview(
 TREND_STATS = [name for name in STATISTICS if name != "cycle"]
 
 
-def _failing_mask(table: pd.DataFrame, limits: dict) -> np.ndarray:
+def _breaks(table: pd.DataFrame, limits: dict) -> np.ndarray:
+    """Cycles that break any of ``limits`` (plain ``{"min", "max"}`` dicts)."""
+    from ..profile.schema import Limit
+
     bad = np.zeros(len(table), dtype=bool)
     for name, lim in limits.items():
-        col = table[name].to_numpy(dtype=float)
-        bad |= np.isnan(col)
-        if lim.get("max") is not None:
-            bad |= col > lim["max"]
-        if lim.get("min") is not None:
-            bad |= col < lim["min"]
+        if lim.get("min") is not None or lim.get("max") is not None:
+            bad |= Limit(min=lim.get("min"), max=lim.get("max")).breaks(table[name].to_numpy())
     return bad
 
 
-def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[str, Path]:
-    """Every statistic against the cycle number with its limit, and the error distributions.
+def _limit_lines(ax, lim: dict, horizontal: bool = True) -> None:
+    for key in ("min", "max"):
+        if lim.get(key) is not None:
+            line = ax.axhline if horizontal else ax.axvline
+            line(
+                lim[key], color=COLORS["limit"], ls="--", lw=1.0, label=f"limit {key} {lim[key]:g}"
+            )
 
-    ``limits`` maps a statistic to ``{"min": ..., "max": ...}`` (plain dicts).
-    """
+
+def _trend_panel(ax, table: pd.DataFrame, name: str, lim: dict, style: dict) -> None:
+    cyc = table["cycle"].to_numpy()
+    val = table[name].to_numpy(dtype=float)
+    ax.plot(cyc, val, color=COLORS["meas"], **style)
+    bad = _breaks(table, {name: lim}) if lim else np.zeros(len(table), dtype=bool)
+    if bad.any():
+        ax.plot(
+            cyc[bad],
+            val[bad],
+            "x",
+            color=COLORS["fail"],
+            ms=3.5,
+            mew=0.8,
+            label=f"{int(bad.sum())} cycles fail",
+        )
+    _limit_lines(ax, lim)
+    ax.set_title(f"{name} ({STATISTICS[name].unit})", loc="left")
+    ax.ticklabel_format(axis="y", useOffset=False)
+    if lim:
+        ax.legend(loc="best", fontsize=7)
+
+
+def trends_figure(table: pd.DataFrame, limits: dict, path: Path) -> Path:
+    """Every statistic the run has against the cycle number, with its limit."""
     plt = _plt()
     # a statistic this run cannot have (link timing offline, a rigid wall's stiffness) is all NaN
     stats = [s for s in TREND_STATS if s in table and table[s].notna().any()]
     ncol = 3
     nrow = int(np.ceil(len(stats) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(11, 2.3 * nrow), sharex=True, squeeze=False)
-    cyc = table["cycle"].to_numpy()
-    n_bad = int(_failing_mask(table, limits).sum())
     style = {"lw": 0.8} if len(table) > 60 else {"lw": 0.8, "marker": "o", "ms": 2.5}
     for ax, name in zip(axes.ravel(), stats, strict=False):
-        val = table[name].to_numpy(dtype=float)
-        ax.plot(cyc, val, color=COLORS["meas"], **style)
-        lim = limits.get(name, {})
-        bad = _failing_mask(table, {name: lim}) if lim else np.zeros(len(table), dtype=bool)
-        if bad.any():
-            ax.plot(
-                cyc[bad],
-                val[bad],
-                "x",
-                color=COLORS["fail"],
-                ms=3.5,
-                mew=0.8,
-                label=f"{int(bad.sum())} cycles fail",
-            )
-        for key in ("min", "max"):
-            if lim.get(key) is not None:
-                ax.axhline(
-                    lim[key],
-                    color=COLORS["limit"],
-                    ls="--",
-                    lw=1.0,
-                    label=f"limit {key} {lim[key]:g}",
-                )
-        unit = STATISTICS[name].unit
-        ax.set_title(f"{name} ({unit})", loc="left")
-        ax.ticklabel_format(axis="y", useOffset=False)
-        if lim:
-            ax.legend(loc="best", fontsize=7)
+        _trend_panel(ax, table, name, limits.get(name, {}), style)
     for ax in axes.ravel()[len(stats) :]:
         ax.set_visible(False)
     for col in range(ncol):  # the lowest panel of each column carries the cycle axis
@@ -268,44 +266,52 @@ def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[s
         if shown:
             shown[-1].xaxis.set_tick_params(labelbottom=True)
             shown[-1].set_xlabel("cycle")
+    n_bad = int(_breaks(table, limits).sum())
     verdict = f"{n_bad} of {len(table)} cycles fail a limit" if n_bad else "every cycle passes"
     fig.suptitle(
         f"Per-cycle statistics against the cycle number: {verdict}\n(red dashes: "
         "acceptance limits; crosses: the cycles that break that limit)",
         y=1.0,
     )
-    out = {"trends": _save(fig, out_dir / "campaign-trends.png")}
+    return _save(fig, path)
 
-    dist = [
-        s
-        for s in (
-            "pos_mae_mm",
-            "pos_max_err_mm",
-            "force_mae_n",
-            "force_max_err_n",
-            "load_max_err_n",
-            "impact_speed_mm_s",
-        )
-        if s in table
-    ]
+
+DISTRIBUTIONS = (
+    "pos_mae_mm",
+    "pos_max_err_mm",
+    "force_mae_n",
+    "force_max_err_n",
+    "load_max_err_n",
+    "impact_speed_mm_s",
+)
+
+
+def distributions_figure(table: pd.DataFrame, limits: dict, path: Path) -> Path:
+    plt = _plt()
     fig, axes = plt.subplots(2, 3, figsize=(11, 5.2))
-    for ax, name in zip(axes.ravel(), dist, strict=False):
+    for ax, name in zip(axes.ravel(), [s for s in DISTRIBUTIONS if s in table], strict=False):
         val = table[name].to_numpy(dtype=float)
         val = val[np.isfinite(val)]
         ax.hist(val, bins=min(40, max(5, len(val) // 5)), color=COLORS["meas"], alpha=0.85)
         lim = limits.get(name, {})
-        for key in ("min", "max"):
-            if lim.get(key) is not None:
-                ax.axvline(
-                    lim[key], color=COLORS["limit"], ls="--", lw=1.0, label=f"limit {lim[key]:g}"
-                )
+        _limit_lines(ax, lim, horizontal=False)
         ax.set_title(f"{name} ({STATISTICS[name].unit})", loc="left")
         ax.set_ylabel("cycles")
         if lim:
             ax.legend(loc="best", fontsize=7)
     fig.suptitle("Distributions of the per-cycle errors", y=1.0)
-    out["distributions"] = _save(fig, out_dir / "campaign-distributions.png")
-    return out
+    return _save(fig, path)
+
+
+def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[str, Path]:
+    """The campaign's trends and error distributions; ``limits`` maps a statistic to
+    ``{"min": ..., "max": ...}`` (plain dicts)."""
+    return {
+        "trends": trends_figure(table, limits, out_dir / "campaign-trends.png"),
+        "distributions": distributions_figure(
+            table, limits, out_dir / "campaign-distributions.png"
+        ),
+    }
 
 
 def comparison_figure(tables: dict[str, pd.DataFrame], out_dir: Path) -> Path:

@@ -1,7 +1,7 @@
-"""Generate the README's profile reference from the schema (a test keeps them in step).
+"""Generate the profile reference from the schema (a test keeps them in step).
 
-``python -m fatigue_bench.profile.reference_doc README.md`` rewrites the part of
-the README between the two markers.
+``python -m fatigue_bench.outputs.profile_reference docs/profile-reference.md``
+rewrites the part of that page between the two markers.
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ def profile_reference_markdown() -> str:
     return "\n".join(lines)
 
 
-def update_readme(path: Path) -> bool:
+def update_page(path: Path) -> bool:
     """Rewrite the generated part of ``path``; return True if it changed."""
     text = path.read_text()
     head, _, rest = text.partition(START)
@@ -87,4 +87,4 @@ def update_readme(path: Path) -> bool:
 
 
 if __name__ == "__main__":
-    print("updated" if update_readme(Path(sys.argv[1])) else "up to date")
+    print("updated" if update_page(Path(sys.argv[1])) else "up to date")

@@ -10,7 +10,7 @@ import pandas as pd
 
 from ..spec.statistics import STATISTICS
 from . import plots
-from .report import _img, _page
+from .page import _img, _page
 
 #: per varied key, these are drawn against it (the metric of interest first)
 SWEEP_STATS = [

@@ -59,6 +59,36 @@ def _deep_merge(base: dict, over: dict) -> dict:
     return out
 
 
+def _parent(spec, path: Path, label: str, chain: tuple[Path, ...], line: int, col: int) -> Path:
+    """The file that ``extends: spec`` in ``path`` names (InputError when it cannot be)."""
+
+    def refuse(message: str) -> InputError:
+        return InputError.single(label, message, path="extends", line=line, column=col)
+
+    bundled = ", ".join(bundled_profiles())
+    if not isinstance(spec, str) or not spec:
+        raise refuse(
+            f"'extends' must name a bundled profile ({bundled}) or a path to a .yaml file; "
+            f"given {spec!r}"
+        )
+    if spec not in bundled_profiles() and not spec.endswith((".yaml", ".yml")):
+        raise refuse(
+            f"'extends: {spec[:80]}' is neither a bundled profile ({bundled}) nor a path to a "
+            ".yaml file"
+        )
+    parent = locate(spec, path.parent)
+    if parent.resolve() in chain or parent.resolve() == path.resolve():
+        names = " -> ".join(str(p) for p in (*chain, path.resolve(), parent.resolve()))
+        raise refuse(f"'extends' makes a loop: {names}")
+    if not parent.is_file():
+        why = "is a directory" if parent.is_dir() else "does not exist"
+        raise refuse(
+            f"'extends: {spec}' {why}; valid: a bundled profile ({bundled}) or a path to a "
+            ".yaml file relative to this file"
+        )
+    return parent
+
+
 def _read_chain(path: Path, label: str, chain: tuple[Path, ...]) -> tuple[dict, Marks]:
     """Read ``path`` and, recursively, what it extends; merge them, child over parent."""
     data, marks = yaml_source.load(path, label)
@@ -76,40 +106,7 @@ def _read_chain(path: Path, label: str, chain: tuple[Path, ...]) -> tuple[dict, 
         return data, marks
     parent_spec = data.pop("extends")
     _, line, col = marks[("extends",)]
-    if not isinstance(parent_spec, str) or not parent_spec:
-        raise InputError.single(
-            label,
-            f"'extends' must name a bundled profile ({', '.join(bundled_profiles())}) "
-            f"or a path to a .yaml file; given {parent_spec!r}",
-            path="extends",
-            line=line,
-            column=col,
-        )
-    if parent_spec not in bundled_profiles() and not parent_spec.endswith((".yaml", ".yml")):
-        raise InputError.single(
-            label,
-            f"'extends: {parent_spec[:80]}' is neither a bundled profile "
-            f"({', '.join(bundled_profiles())}) nor a path to a .yaml file",
-            path="extends",
-            line=line,
-            column=col,
-        )
-    parent = locate(parent_spec, path.parent)
-    if parent.resolve() in chain or parent.resolve() == path.resolve():
-        names = " -> ".join(str(p) for p in (*chain, path.resolve(), parent.resolve()))
-        raise InputError.single(
-            label, f"'extends' makes a loop: {names}", path="extends", line=line, column=col
-        )
-    if not parent.is_file():
-        why = "is a directory" if parent.is_dir() else "does not exist"
-        raise InputError.single(
-            label,
-            f"'extends: {parent_spec}' {why}; valid: a bundled profile "
-            f"({', '.join(bundled_profiles())}) or a path to a .yaml file relative to this file",
-            path="extends",
-            line=line,
-            column=col,
-        )
+    parent = _parent(parent_spec, path, label, chain, line, col)
     try:
         parent_data, parent_marks = _read_chain(parent, str(parent), (*chain, path.resolve()))
     except InputError as exc:

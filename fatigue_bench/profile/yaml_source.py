@@ -144,10 +144,71 @@ class _BoundedLoader(yaml.SafeLoader):
         return super().compose_node(parent, index)
 
 
+class _Walker:
+    """Builds plain data from the composed node tree, with the mark of every key, counting
+    what it builds (aliases count each time they are used) and how deep it goes."""
+
+    def __init__(self, loader: _BoundedLoader, label: str):
+        self.loader, self.label = loader, label
+        self.marks: Marks = {}
+        self.problems: list[Problem] = []
+        self.count = 0
+
+    def _problem(self, message: str, key: Key, node: yaml.Node) -> None:
+        self.problems.append(
+            Problem(self.label, message, ".".join(map(str, key)), *_mark(self.label, node)[1:])
+        )
+
+    def build(self, node: yaml.Node, key: Key) -> Any:
+        self.count += 1
+        if self.count > MAX_NODES or len(key) > MAX_DEPTH:
+            what = (
+                f"more than {MAX_NODES} values (aliases expanded)"
+                if self.count > MAX_NODES
+                else f"values nested deeper than {MAX_DEPTH} levels (a recursive alias?)"
+            )
+            line, col = _mark(self.label, node)[1:]
+            message = f"holds {what}: no profile is that large"
+            raise InputError([Problem(self.label, message, "", line, col)])
+        if isinstance(node, yaml.MappingNode):
+            return self.mapping(node, key)
+        if isinstance(node, yaml.SequenceNode):
+            items = []
+            for i, item in enumerate(node.value):
+                self.marks[key + (i,)] = _mark(self.label, item)
+                items.append(self.build(item, key + (i,)))
+            return items
+        return self.loader.construct_object(node, deep=True)
+
+    def mapping(self, node: yaml.MappingNode, key: Key) -> dict:
+        out: dict[Any, Any] = {}
+        for k_node, v_node in node.value:
+            if k_node.tag == _MERGE:
+                self._problem(
+                    "YAML merge keys (<<) are not read in profiles: use "
+                    "'extends: OTHER_PROFILE' to share settings",
+                    key,
+                    k_node,
+                )
+                continue
+            if not isinstance(k_node, yaml.ScalarNode):
+                self._problem("keys must be text, not a list or a mapping", key, k_node)
+                continue
+            k = self.loader.construct_object(k_node, deep=True)
+            if not isinstance(k, str):
+                self._problem(f"keys must be text, got {k!r}", key, k_node)
+                continue
+            if k in out:
+                first = self.marks[key + (k,)]
+                self._problem(f"duplicate key (first given at line {first[1]})", key + (k,), k_node)
+                continue
+            self.marks[key + (k,)] = _mark(self.label, k_node)
+            out[k] = self.build(v_node, key + (k,))
+        return out
+
+
 def _walk(text: str, label: str) -> tuple[Any, Marks]:
     loader = _BoundedLoader(text)
-    problems: list[Problem] = []
-    marks: Marks = {}
     try:
         node = loader.get_single_node()
         if node is None:
@@ -156,92 +217,13 @@ def _walk(text: str, label: str) -> tuple[Any, Marks]:
                 "is empty; a profile is a YAML mapping with at least 'name' and 'extends' "
                 "or the sections bench, references and campaign",
             )
-
-        count = [0]
-
-        def build(node: yaml.Node, key: Key) -> Any:
-            count[0] += 1
-            if count[0] > MAX_NODES or len(key) > MAX_DEPTH:
-                what = (
-                    f"more than {MAX_NODES} values (aliases expanded)"
-                    if count[0] > MAX_NODES
-                    else f"values nested deeper than {MAX_DEPTH} levels (a recursive alias?)"
-                )
-                line, col = _mark(label, node)[1:]
-                raise InputError(
-                    [Problem(label, f"holds {what}: no profile is that large", "", line, col)]
-                )
-            if isinstance(node, yaml.MappingNode):
-                out: dict[Any, Any] = {}
-                for k_node, v_node in node.value:
-                    if k_node.tag == _MERGE:
-                        problems.append(
-                            Problem(
-                                label,
-                                "YAML merge keys (<<) are not read in profiles: use "
-                                "'extends: OTHER_PROFILE' to share settings",
-                                ".".join(map(str, key)),
-                                *_mark(label, k_node)[1:],
-                            )
-                        )
-                        continue
-                    if not isinstance(k_node, yaml.ScalarNode):
-                        problems.append(
-                            Problem(
-                                label,
-                                "keys must be text, not a list or a mapping",
-                                ".".join(map(str, key)),
-                                *_mark(label, k_node)[1:],
-                            )
-                        )
-                        continue
-                    k = loader.construct_object(k_node, deep=True)
-                    if not isinstance(k, str):
-                        problems.append(
-                            Problem(
-                                label,
-                                f"keys must be text, got {k!r}",
-                                ".".join(map(str, key)),
-                                *_mark(label, k_node)[1:],
-                            )
-                        )
-                        continue
-                    if k in out:
-                        first = marks[key + (k,)]
-                        problems.append(
-                            Problem(
-                                label,
-                                f"duplicate key (first given at line {first[1]})",
-                                ".".join(map(str, key + (k,))),
-                                *_mark(label, k_node)[1:],
-                            )
-                        )
-                        continue
-                    marks[key + (k,)] = _mark(label, k_node)
-                    out[k] = build(v_node, key + (k,))
-                return out
-            if isinstance(node, yaml.SequenceNode):
-                items = []
-                for i, item in enumerate(node.value):
-                    marks[key + (i,)] = _mark(label, item)
-                    items.append(build(item, key + (i,)))
-                return items
-            return loader.construct_object(node, deep=True)
-
-        marks[()] = _mark(label, node)
-        data = build(node, ())
+        walker = _Walker(loader, label)
+        walker.marks[()] = _mark(label, node)
+        data = walker.build(node, ())
     except _TooLarge as exc:
-        raise InputError(
-            [
-                Problem(
-                    label,
-                    f"holds more than {MAX_WRITTEN} values: no profile is that large",
-                    "",
-                    exc.mark.line + 1,
-                    exc.mark.column + 1,
-                )
-            ]
-        ) from None
+        line, col = exc.mark.line + 1, exc.mark.column + 1
+        message = f"holds more than {MAX_WRITTEN} values: no profile is that large"
+        raise InputError([Problem(label, message, "", line, col)]) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         what = exc.problem or "YAML syntax error"
@@ -253,6 +235,6 @@ def _walk(text: str, label: str) -> tuple[Any, Marks]:
         raise InputError.single(label, f"YAML error: {exc}") from None
     finally:
         loader.dispose()
-    if problems:
-        raise InputError(problems)
-    return data, marks
+    if walker.problems:
+        raise InputError(walker.problems)
+    return data, walker.marks

@@ -68,6 +68,14 @@ class CycleReference:
         return self.n * self.dt
 
 
+def _motion(fwd: DoubleS, bwd: DoubleS, t: np.ndarray, t0_fwd: float, t0_bwd: float):
+    """``(y_d, v_d, a_d, j_d)`` over the cycle: the forward move from ``t0_fwd``, the
+    backward one from ``t0_bwd`` (each at rest before and after)."""
+    forward, backward = fwd.sample(t - t0_fwd), bwd.sample(t - t0_bwd)
+    back = t >= t0_bwd - 1e-12
+    return tuple(np.where(back, b, f) for f, b in zip(forward, backward, strict=True))
+
+
 def build_cycle(profile: Profile, bp: BenchParams | None = None) -> CycleReference:
     """Sample the references of one cycle of ``profile`` at its control period."""
     bp = bp or BenchParams.from_bench(profile.bench)
@@ -77,12 +85,10 @@ def build_cycle(profile: Profile, bp: BenchParams | None = None) -> CycleReferen
     fwd = DoubleS(pos.start_m, pos.end_m, pos.v_max_m_s, pos.a_max_m_s2, pos.j_max_m_s3)
     bwd = DoubleS(pos.end_m, pos.start_m, pos.v_max_m_s, pos.a_max_m_s2, pos.j_max_m_s3)
     t_move = fwd.duration_s
-    t0_fwd = pos.rest_before_s
     # the instant the desired position reaches the threshold on the forward move
-    k_fwd0 = int(round(t0_fwd / dt))
+    k_fwd0 = int(round(pos.rest_before_s / dt))
     k_fwd1 = k_fwd0 + int(np.ceil(t_move / dt))
-    tt = np.arange(k_fwd0, k_fwd1 + 1) * dt - t0_fwd
-    y_fwd = fwd.sample(tt)[0]
+    y_fwd = fwd.sample(np.arange(k_fwd0, k_fwd1 + 1) * dt - pos.rest_before_s)[0]
     k_sw = k_fwd0 + int(np.argmax(y_fwd >= thr - 1e-12))
     force_len = frc.wait_s + frc.ramp_up_s + frc.hold_s + frc.ramp_down_s
     k_fend = k_sw + int(round(force_len / dt))
@@ -90,14 +96,7 @@ def build_cycle(profile: Profile, bp: BenchParams | None = None) -> CycleReferen
     k_bwd1 = k_bwd0 + int(np.ceil(t_move / dt))
     n = k_bwd1 + int(round(pos.rest_after_s / dt)) + 1
     t = np.arange(n) * dt
-
-    y, v, a, j = (np.empty(n) for _ in range(4))
-    yf, vf, af, jf = fwd.sample(t - t0_fwd)
-    yb, vb, ab, jb = bwd.sample(t - k_bwd0 * dt)
-    back = np.arange(n) >= k_bwd0
-    for dst, f_arr, b_arr in ((y, yf, yb), (v, vf, vb), (a, af, ab), (j, jf, jb)):
-        dst[:] = np.where(back, b_arr, f_arr)
-
+    y, v, a, j = _motion(fwd, bwd, t, pos.rest_before_s, k_bwd0 * dt)
     base = bp.stop_area_m2 * bp.atmospheric_pressure_pa
     f_d = np.full(n, base)
     ks = np.arange(k_sw, k_fend + 1)
@@ -111,8 +110,7 @@ def build_cycle(profile: Profile, bp: BenchParams | None = None) -> CycleReferen
         frc.ramp_down_s,
     )
     want = np.zeros(n, dtype=bool)
-    after = np.arange(n) > k_fend
-    k_back = int(np.argmax(after & (y <= thr + 1e-12)))
+    k_back = int(np.argmax((np.arange(n) > k_fend) & (y <= thr + 1e-12)))
     want[k_sw:k_back] = True
     return CycleReference(
         dt,

@@ -1,0 +1,60 @@
+"""The code's shape, checked: layers without cycles, modules and functions a reader can hold."""
+
+from __future__ import annotations
+
+import ast
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "fatigue_bench"
+MAX_MODULE_LINES = 400
+MAX_FUNCTION_LINES = 60
+#: a longer function states why in its docstring, with these words
+LONG_BECAUSE = "Long because"
+
+
+def _lint_imports() -> str:
+    exe = shutil.which("lint-imports") or str(Path(sys.executable).parent / "lint-imports")
+    return exe
+
+
+def test_the_layers_import_downwards_only():
+    r = subprocess.run(
+        [_lint_imports(), "--no-cache"], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "1 kept, 0 broken" in r.stdout
+
+
+def _modules():
+    return sorted(PACKAGE.rglob("*.py"))
+
+
+@pytest.mark.parametrize("path", _modules(), ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_a_module_reads_in_one_sitting(path):
+    text = path.read_text()
+    assert len(text.splitlines()) <= MAX_MODULE_LINES, f"{path} is over {MAX_MODULE_LINES} lines"
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            length = node.end_lineno - node.lineno + 1
+            if length > MAX_FUNCTION_LINES:
+                doc = ast.get_docstring(node) or ""
+                assert LONG_BECAUSE in doc, (
+                    f"{path.name}:{node.name} is {length} lines: split it, or say why in its "
+                    f"docstring ('{LONG_BECAUSE} ...')"
+                )
+
+
+@pytest.mark.parametrize("command", ["run_cmd.py:run", "sweep_cmd.py:sweep"])
+def test_the_main_commands_only_parse_call_and_exit(command):
+    name, func = command.split(":")
+    tree = ast.parse((PACKAGE / "cli" / name).read_text())
+    node = next(n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and n.name == func)
+    body = node.body[1:] if ast.get_docstring(node) else node.body
+    lines = body[-1].end_lineno - body[0].lineno + 1
+    assert lines < 40, f"{command}: {lines} lines of body"
