@@ -67,6 +67,7 @@ def test_design_names_the_force_at_the_switch(threshold):
     assert sw["force_neutral_threshold_m"] == pytest.approx(0.227 - j * tau0**3 / 6, abs=1.5e-5)
 
 
+@pytest.mark.slow
 def test_simulate_writes_the_response(tmp_path, capsys):
     inp = tmp_path / "u.csv"
     inp.write_text("t_s,u_v\n0,0\n0.1,3\n0.8,-3\n1.5,0\n")

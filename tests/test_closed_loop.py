@@ -97,6 +97,7 @@ def test_contact_strategy_lands_softer_than_the_papers(first20):
     assert (contact.pos_mae_mm <= 1.6).all() and (contact.u_sat_frac == 0).all()
 
 
+@pytest.mark.slow
 def test_kernel_matches_a_tight_solve_ivp_loop_on_a_whole_cycle():
     """The first cycle of the paper's benchmark, the kernel against Radau with located
     stiction events between the same samples (same controller, sensors and noise): every

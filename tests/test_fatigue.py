@@ -62,6 +62,7 @@ def aged(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_ageing_specimen_runs_until_it_fails(aged):
     summary = json.loads((aged / "summary.json").read_text())
     manifest = json.loads((aged / "manifest.json").read_text())
@@ -83,6 +84,7 @@ def test_ageing_specimen_runs_until_it_fails(aged):
     assert f"cycle-{end['cycle']:06d}.parquet" in traces and "cycle-000100.parquet" in traces
 
 
+@pytest.mark.slow
 def test_report_shows_the_end_and_the_stiffness(aged):
     from fatigue_bench.outputs.report import build_report
 
@@ -92,11 +94,13 @@ def test_report_shows_the_end_and_the_stiffness(aged):
     assert "stiffness_ratio" in page
 
 
+@pytest.mark.slow
 def test_a_failed_test_is_not_resumed(aged, capsys):
     code, text = run_cli(["run", "--resume", str(aged)], capsys)
     assert code == 2 and "nothing to resume" in text
 
 
+@pytest.mark.slow
 def test_limit_with_stop_action_ends_the_test(tmp_path, capsys):
     prof = tmp_path / "stop.yaml"
     prof.write_text(

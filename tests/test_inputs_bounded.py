@@ -16,6 +16,9 @@ import pytest
 
 from .support.cli import ENV, cli, start, wait_rows
 
+#: subprocesses, real time or sweeps: not in the fast lane (pytest -m 'not slow')
+pytestmark = pytest.mark.slow
+
 GOOD = "extends: smoke\nname: good\n"
 BOMB = (
     "a: &a ["

@@ -6,12 +6,16 @@ import json
 import signal
 import time
 
+import numpy as np
 import pandas as pd
 import pytest
 
 from fatigue_bench.link import protocol as P
 
 from .support.cli import cli, start, wait_rows
+
+#: subprocesses, real time or sweeps: not in the fast lane (pytest -m 'not slow')
+pytestmark = pytest.mark.slow
 
 
 def test_frames_round_trip_and_reject_garbage():
@@ -270,3 +274,38 @@ def test_a_bench_plug_in_is_found_by_its_entry_point(tmp_path, capsys, monkeypat
         ["run", "smoke", "--plant", "nosuch", "--out", str(tmp_path / "x")], capsys
     )
     assert code == 2 and "installed bench plug-in" in text and "fakedaq" in text
+
+
+def test_a_specimen_that_fails_and_learning_work_over_the_link(tmp_path):
+    """The runner judges a real bench like the simulated one: the emulated specimen ages
+    on the device, the host sees its measured stiffness collapse and ends the test; the
+    feed-forward learnt from cycle to cycle reaches the bench."""
+    prof = tmp_path / "ageing.yaml"
+    prof.write_text(
+        "extends: specimen\nname: ageing-link\ncampaign: {cycles: 6}\n"
+        "control: {learning: {enabled: true}}\n"
+        "bench: {structure: {damage: {enabled: true, reference_cycles: 3, exponent: 3}}}\n"
+    )
+    proc, port = start_emulator(profile=str(prof))
+    try:
+        out = tmp_path / "rt"
+        r = run(str(prof), "--plant", f"udp://127.0.0.1:{port}", "--out", str(out), "--no-report")
+        assert r.returncode in (0, 1), r.stdout + r.stderr
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["end"]["how"] == "specimen-failure", summary["end"]
+    assert summary["end"]["cycle"] < 6 and "stiffness" in summary["end"]["reason"]
+    table = pd.read_parquet(out / "cycles.parquet")
+    assert table.stiffness_ratio.iloc[-1] < 0.5 < table.stiffness_ratio.iloc[0]
+    from fatigue_bench.campaign.journal import COLUMNS, HEAD, Journal, JournalLayout
+    from fatigue_bench.control.layout import STATE
+
+    man = json.loads((out / "manifest.json").read_text())
+    floats = (man["seal"]["record_bytes"] - 16) // 8 - len(COLUMNS) - HEAD.size  # no bench state
+    journal = Journal(out, JournalLayout(floats, 0), csv=False)
+    last = journal.recover().last
+    journal.close()
+    u_ff = last.controller[STATE.size :]
+    assert np.abs(u_ff).max() > 0.05  # the learnt feed-forward went to the bench

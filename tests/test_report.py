@@ -45,6 +45,7 @@ def run_dir(tmp_path_factory) -> Path:
     return make_run(tmp_path_factory.mktemp("rep") / "run", cycles=4)
 
 
+@pytest.mark.slow
 def test_report_is_self_contained_and_names_only_existing_figures(run_dir):
     paths = build_report(run_dir)
     for p in paths.values():
@@ -67,6 +68,7 @@ def test_report_is_self_contained_and_names_only_existing_figures(run_dir):
     assert md.startswith("## fatigue-bench: smoke") and "| pos_mae_mm (mm) |" in md
 
 
+@pytest.mark.slow
 def test_partial_run_report_says_so(tmp_path):
     run = make_run(tmp_path / "run", cycles=6, stop_after=2)
     page = build_report(run)["report"].read_text()
@@ -75,6 +77,7 @@ def test_partial_run_report_says_so(tmp_path):
     assert "Partial run" in (run / "summary.md").read_text()
 
 
+@pytest.mark.slow
 def test_comparison_over_three_runs(tmp_path, run_dir, capsys):
     other = make_run(tmp_path / "seed7", cycles=3, seed=7)
     third = make_run(tmp_path / "thr", cycles=3, threshold=0.2268)

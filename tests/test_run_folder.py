@@ -327,3 +327,32 @@ def test_without_the_csv_mirror_nothing_is_lost(tmp_path, reference):
     pd.testing.assert_frame_equal(
         pd.read_parquet(path / "cycles.parquet"), reference, check_exact=True
     )
+
+
+# --- the runner owns the campaign, whatever the bench ---------------------------------
+
+
+def test_a_plug_in_bench_gets_the_same_judging_failure_detection_and_learning(tmp_path):
+    """A minimal backend written for the test: the runner measures its records, sees the
+    specimen's measured stiffness collapse, ends the test there, and learns from its
+    feedback, exactly as for the simulated bench."""
+    from .support.fake_bench import FEEDBACK_V, FakeBench
+
+    prof = apply_checked(
+        load_checked("specimen"),
+        {
+            "campaign.cycles": 12,
+            "control.learning.enabled": True,
+            "bench.structure.damage.failure_stiffness_ratio": 0.5,
+        },
+        "--set",
+    )
+    bench = FakeBench(prof, k0_n_m=2.0e5, loss=0.1)  # 10 % stiffness lost a cycle
+    out = new_run(prof, lambda _p: bench, "fake", tmp_path / "run").run()
+    # 0.9^(n-1) < 0.5 first at n = 8: measured, not told
+    assert out.summary["end"]["how"] == "specimen-failure" and out.summary["end"]["cycle"] == 8
+    table = pd.read_parquet(tmp_path / "run" / "cycles.parquet")
+    np.testing.assert_allclose(table.stiffness_n_mm, 200.0 * 0.9 ** np.arange(8), rtol=1e-6)
+    assert table.jitter_p50_us.eq(1.0).all() and table.damage.isna().all()  # the bench's own
+    assert bench.u_ff_seen[0] == 0.0 and bench.u_ff_seen[1] > 0.4 * FEEDBACK_V  # learnt
+    assert bench.cycles_run == list(range(1, 9))

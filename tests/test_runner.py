@@ -17,6 +17,9 @@ from fatigue_bench.spec.statistics import STATISTICS
 
 from .support.cli import cli, start, wait_rows
 
+#: subprocesses, real time or sweeps: not in the fast lane (pytest -m 'not slow')
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture(scope="module")
 def reference_run(tmp_path_factory) -> Path:

@@ -12,6 +12,9 @@ import pytest
 from .support.cli import cli, start, wait_rows
 from .test_profiles import run_cli
 
+#: subprocesses, real time or sweeps: not in the fast lane (pytest -m 'not slow')
+pytestmark = pytest.mark.slow
+
 GRID = [
     "--vary",
     "references.switch.threshold_m=0.2265,0.2268",

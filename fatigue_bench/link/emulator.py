@@ -17,8 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..campaign.damage import next_damage, stiffness
 from ..plant.integrator import advance
-from ..plant.params import P_PS, BenchParams
+from ..plant.model import contact_force
+from ..plant.params import P_KS, P_PS, X_V, X_Y, BenchParams
 from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS, SensorParams, measure, noise_stream
 from ..plant.simulate import held_state
 from ..profile.schema import Profile
@@ -38,6 +40,32 @@ class EmulatorOptions:
     supply_drop_to_pa: float = 3.0e5  # ... to this
     disconnect_after_s: float | None = None  # the device stops answering
     start_m: float | None = None  # where the carriage waits (default: the cycle's start)
+
+
+class AgeingSpecimen:
+    """The emulated specimen's damage law, on the device: each load cycle (a contact, from
+    its start to its release) adds the damage of its peak force, and the stiffness falls
+    for the next one (the same law as the simulated bench's, ``campaign/damage.py``)."""
+
+    def __init__(self, profile: Profile, p: np.ndarray):
+        s = profile.bench.structure
+        self.on = s.kind == "specimen" and s.damage.enabled
+        self.law, self.k0, self.p = s.damage, s.stiffness_n_m, p
+        self.damage, self.peak = 0.0, 0.0
+
+    def feel(self, force_n: float) -> None:
+        if not self.on:
+            return
+        if force_n > 0.0:
+            self.peak = max(self.peak, force_n)
+            return
+        if self.peak > 0.0:  # the contact has ended: one load cycle
+            d = self.law
+            self.damage = next_damage(
+                self.peak, self.damage, d.reference_force_n, d.reference_cycles, d.exponent
+            )
+            self.p[P_KS] = stiffness(self.k0, self.damage)
+            self.peak = 0.0
 
 
 def _wait_until(t: float) -> None:
@@ -104,6 +132,7 @@ class Emulator:
         noise = noise_stream(seed, 10_000_000, block)
         rng = np.random.default_rng(seed + 1)
         frozen_y = None
+        specimen = AgeingSpecimen(self.profile, p)
         in_transit: deque[tuple[float, bytes]] = deque()  # (due, frame), by --delay-ms
         while o.max_samples is None or k < o.max_samples:
             t = k * dt
@@ -149,6 +178,7 @@ class Emulator:
                 self.status = (self.status | P.ST_WATCHDOG) & ~P.ST_ENABLED
                 u = 0.0  # the safe state
             advance(x, u, p, dt, substeps)
+            specimen.feel(contact_force(x[X_Y], x[X_V], p))
             k += 1
             _wait_until(t0 + k * dt)
 
