@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 
 from fatigue_bench.campaign.inputs import load_checked as load_profile
-from fatigue_bench.campaign.loop import CycleLoop, simulate
+from fatigue_bench.campaign.loop import simulate
 from fatigue_bench.campaign.simulated import SimulatedBench
 from fatigue_bench.references.cycle import build_cycle
 
@@ -75,15 +75,9 @@ def test_a_rigid_walls_stiffness_is_not_measured(first20):
 
 
 def test_resume_from_snapshot_is_bit_identical():
-    prof = load_profile("smoke")
-    full, _ = simulate(prof, 3)
-    first, b = simulate(prof, 1)
-    c = CycleLoop(prof, SimulatedBench(prof))
-    c.restore(*b.snapshot())
-    rest, _ = simulate(prof, 2, first=2, loop=c)
-    # exact equality, NaN (the rigid structure's stiffness) equal to NaN
-    both = pd.concat([first, rest], ignore_index=True)
-    pd.testing.assert_frame_equal(both, full, check_exact=True)
+    from .support.resume import assert_resumes_bit_for_bit
+
+    assert_resumes_bit_for_bit(load_profile("smoke"), 1, 3)
 
 
 def test_contact_strategy_lands_softer_than_the_papers(first20):

@@ -134,17 +134,9 @@ def test_learning_lowers_the_repeatable_errors():
 
 
 def test_learning_resumes_bit_for_bit():
-    from fatigue_bench.campaign.loop import CycleLoop, simulate
-    from fatigue_bench.campaign.simulated import SimulatedBench
+    from .support.resume import assert_resumes_bit_for_bit
 
-    prof = _learning(True)
-    full, _ = simulate(prof, 4)
-    first, b = simulate(prof, 2)
-    c = CycleLoop(prof, SimulatedBench(prof))
-    c.restore(*b.snapshot())
-    rest, _ = simulate(prof, 2, first=3, loop=c)
-    both = pd.concat([first, rest], ignore_index=True)
-    pd.testing.assert_frame_equal(both, full, check_exact=True)
+    assert_resumes_bit_for_bit(_learning(True), 2, 4)
 
 
 def test_learning_rule_moves_the_feedback_into_the_feed_forward():

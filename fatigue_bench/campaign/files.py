@@ -101,6 +101,19 @@ def read_regular(path: Path, limit: int = MAX_METADATA_BYTES) -> bytes:
     return data
 
 
+def make_empty_folder(path: Path, kind: str, hint: str) -> None:
+    """Create ``path`` for a new ``kind`` ("run folder", "sweep folder"), which is never
+    made over a folder that holds anything (InputError naming ``hint``, what to do)."""
+    if path.exists() and (not path.is_dir() or any(path.iterdir())):
+        raise InputError.single(
+            str(path), f"already exists and is not empty: a {kind} is never overwritten; {hint}"
+        )
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError.single(str(path), f"cannot be created: {exc.strerror}") from None
+
+
 def fsync_dir(path: Path) -> None:
     fd = os.open(path, os.O_RDONLY | os.O_DIRECTORY)
     try:

@@ -30,6 +30,7 @@ from ..profile.errors import InputError
 from .files import (
     FolderLock,
     atomic_writer,
+    make_empty_folder,
     not_a_link,
     read_regular,
     write_atomic,
@@ -100,21 +101,11 @@ class RunFolder:
         if path.is_dir() and folder.lock.path.exists():
             folder.lock.acquire(command, utc_now())  # refuses while another writer holds it
             folder.lock.release()
-        if path.exists() and (not path.is_dir() or any(path.iterdir())):
-            hint = (
-                f", or continue that run with --resume {path}"
-                if (path / "manifest.json").is_file()
-                else ""
-            )
-            raise InputError.single(
-                str(path),
-                "already exists and is not empty: a run folder is never overwritten; "
-                f"choose another --out{hint}",
-            )
-        try:
-            path.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise InputError.single(str(path), f"cannot be created: {exc.strerror}") from None
+        resumable = (path / "manifest.json").is_file()
+        hint = "choose another --out" + (
+            f", or continue that run with --resume {path}" if resumable else ""
+        )
+        make_empty_folder(path, "run folder", hint)
         folder.lock.acquire(command, utc_now())
         leftover = [p.name for p in path.iterdir() if p.name != folder.lock.path.name]
         if leftover:  # another process created it in the meantime

@@ -31,7 +31,7 @@ from ..profile.errors import InputError
 from ..profile.schema import Profile
 from ..spec.statistics import HEADLINE
 from . import workers
-from .files import write_json_atomic
+from .files import atomic_writer, write_json_atomic
 from .inputs import apply_checked, load_checked
 from .session import new_run, resume_run
 from .simulated import SimulatedBench
@@ -309,10 +309,10 @@ def execute(
         )
     table = pd.DataFrame(rows).sort_values("id").reset_index(drop=True)
     table = table.drop(columns=[c for c in ("trace",) if c in table])
-    tmp = sweep_dir / "variants.parquet.tmp"
-    table.to_parquet(tmp, index=False)
-    os.replace(tmp, sweep_dir / "variants.parquet")
-    table.to_csv(sweep_dir / "variants.csv", index=False)
+    with atomic_writer(sweep_dir / "variants.parquet", fsync=False) as f:
+        table.to_parquet(f, index=False)
+    with atomic_writer(sweep_dir / "variants.csv", fsync=False) as f:
+        f.write(table.to_csv(index=False).encode())
     return table
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from ..profile.errors import InputError
 from ..spec.statistics import HEADLINE
-from .files import FolderLock
+from .files import FolderLock, make_empty_folder
 from .inputs import load_checked
 from .rundir import new_run_dir, utc_now
 from .study import Study, load_study
@@ -89,16 +89,7 @@ def plan(req: SweepRequest, command: str = "") -> SweepPlan:
     label = f"--vary or {req.study}" if req.study else "--vary"
     variants = build_variants(base, grid, disp, n_samples, seed, label)
     folder = req.out or new_run_dir(Path(base.outputs.directory), f"sweep-{base.name}")
-    if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
-        raise InputError.single(
-            str(folder),
-            "already exists and is not empty: a sweep folder is never overwritten; "
-            f"continue it with --resume {folder}",
-        )
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError.single(str(folder), f"cannot be created: {exc.strerror}") from None
+    make_empty_folder(folder, "sweep folder", f"continue it with --resume {folder}")
     lock = _lock(folder, command)
     spec = SweepSpec(
         base.model_dump(mode="json"),
