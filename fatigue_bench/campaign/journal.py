@@ -210,9 +210,8 @@ class Journal:
     def recover(self) -> Recovery:
         """Verify the journal and the parts, repair a damaged tail, return the last state."""
         not_a_link(self.parts)
-        parts = self._part_ranges()
-        last_part = parts[-1][1] if parts else 0
         entries, good_bytes, size = self._read_records()
+        last_part = self._last_part(entries[0].cycle if entries else 0)
         last = self._check(entries, last_part)
         notes = []
         if size > good_bytes:
@@ -272,6 +271,27 @@ class Journal:
                 "be resumed from; start a new run",
             )
         return last
+
+    def _part_name(self, last: int) -> Path:
+        return self.parts / f"part-{last - self.layout.part_rows + 1:08d}-{last:08d}.parquet"
+
+    def _last_part(self, boundary: int) -> int:
+        """The last cycle in the parts, checked without listing them all (a resume costs the
+        same whatever the campaign's length): the journal starts at the last part's end, or
+        one part earlier when a crash came between writing a part and compacting."""
+        rows = self.layout.part_rows
+        if boundary % rows:
+            raise JournalDamaged.single(
+                str(self.path), f"starts at cycle {boundary}, not at the end of a part"
+            )
+        if boundary and not self._part_name(boundary).is_file():
+            raise JournalDamaged.single(
+                str(self.parts),
+                f"lacks {self._part_name(boundary).name}: the rows of cycles "
+                f"{boundary - rows + 1}-{boundary} are missing (a part was deleted); the run "
+                "cannot be resumed into a complete table",
+            )
+        return boundary + rows if self._part_name(boundary + rows).is_file() else boundary
 
     def _part_ranges(self) -> list[tuple[int, int]]:
         if not self.parts.is_dir():
