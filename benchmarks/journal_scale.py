@@ -29,8 +29,10 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fatigue_bench.campaign.journal import COLUMNS, HEAD, Journal, JournalLayout, _table  # noqa: E402
+from fatigue_bench.campaign.journal_records import pack  # noqa: E402
+from fatigue_bench.control.layout import STATE  # noqa: E402
 
-LAYOUT = JournalLayout(18, 7)  # the paper's benchmark: controller state, plant state
+LAYOUT = JournalLayout(STATE.size, 7)  # the paper's benchmark: controller state, plant state
 
 CHILD = """
 import json, resource, sys, time
@@ -40,11 +42,12 @@ from fatigue_bench.campaign.journal import COLUMNS, HEAD, Journal, JournalLayout
 folder, n = sys.argv[1], int(sys.argv[2])
 from pathlib import Path
 t0 = time.perf_counter()
-j = Journal(Path(folder), JournalLayout(18, 7), csv=False, durable={durable})
+from fatigue_bench.control.layout import STATE
+j = Journal(Path(folder), JournalLayout(STATE.size, 7), csv=False, durable={durable})
 rec = j.recover()
 t_resume = time.perf_counter() - t0
 assert rec.last.cycle == n, rec.last.cycle
-row = np.ones(len(COLUMNS)); head = np.zeros(HEAD.size); c = np.zeros(18); b = np.zeros(7)
+row = np.ones(len(COLUMNS)); head = np.zeros(HEAD.size); c = np.zeros(STATE.size); b = np.zeros(7)
 times = []
 for k in range(n + 1, n + 3001):
     row[0] = k
@@ -78,12 +81,10 @@ def build(folder: Path, n: int) -> float:
         pq.write_table(
             _table(rows), parts / f"part-{first:08d}-{last:08d}.parquet", compression="zstd"
         )
-    j = Journal(folder, LAYOUT, csv=False)
     row = np.ones(len(COLUMNS))
     row[0] = n
-    (folder / "journal.bin").write_bytes(
-        j._pack(n, row, np.zeros(HEAD.size), np.zeros(18), np.zeros(7))
-    )
+    record = pack(LAYOUT, n, row, np.zeros(HEAD.size), np.zeros(STATE.size), np.zeros(7))
+    (folder / "journal.bin").write_bytes(record)
     return time.perf_counter() - t0
 
 

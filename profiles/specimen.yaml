@@ -1,10 +1,40 @@
-# The paper's cycle pressed on a compliant specimen instead of the rigid structure.
+# A load-controlled fatigue test: the paper's cycle pressed on a compliant specimen, the
+# load measured by the load cell and controlled on it. The carriage lands softly (it creeps
+# on to the specimen from the end of the move and the load ramp starts at the sensed
+# contact), and every cycle is judged on the load the specimen felt.
 extends: brun2000
 name: specimen
-description: "The paper's cycle on a compliant specimen (200 kN/m, 1.25 mm deflection at 250 N)"
+description: "A 200 kN/m specimen, landed softly and load-controlled: the load the specimen feels is judged"
 bench:
   structure:
     kind: specimen
     position_m: 0.2272
     stiffness_n_m: 2.0e5
     damping_n_s_m: 200.0
+references:
+  force:
+    wait_s: 1.0            # the landing may take up to this long after the threshold
+  switch:
+    strategy: soft-landing
+    approach_speed_m_s: 0.0005
+    approach_lead_m: 1.0e-5
+    contact_detect_n: 5.0
+control:
+  force:
+    feedback: load-cell
+    bandwidth_hz: 80       # the inner (pressure) force loop, faster than the specimen's 17 Hz mode
+    load_bandwidth_hz: 4
+    load_proportional: 2.5
+    load_damping_n_s_m: 2000
+campaign:
+  worst_statistic: load_max_err_n   # the cycle whose load strayed furthest is traced
+acceptance:
+  # the load on the specimen, relative to the 250 N plateau (the test's criterion)
+  load_mae_n: {max: 2.5}        # 1 %
+  load_max_err_n: {max: 12.5}   # 5 %, the landing included
+  contact_peak_n: {max: 12.5}   # 5 %
+  force_peak_n: {min: 245.0, max: 255.0}   # the peak load within 2 % of the plateau
+  # the paper's limits on the pressure-estimated force (Eq. 7) do not judge a load-
+  # controlled test: the friction the load loop compensates is between the two
+  force_mae_n: null
+  force_max_err_n: null

@@ -17,18 +17,22 @@ import pandas as pd
 import pytest
 
 from fatigue_bench.campaign import journal as J
+from fatigue_bench.campaign import journal_records as JR
 from fatigue_bench.campaign.inputs import apply_checked, load_checked
 from fatigue_bench.campaign.session import new_run, resume_run
 from fatigue_bench.campaign.simulated import SimulatedBench
+from fatigue_bench.control.layout import STATE
 from fatigue_bench.profile.errors import InputError
 
 CYCLES = 25
+#: the smoke profile's journal: the controller's state, the simulated plant's
+LAYOUT = J.JournalLayout(STATE.size, 7)
 
 
 @pytest.fixture(autouse=True)
 def small_parts(monkeypatch):
-    rb = J.JournalLayout(18, 7).record_bytes
-    monkeypatch.setattr(J, "PART_BYTES", 10 * rb)  # parts of 10 cycles
+    rb = LAYOUT.record_bytes
+    monkeypatch.setattr(JR, "PART_BYTES", 10 * rb)  # parts of 10 cycles
 
 
 def _profile():
@@ -55,7 +59,7 @@ def resume(path, cycles=None):
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     mp = pytest.MonkeyPatch()
-    mp.setattr(J, "PART_BYTES", 10 * J.JournalLayout(18, 7).record_bytes)
+    mp.setattr(JR, "PART_BYTES", 10 * LAYOUT.record_bytes)
     path = tmp_path_factory.mktemp("ref") / "run"
     run(path)
     mp.undo()
@@ -83,7 +87,7 @@ def _same(path, reference):
 
 
 def test_parts_and_compaction_keep_the_table_whole(stopped, reference):
-    rb = J.JournalLayout(18, 7).record_bytes
+    rb = LAYOUT.record_bytes
     assert (stopped / "journal.bin").stat().st_size == 4 * rb  # cycles 10..13 only
     notes, out = resume(stopped)
     assert notes == [] and out.status == "completed" and out.completed == CYCLES
@@ -199,7 +203,7 @@ def _garble_last_record(path):
 
 def _nan_state(path):
     """A record whose checksum holds but whose state is NaN (written that way)."""
-    lay = J.JournalLayout(18, 7)
+    lay = LAYOUT
     data = bytearray((path / "journal.bin").read_bytes())
     rec = data[-lay.record_bytes :]
     vals = np.frombuffer(bytes(rec[16:]), dtype="<f8").copy()

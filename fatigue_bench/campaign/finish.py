@@ -19,6 +19,7 @@ from .acceptance import Violation, cycle_violations, verdict
 from .damage import failure_reason
 from .files import write_json_atomic
 from .journal import END_LIMIT_STOP, END_RUNNING, END_SPECIMEN_FAILURE, H, Journal
+from .notes import is_paper_benchmark, load_notes
 from .rundir import RunFolder, utc_now
 from .summary import aggregates_of_file
 
@@ -97,6 +98,7 @@ def _ending(journal: Journal, profile: Profile, planned: int, done: int, status,
 
 def _summary(folder, journal, profile, planned, done, status, end, ver) -> dict:
     head = journal.head
+    statistics = aggregates_of_file(folder.parquet_path)
     worst_value = float(head[H.worst_value])
     return {
         "profile": profile.name,
@@ -110,8 +112,10 @@ def _summary(folder, journal, profile, planned, done, status, end, ver) -> dict:
             "cycle": int(head[H.worst_cycle]),
             "value": worst_value if math.isfinite(worst_value) else None,
         },
-        "statistics": aggregates_of_file(folder.parquet_path),
+        "statistics": statistics,
         "acceptance": ver,
+        "notes": load_notes(profile, statistics),
+        "paper_benchmark": is_paper_benchmark(profile),
         "traces": sorted(p.name for p in folder.traces.glob("cycle-*.parquet")),
     }
 

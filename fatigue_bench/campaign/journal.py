@@ -28,100 +28,45 @@ from __future__ import annotations
 
 import os
 import re
-import struct
-import zlib
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ..profile.errors import InputError
-from ..spec.layout import Field, Layout
-from ..spec.statistics import STATISTICS
 from . import csv_mirror
 from .files import atomic_writer, fsync_dir, not_a_link, open_append
-
-COLUMNS = list(STATISTICS)
-_MAGIC = b"FBJ1"
-_HEADER = struct.Struct("<4sIII")  # magic, cycle, crc32 of the payload, payload floats
-
-#: what the runner carries across cycles besides the controller and the bench
-HEAD = Layout(
-    "journal_head",
-    1,
-    [
-        Field(
-            "worst_cycle", "the cycle with the worst value of campaign.worst_statistic (0: none)"
-        ),
-        Field("worst_value", "that value (NaN: none yet)"),
-        Field("reference_stiffness", "stiffness measured in the reference cycle (N/mm)"),
-        Field("failing_cycles", "cycles so far that break an acceptance limit"),
-        Field("end_code", "0 running on; 1 the specimen failed; 2 a limit with action stop"),
-    ],
+from .journal_records import (
+    COLUMNS,
+    END_LIMIT_STOP,
+    END_RUNNING,
+    END_SPECIMEN_FAILURE,
+    HEAD,
+    PART_BYTES,
+    Entry,
+    H,
+    JournalDamaged,
+    JournalLayout,
+    Recovery,
+    pack,
+    unpack,
 )
-H = HEAD.index
-END_RUNNING, END_SPECIMEN_FAILURE, END_LIMIT_STOP = 0.0, 1.0, 2.0
 
-PART_BYTES = 4 * 1024 * 1024  # the journal is compacted once about this much is written
+__all__ = [
+    "COLUMNS",
+    "END_LIMIT_STOP",
+    "END_RUNNING",
+    "END_SPECIMEN_FAILURE",
+    "HEAD",
+    "PART_BYTES",
+    "H",
+    "Journal",
+    "JournalDamaged",
+    "JournalLayout",
+]
+
 _PART = re.compile(r"^part-(\d{8})-(\d{8})\.parquet$")
 _SCHEMA = pa.schema([(c, pa.int64() if c == "cycle" else pa.float64()) for c in COLUMNS])
-
-
-class JournalDamaged(InputError):
-    """The journal cannot be resumed from: the message says what is wrong."""
-
-
-@dataclass(frozen=True)
-class JournalLayout:
-    """Sizes of a journal record; sealed in the manifest, checked on every resume."""
-
-    controller_floats: int
-    bench_floats: int
-
-    @property
-    def floats(self) -> int:
-        return len(COLUMNS) + HEAD.size + self.controller_floats + self.bench_floats
-
-    @property
-    def record_bytes(self) -> int:
-        return _HEADER.size + 8 * self.floats
-
-    @property
-    def part_rows(self) -> int:
-        """Cycles per parquet part: 1000, fewer when records are large (learning)."""
-        for rows in (1000, 500, 200, 100, 50, 20, 10):
-            if rows * self.record_bytes <= PART_BYTES:
-                return rows
-        return 10
-
-    @property
-    def signature(self) -> str:
-        cols = ",".join(COLUMNS)
-        return (
-            f"journal/v1/row:{len(COLUMNS)}:{zlib.crc32(cols.encode()):08x}/{HEAD.signature}"
-            f"/controller:{self.controller_floats}/bench:{self.bench_floats}"
-        )
-
-
-@dataclass
-class Entry:
-    """One verified record: the cycle it closes, its row, head and snapshots."""
-
-    cycle: int
-    row: np.ndarray
-    head: np.ndarray
-    controller: np.ndarray
-    bench: np.ndarray
-
-
-@dataclass
-class Recovery:
-    """What a resume starts from, and what verifying the journal repaired."""
-
-    last: Entry
-    notes: list[str] = field(default_factory=list)
 
 
 class Journal:
@@ -142,31 +87,6 @@ class Journal:
         self.head = np.zeros(HEAD.size)
 
     # --- records -------------------------------------------------------------------
-    def _pack(self, cycle: int, row, head, controller, bench) -> bytes:
-        payload = np.concatenate([np.asarray(row, float), head, controller, bench]).astype(
-            "<f8", copy=False
-        )
-        if payload.size != self.layout.floats:
-            raise ValueError(
-                f"journal record of {payload.size} floats, layout says {self.layout.floats}"
-            )
-        data = payload.tobytes()
-        return _HEADER.pack(_MAGIC, cycle, zlib.crc32(data), payload.size) + data
-
-    def _unpack(self, raw: bytes) -> Entry | None:
-        """The entry of a record, or None when it does not verify."""
-        if len(raw) != self.layout.record_bytes:
-            return None
-        magic, cycle, crc, n = _HEADER.unpack_from(raw)
-        data = raw[_HEADER.size :]
-        if magic != _MAGIC or n != self.layout.floats or zlib.crc32(data) != crc:
-            return None
-        v = np.frombuffer(data, dtype="<f8").astype(float)
-        a = len(COLUMNS)
-        b = a + HEAD.size
-        c = b + self.layout.controller_floats
-        return Entry(cycle, v[:a], v[a:b], v[b:c], v[c:])
-
     def _read_records(self) -> tuple[list[Entry], int, int]:
         """Verified consecutive entries from the start of journal.bin; the bytes they span
         and the file's size."""
@@ -178,7 +98,7 @@ class Journal:
                 raw = f.read(rb)
                 if len(raw) < rb:
                     break
-                e = self._unpack(raw)
+                e = unpack(self.layout, raw)
                 if e is None or (out and e.cycle != out[-1].cycle + 1):
                     break
                 out.append(e)
@@ -190,7 +110,7 @@ class Journal:
         self.parts.mkdir(exist_ok=True)
         row = np.full(len(COLUMNS), np.nan)
         row[0] = 0
-        rec = self._pack(0, row, head, controller, bench)
+        rec = pack(self.layout, 0, row, head, controller, bench)
         self.head = np.asarray(head, float).copy()
         with atomic_writer(self.path) as f:
             f.write(rec)
@@ -319,7 +239,7 @@ class Journal:
     def append(self, cycle: int, row: np.ndarray, head, controller, bench) -> None:
         """Journal one completed cycle: the record first, then the CSV line, then (every
         ``part_rows`` cycles) the part and the compaction."""
-        rec = self._pack(cycle, row, head, controller, bench)
+        rec = pack(self.layout, cycle, row, head, controller, bench)
         self._file.write(rec)
         self._file.flush()
         self._last_record = rec

@@ -35,6 +35,19 @@ class Measuring:
     load_floor_n: float = 1.0
 
 
+def ramp_start(rec: np.ndarray, ref: CycleReference) -> int:
+    """The last sample before the force reference the controller tracked rises from its
+    value at the switch to force control (the start of the load ramp)."""
+    mode, f_ref = rec[:, K.mode], rec[:, K.f_ref_n]
+    force = np.flatnonzero(mode > 0.5)
+    if force.size:
+        k0 = int(force[0])
+        rising = np.flatnonzero(f_ref[k0:] > f_ref[k0] + 1e-9)
+        if rising.size:
+            return k0 + int(rising[0]) - 1
+    return ref.k_switch_force + ref.k_ramp_offset
+
+
 def measured_stiffness(rec: np.ndarray, ref: CycleReference, m: Measuring) -> float:
     """Slope (N/mm) of the measured force against the measured position over the ramp-up,
     20-80 % of the plateau.
@@ -43,9 +56,9 @@ def measured_stiffness(rec: np.ndarray, ref: CycleReference, m: Measuring) -> fl
     steps, or when the position explains less than 90 % of the force's variance (a rigid
     wall: what moves is noise, stick-slip and the impact's bounce, not a deflection)."""
     plateau_n = m.plateau_n
-    k0 = ref.k_switch_force + ref.k_ramp_offset
-    sl = slice(k0, ref.k_force_end + 1)
-    f_d = ref.f_d[sl] - ref.base_n
+    k0 = ramp_start(rec, ref)
+    sl = slice(k0, min(k0 + int(round(ref.ramp_up_s / ref.dt)) + 2, ref.n))
+    f_d = rec[sl, K.f_ref_n] - ref.base_n
     top = np.flatnonzero(f_d >= plateau_n)
     rising = np.arange(f_d.size) < (top[0] if top.size else f_d.size)  # the ramp-up only
     k = k0 + np.flatnonzero(rising & (f_d >= 0.2 * plateau_n) & (f_d <= 0.8 * plateau_n))
@@ -73,7 +86,7 @@ def _load_signals(rec: np.ndarray, m: Measuring) -> tuple[np.ndarray, np.ndarray
     return load, load, rec[:, K.v_est_m_s]
 
 
-def _contact(load, load_peak, speed, ref: CycleReference) -> tuple[float, float]:
+def _contact(load, load_peak, speed, f_ref, ref: CycleReference) -> tuple[float, float]:
     """The impact speed (mm/s) at the first contact of the cycle, and the largest load
     above the reference in the contact's first ``IMPACT_WINDOW_S`` (peaks between samples
     included)."""
@@ -83,7 +96,7 @@ def _contact(load, load_peak, speed, ref: CycleReference) -> tuple[float, float]
     k_c = int(np.argmax(contact))
     impact = abs(speed[max(k_c - 1, 0)]) * 1e3
     sl = slice(k_c, min(k_c + int(round(IMPACT_WINDOW_S / ref.dt)), ref.n))
-    return impact, max(float(np.max(load_peak[sl] - ref.f_d[sl])), 0.0)
+    return impact, max(float(np.max(load_peak[sl] - f_ref[sl])), 0.0)
 
 
 def _switch_steps(u, moves, switches: tuple[int, int], dt: float) -> tuple[float, float]:
@@ -115,15 +128,16 @@ def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict
     k_sw_force = int(ks[0]) if ks.size else -1
     k_sw_pos = int(ks[1]) if ks.size > 1 else -1
     nwin = max(1, int(round(STATIC_WINDOW_S / dt)))
-    k_ramp = ref.k_switch_force + ref.k_ramp_offset
+    k_ramp = ramp_start(rec, ref)
     load, load_peak, speed = _load_signals(rec, m)
-    f_err = np.abs(ref.f_d - rec[:, K.force_est_n])[force_phase]
-    l_err = np.abs(ref.f_d - load)[force_phase]
+    f_ref = rec[:, K.f_ref_n]  # what the controller tracked (the profile's F_d, re-timed or not)
+    f_err = np.abs(f_ref - rec[:, K.force_est_n])[force_phase]
+    l_err = np.abs(f_ref - load)[force_phase]
     # between two samples the contact force can peak higher than at either (impacts)
-    l_over = (load_peak - ref.f_d)[force_phase]
+    l_over = (load_peak - f_ref)[force_phase]
     u = rec[:, K.u_v]
     measured_f = (rec[:, K.load_meas_n] if m.load_cell else rec[:, K.force_est_n])[force_phase]
-    impact, peak = _contact(load, load_peak, speed, ref)
+    impact, peak = _contact(load, load_peak, speed, f_ref, ref)
     switch_du, track_du = _switch_steps(u, moves, (k_sw_force, k_sw_pos), dt)
     nan = float("nan")
     return {

@@ -93,7 +93,7 @@ def _headline(o: RunOutcome, judged: bool) -> str:
     }[o.status]
 
 
-def _table(o: RunOutcome, prof: Profile) -> Table:
+def _table(o: RunOutcome, paper: bool, prof: Profile) -> Table:
     stats = o.summary["statistics"]
     t = Table(
         title="Per-cycle statistics over the campaign",
@@ -102,7 +102,7 @@ def _table(o: RunOutcome, prof: Profile) -> Table:
         pad_edge=False,
     )
     t.add_column("statistic", no_wrap=True)
-    for col in ("mean", "worst", "at #", "limit", "fail", "paper"):
+    for col in ("mean", "worst", "at #", "limit", "fail", *(["paper"] if paper else [])):
         t.add_column(col, justify="right", no_wrap=True)
     for name in HEADLINE:
         s = stats.get(name, {})
@@ -117,7 +117,7 @@ def _table(o: RunOutcome, prof: Profile) -> Table:
             str(s["cycle_of_worst"]),
             "" if lim is None else lim.text(),
             Text(str(fail), style="red" if fail else ""),
-            PAPER.get(name, ""),
+            *([PAPER.get(name, "")] if paper else []),
         )
     return t
 
@@ -144,8 +144,10 @@ def report_outcome(o: RunOutcome, prof: Profile, quiet: bool) -> None:
     end = o.summary.get("end", {})
     if end.get("how") in ("specimen-failure", "limit-stop"):
         console.print(f"  the test ended at cycle {end['cycle']}: {end['reason']}", highlight=False)
+    for note in o.summary.get("notes", []):
+        console.print(f"  {note}", highlight=False)
     if not quiet and o.completed:
-        console.print(_table(o, prof))
+        console.print(_table(o, o.summary.get("paper_benchmark", False), prof))
     if o.status == FAILED_ACCEPTANCE:
         lst = o.verdict["failing_cycle_list"]
         more = "" if len(lst) >= o.verdict["failing_cycles"] else " ..."

@@ -17,6 +17,23 @@ def check_control(profile: Profile) -> list[tuple[str, str]]:
                 + "; ".join(f"{k} ({v.doc})" for k, v in STRATEGIES.items()),
             )
         )
+    load_cell = profile.bench.sensors.load_cell
+    if profile.control.force.feedback == "load-cell" and not load_cell:
+        out.append(
+            (
+                "control.force.feedback",
+                "load-cell feedback needs a load cell: set bench.sensors.load_cell: true, or "
+                "control.force.feedback: pressures",
+            )
+        )
+    if name == "soft-landing" and profile.control.force.feedback != "load-cell":
+        out.append(
+            (
+                "references.switch.strategy",
+                "soft-landing starts the load phase at the sensed contact, which only the "
+                "load loop follows: set control.force.feedback: load-cell",
+            )
+        )
     c = profile.control
     if c.sample_period_s > 0.02:
         out.append(

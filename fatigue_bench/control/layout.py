@@ -26,6 +26,8 @@ REF = Layout(
         Field("k_n", "scheduled gain K_N of Eq. 16 (V/Pa)"),
         Field("want_force", "1 where the paper's supervisor wants force control, else 0"),
         Field("u_ff", "feed-forward learnt from cycle to cycle (V; 0 without learning)"),
+        Field("fdot_d", "rate of the desired force (N/s)"),
+        Field("fdot_lead", "rate of the desired force a little ahead (N/s): friction turns early"),
     ],
 )
 
@@ -60,6 +62,29 @@ CONST = Layout(
         Field("n_app", "contact strategy: longest approach (samples) before switching anyway"),
         Field("load_cell", "1 if a load cell is fitted, else 0"),
         Field("fs_nominal", "nominal static friction (N), for contact detection on the observer"),
+        Field("app_lead", "soft landing: how far the creep may run ahead of the carriage (m)"),
+        Field("law", "force law code: LAW_PRESSURES (Eq. 16) or LAW_LOAD_CELL"),
+        Field("l_ki", "load loop: integral gain (1/s)"),
+        Field("l_kp", "load loop: proportional gain (-)"),
+        Field("l_imax", "load loop: largest integral correction (N)"),
+        Field("l_fc", "load loop: Coulomb friction F_c compensated (nominal, N)"),
+        Field("l_fs", "load loop: static friction F_s compensated (nominal, N)"),
+        Field("l_vs", "load loop: Stribeck velocity v_s (nominal, m/s)"),
+        Field("l_ks", "load loop: the structure's stiffness (nominal, N/m): v_d = dF_d/dt / k_s"),
+        Field("l_damp", "load loop: damping injected on the velocity error (N s/m)"),
+        Field("l_fdot0", "load loop: force rate over which the friction compensation turns (N/s)"),
+        Field("l_decay", "load loop: per-sample decay of the handover at a turn of the reference"),
+        Field("l_lead", "load loop: samples the friction compensation looks ahead"),
+        Field("ft_f0", "force table: first force (N)"),
+        Field("ft_df", "force table: step (N)"),
+        Field("ft_u", "force table: command holding each force at rest (V)", 21),
+        Field("ft_kf", "force table: gain K_F of the force-error pole (V/N)", 21),
+        Field("ft_inv_bf", "force table: 1/b_F, the command per force rate (V s/N)", 21),
+        Field("pf_base", "load phase: the baseline force of Eq. 7 (N)"),
+        Field("pf_plateau", "load phase: the plateau above the baseline (N)"),
+        Field("pf_up", "load phase: samples of the ramp up"),
+        Field("pf_hold", "load phase: samples of the hold"),
+        Field("pf_down", "load phase: samples of the ramp down"),
     ],
 )
 
@@ -84,10 +109,21 @@ STATE = Layout(
         Field("e_a", "transfer transient: acceleration (m/s^2)"),
         Field("approach_k", "contact strategy: samples since the approach began (-1: none)"),
         Field("contact_seen", "contact strategy: 1 once contact is sensed in this force phase"),
+        Field("approach_dy", "soft landing: the creep's offset of the position reference (m)"),
         Field("u_feedback", "the feedback part of the acting law's command (V)"),
+        Field("load_k", "samples since the load phase began at a sensed contact (-1: none)"),
+        Field("f_start", "the load sensed when the load phase began (N)"),
+        Field("load_int", "load loop: integral of the load error, times its gain (N)"),
+        Field("f_ref", "the force reference tracked at this sample (N)"),
+        Field("fdot_prev", "load loop: the reference's rate at the previous sample (N/s)"),
+        Field("f_friction", "load loop: the friction compensation of the previous sample (N)"),
+        Field("f_handover", "load loop: what the last stretch's correction hands over (N)"),
     ],
 )
 
 R, C, S = REF.index, CONST.index, STATE.index
 
 MODE_POSITION, MODE_FORCE = 0.0, 1.0
+LAW_PRESSURES, LAW_LOAD_CELL = 0.0, 1.0
+#: points of the force tables (the inner force loop's gains along the force)
+FORCE_TABLE = 21

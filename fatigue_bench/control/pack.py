@@ -11,7 +11,8 @@ from ..profile.schema import Profile
 from ..references.cycle import CycleReference
 from .design import ControllerDesign
 from .force_reference import ForceStateReference
-from .layout import CONST, REF, C, R
+from .layout import CONST, LAW_LOAD_CELL, LAW_PRESSURES, REF, C, R
+from .load_design import FRICTION_LEAD_S, HANDOVER_S, force_table, load_gains
 from .strategy_table import strategy_code
 
 
@@ -37,6 +38,7 @@ def controller_constants(profile: Profile, bp: BenchParams, d: ControllerDesign)
     c[C.strategy] = strategy_code(sw.strategy)
     c[C.v_app] = sw.approach_speed_m_s
     c[C.f_detect] = sw.contact_detect_n
+    c[C.app_lead] = sw.approach_lead_m
     c[C.n_app] = round(profile.references.force.wait_s / dt)
     c[C.load_cell] = 1.0 if profile.bench.sensors.load_cell else 0.0
     c[C.fs_nominal] = bp.static_n
@@ -46,7 +48,30 @@ def controller_constants(profile: Profile, bp: BenchParams, d: ControllerDesign)
     c[C.k_pf] = d.observer.pressure_gain
     c[CONST.slice("tr_a")] = d.transfer.a_d.ravel()
     c[CONST.slice("tr_k")] = d.transfer.gains
+    _load_constants(c, profile, bp)
     return c
+
+
+def _load_constants(c: np.ndarray, profile: Profile, bp: BenchParams) -> None:
+    """The load loop's gains and tables, and the load phase's timing."""
+    f = profile.control.force
+    c[C.law] = LAW_LOAD_CELL if f.feedback == "load-cell" else LAW_PRESSURES
+    g = load_gains(profile, bp)
+    c[C.l_ki], c[C.l_kp], c[C.l_imax] = g.k_i, g.k_p, g.i_max_n
+    c[C.l_fc], c[C.l_fs], c[C.l_vs] = bp.coulomb_n, bp.static_n, bp.stribeck_velocity_m_s
+    c[C.l_ks], c[C.l_damp], c[C.l_fdot0] = bp.structure_stiffness_n_m, g.damping_n_s_m, g.fdot0_n_s
+    c[C.l_decay] = math.exp(-profile.control.sample_period_s / HANDOVER_S)
+    c[C.l_lead] = round(FRICTION_LEAD_S / profile.control.sample_period_s)
+    t = force_table(profile, bp)
+    c[C.ft_f0], c[C.ft_df] = t.f0, t.df
+    c[CONST.slice("ft_u")], c[CONST.slice("ft_kf")] = t.u_v, t.k_f
+    c[CONST.slice("ft_inv_bf")] = t.inv_b_f
+    frc, dt = profile.references.force, profile.control.sample_period_s
+    c[C.pf_base] = bp.stop_area_m2 * bp.atmospheric_pressure_pa
+    c[C.pf_plateau] = frc.plateau_n
+    c[C.pf_up] = max(1, round(frc.ramp_up_s / dt))
+    c[C.pf_hold] = round(frc.hold_s / dt)
+    c[C.pf_down] = max(1, round(frc.ramp_down_s / dt))
 
 
 def reference_rows(
@@ -68,4 +93,7 @@ def reference_rows(
     rows[:, R.u_d] = np.nan_to_num(fsr.u_d, nan=fsr.u_d[k])
     rows[:, R.k_p], rows[:, R.k_n] = d.force.at(ref.f_d)
     rows[:, R.want_force] = ref.want_force.astype(float)
+    rows[:, R.fdot_d] = np.gradient(ref.f_d, ref.dt)
+    lead = round(FRICTION_LEAD_S / ref.dt)
+    rows[:, R.fdot_lead] = np.concatenate([rows[lead:, R.fdot_d], np.zeros(lead)])
     return np.ascontiguousarray(rows)

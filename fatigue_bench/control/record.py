@@ -44,6 +44,7 @@ REC = Layout(
             "truth: largest contact force until the next sample (N; impacts ring fast)",
         ),
         Field("u_feedback_v", "controller: feedback part of the acting law's command (V)"),
+        Field("f_ref_n", "controller: the force reference it tracked (N)"),
     ],
 )
 K = REC.index
@@ -67,6 +68,7 @@ def record_sample(row, meas, u: float, st, c) -> None:
     row[K.u_law_v] = st[S.u_law]
     row[K.u_offset_v] = st[S.u_offset]
     row[K.u_feedback_v] = st[S.u_feedback]
+    row[K.f_ref_n] = st[S.f_ref]
 
 
 @njit(cache=True)

@@ -16,7 +16,8 @@ from numba import njit
 
 from ..plant.model import chamber_rates, eq7_force
 from ..plant.sensors import M_PN, M_PP, M_Y
-from .layout import MODE_FORCE, MODE_POSITION, STATE, C, R, S
+from .layout import LAW_LOAD_CELL, MODE_FORCE, MODE_POSITION, STATE, C, R, S
+from .load_law import load_law, load_phase_reference
 from .strategies import supervise
 
 
@@ -24,6 +25,7 @@ def new_state() -> np.ndarray:
     """A controller that has not yet seen a sample."""
     st = np.zeros(STATE.size)
     st[S.approach_k] = -1.0
+    st[S.load_k] = -1.0
     return st
 
 
@@ -154,9 +156,19 @@ def controller_step(st, meas, ref, c, p_nom) -> float:
         st[S.e_y] = st[S.y_hat] - ref[R.y_d]
         st[S.e_v] = st[S.v_hat] - ref[R.v_d]
         st[S.e_a] = a_hat - ref[R.a_d]
-    if mode == MODE_FORCE:
+    st[S.f_ref] = ref[R.f_d]
+    if mode == MODE_FORCE and c[C.law] == LAW_LOAD_CELL:
+        if st[S.load_k] >= 0.0:  # a load phase that began at the sensed contact
+            f_d, fdot = load_phase_reference(st, c, st[S.load_k])
+            _, fdot_lead = load_phase_reference(st, c, st[S.load_k] + c[C.l_lead])
+        else:
+            f_d, fdot, fdot_lead = ref[R.f_d], ref[R.fdot_d], ref[R.fdot_lead]
+        st[S.f_ref] = f_d
+        u_law, u_fb = load_law(st, meas, f_d, fdot, fdot_lead, c)
+    elif mode == MODE_FORCE:
         u_law, u_fb = force_law(st, ref)
     else:
+        st[S.load_int] = st[S.f_handover] = st[S.f_friction] = st[S.fdot_prev] = 0.0
         u_law, u_fb = position_law(st, a_hat, ref, c, dy, dv)
         advance_transient(st, c)
     st[S.u_feedback] = u_fb

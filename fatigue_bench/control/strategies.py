@@ -21,6 +21,7 @@ from .layout import MODE_FORCE, MODE_POSITION, C, R, S
 from .strategy_table import STRATEGIES
 
 CONTACT = STRATEGIES["contact"].code
+SOFT_LANDING = STRATEGIES["soft-landing"].code
 
 
 @njit(cache=True)
@@ -54,9 +55,43 @@ def contact(st, meas, ref, c):
 
 
 @njit(cache=True)
+def soft_landing(st, meas, ref, c):
+    """Creep on to the structure in position control, and at the sensed contact (the load
+    cell) start the load phase: its reference begins at the load sensed then (no step in
+    the load), so that the landing may take any time within the wait; force control takes
+    over anyway when the wait is over.
+
+    The creep's reference never runs more than ``approach_lead_m`` ahead of the carriage:
+    stuck on static friction, the position loop then pushes with a bounded error that grows
+    its force slowly, and at breakaway it has no accumulated error to catch up, which is
+    what makes a creep slip at several times its speed on to the structure."""
+    if not ref[R.want_force] > 0.5:
+        st[S.approach_k] = st[S.load_k] = -1.0
+        st[S.contact_seen] = st[S.approach_dy] = 0.0
+        return MODE_POSITION, 0.0, 0.0
+    if st[S.contact_seen] > 0.5:
+        st[S.load_k] += 1.0
+        return MODE_FORCE, 0.0, 0.0
+    st[S.approach_k] = 0.0 if st[S.approach_k] < 0.0 else st[S.approach_k] + 1.0
+    if meas[M_F] > c[C.f_detect] or st[S.approach_k] >= c[C.n_app]:
+        st[S.contact_seen] = 1.0
+        st[S.load_k] = 0.0
+        f = meas[M_F]
+        st[S.f_start] = f if f == f else c[C.pf_base]
+        return MODE_FORCE, 0.0, 0.0
+    old = st[S.approach_dy]
+    dy = min(old + c[C.v_app] * c[C.dt], st[S.y_hat] + c[C.app_lead] - ref[R.y_d])
+    dy = max(dy, 0.0)
+    st[S.approach_dy] = dy
+    return MODE_POSITION, dy, (dy - old) / c[C.dt]
+
+
+@njit(cache=True)
 def supervise(st, meas, ref, c):
     """The strategy of ``c[C.strategy]``: ``(mode, dy, dv)`` for this sample."""
     code = c[C.strategy]
     if code == CONTACT:
         return contact(st, meas, ref, c)
+    if code == SOFT_LANDING:
+        return soft_landing(st, meas, ref, c)
     return desired_position(st, meas, ref, c)

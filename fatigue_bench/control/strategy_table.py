@@ -23,6 +23,12 @@ STRATEGIES: dict[str, StrategyInfo] = {
         "from threshold_m, creep on to the structure in position control at "
         "approach_speed_m_s and switch on sensed contact",
     ),
+    "soft-landing": StrategyInfo(
+        2.0,
+        "creep on to the structure like contact; the load phase (ramp up, hold, ramp down) "
+        "starts at the sensed contact from the load sensed then, within wait_s of threshold_m "
+        "(needs control.force.feedback: load-cell)",
+    ),
 }
 
 

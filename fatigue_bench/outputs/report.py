@@ -35,11 +35,11 @@ def summary_rows(run: RunData) -> list[dict]:
                 "unit": STATISTICS[name].unit,
                 "mean": s["mean"],
                 "p99": s["p99"],
-                "max": s["max"],
-                "worst_cycle": s["cycle_of_max"],
+                "max": s.get("worst", s["max"]),
+                "worst_cycle": s.get("cycle_of_worst", s["cycle_of_max"]),
                 "limit": acc.get(name),
                 "failing": acc.get(name, {}).get("failing_cycles"),
-                "paper": PAPER.get(name, ""),
+                "paper": PAPER.get(name, "") if run.summary.get("paper_benchmark") else None,
                 "definition": STATISTICS[name].definition,
             }
         )
@@ -67,13 +67,20 @@ def _verdict_html(run: RunData) -> str:
         detail += f". {acc['failing_cycles']} cycles fail: {html.escape(failing)}"
     if run.manifest.get("reason") and status not in ("completed", "failed-acceptance"):
         detail += f". {html.escape(run.manifest['reason'])}"
+    for note in run.summary.get("notes", []):
+        detail += f". {html.escape(note[0].upper() + note[1:])}"
+    if status == "completed" and not acc.get("judged", True):
+        cls, text = "partial", "Completed: nothing judged (the profile has no acceptance limits)"
     return f"<div class='verdict {cls}'>{text}<small>{detail}.</small></div>"
 
 
 def _summary_table(run: RunData) -> str:
+    paper = bool(run.summary.get("paper_benchmark"))
     head = (
-        "<tr><th>statistic</th><th>unit</th><th>mean</th><th>p99</th><th>max</th>"
-        "<th>worst cycle</th><th>limit</th><th>failing cycles</th><th>paper</th></tr>"
+        "<tr><th>statistic</th><th>unit</th><th>mean</th><th>p99</th><th>worst</th>"
+        "<th>worst cycle</th><th>limit</th><th>failing cycles</th>"
+        + ("<th>paper</th>" if paper else "")
+        + "</tr>"
     )
     body = []
     for r in summary_rows(run):
@@ -82,7 +89,9 @@ def _summary_table(run: RunData) -> str:
             f"<tr><td>{r['statistic']}</td><td>{html.escape(r['unit'])}</td>"
             f"<td>{_fmt(r['mean'])}</td><td>{_fmt(r['p99'])}</td><td>{_fmt(r['max'])}</td>"
             f"<td>{r['worst_cycle']}</td><td>{_limit_text(r['limit'])}</td>"
-            f"<td{bad}>{_fmt(r['failing'])}</td><td>{html.escape(r['paper'])}</td></tr>"
+            f"<td{bad}>{_fmt(r['failing'])}</td>"
+            + (f"<td>{html.escape(r['paper'])}</td>" if paper else "")
+            + "</tr>"
         )
     defs = "".join(
         f"<dt>{r['statistic']}</dt><dd>{html.escape(r['definition'])}</dd>"
@@ -186,6 +195,8 @@ def summary_markdown(run: RunData) -> str:
     m = run.manifest
     status = m.get("status", "running")
     text = VERDICT.get(status, VERDICT["running"])[1]
+    if status == "completed" and not run.summary["acceptance"].get("judged", True):
+        text = "Completed: nothing judged (the profile has no acceptance limits)"
     done, planned = run.summary["completed_cycles"], run.summary["planned_cycles"]
     lines = [
         f"## fatigue-bench: {m.get('profile', run.name)} - {text}",
@@ -204,16 +215,18 @@ def summary_markdown(run: RunData) -> str:
             f"{acc['failing_cycles']} cycles fail the acceptance limits (first: "
             f"{', '.join(map(str, acc['failing_cycle_list'][:10]))})."
         )
+    lines += [f"{note[0].upper()}{note[1:]}." for note in run.summary.get("notes", [])]
+    paper = bool(run.summary.get("paper_benchmark"))
     lines += [
         "",
-        "| statistic | mean | max (cycle) | limit | failing | paper |",
-        "|---|---:|---:|---|---:|---|",
+        "| statistic | mean | worst (cycle) | limit | failing |" + (" paper |" if paper else ""),
+        "|---|---:|---:|---|---:|" + ("---|" if paper else ""),
     ]
     for r in summary_rows(run):
         lim = _limit_text(r["limit"]).replace("&ge;", ">=").replace("&le;", "<=")
         lines.append(
             f"| {r['statistic']} ({r['unit']}) | {_fmt(r['mean'])} | "
             f"{_fmt(r['max'])} ({r['worst_cycle']}) | {lim} | "
-            f"{_fmt(r['failing'])} | {r['paper']} |"
+            f"{_fmt(r['failing'])} |" + (f" {r['paper']} |" if paper else "")
         )
     return "\n".join(lines) + "\n"

@@ -50,9 +50,13 @@ def _suggest(word: str, options) -> str:
 
 
 def _deep_merge(base: dict, over: dict) -> dict:
+    """``over`` on top of ``base``, mapping by mapping; a key set to ``null`` in ``over`` is
+    taken out (a setting goes back to its default; an inherited acceptance limit is gone)."""
     out = dict(base)
     for k, v in over.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
+        if v is None:
+            out.pop(k, None)
+        elif isinstance(v, dict) and isinstance(out.get(k), dict):
             out[k] = _deep_merge(out[k], v)
         else:
             out[k] = v

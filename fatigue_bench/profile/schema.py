@@ -71,6 +71,12 @@ class Switching(Section):
     approach_speed_m_s: float = _f(
         0.0005, "contact strategy: speed of the creep towards the structure", gt=0, le=0.05
     )
+    approach_lead_m: float = _f(
+        2.0e-5,
+        "soft-landing: how far the creep's reference may run ahead of the carriage",
+        gt=0,
+        le=0.01,
+    )
     contact_detect_n: float = _f(
         5.0,
         "contact strategy: force that counts as contact (load cell, else observer)",
@@ -112,6 +118,23 @@ class ForceControl(Section):
     """Force tracking law (paper Eq. 16) with gains scheduled along the force reference."""
 
     bandwidth_hz: float = _f(30.0, "Closed-loop pole of the force error", gt=0, le=500)
+    feedback: Literal["pressures", "load-cell"] = _f(
+        "pressures",
+        "pressures: the paper's Eq. 16 (the pressure-estimated force follows F_d); load-cell: "
+        "an outer loop on the measured load around it (the specimen's load follows F_d)",
+    )
+    load_bandwidth_hz: float = _f(
+        2.0, "load-cell feedback: the load loop's slow pole (integral action)", gt=0, le=50
+    )
+    load_proportional: float = _f(
+        0.3, "load-cell feedback: proportional gain on the load error", ge=0, le=10
+    )
+    load_damping_n_s_m: float = _f(
+        1000.0,
+        "load-cell feedback: damping injected on the carriage's velocity error",
+        ge=0,
+        le=1e5,
+    )
 
 
 class Observer(Section):

@@ -58,6 +58,7 @@ class CycleReference:
     k_forward: tuple[int, int]
     k_backward: tuple[int, int]
     k_ramp_offset: int  # samples from the switch to the start of the force ramp
+    ramp_up_s: float
 
     @property
     def n(self) -> int:
@@ -128,4 +129,5 @@ def build_cycle(profile: Profile, bp: BenchParams | None = None) -> CycleReferen
         (k_fwd0, k_fwd1),
         (k_bwd0, k_bwd1),
         int(round(frc.wait_s / dt)),
+        frc.ramp_up_s,
     )

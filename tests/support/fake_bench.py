@@ -39,7 +39,7 @@ class FakeBench(Bench):
         record[:, K.y_meas_m] = y
         record[:, K.p_p_meas_pa] = record[:, K.p_n_meas_pa] = 4e5
         record[:, K.load_meas_n] = np.where(force, refs[:, R.f_d], 0.0)
-        record[:, K.force_est_n] = refs[:, R.f_d]
+        record[:, K.force_est_n] = record[:, K.f_ref_n] = refs[:, R.f_d]
         record[:, K.mode] = force.astype(float)
         record[:, K.u_v] = record[:, K.u_law_v] = 1.0
         record[:, K.u_feedback_v] = FEEDBACK_V

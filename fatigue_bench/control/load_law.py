@@ -1,0 +1,98 @@
+"""Load control: the force loop closed on the load cell, around the pressure force loop.
+
+The paper's force law (Eq. 16) makes the pressure-estimated force of Eq. 7 follow the
+reference; what the specimen feels is that force less the cylinder's friction and the
+carriage's inertia. Here an outer loop on the measured load sets the force the inner loop
+follows:
+
+    F_cmd = F_d + F_fr(v_d) tanh(dF_d/dt / fdot_0) - D (v - v_d) + K_p e + I,
+    dI/dt = K_i e,   e = F_d - F_load,   v_d = (dF_d/dt) / k_s
+
+(the friction the reference's motion will meet, on the nominal Stribeck curve at the
+velocity v_d the structure asks for, fed forward; damping D on the velocity error, which
+keeps the negative slope of the Stribeck curve from making the carriage stick and slip;
+a PI on the load error for the rest, its integral bounded and held while the command
+saturates), and the
+inner loop makes the Eq. 7 force follow ``F_cmd`` with the pole of Eq. 11-12:
+
+    u = u_0(F_cmd) + dF_d/dt / b_F(F_cmd) - K_F(F_cmd) (F_eq7 - F_cmd)
+
+with ``u_0`` the command that holds a force at rest, ``b_F`` the force's input gain and
+``K_F`` the force-error gain, tabulated along the force (``control/load_design.py``; the
+derivation is in docs/load-control.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from ..plant.model import eq7_force
+from ..plant.sensors import M_F
+from .layout import FORCE_TABLE, C, S
+
+
+@njit(cache=True, inline="always")
+def _table(c, at: int, f: float) -> float:
+    """Linear interpolation of the force table starting at ``c[at]``, clamped at its ends."""
+    x = (f - c[C.ft_f0]) / c[C.ft_df]
+    if x <= 0.0:
+        return c[at]
+    if x >= FORCE_TABLE - 1:
+        return c[at + FORCE_TABLE - 1]
+    i = int(x)
+    w = x - i
+    return c[at + i] * (1.0 - w) + c[at + i + 1] * w
+
+
+@njit(cache=True)
+def load_phase_reference(st, c, j: float) -> tuple[float, float]:
+    """The load reference ``(F_d, dF_d/dt)`` of a load phase that began at a sensed contact:
+    from the load sensed then, a ramp up to the plateau, the hold, a ramp down to the
+    baseline (the profile's ramp_up_s, hold_s, ramp_down_s), ``j`` samples in."""
+    dt = c[C.dt]
+    base, top = c[C.pf_base], c[C.pf_base] + c[C.pf_plateau]
+    up, hold, down = c[C.pf_up], c[C.pf_hold], c[C.pf_down]
+    f0 = st[S.f_start]
+    if j <= up:
+        return f0 + (top - f0) * j / up, (top - f0) / (up * dt)
+    if j <= up + hold:
+        return top, 0.0
+    if j <= up + hold + down:
+        return top - (top - base) * (j - up - hold) / down, -(top - base) / (down * dt)
+    return base, 0.0
+
+
+@njit(cache=True)
+def load_law(st, meas, f_d: float, fdot: float, fdot_lead: float, c) -> tuple[float, float]:
+    """The command ``(u_law, u_fb)`` that makes the measured load follow ``f_d``
+    (``fdot`` its rate now, ``fdot_lead`` a little ahead, where the friction turns)."""
+    e = f_d - meas[M_F]
+    integral = st[S.load_int]
+    # the friction the reference's motion will meet, on the nominal Stribeck curve at the
+    # velocity the structure asks for (v_d = dF_d/dt / k_s), and damping on the velocity error
+    v_d = fdot / c[C.l_ks]
+    r = fdot_lead / c[C.l_ks] / c[C.l_vs]
+    stribeck = c[C.l_fc] + (c[C.l_fs] - c[C.l_fc]) * math.exp(-r * r)
+    friction = stribeck * math.tanh(fdot_lead / c[C.l_fdot0])
+    handover = st[S.f_handover] * c[C.l_decay]
+    if fdot_lead * st[S.fdot_prev] <= 0.0 and fdot_lead != st[S.fdot_prev]:
+        # the reference starts, stops or turns: what the integral held against the friction
+        # of the last stretch is wrong for the next one; hand it over smoothly, so that the
+        # command force is continuous and the new compensation takes over in a few ms
+        handover += integral + st[S.f_friction] - friction
+        integral = 0.0
+    st[S.fdot_prev], st[S.f_friction], st[S.f_handover] = fdot_lead, friction, handover
+    # integrate unless the last command saturated in the direction the error pushes
+    saturated = abs(st[S.u_prev]) >= c[C.u_max] * (1.0 - 1e-9) and st[S.u_prev] * e > 0.0
+    if not saturated:
+        integral += c[C.l_ki] * c[C.dt] * e
+        integral = min(max(integral, -c[C.l_imax]), c[C.l_imax])
+    st[S.load_int] = integral
+    damping = -c[C.l_damp] * (st[S.v_hat] - v_d)
+    f_cmd = f_d + friction + handover + damping + c[C.l_kp] * e + integral
+    f_eq7 = eq7_force(st[S.p_p_hat], st[S.p_n_hat], c[C.s_p], c[C.s_n], c[C.f_eq7])
+    u_ff = _table(c, C.ft_u, f_cmd) + fdot * _table(c, C.ft_inv_bf, f_cmd)
+    fb = -_table(c, C.ft_kf, f_cmd) * (f_eq7 - f_cmd)
+    return u_ff + fb, fb
