@@ -20,6 +20,9 @@ references:
     approach_lead_m: 1.0e-5
     contact_detect_n: 5.0
 control:
+  # the landing and the load ride on stick and slip, which 3 RK4 substeps a period integrate
+  # too coarsely at rest: 30 match an independent integration (tests/test_load_control.py)
+  substeps: 30
   force:
     feedback: load-cell
     bandwidth_hz: 80       # the inner (pressure) force loop, faster than the specimen's 17 Hz mode

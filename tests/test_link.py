@@ -284,7 +284,8 @@ def test_a_specimen_that_fails_and_learning_work_over_the_link(tmp_path):
     prof.write_text(
         "extends: specimen\nname: ageing-link\ncampaign: {cycles: 6}\n"
         "control: {learning: {enabled: true}}\n"
-        "bench: {structure: {damage: {enabled: true, reference_cycles: 3, exponent: 3}}}\n"
+        "bench: {structure: {damage: {enabled: true, reference_cycles: 6, exponent: 3,\n"
+        "  failure_stiffness_ratio: 0.7}}}\n"
     )
     proc, port = start_emulator(profile=str(prof))
     try:
@@ -298,7 +299,7 @@ def test_a_specimen_that_fails_and_learning_work_over_the_link(tmp_path):
     assert summary["end"]["how"] == "specimen-failure", summary["end"]
     assert summary["end"]["cycle"] < 6 and "stiffness" in summary["end"]["reason"]
     table = pd.read_parquet(out / "cycles.parquet")
-    assert table.stiffness_ratio.iloc[-1] < 0.5 < table.stiffness_ratio.iloc[0]
+    assert table.stiffness_ratio.iloc[-1] < 0.7 < table.stiffness_ratio.iloc[0]
     from fatigue_bench.campaign.journal import COLUMNS, HEAD, Journal, JournalLayout
     from fatigue_bench.control.layout import STATE
 

@@ -30,6 +30,24 @@ def design(
         if table is not None:
             console.print(table)
     console.print(_switch_text(rep["switch"]), highlight=False)
+    console.print(_load_text(rep["load_loop"]), highlight=False)
+
+
+def _load_text(lo: dict) -> str:
+    if lo["feedback"] != "load-cell":
+        return (
+            "Force loop (pressures): the paper's Eq. 16, the pressure-estimated force of Eq. 7 "
+            f"follows F_d; the load phase {lo['load_phase']}."
+        )
+    slow = min(abs(complex(*p)) for p in lo["poles_rad_s"])
+    return (
+        f"Force loop (load-cell): an outer loop on the measured load around Eq. 16's pressure "
+        f"loop, K_i = {lo['k_i_per_s']:.3g} 1/s, K_p = {lo['k_p']:g}, damping "
+        f"{lo['damping_n_s_m']:g} N s/m, Stribeck friction fed forward; on the linear model its "
+        f"slowest pole is at {slow:.3g} rad/s and its least damped has a damping ratio of "
+        f"{lo['min_damping_ratio']:.2f}. The load phase {lo['load_phase']} "
+        f"({lo['strategy']})."
+    )
 
 
 def _position_table(rep: dict) -> Table:
@@ -113,7 +131,7 @@ def _switch_text(sw: dict) -> str:
     )
     neutral = f"y_d = {sw['force_neutral_threshold_m'] * 1e3:.2f} mm"
     follow = sw.get("force_to_follow_n")
-    if sw["strategy"] == "contact" or follow is None:
+    if sw["strategy"] in ("contact", "soft-landing") or follow is None:
         return (
             f"Switch to force control ({sw['strategy']}): {where}; position control creeps on "
             "from there until the contact is sensed. Following the reference takes no "

@@ -10,6 +10,33 @@ from ..plant.sensors import SensorParams
 from ..profile.schema import Profile
 from ..references.switching import switch_report
 from .design import design_controller
+from .load_design import load_gains, load_loop_poles
+
+
+def load_loop_report(profile: Profile, bp: BenchParams) -> dict:
+    """How the force loop closes (on the pressures, or the load cell around them) and how
+    the load phase relates to the contact, with the load loop's poles on the linear model."""
+    f, sw = profile.control.force, profile.references.switch
+    rep = {
+        "feedback": f.feedback,
+        "strategy": sw.strategy,
+        "load_phase": (
+            "starts at the sensed contact, from the load sensed then"
+            if sw.strategy == "soft-landing"
+            else "on the cycle's fixed timeline (wait, ramps, hold after the switch)"
+        ),
+    }
+    if f.feedback == "load-cell":
+        g = load_gains(profile, bp)
+        poles = load_loop_poles(profile, bp)
+        rep.update(
+            k_i_per_s=g.k_i,
+            k_p=g.k_p,
+            damping_n_s_m=g.damping_n_s_m,
+            poles_rad_s=[[float(p.real), float(p.imag)] for p in poles],
+            min_damping_ratio=float((-poles.real / abs(poles)).min()),
+        )
+    return rep
 
 
 def design_report(profile: Profile) -> dict:
@@ -50,6 +77,7 @@ def design_report(profile: Profile) -> dict:
         "k_n_v_pa": fg.k_n.tolist(),
     }
     rep["switch"] = switch_report(profile, bp)
+    rep["load_loop"] = load_loop_report(profile, bp)
     rep["bench"] = bp.to_dict()
     rep["sensors"] = SensorParams.from_profile(profile.bench.sensors).__dict__
     return rep
