@@ -48,6 +48,13 @@ def _plt():
     return plt
 
 
+def _force_reference(trace: pd.DataFrame) -> np.ndarray:
+    """The force reference the controller tracked (re-timed at the contact by a soft
+    landing), or the cycle's own for a trace written before it was recorded."""
+    col = "f_ref_n" if "f_ref_n" in trace else "f_d_n"
+    return trace[col].to_numpy()
+
+
 def _switches(trace: pd.DataFrame) -> list[float]:
     mode = trace["mode"].to_numpy()
     k = np.flatnonzero(np.diff(mode) != 0) + 1
@@ -83,7 +90,7 @@ def _draw_tracking(ax1, ax2, trace: pd.DataFrame, cycle: int, contact: str = TRU
     ax1.set_ylabel("position (mm)")
     ax1.set_title(f"Cycle {cycle}: position and force tracking (paper Fig. 5)")
     ax1.legend(loc="lower center", ncol=3)
-    fd = trace["f_d_n"].to_numpy()
+    fd = _force_reference(trace)
     ax2.plot(t, np.where(force, fd, np.nan), color=COLORS["ref"], lw=1.2, label="desired $F_d$")
     ax2.plot(
         t,
@@ -117,7 +124,7 @@ def _draw_errors(ax1, ax2, trace: pd.DataFrame, cycle: int, contact: str = TRUE_
     t = trace["t_s"].to_numpy()
     sw = _switches(trace)
     force = trace["mode"].to_numpy() > 0.5
-    fd = trace["f_d_n"].to_numpy()
+    fd = _force_reference(trace)
     err_y = (trace["y_meas_m"] - trace["y_d_m"]).to_numpy() * 1e3
     ax1.plot(t, np.where(~force, err_y, np.nan), color=COLORS["meas"], lw=0.8)
     _mark_switches(ax1, sw, label=True)
