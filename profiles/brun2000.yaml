@@ -52,3 +52,7 @@ acceptance:
   force_mae_n: {max: 3.5}
   force_max_err_n: {max: 14.0}
   u_sat_frac: {max: 0.0}
+  # on a real-time link (judged on a bench run only): at most 0.1 % of a cycle's 5400
+  # samples without their command in time, or never received
+  late_commands: {max: 5}
+  lost_frames: {max: 5}

@@ -1,10 +1,16 @@
-"""The real-time path end to end over loopback: emulator and host, against the offline run."""
+"""The real-time path end to end over loopback: emulator and host, against the offline run,
+and every probe of a third party or a careless colleague against the running emulator."""
 
 from __future__ import annotations
 
 import json
 import signal
+import socket
+import subprocess
+import sys
+import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -12,32 +18,14 @@ import pytest
 
 from fatigue_bench.link import protocol as P
 
-from .support.cli import cli, start, wait_rows
+from .support.cli import ENV, cli, start, wait_rows
+from .support.link_client import RawClient
 
 #: subprocesses, real time or sweeps: not in the fast lane (pytest -m 'not slow')
 pytestmark = pytest.mark.slow
 
-
-def test_frames_round_trip_and_reject_garbage():
-    s = P.Sensor(7, 123456, P.ST_ENABLED, 2, 0.1, 4e5, 3.9e5, 12.5)
-    assert P.unpack_sensor(P.pack_sensor(s)) == s
-    c = P.Command(7, P.FL_ENABLE, -1.25)
-    assert P.unpack_command(P.pack_command(c)) == c
-    with pytest.raises(P.FrameError):
-        P.unpack_sensor(b"\x00" * P.SENSOR_SIZE)
-    with pytest.raises(P.FrameError):
-        P.unpack_command(P.pack_sensor(s))
-
-
-def test_device_status_bits_that_end_a_run():
-    from fatigue_bench.link.host import device_stop
-
-    assert device_stop(P.ST_ENABLED) == ""
-    assert device_stop(0) == ""
-    assert "emergency stop" in device_stop(P.ST_ESTOP | P.ST_ENABLED)
-    both = device_stop(P.ST_FAULT | P.ST_SUPPLY_LOW)
-    assert "fault" in both and "supply pressure low" in both
-    assert "watchdog" in device_stop(P.ST_WATCHDOG)
+#: smoke with a link timeout a shared machine holds (the file says why)
+LINK = str(Path(__file__).parent / "data" / "link-smoke.yaml")
 
 
 @pytest.fixture()
@@ -58,12 +46,12 @@ def run(*args):
 def test_smoke_over_the_link_agrees_with_the_offline_run(emulator, tmp_path):
     _, port = emulator
     r = run(
-        "smoke", "--plant", f"udp://127.0.0.1:{port}", "--out", str(tmp_path / "rt"), "--no-report"
+        LINK, "--plant", f"udp://127.0.0.1:{port}", "--out", str(tmp_path / "rt"), "--no-report"
     )
     assert r.returncode in (0, 1), r.stdout + r.stderr
     print(r.stdout)  # the p99 jitter and the late commands, for the log
     assert "real-time link: p99 jitter" in r.stdout
-    off = run("smoke", "--out", str(tmp_path / "off"), "--no-report")
+    off = run(LINK, "--out", str(tmp_path / "off"), "--no-report")
     assert off.returncode in (0, 1)
     rt = pd.read_parquet(tmp_path / "rt" / "cycles.parquet")
     sim = pd.read_parquet(tmp_path / "off" / "cycles.parquet")
@@ -74,8 +62,9 @@ def test_smoke_over_the_link_agrees_with_the_offline_run(emulator, tmp_path):
         assert (rel < tol).all(), (col, rt[col].tolist(), sim[col].tolist())
     assert (rt.static_err_fwd_mm - sim.static_err_fwd_mm).abs().max() < 0.2
     assert (rt.static_err_bwd_mm - sim.static_err_bwd_mm).abs().max() < 0.2
-    for col in ("jitter_p50_us", "jitter_p99_us", "jitter_max_us", "lost_frames", "late_commands"):
+    for col in LINK_COLUMNS:
         assert rt[col].notna().all() and sim[col].isna().all()
+    assert (rt[["foreign_frames", "duplicate_frames", "reordered_frames"]] == 0).all().all()
     man = json.loads((tmp_path / "rt" / "manifest.json").read_text())
     assert man["plant"] == f"udp://127.0.0.1:{port}"
 
@@ -85,7 +74,7 @@ def test_lost_link_aborts_with_exit_3_and_keeps_the_data(emulator, tmp_path):
     out = tmp_path / "rt"
     p = start(
         "run",
-        "smoke",
+        LINK,
         "--cycles",
         "5",
         "--plant",
@@ -110,7 +99,7 @@ def test_interrupted_link_run_resumes_on_the_same_bench(emulator, tmp_path):
     out = tmp_path / "rt"
     p = start(
         "run",
-        "smoke",
+        LINK,
         "--plant",
         f"udp://127.0.0.1:{port}",
         "--out",
@@ -142,7 +131,7 @@ def test_a_bench_found_elsewhere_is_homed_before_the_first_cycle(tmp_path):
     proc, port = start_emulator("--start-position-m", "0.0")
     try:
         out = tmp_path / "rt"
-        r = run("smoke", "--cycles", "1", "--plant", f"udp://127.0.0.1:{port}", "--out", str(out))
+        r = run(LINK, "--cycles", "1", "--plant", f"udp://127.0.0.1:{port}", "--out", str(out))
         assert r.returncode in (0, 1), r.stdout + r.stderr
         row = pd.read_parquet(out / "cycles.parquet").iloc[0]
         assert row.pos_mae_mm < 1.6 and row.u_sat_frac == 0.0
@@ -156,6 +145,10 @@ def test_a_bench_found_elsewhere_is_homed_before_the_first_cycle(tmp_path):
 
 
 def start_emulator(*args, profile="smoke"):
+    """The emulator on a free port; its watchdog at 500 periods unless ``args`` set it
+    (the tests that are not about it should not trip it on a stalled virtual CPU)."""
+    if "--watchdog-periods" not in args:
+        args = ("--watchdog-periods", "500", *args)
     proc = start("emulate", profile, "--listen", "127.0.0.1:0", *args)
     line = proc.stdout.readline()
     assert line.startswith("listening on"), proc.stderr.read()
@@ -169,14 +162,14 @@ def start_emulator(*args, profile="smoke"):
         (["--freeze-position-after-s", "0.8"], "", "following error"),
         ([], "safety: {max_pressure_pa: 4.6e5}\n", "chamber pressure"),
         (["--supply-drop-after-s", "1.0"], "", "the device reports the supply pressure low"),
-        # every command answers a frame the device sent 3 periods ago: all late, held
-        (["--delay-ms", "3"], "", "the device's watchdog tripped"),
+        # every command answers a frame the device sent 3 periods ago: none counts
+        (["--delay-ms", "3", "--watchdog-periods", "20"], "", "the device's watchdog tripped"),
     ],
     ids=["packet-loss-20pc", "frozen-position-sensor", "safety-limit", "supply-drop", "latency"],
 )
 def test_faults_end_in_exit_3_with_the_data_kept(tmp_path, fault, profile_extra, expected):
     prof = tmp_path / "p.yaml"
-    prof.write_text("extends: smoke\nname: fault\n" + profile_extra)
+    prof.write_text(f"extends: {LINK}\nname: fault\n" + profile_extra)
     proc, port = start_emulator(*fault, profile=str(prof))
     try:
         out = tmp_path / "rt"
@@ -201,31 +194,247 @@ def test_faults_end_in_exit_3_with_the_data_kept(tmp_path, fault, profile_extra,
             assert len(partial) == 1
             sample = int(man["reason"].split("sample ")[1].split(":")[0])
             assert len(pd.read_parquet(partial[0])) == sample
+        if "SafetyStop" in man["reason"]:  # the device disabled within 3 periods, and said so
+            ack = man["reason"].split("acknowledged the emergency stop ")[1].split(" ")[0]
+            delay = float(fault[fault.index("--delay-ms") + 1]) if "--delay-ms" in fault else 0
+            assert int(ack) <= 3 + 2 * delay, man["reason"]  # plus the way there and back
     finally:
         proc.kill()
         proc.communicate(timeout=30)
+
+
+def test_duplicated_and_reordered_frames_are_counted_and_the_reference_keeps_time(tmp_path):
+    """Every 20th frame twice, every 20th held back behind the next one: the host answers
+    each sample once, in order, and the cycle runs on the device's clock."""
+    proc, port = start_emulator("--duplicate", "0.05", "--reorder", "0.05")
+    try:
+        out = tmp_path / "rt"
+        r = run(LINK, "--cycles", "1", "--plant", f"udp://127.0.0.1:{port}", "--out",
+                str(out), "--no-report")  # fmt: skip
+        assert r.returncode in (0, 1), r.stdout + r.stderr
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+    row = pd.read_parquet(out / "cycles.parquet").iloc[0]
+    n = 5399
+    assert 0.02 * n < row.duplicate_frames < 0.08 * n
+    assert 0.02 * n < row.reordered_frames < 0.08 * n
+    assert row.lost_frames == 0  # a frame held back came late, it was not lost
+    assert row.pos_mae_mm < 1.6 and abs(row.static_err_fwd_mm) < 0.6
+    assert "duplicate" in r.stdout and "reordered" in r.stdout
 
 
 def test_the_emulator_goes_to_its_safe_state_when_commands_stop():
-    import socket
-
     proc, port = start_emulator("--watchdog-periods", "5")
     try:
-        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        sock.settimeout(5.0)
-        sock.connect(("127.0.0.1", port))
-        sock.send(P.pack_command(P.Command(0, P.FL_HEARTBEAT, 0.0)))
-        frames = [P.unpack_sensor(sock.recv(64)) for _ in range(12)]  # never answered
-        assert not frames[0].status & P.ST_WATCHDOG
-        tripped = [f.seq for f in frames if f.status & P.ST_WATCHDOG]
+        c = RawClient(port)
+        assert c.hello()
+        c.answer(0, 0.0, 3)  # disables: served, in the safe state
+        c.answer(P.FL_ENABLE, 0.0, 3)
+        frames = [c.sensor() for _ in range(12)]  # never answered
+        assert frames[0].status & P.ST_ENABLED and not frames[0].status & P.ST_WATCHDOG
+        tripped = [f.seq - frames[0].seq for f in frames if f.status & P.ST_WATCHDOG]
         assert tripped and tripped[0] <= 6  # within a few periods of the last command
-        assert frames[-1].late >= 10
-        sock.close()
+        assert not frames[-1].status & P.ST_ENABLED
+        assert frames[-1].late - frames[0].late >= 10
+        c.bye()
+        c.close()
     finally:
         proc.kill()
         proc.communicate(timeout=30)
 
 
+def test_an_intruder_never_moves_the_bench_while_a_host_runs(tmp_path):
+    """A third party on the same machine: HELLOs, and +-4 V commands with every kind of
+    session id and sequence number, hundreds per period, all through a host's run."""
+    proc, port = start_emulator()
+    stop = threading.Event()
+    sent = {"n": 0}
+
+    def intrude() -> None:
+        c = RawClient(port)
+        rng = np.random.default_rng(5)
+        # an unkeyed device serves whoever comes first (the keyed test shows the cure): wait
+        # until the device, once seen to welcome this client, refuses it: the host is there
+        seen = False
+        while not stop.is_set():
+            if c.hello(tries=1 if not seen else 5):
+                seen = True
+                c.bye()
+                time.sleep(0.01)
+            elif seen:
+                break
+        c.sock.setblocking(False)
+        while not stop.is_set():
+            c.sock.send(c.link.pack(P.HELLO, 0, 0, 1000, int(rng.integers(2**63))))
+            welcomed = drain_welcomes(c)
+            if welcomed:  # the device was free after all (the host not there yet): leave it
+                c.sock.send(c.link.pack(P.BYE, welcomed, 0))
+            for seq in range(0, 40_000, 97):
+                session = int(rng.integers(0, 2**32)) if seq % 2 else 0
+                c.command(seq, P.FL_ENABLE, -4.0 if seq % 3 else 4.0, session=session)
+                sent["n"] += 1
+            time.sleep(0.001)
+        c.close()
+
+    intruder = threading.Thread(target=intrude, daemon=True)
+    try:
+        out = tmp_path / "rt"
+        intruder.start()
+        r = run(LINK, "--cycles", "1", "--plant", f"udp://127.0.0.1:{port}", "--out",
+                str(out), "--no-report")  # fmt: skip
+        stop.set()
+        intruder.join(timeout=10)
+        assert r.returncode in (0, 1), r.stdout + r.stderr
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+    row = pd.read_parquet(out / "cycles.parquet").iloc[0]
+    assert sent["n"] > 10_000 and row.ignored_by_device > 1000
+    # the cycle is the host's: the paper's figures, no following error, no saturation
+    assert row.pos_mae_mm < 1.6 and row.pos_max_err_mm < 5.0 and row.u_sat_frac == 0.0
+    trace = pd.read_parquet(next((out / "traces").glob("cycle-*.parquet")))
+    assert trace.y_meas_m.between(-0.2275, 0.2275).all()
+
+
+def drain_welcomes(c: RawClient) -> int:
+    """Read what waits on a non-blocking client socket; the session id of a WELCOME in it."""
+    session = 0
+    while True:
+        try:
+            f = c.link.unpack(c.sock.recv(512))
+        except (BlockingIOError, P.FrameError):
+            return session
+        if f.kind == P.WELCOME:
+            session = f.session
+
+
+def test_a_stop_any_sequence_number_and_a_bad_command_against_the_running_emulator():
+    proc, port = start_emulator()
+    try:
+        c = RawClient(port)
+        assert c.hello()
+        c.answer(0, 0.0, 3)
+        moving = c.answer(P.FL_ENABLE, 2.0, 200)  # 2 V: the carriage moves
+        assert moving[-1].status & P.ST_ENABLED and moving[-1].y_m > moving[0].y_m + 0.005
+        s = c.sensor()
+        c.command(123_456_789, P.FL_ESTOP, 0.0)  # not the sample's number
+        after = [c.sensor() for _ in range(3)]
+        stopped = [f for f in after if f.status & P.ST_ESTOP and not f.status & P.ST_ENABLED]
+        assert stopped and stopped[0].seq - s.seq <= 3  # within 3 periods
+        c.answer(0, 0.0, 2)  # a disable resets the latch
+        c.answer(P.FL_ENABLE, 0.0, 5)
+        s = c.sensor()
+        c.command(s.seq, P.FL_ENABLE, float("nan"))
+        after = [c.sensor() for _ in range(30)]
+        assert after[-1].status & P.ST_FAULT and after[-1].status & P.ST_BAD_COMMAND
+        assert all(np.isfinite([f.y_m, f.p_p_pa, f.p_n_pa]).all() for f in after)
+        c.answer(0, 0.0, 2)
+        back = c.answer(P.FL_ENABLE, 0.0, 5)
+        assert back[-1].status & P.ST_ENABLED and not back[-1].status & P.ST_FAULT
+        # another client while the session lives: no WELCOME
+        intruder = RawClient(port)
+        assert intruder.hello(tries=5) == 0
+        c.bye()
+        assert intruder.hello()  # free again
+        intruder.close()
+        c.close()
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+
+
+FORGED_Y = 0.123456789  # a position no measured sample equals exactly
+
+
+def test_forged_sensor_frames_sent_to_the_host_are_never_recorded():
+    """An intruder that even knows the session id sends sensor frames at the host's port,
+    from another port, throughout a cycle: not one is measured."""
+    from fatigue_bench.campaign.inputs import load_checked
+    from fatigue_bench.control.controller import Controller
+    from fatigue_bench.control.record import REC
+    from fatigue_bench.link.host import LinkedBench
+
+    proc, port = start_emulator()
+    prof = load_checked(LINK)
+    ctl = Controller(prof)
+    bench = LinkedBench(prof, "127.0.0.1", port)
+    stop = threading.Event()
+    try:
+        bench.connect(ctl)
+        bench.home(ctl)
+        target, link = bench.sock.getsockname(), P.Link(None)
+
+        def forge() -> None:
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                k = 0
+                while not stop.is_set():
+                    for seq in (k, k + 1, k + 5000):
+                        frame = P.Sensor(seq, P.ST_ENABLED, 0, 0, 0, FORGED_Y, 6e5, 1e5, 0.0)
+                        s.sendto(link.sensor(bench.session, frame), target)
+                    k += 1
+                    time.sleep(0.0005)
+
+        t = threading.Thread(target=forge, daemon=True)
+        t.start()
+        record = np.zeros((ctl.reference.n, REC.size))
+        extras = bench.run_cycle(1, ctl, record)
+        stop.set()
+        t.join(timeout=5)
+    finally:
+        bench.close()
+        proc.kill()
+        proc.communicate(timeout=30)
+    y = record[:, REC.index.y_meas_m]
+    assert not (y == FORGED_Y).any() and y.max() < 0.2275 and extras["lost_frames"] == 0
+    assert extras["lost_frames"] == 0 and extras["foreign_frames"] == 0
+
+
+def test_a_keyed_link_runs_and_a_host_without_the_key_is_not_answered(tmp_path):
+    key = tmp_path / "link.key"
+    key.write_text("a lab's shared key, 32 bytes long\n")
+    env = {**ENV, P.KEY_FILE_ENV: str(key)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "fatigue_bench", "emulate", "smoke", "--listen", "127.0.0.1:0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    port = int(proc.stdout.readline().rsplit(":", 1)[1])
+    try:
+        plant = f"udp://127.0.0.1:{port}"
+        r = cli("run", LINK, "--cycles", "1", "--plant", plant, "--out",
+                str(tmp_path / "keyed"), "--no-report", env=env)  # fmt: skip
+        assert r.returncode in (0, 1), r.stdout + r.stderr
+        man = json.loads((tmp_path / "keyed" / "manifest.json").read_text())
+        assert man["sessions"][0]["keyed"] is True
+        r = run(LINK, "--cycles", "1", "--plant", plant, "--out", str(tmp_path / "no"))
+        assert r.returncode == 2 and "no bench answered" in r.stderr
+        assert P.KEY_FILE_ENV in r.stderr and not (tmp_path / "no").exists()
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+
+
+def test_serving_beyond_loopback_is_refused_without_an_opt_in_and_a_key():
+    r = cli("emulate", "smoke", "--listen", "0.0.0.0:0", timeout=120)
+    assert r.returncode == 2 and "--allow-remote" in r.stderr and "Traceback" not in r.stderr
+    r = cli("emulate", "smoke", "--listen", "0.0.0.0:0", "--allow-remote", timeout=120)
+    assert r.returncode == 2 and "key" in r.stderr and "--insecure-no-key" in r.stderr
+
+
+LINK_COLUMNS = (
+    "jitter_p50_us",
+    "jitter_p99_us",
+    "jitter_max_us",
+    "lost_frames",
+    "late_commands",
+    "foreign_frames",
+    "duplicate_frames",
+    "reordered_frames",
+    "ignored_by_device",
+)
 SEEN = {}
 
 
@@ -283,6 +492,7 @@ def test_a_specimen_that_fails_and_learning_work_over_the_link(tmp_path):
     prof = tmp_path / "ageing.yaml"
     prof.write_text(
         "extends: specimen\nname: ageing-link\ncampaign: {cycles: 6}\n"
+        "safety: {link_timeout_s: 0.5}\n"
         "control: {learning: {enabled: true}}\n"
         "bench: {structure: {damage: {enabled: true, reference_cycles: 6, exponent: 3,\n"
         "  failure_stiffness_ratio: 0.7}}}\n"

@@ -1,4 +1,10 @@
-"""Judging, apart from measuring: acceptance limits evaluated on per-cycle statistics."""
+"""Judging, apart from measuring: acceptance limits evaluated on per-cycle statistics.
+
+A NaN statistic breaks every limit on it, with one exception: a statistic only some
+benches measure (origin ``bench``: the link's late commands, the simulated specimen's
+damage) is NaN where the bench does not measure it, and its limits are not judged
+there (``judged_cycles`` says on how many cycles they were).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +14,17 @@ import numpy as np
 import pandas as pd
 
 from ..profile.schema import Limit
+from ..spec.statistics import BY_ORIGIN
+
+_BENCH = frozenset(BY_ORIGIN["bench"])
+
+
+def breaks(name: str, lim: Limit, values):
+    """Where ``values`` of statistic ``name`` break ``lim`` (see the module's docstring)."""
+    bad = lim.breaks(values)
+    if name in _BENCH:
+        bad = bad & ~np.isnan(np.asarray(values, dtype=float))
+    return bad
 
 
 @dataclass(frozen=True)
@@ -19,11 +36,11 @@ class Violation:
 
 
 def cycle_violations(stats: dict, limits: dict[str, Limit]) -> list[Violation]:
-    """The limits one cycle breaks (a NaN statistic breaks every limit on it)."""
+    """The limits one cycle breaks (see the module's docstring for NaN)."""
     return [
         Violation(int(stats["cycle"]), name, stats[name], lim.text())
         for name, lim in limits.items()
-        if lim.breaks(stats[name])
+        if breaks(name, lim, stats[name])
     ]
 
 
@@ -37,7 +54,7 @@ def verdict(table: pd.DataFrame, limits: dict[str, Limit]) -> dict:
     cycles_all = table["cycle"].to_numpy(dtype=np.int64) if len(table) else np.zeros(0, int)
     for name, lim in limits.items():
         col = table[name].to_numpy(dtype=float)
-        bad = lim.breaks(col)
+        bad = breaks(name, lim, col)
         failing |= bad
         cycles = cycles_all[bad]
         finite = col[np.isfinite(col)]
@@ -46,6 +63,7 @@ def verdict(table: pd.DataFrame, limits: dict[str, Limit]) -> dict:
             "max": lim.max,
             "action": lim.action,
             "failing_cycles": int(bad.sum()),
+            "judged_cycles": int(len(col) - (np.isnan(col).sum() if name in _BENCH else 0)),
             "first_failing": cycles[:50].tolist(),
             "worst_value": None
             if finite.size == 0

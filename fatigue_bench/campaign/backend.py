@@ -69,6 +69,9 @@ class BenchBackend(Protocol):
     * ``snapshot()`` / ``restore(vector)`` / ``snapshot_size``: what a later cycle depends on
       besides the controller (the simulated plant's state), a float vector of fixed size.
     * ``close()``: put the bench in its safe state and release it (always called).
+
+    Optional: ``session_notes``, a dict of what the session was given (a link's real-time
+    scheduling, say), stored with the session in ``manifest.json`` after homing.
     """
 
     kind: str

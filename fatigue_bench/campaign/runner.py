@@ -166,8 +166,10 @@ class CampaignRunner:
         try:
             if self.next_cycle <= self.planned and h[H.end_code] == END_RUNNING:
                 homing = self.bench.home(self.controller)
+                session = self.manifest["sessions"][-1]
                 if homing:
-                    self.manifest["sessions"][-1]["homing"] = homing
+                    session["homing"] = homing
+                session.update(getattr(self.bench, "session_notes", None) or {})
             while self.next_cycle <= self.planned and h[H.end_code] == END_RUNNING:
                 if should_stop():
                     status, reason = INTERRUPTED, "interrupted by a signal (Ctrl-C or SIGTERM)"

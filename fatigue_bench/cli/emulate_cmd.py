@@ -27,6 +27,33 @@ _Loss = Annotated[
     float,
     typer.Option("--loss", min=0.0, max=1.0, help="Fault: share of sensor frames dropped."),
 ]
+_Duplicate = Annotated[
+    float,
+    typer.Option("--duplicate", min=0.0, max=1.0, help="Fault: share of sensor frames sent twice."),
+]
+_Reorder = Annotated[
+    float,
+    typer.Option(
+        "--reorder",
+        min=0.0,
+        max=1.0,
+        help="Fault: share of sensor frames held back and sent after the next one.",
+    ),
+]
+_AllowRemote = Annotated[
+    bool,
+    typer.Option(
+        "--allow-remote",
+        help="Serve on an address other than loopback (needs a key, or --insecure-no-key).",
+    ),
+]
+_InsecureNoKey = Annotated[
+    bool,
+    typer.Option(
+        "--insecure-no-key",
+        help="With --allow-remote: serve without a key (anyone who reaches it can drive it).",
+    ),
+]
 _DelayMs = Annotated[
     float,
     typer.Option(
@@ -63,27 +90,28 @@ def emulate(
     listen: _Listen = "127.0.0.1:8750",
     watchdog_periods: _WatchdogPeriods = 20,
     loss: _Loss = 0.0,
+    duplicate: _Duplicate = 0.0,
+    reorder: _Reorder = 0.0,
     delay_ms: _DelayMs = 0.0,
     freeze_position_after_s: _FreezePositionAfterS = None,
     supply_drop_after_s: _SupplyDropAfterS = None,
     supply_drop_to_pa: _SupplyDropToPa = 3.0e5,
     disconnect_after_s: _DisconnectAfterS = None,
     start_position_m: _StartPositionM = None,
+    allow_remote: _AllowRemote = False,
+    insecure_no_key: _InsecureNoKey = False,
 ) -> None:
-    """Serve PROFILE's simulated bench in real time over UDP (docs/hardware-link.md)."""
+    """Serve PROFILE's simulated bench in real time over UDP (docs/hardware-link.md).
+
+    It serves on loopback unless --allow-remote is given. The shared key, if any, comes
+    from the file named by FATIGUE_BENCH_LINK_KEY_FILE or from FATIGUE_BENCH_LINK_KEY,
+    never from the command line; the host needs the same."""
+    from ..link import realtime
     from ..link.emulator import Emulator, EmulatorOptions
 
     prof = load_checked(profile)
-    if start_position_m is not None:
-        low = -prof.bench.stroke_m / 2
-        high = min(prof.bench.stroke_m / 2, prof.bench.structure.position_m)
-        if not low < start_position_m < high:
-            raise InputError.single(
-                "--start-position-m",
-                f"{start_position_m} m is not inside the stroke, short of the structure: "
-                f"valid: {low:g} < y < {high:g} m",
-            )
-    host, port = parse_host_port("--listen", listen, "127.0.0.1:5555", lowest=0)
+    _check_start(prof, start_position_m)
+    host, port, key, warning = _where_to_serve(listen, allow_remote, insecure_no_key)
     try:
         emu = Emulator(
             prof,
@@ -92,6 +120,8 @@ def emulate(
             EmulatorOptions(
                 watchdog_periods=watchdog_periods,
                 loss=loss,
+                duplicate=duplicate,
+                reorder=reorder,
                 delay_s=delay_ms / 1e3,
                 freeze_position_after_s=freeze_position_after_s,
                 supply_drop_after_s=supply_drop_after_s,
@@ -99,10 +129,15 @@ def emulate(
                 disconnect_after_s=disconnect_after_s,
                 start_m=start_position_m,
             ),
+            key,
         )
     except OSError as exc:
         raise InputError.single("--listen", f"cannot listen on {listen}: {exc.strerror}") from None
     console.print(f"listening on {emu.address[0]}:{emu.address[1]}", highlight=False)
+    if warning:
+        console.print(warning, highlight=False)
+    granted = realtime.realtime_thread(realtime.DEVICE_PRIORITY)
+    console.print(f"real time: {granted}, {realtime.lock_memory()}", highlight=False)
     try:
         emu.serve()
     except KeyboardInterrupt:
@@ -110,3 +145,34 @@ def emulate(
         raise typer.Exit(EXIT_ABORTED) from None
     finally:
         emu.close()
+
+
+def _check_start(prof, start_position_m: float | None) -> None:
+    if start_position_m is None:
+        return
+    low = -prof.bench.stroke_m / 2
+    high = min(prof.bench.stroke_m / 2, prof.bench.structure.position_m)
+    if not low < start_position_m < high:
+        raise InputError.single(
+            "--start-position-m",
+            f"{start_position_m} m is not inside the stroke, short of the structure: "
+            f"valid: {low:g} < y < {high:g} m",
+        )
+
+
+def _where_to_serve(listen: str, allow_remote: bool, insecure_no_key: bool) -> tuple:
+    """The address, the shared key (None: unkeyed) and a warning to print ('' for none);
+    InputError when the address may not be served (docs/hardware-link.md, "Security")."""
+    from ..link import protocol as P
+    from ..link.emulator import bind_warning
+
+    host, port = parse_host_port("--listen", listen, "127.0.0.1:5555", lowest=0)
+    try:
+        key = P.key_from_environment()
+    except (OSError, ValueError) as exc:
+        raise InputError.single("the link key", str(exc)) from None
+    try:
+        warning = bind_warning(host, allow_remote, key is not None, insecure_no_key)
+    except ValueError as exc:
+        raise InputError.single("--listen", str(exc)) from None
+    return host, port, key, warning

@@ -104,7 +104,8 @@ def _table(o: RunOutcome, paper: bool, prof: Profile) -> Table:
     t.add_column("statistic", no_wrap=True)
     for col in ("mean", "worst", "at #", "limit", "fail", *(["paper"] if paper else [])):
         t.add_column(col, justify="right", no_wrap=True)
-    for name in HEADLINE:
+    limited = [n for n in prof.acceptance if n not in HEADLINE]
+    for name in [*HEADLINE, *limited]:
         s = stats.get(name, {})
         if not s.get("count"):
             continue
@@ -122,6 +123,38 @@ def _table(o: RunOutcome, paper: bool, prof: Profile) -> Table:
     return t
 
 
+def _link_line(s: dict) -> str:
+    """What the real-time link did over the run ('' on a bench without one)."""
+    jit = s.get("jitter_p99_us", {})
+    if not jit.get("count"):
+        return ""
+
+    def total(name: str) -> float:
+        return s[name]["mean"] * s[name]["count"]
+
+    line = (
+        f"  real-time link: p99 jitter {jit['max']:.0f} us at worst (median "
+        f"{s['jitter_p50_us']['mean']:.0f} us), {total('late_commands'):.0f} late commands, "
+        f"{total('lost_frames'):.0f} lost frames"
+    )
+    odd = [
+        f"{total(name):.0f} {what}"
+        for name, what in (
+            ("foreign_frames", "foreign"),
+            ("duplicate_frames", "duplicate"),
+            ("reordered_frames", "reordered"),
+        )
+        if name in s and total(name)
+    ]
+    if odd:
+        line += f"; {', '.join(odd)} frames not answered"
+    if "ignored_by_device" in s and total("ignored_by_device"):
+        line += (
+            f"; the device ignored {total('ignored_by_device'):.0f} datagrams not of the session"
+        )
+    return line
+
+
 def report_outcome(o: RunOutcome, prof: Profile, quiet: bool) -> None:
     console.print(
         f"{_headline(o, bool(prof.acceptance))} - {o.completed}/{o.planned} cycles in "
@@ -132,15 +165,9 @@ def report_outcome(o: RunOutcome, prof: Profile, quiet: bool) -> None:
     if o.reason:
         console.print(f"  {o.reason}", highlight=False)
     s = o.summary["statistics"]
-    jit = s.get("jitter_p99_us", {})
-    if jit.get("count"):
-        console.print(
-            f"  real-time link: p99 jitter {jit['max']:.0f} us at worst (median "
-            f"{s['jitter_p50_us']['mean']:.0f} us), "
-            f"{s['late_commands']['mean'] * o.completed:.0f} late commands, "
-            f"{s['lost_frames']['mean'] * o.completed:.0f} lost frames",
-            highlight=False,
-        )
+    link = _link_line(s)
+    if link:
+        console.print(link, highlight=False)
     end = o.summary.get("end", {})
     if end.get("how") in ("specimen-failure", "limit-stop"):
         console.print(f"  the test ended at cycle {end['cycle']}: {end['reason']}", highlight=False)

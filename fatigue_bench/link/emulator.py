@@ -1,15 +1,19 @@
 """The simulated bench served in real time behind the hardware link (the device side).
 
-It is the clock: every period it samples the plant's sensors, sends the sensor
-frame, waits up to 0.8 T for the command that answers it, applies it (or holds
-the last one and counts it late), and advances the plant one period. With no
-command for ``watchdog_periods`` periods it goes to the safe state (0 V) by itself.
-A command frame from another address is a new host (a resumed run): the frames go
-to it from then on.
+It is the clock: every period it samples the plant's sensors, sends the sensor frame
+to the session's host, waits up to 0.8 T for the command that answers it, applies it
+(or holds the last one and counts it late), and advances the plant one period. What
+it obeys, and from whom, is :class:`~fatigue_bench.link.device.DeviceSession`'s: one
+host per session, stops whatever their sequence number, the safe state on a bad
+command or when commands stop. It runs before and between sessions too (the carriage
+coasts in its safe state), from the first datagram it receives.
 """
 
 from __future__ import annotations
 
+import gc
+import ipaddress
+import select
 import socket
 import time
 from collections import deque
@@ -25,6 +29,7 @@ from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS, SensorParams, measure,
 from ..plant.simulate import held_state
 from ..profile.schema import Profile
 from . import protocol as P
+from .device import DeviceSession
 
 
 @dataclass
@@ -34,6 +39,8 @@ class EmulatorOptions:
     watchdog_periods: int = 20
     max_samples: int | None = None  # stop after this many samples (tests)
     loss: float = 0.0  # share of sensor frames dropped at random
+    duplicate: float = 0.0  # share of sensor frames sent twice
+    reorder: float = 0.0  # share of sensor frames held back and sent after the next one
     delay_s: float = 0.0  # transit latency of each sensor frame (the device's clock goes on)
     freeze_position_after_s: float | None = None  # the encoder stops updating
     supply_drop_after_s: float | None = None  # the supply pressure falls ...
@@ -68,8 +75,13 @@ class AgeingSpecimen:
             self.peak = 0.0
 
 
+# the command is polled for this long after the sensor frame went out (a process woken
+# by its arrival can take hundreds of us to run on a virtual machine's idle CPU)
+SPIN_S = 3e-4
+
+
 def _wait_until(t: float) -> None:
-    """Sleep to 0.3 ms before ``t``, then spin (soft real time)."""
+    """Sleep to 0.3 ms before ``t``, then spin (a sleep may overshoot by tens of us)."""
     while True:
         left = t - time.perf_counter()
         if left <= 0:
@@ -78,21 +90,66 @@ def _wait_until(t: float) -> None:
             time.sleep(left - 3e-4)
 
 
+def _is_loopback(host: str) -> bool:
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def bind_warning(host: str, allow_remote: bool, keyed: bool, insecure_no_key: bool) -> str:
+    """Whether the device may serve on ``host``: '' for loopback, a warning to print for
+    another address it may serve on; ValueError (why, and what to do) when it may not."""
+    if _is_loopback(host):
+        return ""
+    if not allow_remote:
+        raise ValueError(
+            f"{host} is not a loopback address: anyone who reaches it could open a session "
+            "and drive the bench. Serve on 127.0.0.1, or give --allow-remote (with a key)"
+        )
+    if not keyed and not insecure_no_key:
+        raise ValueError(
+            f"serving on {host} needs a shared key, so that only the hosts that hold it "
+            f"drive the bench: put it in a file named by {P.KEY_FILE_ENV} (or in "
+            f"{P.KEY_ENV}) on both ends, or give --insecure-no-key on a closed network"
+        )
+    if not keyed:
+        return (
+            f"warning: serving on {host} without a key: any machine that reaches this "
+            "address can open a session when none is open and drive the bench"
+        )
+    return f"serving on {host}; only hosts with the shared key can open a session"
+
+
 class Emulator:
     def __init__(
-        self, profile: Profile, host: str, port: int, options: EmulatorOptions | None = None
+        self,
+        profile: Profile,
+        host: str,
+        port: int,
+        options: EmulatorOptions | None = None,
+        key: bytes | None = None,
     ):
         self.profile = profile
         self.options = options or EmulatorOptions()
         self.bench = BenchParams.from_bench(profile.bench)
         self.sensors = SensorParams.from_profile(profile.bench.sensors)
+        self.device = DeviceSession(
+            P.Link(key),
+            u_max=profile.bench.valve.u_max_v,
+            period_us=round(profile.control.sample_period_s * 1e6),
+            watchdog_periods=self.options.watchdog_periods,
+        )
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((host, port))
         self.address = self.sock.getsockname()
-        self.peer = None
-        self.late = 0
-        self.status = 0
         self._warm()
+
+    @property
+    def late(self) -> int:
+        return self.device.late
 
     def _warm(self) -> None:
         """Load the compiled plant now, not when the first sample is due."""
@@ -107,15 +164,16 @@ class Emulator:
             self.profile.control.sample_period_s,
             self.profile.control.substeps,
         )
+        contact_force(x[X_Y], x[X_V], self.bench.to_array())
 
     def serve(self) -> None:
-        """Wait for the host's first frame, then run the plant in real time.
+        """Wait for the first datagram, then run the plant in real time.
 
         Long because it is the device's one real-time loop: every period it injects the
         faults asked for, senses, sends, awaits the command and steps the plant, in that
         order; split up, that timeline would be scattered over functions."""
         p, s = self.bench.to_array(), self.sensors.to_array()
-        o = self.options
+        o, dev = self.options, self.device
         x = held_state(
             self.bench,
             o.start_m if o.start_m is not None else self.profile.references.position.start_m,
@@ -125,82 +183,96 @@ class Emulator:
         meas = np.zeros(N_MEAS)
         block = 10_000
         seed = self.profile.campaign.seed
+        gc.collect()
+        gc.freeze()  # what is loaded stays out of the collector's walks: no pauses of ms
         self.sock.settimeout(None)
-        data, self.peer = self.sock.recvfrom(64)  # the host's hello (any command frame)
-        u, quiet, k = 0.0, 0, 0
-        t0 = time.perf_counter()
+        data, addr = self.sock.recvfrom(512)  # the clock starts with the first datagram
+        self.sock.setblocking(False)
+        self._reply(dev.receive(data, addr, 0), addr)
+        k = 0
         noise = noise_stream(seed, 10_000_000, block)
         rng = np.random.default_rng(seed + 1)
         frozen_y = None
         specimen = AgeingSpecimen(self.profile, p)
-        in_transit: deque[tuple[float, bytes]] = deque()  # (due, frame), by --delay-ms
+        in_transit: deque[tuple[float, bytes, tuple]] = deque()  # (due, frame, to)
+        held_back: bytes | None = None  # a frame to send after the next one (reordering)
+        t0 = time.perf_counter()
         while o.max_samples is None or k < o.max_samples:
             t = k * dt
             if o.disconnect_after_s is not None and t >= o.disconnect_after_s:
                 return
+            supply = 0
             if o.supply_drop_after_s is not None and t >= o.supply_drop_after_s:
                 p[P_PS] = o.supply_drop_to_pa
-                self.status |= P.ST_SUPPLY_LOW
+                supply = P.ST_SUPPLY_LOW
             if k % block == 0 and k:
                 noise = noise_stream(seed, 10_000_000 + k // block, block)
             measure(x, p, s, noise[k % block], meas)
             if o.freeze_position_after_s is not None and t >= o.freeze_position_after_s:
                 frozen_y = meas[M_Y] if frozen_y is None else frozen_y
                 meas[M_Y] = frozen_y
-            frame = P.Sensor(
-                k,
-                int((time.perf_counter() - t0) * 1e6),
-                self.status,
-                self.late,
-                meas[M_Y],
-                meas[M_PP],
-                meas[M_PN],
-                float(meas[M_F]),
-            )
             sent = time.perf_counter()
-            if not (o.loss and rng.random() < o.loss):
-                in_transit.append((sent + o.delay_s, P.pack_sensor(frame)))
+            if dev.open:
+                frame = dev.link.sensor(
+                    dev.session,
+                    P.Sensor(
+                        k,
+                        dev.status | supply,
+                        dev.late,
+                        dev.counters.ignored,
+                        int((sent - t0) * 1e6),
+                        meas[M_Y],
+                        meas[M_PP],
+                        meas[M_PN],
+                        float(meas[M_F]),
+                    ),
+                )
+                copies = [] if o.loss and rng.random() < o.loss else [frame]
+                if copies and o.duplicate and rng.random() < o.duplicate:
+                    copies.append(frame)
+                if copies and o.reorder and held_back is None and rng.random() < o.reorder:
+                    held_back, copies = frame, []
+                elif copies and held_back is not None:
+                    copies.append(held_back)
+                    held_back = None
+                in_transit.extend((sent + o.delay_s, f, dev.peer) for f in copies)
             while in_transit and in_transit[0][0] <= sent:  # delivered by now
-                self.sock.sendto(in_transit.popleft()[1], self.peer)
-            got = self._await_command(k, sent + 0.8 * dt)
-            if got is None:
-                self.late += 1
-                quiet += 1
-            else:
-                quiet = 0
-                if got.flags & P.FL_ESTOP or not got.flags & P.FL_ENABLE:
-                    self.status = (self.status | P.ST_ESTOP) & ~P.ST_ENABLED
-                    u = 0.0
-                elif not got.flags & P.FL_HEARTBEAT:
-                    self.status = (self.status | P.ST_ENABLED) & ~(P.ST_ESTOP | P.ST_WATCHDOG)
-                    u = got.u_v
-            if quiet >= self.options.watchdog_periods:
-                self.status = (self.status | P.ST_WATCHDOG) & ~P.ST_ENABLED
-                u = 0.0  # the safe state
-            advance(x, u, p, dt, substeps)
+                _, f, to = in_transit.popleft()
+                if to == dev.peer:
+                    self._send(f, to)
+            self._await_command(k, t0 + (k + 0.8) * dt)
+            dev.end_period()
+            advance(x, dev.u, p, dt, substeps)
             specimen.feel(contact_force(x[X_Y], x[X_V], p))
             k += 1
             _wait_until(t0 + k * dt)
+        return
 
-    def _await_command(self, seq: int, deadline: float):
-        while True:
-            left = deadline - time.perf_counter()
-            if left <= 0:
-                return None
-            self.sock.settimeout(left)
+    def _reply(self, reply: bytes | None, addr) -> None:
+        if reply is not None:
+            self._send(reply, addr)
+
+    def _send(self, data: bytes, addr) -> None:
+        try:
+            self.sock.sendto(data, addr)
+        except OSError:  # a full buffer, a host gone: the frame is lost, the clock goes on
+            pass
+
+    def _await_command(self, k: int, deadline: float) -> None:
+        """Take every datagram until the period has its command, or until ``deadline``."""
+        spin_until = time.perf_counter() + SPIN_S
+        while not self.device.served:
             try:
-                data, addr = self.sock.recvfrom(64)
-            except TimeoutError:
-                return None
-            try:
-                cmd = P.unpack_command(data)
-            except P.FrameError:
+                data, addr = self.sock.recvfrom(512)
+            except BlockingIOError:
+                now = time.perf_counter()
+                if now >= deadline:
+                    return
+                if now >= spin_until:  # late already: wait without burning the CPU
+                    # select() waits to the microsecond (a socket's timeout: to the ms)
+                    select.select([self.sock], [], [], deadline - now)
                 continue
-            if addr != self.peer:  # a new host (a resumed run): stream to it from now on
-                self.peer = addr
-                continue
-            if cmd.seq == seq:
-                return cmd
+            self._reply(self.device.receive(data, addr, k), addr)
 
     def close(self) -> None:
         self.sock.close()

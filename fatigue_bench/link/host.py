@@ -4,14 +4,19 @@
 runner hands it the controller for each cycle and measures, judges and journals as for
 the simulated bench. It records only what a real bench gives, the sensed signals; the
 record's true-signal columns stay NaN.
+
+A session starts with the handshake (HELLO, answered by the device's WELCOME with the
+session id), here in the interpreter. From then on a compiled loop
+(:mod:`fatigue_bench.link.rt_loop`) answers every sensor frame in its own thread, for the
+whole session: cycles and homing moves are jobs posted to it, and between them it holds
+the bench at rest under control while the runner writes the cycle away.
 """
 
 from __future__ import annotations
 
-import gc
 import math
 import socket
-import sys
+import struct
 import threading
 import time
 
@@ -19,13 +24,14 @@ import numpy as np
 
 from ..campaign.backend import Bench, BenchStop, BenchUnavailable
 from ..control.controller import Controller
-from ..control.layout import R, S
-from ..control.record import REC, clear_truth, record_sample
-from ..control.step import controller_step
-from ..plant.sensors import N_MEAS
+from ..control.layout import REF, R
+from ..control.record import REC, clear_truth
 from ..profile.schema import Profile
 from ..references.motion import DoubleS
 from . import protocol as P
+from . import realtime, wire
+from . import rt_layout as L
+from .rt_loop import session_loop
 
 
 class LinkLost(BenchStop):
@@ -43,20 +49,17 @@ DEVICE_STOPS = (
     (P.ST_FAULT, "the device reports a fault"),
     (P.ST_SUPPLY_LOW, "the device reports the supply pressure low"),
 )
-# a device waits in its safe state (watchdog, emergency stop) until the first enabling
-# command of a session: its status bits count once it reports itself enabled, and it
-# must do so within this many answered frames
+#: the device must report itself enabled within this many enabling commands
 ARM_FRAMES = 200
+#: and acknowledge an emergency stop within this many frames
+ACK_FRAMES = 100
 # homing, before the first cycle of a session: a double-S from where the carriage is to
 # the cycle's start at this share of the profile's speed and acceleration, then a rest
 HOMING_SHARE = 0.5
 SETTLE_S = 0.3
-#: how long the first sensor frame may take to come (the device's start)
-CONNECT_TIMEOUT_S = 5.0
-
-# Python's default switch interval (5 ms) lets one thread hold the interpreter for five
-# periods: past a device's watchdog
-SWITCH_INTERVAL_S = 2e-4
+#: how long the device may take to answer the HELLO, and how often it is said again
+CONNECT_TIMEOUT_S, HELLO_EVERY_S = 5.0, 0.05
+JUMP_SLACK = 10  # frames a sample number may run ahead of the time elapsed
 
 
 def _motion_rows(rest: np.ndarray, y, v=0.0, a=0.0, j=0.0) -> np.ndarray:
@@ -68,32 +71,55 @@ def _motion_rows(rest: np.ndarray, y, v=0.0, a=0.0, j=0.0) -> np.ndarray:
     return rows
 
 
+def homing_rows(rest: np.ndarray, y0: float, profile: Profile, dt: float) -> np.ndarray:
+    """The rows that bring the carriage from ``y0`` to ``rest``'s position: a double-S at
+    ``HOMING_SHARE`` of the profile's speed and acceleration, then ``SETTLE_S`` at rest."""
+    start = float(rest[R.y_d])
+    pos = profile.references.position
+    dist = abs(start - y0)
+    moving = np.empty((0, rest.size))
+    if dist > 1e-7:
+        # triangular acceleration (j = a^2/v): a move of d reaches v <= sqrt(a d / 2)
+        a = HOMING_SHARE * pos.a_max_m_s2
+        v = min(HOMING_SHARE * pos.v_max_m_s, 0.999 * math.sqrt(a * dist / 2))
+        move = DoubleS(y0, start, v, a, a * a / v)
+        moving = _motion_rows(rest, *move.sample(np.arange(0.0, move.duration_s, dt)))
+    return np.vstack([moving, _motion_rows(rest, np.full(round(SETTLE_S / dt), start))])
+
+
 def device_stop(status: int) -> str:
     """Why the device's status bits end the run, or ''."""
     return "; ".join(why for bit, why in DEVICE_STOPS if status & bit)
 
 
-def safety_breach(safety, meas: np.ndarray, y_d: float, position_mode: bool) -> str:
-    """The first safety limit the sensed signals break, or ''."""
-    y, pp, pn, load = meas
-    if not safety.position_min_m <= y <= safety.position_max_m:
-        return (
-            f"position {y * 1e3:.1f} mm outside the window [{safety.position_min_m * 1e3:g}, "
-            f"{safety.position_max_m * 1e3:g}] mm"
+def stop_text(box: np.ndarray, safety, host: str) -> str:
+    """Why the loop stopped, in words, from its mailbox."""
+    code, value, status = int(box[L.B.stop]), box[L.B.stop_value], int(box[L.B.stop_status])
+    s = safety
+    texts = {
+        L.STOP_POSITION: f"position {value * 1e3:.1f} mm outside the window "
+        f"[{s.position_min_m * 1e3:g}, {s.position_max_m * 1e3:g}] mm",
+        L.STOP_PRESSURE: f"chamber pressure {value / 1e5:.2f} bar above "
+        f"{s.max_pressure_pa / 1e5:g} bar",
+        L.STOP_LOAD: f"load {value:.0f} N above {s.max_contact_force_n:g} N",
+        L.STOP_FOLLOWING: f"following error {value * 1e3:.1f} mm above "
+        f"{s.max_following_error_m * 1e3:g} mm",
+        L.STOP_LOST: f"{value:.0%} of the last 100 sensor frames lost "
+        f"(limit {s.max_lost_fraction:.0%})",
+        L.STOP_DEVICE: device_stop(status),
+        L.STOP_NOT_ARMED: f"the device stays in its safe state after {ARM_FRAMES} enabling "
+        f"commands ({device_stop(status) or 'not enabled'})",
+        L.STOP_LINK_LOST: f"no sensor frame from {host} for {value:.0f} ms",
+    }
+    why = texts.get(code, f"the link's loop stopped (code {code})")
+    if code != L.STOP_LINK_LOST:
+        ack = box[L.B.stop_ack]
+        why += (
+            f"; the device acknowledged the emergency stop {ack:.0f} period(s) later"
+            if ack >= 0
+            else "; the device did not acknowledge the emergency stop"
         )
-    if max(pp, pn) > safety.max_pressure_pa:
-        return (
-            f"chamber pressure {max(pp, pn) / 1e5:.2f} bar above "
-            f"{safety.max_pressure_pa / 1e5:g} bar"
-        )
-    if load == load and load > safety.max_contact_force_n:
-        return f"load {load:.0f} N above {safety.max_contact_force_n:g} N"
-    if position_mode and abs(y - y_d) > safety.max_following_error_m:
-        return (
-            f"following error {abs(y - y_d) * 1e3:.1f} mm above "
-            f"{safety.max_following_error_m * 1e3:g} mm"
-        )
-    return ""
+    return why
 
 
 class LinkedBench(Bench):
@@ -106,239 +132,224 @@ class LinkedBench(Bench):
         self.profile = profile
         self.timeout_s = profile.safety.link_timeout_s if timeout_s is None else timeout_s
         self.peer = (host, port)
+        try:
+            key = P.key_from_environment()
+        except (OSError, ValueError) as exc:
+            raise BenchUnavailable(f"the link key: {exc}") from None
+        self.link = P.Link(key)
+        self.key = np.frombuffer(key, np.uint8).copy() if key else np.zeros(0, np.uint8)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.settimeout(self.timeout_s)
-        self._expected = None
-        self._lost_window = np.zeros(100, dtype=bool)
-        self._answered = 0  # frames answered with an enabling command this session
-        self._armed = False  # the device has reported itself enabled this session
-        self._lost_in_cycle = 0
-        self._between: threading.Thread | None = None
-        self._between_stop = threading.Event()
-        self._between_error: Exception | None = None
-        self._live_st: np.ndarray | None = None
-        self._controller: Controller | None = None
+        self.session = 0
+        self.session_notes: dict = {}
+        self._thread: threading.Thread | None = None
+        self._job = 0
 
     # --- reaching the bench ------------------------------------------------------------
     def connect(self, controller: Controller) -> None:
-        """Say hello and wait for the device's first sensor frame (BenchUnavailable when
-        none comes); then leave it in its safe state until homing starts."""
-        self._controller = controller
-        # load (or, with a cold cache, compile) what runs every sample before the device
-        # is answered: a second spent compiling would trip its watchdog
-        st = controller.st.copy()
-        meas = np.array([0.0, 4e5, 4e5, 0.0])
-        u = controller_step(st, meas, controller.refs[0].copy(), controller.c, controller.p_nom)
-        record_sample(np.zeros(REC.size), meas, u, st, controller.c)
+        """Open a session (BenchUnavailable when no device answers), then serve the device
+        from the compiled loop, in its safe state until homing starts."""
+        if wire.UNSUPPORTED:
+            raise BenchUnavailable(f"the hardware link cannot run here: {wire.UNSUPPORTED}")
+        self._allocate(controller)
+        self._warm()  # load (or compile) the loop now: a second later the device waits
+        # locking takes a while (all that is mapped is paged in): before the device waits
+        self.session_notes = {"memory": realtime.lock_memory(), "keyed": bool(self.key.size)}
         try:
             self.sock.connect(self.peer)
-            self.sock.send(P.pack_command(P.Command(0, P.FL_HEARTBEAT, 0.0)))
-            self.sock.settimeout(CONNECT_TIMEOUT_S)
-            first = self._receive_first()
-            self.sock.send(P.pack_command(P.Command(first.seq, P.FL_ESTOP, 0.0)))
+            self.session = self._handshake()
         except OSError as exc:
             raise BenchUnavailable(self._unavailable(f"({exc.strerror or exc})")) from None
-        # soft real time in Python: any other thread (the progress display, the one that
-        # serves the bench between cycles) gets and gives back the interpreter within a
-        # period, and the garbage collector no longer walks what is loaded already
-        sys.setswitchinterval(SWITCH_INTERVAL_S)
-        gc.freeze()
+        self.cfg[L.C.session] = self.session
+        # the loop blocks in recv() for at most a quarter of the link timeout at a time
+        wait_us = max(1000, int(self.timeout_s * 1e6 / 4))
+        self.sock.settimeout(None)
+        self.sock.setsockopt(
+            socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", wait_us // 10**6, wait_us)
+        )
+        granted = threading.Event()
 
-    def _drain(self) -> None:
-        """Drop the frames that came while nobody answered; count gaps from the next one."""
-        self.sock.setblocking(False)
-        try:
-            while True:
-                self.sock.recv(64)
-        except (BlockingIOError, ConnectionRefusedError):
-            pass
-        finally:
-            self.sock.settimeout(self.timeout_s)
-        self._expected = None
-        self._lost_window[:] = False
-        self._armed = False
-        self._answered = 0
+        def serve() -> None:
+            self.session_notes["scheduling"] = realtime.realtime_thread(realtime.HOST_PRIORITY)
+            granted.set()
+            session_loop(self.sock.fileno(), self.key, *self._loop_arrays())
+
+        self._thread = threading.Thread(target=serve, name="link-loop", daemon=True)
+        self._thread.start()
+        granted.wait()
+
+    def _allocate(self, controller: Controller) -> None:
+        """The arrays the loop works on, for the longest job of the session."""
+        prof, dt = self.profile, controller.reference.dt
+        stroke = prof.bench.stroke_m
+        longest = len(homing_rows(controller.refs[0], controller.refs[0][R.y_d] - stroke, prof, dt))
+        cap = max(controller.reference.n, longest)
+        s = prof.safety
+        self.cfg = np.zeros(L.CFG.size)
+        c = L.C
+        self.cfg[c.period_ns] = dt * 1e9
+        self.cfg[c.timeout_ns] = self.timeout_s * 1e9
+        self.cfg[c.position_min], self.cfg[c.position_max] = s.position_min_m, s.position_max_m
+        self.cfg[c.max_pressure], self.cfg[c.max_load] = s.max_pressure_pa, s.max_contact_force_n
+        self.cfg[c.max_following] = s.max_following_error_m
+        self.cfg[c.max_lost_fraction] = s.max_lost_fraction
+        self.cfg[c.arm_frames], self.cfg[c.ack_frames] = ARM_FRAMES, ACK_FRAMES
+        self.cfg[c.jump_slack] = JUMP_SLACK
+        self.box = np.zeros(L.BOX.size)
+        self.box[L.B.mode] = L.IDLE
+        self.rows = np.zeros((cap, REF.size))
+        self.rest = controller.refs[0].copy()
+        self.record = np.zeros((cap, REC.size))
+        clear_truth(self.record)
+        self.arrivals = np.zeros(cap, np.int64)
+        self.st, self.st_end = controller.st.copy(), controller.st.copy()
+        self._controller = controller
+
+    def _loop_arrays(self) -> tuple:
+        ctl = self._controller
+        return (self.cfg, self.box, self.rows, self.rest, self.record, self.arrivals, self.st,
+                self.st_end, ctl.c, ctl.p_nom)  # fmt: skip
+
+    def _warm(self) -> None:
+        """Run the loop once on a socket nobody writes to: it loads from the cache (or
+        compiles) and returns at its first timeout."""
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as quiet:
+            quiet.bind(("127.0.0.1", 0))
+            quiet.connect(quiet.getsockname())
+            quiet.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", 0, 1000))
+            cfg, box = self.cfg.copy(), self.box.copy()
+            cfg[L.C.timeout_ns] = 0.0
+            ctl = self._controller
+            session_loop(quiet.fileno(), self.key, cfg, box, self.rows[:1], self.rest.copy(),
+                         self.record[:1].copy(), self.arrivals[:1].copy(), self.st.copy(),
+                         self.st_end.copy(), ctl.c, ctl.p_nom)  # fmt: skip
+
+    def _handshake(self) -> int:
+        """HELLO, said again every HELLO_EVERY_S, until the WELCOME that answers it."""
+        nonce = P.new_nonce()
+        period_us = round(self.profile.control.sample_period_s * 1e6)
+        hello = self.link.pack(P.HELLO, 0, 0, period_us, nonce)
+        deadline = time.monotonic() + CONNECT_TIMEOUT_S
+        self.sock.settimeout(HELLO_EVERY_S)
+        while time.monotonic() < deadline:
+            self.sock.send(hello)
+            end = min(deadline, time.monotonic() + HELLO_EVERY_S)
+            while time.monotonic() < end:
+                try:
+                    f = self.link.unpack(self.sock.recv(512))
+                except (TimeoutError, ConnectionRefusedError):
+                    break
+                except P.FrameError:
+                    continue
+                if f.kind == P.WELCOME and f.payload[1] == nonce and f.session:
+                    if f.payload[0] != period_us:
+                        raise BenchUnavailable(
+                            f"the device at {self._where()} samples every {f.payload[0]} us, "
+                            f"the profile every {period_us} us (control.sample_period_s)"
+                        )
+                    return f.session
+        raise BenchUnavailable(self._unavailable(f"within {CONNECT_TIMEOUT_S:g} s"))
+
+    def _where(self) -> str:
+        return f"{self.peer[0]}:{self.peer[1]}"
 
     def _unavailable(self, detail: str = "") -> str:
         h, p = self.peer
+        keyed = (
+            "the link is keyed here: the device needs the same key"
+            if self.key.size
+            else f"a keyed device needs the key in {P.KEY_FILE_ENV} or {P.KEY_ENV} here too"
+        )
         return (
-            f"no bench answered at {h}:{p} {detail}: is it running and listening there? "
+            f"no bench answered at {h}:{p} {detail}: is it running and listening there, and "
+            f"free (a device serves one host at a time)? {keyed} "
             f"(try 'fatigue-bench emulate PROFILE --listen {h}:{p}')"
         ).replace("  ", " ")
 
-    def _receive_first(self) -> P.Sensor:
-        while True:
-            try:
-                data = self.sock.recv(64)
-            except (TimeoutError, ConnectionRefusedError):
-                raise BenchUnavailable(
-                    self._unavailable(f"within {CONNECT_TIMEOUT_S:g} s")
-                ) from None
-            try:
-                return P.unpack_sensor(data)
-            except P.FrameError:
-                continue
+    # --- jobs ----------------------------------------------------------------------
+    def _run_job(self, rows: np.ndarray, what: str, record: np.ndarray | None = None) -> int:
+        """Post ``rows`` to the loop and wait until it has run them; their sample count.
+        Their record goes into ``record``, as far as it was run: a stop raises (after the
+        device acknowledged its safe state, or did not)."""
+        self._raise_if_stopped("between cycles: ")
+        n = len(rows)
+        self.rows[:n] = rows
+        self._job += 1
+        self.box[L.B.job_n] = n
+        self.box[L.B.mode] = L.REST
+        self.box[L.B.job] = self._job  # last: the loop starts on the next frame
+        while self.box[L.B.done_job] < self._job and not self.box[L.B.stopped]:
+            time.sleep(0.002)
+        if record is not None:
+            done = n if not self.box[L.B.stop] else max(int(self.box[L.B.stop_k]), 0)
+            record[:done] = self.record[:done]
+        self._raise_if_stopped(what)
+        return n
 
-    def _receive(self) -> P.Sensor:
-        self.sock.settimeout(self.timeout_s)
-        while True:
-            try:
-                data = self.sock.recv(64)
-            except (TimeoutError, ConnectionRefusedError):
-                raise LinkLost(
-                    f"no sensor frame from {self.peer[0]}:{self.peer[1]} for "
-                    f"{self.timeout_s * 1e3:.0f} ms"
-                ) from None
-            try:
-                return P.unpack_sensor(data)
-            except P.FrameError:
-                continue
+    def _raise_if_stopped(self, where: str) -> None:
+        box = self.box
+        if not box[L.B.stop]:
+            return
+        self._thread.join(timeout=(ACK_FRAMES + 50) * self.cfg[L.C.period_ns] / 1e9 + 1.0)
+        kind = LinkLost if box[L.B.stop] == L.STOP_LINK_LOST else SafetyStop
+        k = int(box[L.B.stop_k])
+        at = f"sample {k}: " if k >= 0 and where != "between cycles: " else ""
+        raise kind(
+            f"{where}{at}{stop_text(box, self.profile.safety, self._where())}",
+            samples=max(k, 0) if at else 0,
+        )
 
-    # --- a cycle -------------------------------------------------------------------
+    def home(self, controller: Controller) -> dict:
+        """Bring the bench from wherever the session finds it to the cycle's start, under
+        position control, before the first cycle (:func:`homing_rows`). Nothing of it is
+        recorded in a cycle; what it did goes into the manifest."""
+        self.st[:] = controller.st
+        deadline = time.monotonic() + CONNECT_TIMEOUT_S
+        while not self.box[L.B.frames] and time.monotonic() < deadline:
+            time.sleep(0.002)  # the first sensor frame says where the carriage is
+        y0 = float(self.box[L.B.y])
+        rows = homing_rows(controller.refs[0], y0, self.profile, controller.reference.dt)
+        try:
+            self._run_job(rows, "")
+        except SafetyStop as stop:
+            raise SafetyStop(f"homing to the start position: {stop}") from None
+        controller.st[:] = self.st_end
+        return {"from_m": y0, "to_m": float(controller.refs[0][R.y_d]),
+                "duration_s": len(rows) * controller.reference.dt}  # fmt: skip
+
     def run_cycle(self, cycle: int, controller: Controller, record: np.ndarray) -> dict:
-        self._stop_serving_between(controller)
-        if self._between_error is not None:  # no sample of the cycle was run
-            raise self._between_error
-        ref, refs, c, st = controller.reference, controller.refs, controller.c, controller.st
-        meas = np.zeros(N_MEAS)
-        arrivals = np.empty(ref.n)
-        clear_truth(record)
-        self._lost_in_cycle = 0
-        late_start = None
-        for k in range(ref.n):
-            try:
-                s, u, arrivals[k] = self._exchange(refs[k], meas, st)
-            except BenchStop as stop:
-                raise type(stop)(f"at cycle {cycle}, sample {k}: {stop}", samples=k) from None
-            late_start = s.late if late_start is None else late_start
-            record_sample(record[k], meas, u, st, c)
-        self._serve_between(refs[-1], controller)
-        jitter = np.abs(np.diff(arrivals) - ref.dt) * 1e6
+        n = self._run_job(controller.refs, f"at cycle {cycle}, ", record)
+        controller.st[:] = self.st_end
+        box = self.box
+        got = self.arrivals[:n]
+        both = (got[1:] > 0) & (got[:-1] > 0)
+        jitter = np.abs(np.diff(got)[both] - self.cfg[L.C.period_ns]) / 1e3
+        if jitter.size == 0:
+            jitter = np.full(1, np.nan)
         return {
             "jitter_p50_us": float(np.percentile(jitter, 50)),
             "jitter_p99_us": float(np.percentile(jitter, 99)),
             "jitter_max_us": float(jitter.max()),
-            "lost_frames": float(self._lost_in_cycle),
-            "late_commands": float(s.late - late_start),
+            "lost_frames": float(box[L.B.lost]),
+            "late_commands": float(box[L.B.late_end] - box[L.B.late_start]),
+            "foreign_frames": float(box[L.B.foreign]),
+            "duplicate_frames": float(box[L.B.duplicates]),
+            "reordered_frames": float(box[L.B.reordered]),
+            "ignored_by_device": float(box[L.B.ignored_end] - box[L.B.ignored_start]),
         }
 
-    def home(self, controller: Controller) -> dict:
-        """Bring the bench from wherever the session finds it to the cycle's start, under
-        position control, before the first cycle: a double-S at ``HOMING_SHARE`` of the
-        profile's speed and acceleration, then ``SETTLE_S`` at rest. Nothing of it is
-        recorded in a cycle; what it did goes into the manifest."""
-        self._drain()
-        rest, dt, st = controller.refs[0], controller.reference.dt, controller.st
-        start = float(rest[R.y_d])
-        meas = np.zeros(N_MEAS)
-        try:
-            s, _, _ = self._exchange(lambda s: _motion_rows(rest, s.y_m)[0], meas, st)
-            y0 = s.y_m
-            pos = self.profile.references.position
-            dist = abs(start - y0)
-            moving = np.empty((0, rest.size))
-            if dist > 1e-7:
-                # triangular acceleration (j = a^2/v): a move of d reaches v <= sqrt(a d / 2)
-                a = HOMING_SHARE * pos.a_max_m_s2
-                v = min(HOMING_SHARE * pos.v_max_m_s, 0.999 * math.sqrt(a * dist / 2))
-                move = DoubleS(y0, start, v, a, a * a / v)
-                moving = _motion_rows(rest, *move.sample(np.arange(0.0, move.duration_s, dt)))
-            rows = np.vstack([moving, _motion_rows(rest, np.full(round(SETTLE_S / dt), start))])
-            for row in rows:
-                self._exchange(row, meas, st)
-        except SafetyStop as stop:
-            raise SafetyStop(f"homing to the start position: {stop}") from None
-        self._serve_between(rest, controller)
-        return {"from_m": y0, "to_m": start, "duration_s": len(rows) * dt}
-
-    def _exchange(self, row, meas: np.ndarray, st: np.ndarray) -> tuple[P.Sensor, float, float]:
-        """Answer the next sensor frame with the controller's command for reference ``row``
-        (a row, or a function of the frame giving it); return the frame, the command and
-        when the frame arrived.
-
-        Raises :class:`SafetyStop` (after sending the device to its safe state) when the
-        sensed signals, the lost frames or the device's status end the run.
-        """
-        ctl = self._controller
-        s = self._receive()
-        arrival = time.perf_counter()
-        gap = s.seq - self._expected if self._expected is not None else 0
-        if gap > 0:
-            self._lost_in_cycle += gap
-        g = min(max(gap, 0), self._lost_window.size - 1)
-        self._lost_window = np.roll(self._lost_window, 1 + g)
-        self._lost_window[:g] = True
-        self._lost_window[g] = False
-        self._expected = s.seq + 1
-        meas[0], meas[1], meas[2], meas[3] = s.y_m, s.p_p_pa, s.p_n_pa, s.load_n
-        if callable(row):
-            row = row(s)
-        u = controller_step(st, meas, row, ctl.c, ctl.p_nom)
-        self._armed = self._armed or bool(s.status & P.ST_ENABLED)
-        why = device_stop(s.status) if self._armed else ""
-        if not self._armed and self._answered >= ARM_FRAMES:
-            why = (
-                f"the device stays in its safe state after {ARM_FRAMES} enabling commands "
-                f"({device_stop(s.status) or 'not enabled'})"
-            )
-        if not why:
-            why = safety_breach(self.profile.safety, meas, row[R.y_d], st[S.mode] < 0.5)
-        if not why and self._lost_window.mean() > self.profile.safety.max_lost_fraction:
-            why = (
-                f"{self._lost_window.mean():.0%} of the last 100 sensor frames lost "
-                f"(limit {self.profile.safety.max_lost_fraction:.0%})"
-            )
-        if why:
-            self._safe_state()
-            raise SafetyStop(why)
-        self.sock.send(P.pack_command(P.Command(s.seq, P.FL_ENABLE, u)))
-        self._answered += 1
-        return s, u, arrival
-
-    # --- between cycles ------------------------------------------------------------
-    def _serve_between(self, row: np.ndarray, controller: Controller | None = None) -> None:
-        """Keep answering the device while the runner writes the cycle away: the bench
-        rests on ``row`` under control on a copy of the controller's state (the runner
-        journals the state the cycle ended in), its watchdog never trips, and the next
-        cycle starts on a fresh frame rather than on a backlog."""
-        ctl = controller or self._controller
-        self._between_stop.clear()
-        self._between_error = None
-        self._live_st = ctl.st.copy()
-
-        def serve() -> None:
-            meas = np.zeros(N_MEAS)
-            try:
-                while not self._between_stop.is_set():
-                    self._exchange(row, meas, self._live_st)
-            except BenchStop as exc:
-                self._between_error = type(exc)(f"between cycles: {exc}")
-
-        self._between = threading.Thread(target=serve, name="link-between-cycles", daemon=True)
-        self._between.start()
-
-    def _stop_serving_between(self, controller: Controller | None = None) -> None:
-        if self._between is not None:
-            self._between_stop.set()
-            self._between.join()
-            self._between = None
-            if controller is not None and self._live_st is not None:
-                controller.st[:] = self._live_st  # the state goes on from where it is now
-
     # --- the end -------------------------------------------------------------------
-    def _safe_state(self) -> None:
-        try:
-            for _ in range(3):  # UDP: say it more than once
-                self.sock.send(P.pack_command(P.Command(self._expected or 0, P.FL_ESTOP, 0.0)))
-        except OSError:
-            pass
-
     def close(self) -> None:
-        """Ask the device for its safe state, then let go of the link."""
-        if threading.current_thread() is not self._between:
-            self._stop_serving_between()
+        """Send the device to its safe state (acknowledged, or said until the loop gives
+        up), close the session, let go of the link."""
         if self.sock.fileno() < 0:
             return
-        if self._expected is not None:
-            self._safe_state()
+        if self._thread is not None:
+            self.box[L.B.mode] = L.QUIT
+            self._thread.join(timeout=(ACK_FRAMES + 50) * self.cfg[L.C.period_ns] / 1e9 + 2.0)
+        if self.session:
+            try:
+                for _ in range(3):  # UDP: say it more than once
+                    self.sock.send(self.link.pack(P.BYE, self.session, 0))
+            except OSError:
+                pass
         self.sock.close()

@@ -1,31 +1,80 @@
-"""Frames of the hardware link (docs/hardware-link.md), packed with :mod:`struct`."""
+"""Frames of the hardware link, version 2 (docs/hardware-link.md is normative).
+
+Every frame is ``header | payload | mac``: the header ``magic, version, kind, session,
+seq`` (little-endian, 12 bytes), a payload fixed by the kind, and, on a keyed link, the
+first 16 bytes of HMAC-SHA256 over header and payload with the shared key. A device opens
+a session to one host (HELLO, answered by WELCOME with a fresh random session id); from
+then on both ends take only the frames of that session, from that address, whose MAC
+holds.
+"""
 
 from __future__ import annotations
 
+import hashlib
+import hmac
+import os
+import secrets
 import struct
 from dataclasses import dataclass
+from pathlib import Path
 
-MAGIC, VERSION = 0x4246, 1
-SENSOR, COMMAND = 1, 2
-ST_ENABLED, ST_ESTOP, ST_FAULT, ST_WATCHDOG, ST_SUPPLY_LOW = (1, 2, 4, 8, 16)
-FL_ENABLE, FL_ESTOP, FL_HEARTBEAT = 1, 2, 4
+MAGIC, VERSION = 0x4246, 2
+SENSOR, COMMAND, HELLO, WELCOME, BYE = 1, 2, 3, 4, 5
+ST_ENABLED, ST_ESTOP, ST_FAULT, ST_WATCHDOG, ST_SUPPLY_LOW, ST_BAD_COMMAND = (
+    1,
+    2,
+    4,
+    8,
+    16,
+    32,
+)
+FL_ENABLE, FL_ESTOP = 1, 2
+MAC_SIZE = 16
+#: environment variables that give the shared key (never the command line)
+KEY_ENV, KEY_FILE_ENV = "FATIGUE_BENCH_LINK_KEY", "FATIGUE_BENCH_LINK_KEY_FILE"
 
-_SENSOR = struct.Struct("<HBBIQIIdddf")
-_COMMAND = struct.Struct("<HBBIId")
-SENSOR_SIZE, COMMAND_SIZE = _SENSOR.size, _COMMAND.size
-assert SENSOR_SIZE == 52 and COMMAND_SIZE == 20
+_HEADER = struct.Struct("<HBBII")
+# every field at an offset that is a multiple of its size (the header is 12 bytes)
+_PAYLOAD = {
+    # status, late, ignored, t_us, y_m, p_p_pa, p_n_pa, load_n
+    SENSOR: struct.Struct("<IIIQdddf"),
+    COMMAND: struct.Struct("<Id"),  # flags, u_v
+    HELLO: struct.Struct("<IQ"),  # the host's sample period (us), its nonce
+    WELCOME: struct.Struct("<IQ"),  # the device's sample period (us), the nonce it answers
+    BYE: struct.Struct("<"),
+}
+HEADER_SIZE = _HEADER.size
+assert HEADER_SIZE == 12
+
+
+def field_offsets(kind: int) -> list[int]:
+    """Byte offsets of the payload fields of ``kind`` in a frame (for the compiled codec)."""
+    offsets, at = [], HEADER_SIZE
+    for code in _PAYLOAD[kind].format[1:]:
+        offsets.append(at)
+        at += struct.calcsize("<" + code)
+    return offsets
 
 
 class FrameError(ValueError):
-    """A datagram that is not a valid frame of this protocol."""
+    """A datagram that is not a valid frame of this protocol (or of this key)."""
+
+
+@dataclass(frozen=True)
+class Frame:
+    kind: int
+    session: int
+    seq: int
+    payload: tuple
 
 
 @dataclass(frozen=True)
 class Sensor:
     seq: int
-    t_us: int
     status: int
-    late: int
+    late: int  # periods so far without a command in time
+    ignored: int  # datagrams so far that the device did not follow (not of the session)
+    t_us: int
     y_m: float
     p_p_pa: float
     p_n_pa: float
@@ -39,29 +88,86 @@ class Command:
     u_v: float
 
 
-def pack_sensor(s: Sensor) -> bytes:
-    return _SENSOR.pack(
-        MAGIC, VERSION, SENSOR, s.seq, s.t_us, s.status, s.late, s.y_m, s.p_p_pa, s.p_n_pa, s.load_n
-    )
+class Link:
+    """Packs and checks frames of one end of a link: its key (None: unkeyed)."""
+
+    def __init__(self, key: bytes | None = None):
+        self.key = key
+
+    def size(self, kind: int) -> int:
+        return HEADER_SIZE + _PAYLOAD[kind].size + (MAC_SIZE if self.key else 0)
+
+    def _mac(self, data: bytes) -> bytes:
+        return hmac.new(self.key, data, hashlib.sha256).digest()[:MAC_SIZE]
+
+    def pack(self, kind: int, session: int, seq: int, *payload) -> bytes:
+        data = _HEADER.pack(MAGIC, VERSION, kind, session, seq) + _PAYLOAD[kind].pack(*payload)
+        return data + self._mac(data) if self.key else data
+
+    def unpack(self, data: bytes) -> Frame:
+        """The frame in ``data``; FrameError for anything else (another protocol, version,
+        size, or a MAC that does not hold)."""
+        if len(data) < HEADER_SIZE:
+            raise FrameError(f"{len(data)} bytes: shorter than a header")
+        magic, version, kind, session, seq = _HEADER.unpack_from(data)
+        if magic != MAGIC or version != VERSION or kind not in _PAYLOAD:
+            raise FrameError(f"header {magic:#x}/{version}/{kind}: not a frame of this link")
+        if len(data) != self.size(kind):
+            raise FrameError(f"{len(data)} bytes for kind {kind}, expected {self.size(kind)}")
+        body = data[: len(data) - MAC_SIZE] if self.key else data
+        if self.key and not hmac.compare_digest(self._mac(body), data[len(body) :]):
+            raise FrameError("its MAC does not hold")
+        payload = _PAYLOAD[kind].unpack_from(data, HEADER_SIZE)
+        return Frame(kind, session, seq, payload)
+
+    # --- the frames in their roles --------------------------------------------------
+    def sensor(self, session: int, s: Sensor) -> bytes:
+        return self.pack(
+            SENSOR,
+            session,
+            s.seq,
+            s.status,
+            s.late,
+            s.ignored,
+            s.t_us,
+            s.y_m,
+            s.p_p_pa,
+            s.p_n_pa,
+            s.load_n,
+        )
+
+    def command(self, session: int, c: Command) -> bytes:
+        return self.pack(COMMAND, session, c.seq, c.flags, c.u_v)
 
 
-def pack_command(c: Command) -> bytes:
-    return _COMMAND.pack(MAGIC, VERSION, COMMAND, c.seq, c.flags, c.u_v)
+def as_sensor(f: Frame) -> Sensor:
+    return Sensor(f.seq, *f.payload)
 
 
-def _check(data: bytes, size: int, kind: int) -> None:
-    if len(data) != size:
-        raise FrameError(f"{len(data)} bytes, expected {size}")
-    magic, version, got = struct.unpack_from("<HBB", data)
-    if magic != MAGIC or version != VERSION or got != kind:
-        raise FrameError(f"header {magic:#x}/{version}/{got}, expected {MAGIC:#x}/{VERSION}/{kind}")
+def as_command(f: Frame) -> Command:
+    return Command(f.seq, *f.payload)
 
 
-def unpack_sensor(data: bytes) -> Sensor:
-    _check(data, SENSOR_SIZE, SENSOR)
-    return Sensor(*_SENSOR.unpack(data)[3:])
+def new_session_id() -> int:
+    return secrets.randbelow(2**32 - 1) + 1  # 0 is "no session"
 
 
-def unpack_command(data: bytes) -> Command:
-    _check(data, COMMAND_SIZE, COMMAND)
-    return Command(*_COMMAND.unpack(data)[3:])
+def new_nonce() -> int:
+    return secrets.randbits(64)
+
+
+def key_from_environment() -> bytes | None:
+    """The shared key: the file named by FATIGUE_BENCH_LINK_KEY_FILE, or the text of
+    FATIGUE_BENCH_LINK_KEY; None when neither is set (an unkeyed link)."""
+    path = os.environ.get(KEY_FILE_ENV)
+    if path:
+        data = Path(path).read_bytes().strip()
+        if len(data) < 16:
+            raise ValueError(f"{path}: a link key is at least 16 bytes")
+        return data
+    text = os.environ.get(KEY_ENV)
+    if text:
+        if len(text.encode()) < 16:
+            raise ValueError(f"{KEY_ENV}: a link key is at least 16 bytes")
+        return text.encode()
+    return None

@@ -96,10 +96,31 @@ STATISTICS: dict[str, Statistic] = {
     "jitter_p99_us": Statistic("us", "Real-time link: 99th percentile of |period - T|", "bench"),
     "jitter_max_us": Statistic("us", "Real-time link: largest |period - T|", "bench"),
     "lost_frames": Statistic(
-        "-", "Real-time link: sensor frames never received in the cycle", "bench"
+        "-",
+        "Real-time link: sensor frames never received in the cycle (their samples ran on "
+        "the signals held)",
+        "bench",
     ),
     "late_commands": Statistic(
-        "-", "Real-time link: commands the device received too late", "bench"
+        "-", "Real-time link: periods in which the device had no command in time", "bench"
+    ),
+    "foreign_frames": Statistic(
+        "-",
+        "Real-time link: datagrams the host received that are not frames of its session "
+        "(another session, a MAC that does not hold, a sample number the clock rules out)",
+        "bench",
+    ),
+    "duplicate_frames": Statistic(
+        "-", "Real-time link: sensor frames received again (or older than 100 samples)", "bench"
+    ),
+    "reordered_frames": Statistic(
+        "-", "Real-time link: sensor frames that came after a later one (not answered)", "bench"
+    ),
+    "ignored_by_device": Statistic(
+        "-",
+        "Real-time link: datagrams the device ignored (not from the session's host, not of "
+        "its session, or refused HELLOs)",
+        "bench",
     ),
     "t_switch_force_s": Statistic("s", "Instant of the position -> force switch within the cycle"),
     "t_switch_position_s": Statistic(

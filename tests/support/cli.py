@@ -13,26 +13,27 @@ import pytest
 ENV = {**os.environ, "COLUMNS": "100"}
 
 
-def cli(*args, **kw) -> subprocess.CompletedProcess:
-    """``fatigue-bench ARGS`` to its end, its output captured as text."""
+def cli(*args, env: dict | None = None, **kw) -> subprocess.CompletedProcess:
+    """``fatigue-bench ARGS`` to its end, its output captured as text; ``env`` adds
+    variables to the environment."""
     kw.setdefault("timeout", 600)
     return subprocess.run(
         [sys.executable, "-m", "fatigue_bench", *args],
         capture_output=True,
         text=True,
-        env=ENV,
+        env={**ENV, **(env or {})},
         **kw,
     )
 
 
-def start(*args) -> subprocess.Popen:
+def start(*args, env: dict | None = None) -> subprocess.Popen:
     """``fatigue-bench ARGS`` in the background, its output captured as text."""
     return subprocess.Popen(
         [sys.executable, "-m", "fatigue_bench", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
-        env=ENV,
+        env={**ENV, **(env or {})},
     )
 
 

@@ -1,0 +1,66 @@
+"""A bare client of the hardware link, for probing a device as a host or an intruder would."""
+
+from __future__ import annotations
+
+import socket
+
+from fatigue_bench.link import protocol as P
+
+
+class RawClient:
+    """A UDP socket that speaks the link's frames to ``port`` on loopback."""
+
+    def __init__(self, port: int, key: bytes | None = None, timeout: float = 5.0):
+        self.link = P.Link(key)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.settimeout(timeout)
+        self.sock.connect(("127.0.0.1", port))
+        self.session = 0
+
+    def hello(self, period_us: int = 1000, tries: int = 100) -> int:
+        """Open a session; its id (0 when the device did not welcome this client)."""
+        nonce = P.new_nonce()
+        self.sock.settimeout(0.05)
+        try:
+            for _ in range(tries):
+                self.sock.send(self.link.pack(P.HELLO, 0, 0, period_us, nonce))
+                try:
+                    while True:
+                        f = self.link.unpack(self.sock.recv(512))
+                        if f.kind == P.WELCOME and f.payload[1] == nonce:
+                            self.session = f.session
+                            return f.session
+                except (TimeoutError, P.FrameError):
+                    continue
+            return 0
+        finally:
+            self.sock.settimeout(5.0)
+
+    def sensor(self) -> P.Sensor:
+        """The next sensor frame of this client's session."""
+        while True:
+            try:
+                f = self.link.unpack(self.sock.recv(512))
+            except P.FrameError:
+                continue
+            if f.kind == P.SENSOR and f.session == self.session:
+                return P.as_sensor(f)
+
+    def command(self, seq: int, flags: int, u: float, session: int | None = None) -> None:
+        s = self.session if session is None else session
+        self.sock.send(self.link.command(s, P.Command(seq, flags, u)))
+
+    def answer(self, flags: int, u: float, frames: int) -> list[P.Sensor]:
+        """Answer ``frames`` sensor frames with the same command; the frames."""
+        out = []
+        for _ in range(frames):
+            s = self.sensor()
+            out.append(s)
+            self.command(s.seq, flags, u)
+        return out
+
+    def bye(self) -> None:
+        self.sock.send(self.link.pack(P.BYE, self.session, 0))
+
+    def close(self) -> None:
+        self.sock.close()
