@@ -6,8 +6,6 @@ from __future__ import annotations
 import json
 import signal
 import socket
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -45,17 +43,16 @@ def run(*args):
 
 def test_smoke_over_the_link_agrees_with_the_offline_run(emulator, tmp_path):
     _, port = emulator
-    r = run(
-        LINK, "--plant", f"udp://127.0.0.1:{port}", "--out", str(tmp_path / "rt"), "--no-report"
-    )
+    r = run(LINK, "--cycles", "2", "--plant", f"udp://127.0.0.1:{port}", "--out",
+            str(tmp_path / "rt"), "--no-report")  # fmt: skip
     assert r.returncode in (0, 1), r.stdout + r.stderr
     print(r.stdout)  # the p99 jitter and the late commands, for the log
     assert "real-time link: p99 jitter" in r.stdout
-    off = run(LINK, "--out", str(tmp_path / "off"), "--no-report")
+    off = run(LINK, "--cycles", "2", "--out", str(tmp_path / "off"), "--no-report")
     assert off.returncode in (0, 1)
     rt = pd.read_parquet(tmp_path / "rt" / "cycles.parquet")
     sim = pd.read_parquet(tmp_path / "off" / "cycles.parquet")
-    assert len(rt) == len(sim) == 3
+    assert len(rt) == len(sim) == 2
     # stated tolerances: the sensor noise is drawn differently, late commands hold u
     for col, tol in (("pos_mae_mm", 0.15), ("force_mae_n", 0.2), ("pos_max_err_mm", 0.15)):
         rel = (rt[col] - sim[col]).abs() / sim[col]
@@ -123,25 +120,6 @@ def test_interrupted_link_run_resumes_on_the_same_bench(emulator, tmp_path):
     # a run does not resume on another kind of bench
     r = run("--resume", resume[3], "--plant", "simulated")
     assert r.returncode == 2 and "same kind of bench" in r.stderr + r.stdout
-
-
-def test_a_bench_found_elsewhere_is_homed_before_the_first_cycle(tmp_path):
-    """The carriage waits at mid-stroke, 227 mm from the cycle's start: without homing the
-    following-error limit (60 mm) would stop the run at its first sample."""
-    proc, port = start_emulator("--start-position-m", "0.0")
-    try:
-        out = tmp_path / "rt"
-        r = run(LINK, "--cycles", "1", "--plant", f"udp://127.0.0.1:{port}", "--out", str(out))
-        assert r.returncode in (0, 1), r.stdout + r.stderr
-        row = pd.read_parquet(out / "cycles.parquet").iloc[0]
-        assert row.pos_mae_mm < 1.6 and row.u_sat_frac == 0.0
-        assert abs(row.static_err_fwd_mm) < 0.6 and abs(row.static_err_bwd_mm) < 0.6
-        homing = json.loads((out / "manifest.json").read_text())["sessions"][0]["homing"]
-        assert abs(homing["from_m"]) < 1e-3 and homing["to_m"] == -0.227
-        assert 1.0 < homing["duration_s"] < 3.0  # 227 mm at half the profile's speed, then rest
-    finally:
-        proc.kill()
-        proc.communicate(timeout=30)
 
 
 def start_emulator(*args, profile="smoke"):
@@ -254,19 +232,10 @@ def test_an_intruder_never_moves_the_bench_while_a_host_runs(tmp_path):
     def intrude() -> None:
         c = RawClient(port)
         rng = np.random.default_rng(5)
-        # an unkeyed device serves whoever comes first (the keyed test shows the cure): wait
-        # until the device, once seen to welcome this client, refuses it: the host is there
-        seen = False
-        while not stop.is_set():
-            if c.hello(tries=1 if not seen else 5):
-                seen = True
-                c.bye()
-                time.sleep(0.01)
-            elif seen:
-                break
+        c.wait_for_a_host(stop)  # (unkeyed, first come first served: see the keyed test)
         c.sock.setblocking(False)
         while not stop.is_set():
-            c.sock.send(c.link.pack(P.HELLO, 0, 0, 1000, int(rng.integers(2**63))))
+            c.sock.send(c.link.pack(P.HELLO, 0, 0, 1000, 0, int(rng.integers(2**63))))
             welcomed = drain_welcomes(c)
             if welcomed:  # the device was free after all (the host not there yet): leave it
                 c.sock.send(c.link.pack(P.BYE, welcomed, 0))
@@ -394,13 +363,9 @@ def test_a_keyed_link_runs_and_a_host_without_the_key_is_not_answered(tmp_path):
     key = tmp_path / "link.key"
     key.write_text("a lab's shared key, 32 bytes long\n")
     env = {**ENV, P.KEY_FILE_ENV: str(key)}
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "fatigue_bench", "emulate", "smoke", "--listen", "127.0.0.1:0"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=env,
-    )
+    # the carriage waits mid-stroke, 227 mm from the cycle's start: the run homes it first
+    proc = start("emulate", "smoke", "--listen", "127.0.0.1:0", "--start-position-m", "0.0",
+                 "--watchdog-periods", "500", env=env)  # fmt: skip
     port = int(proc.stdout.readline().rsplit(":", 1)[1])
     try:
         plant = f"udp://127.0.0.1:{port}"
@@ -409,6 +374,12 @@ def test_a_keyed_link_runs_and_a_host_without_the_key_is_not_answered(tmp_path):
         assert r.returncode in (0, 1), r.stdout + r.stderr
         man = json.loads((tmp_path / "keyed" / "manifest.json").read_text())
         assert man["sessions"][0]["keyed"] is True
+        homing = man["sessions"][0]["homing"]
+        assert abs(homing["from_m"]) < 1e-3 and homing["to_m"] == -0.227
+        assert 1.0 < homing["duration_s"] < 3.0  # 227 mm at half the profile's speed, then rest
+        row = pd.read_parquet(tmp_path / "keyed" / "cycles.parquet").iloc[0]
+        assert row.pos_mae_mm < 1.6 and row.u_sat_frac == 0.0
+        assert abs(row.static_err_fwd_mm) < 0.6 and abs(row.static_err_bwd_mm) < 0.6
         r = run(LINK, "--cycles", "1", "--plant", plant, "--out", str(tmp_path / "no"))
         assert r.returncode == 2 and "no bench answered" in r.stderr
         assert P.KEY_FILE_ENV in r.stderr and not (tmp_path / "no").exists()

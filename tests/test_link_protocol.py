@@ -17,9 +17,10 @@ from fatigue_bench.link import wire as W
 from fatigue_bench.link.device import DeviceSession
 from fatigue_bench.link.emulator import bind_warning
 from fatigue_bench.link.host import device_stop
+from fatigue_bench.link.limits import breach
 from fatigue_bench.link.rt_layout import BOX, CFG, B
 from fatigue_bench.link.rt_layout import C as K
-from fatigue_bench.link.rt_loop import _advance_window, _classify, breach
+from fatigue_bench.link.rt_loop import _advance_window, _classify
 
 HOST, INTRUDER = ("127.0.0.1", 40000), ("127.0.0.1", 40001)
 KEY = b"0123456789abcdef-lab-key"
@@ -95,7 +96,9 @@ class Periods:
         self.k = 0
 
     def hello(self, addr=HOST, nonce=1):
-        reply = self.dev.receive(self.link.pack(P.HELLO, 0, 0, 1000, nonce), addr, self.k)
+        reply = self.dev.receive(
+            self.link.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, nonce), addr, self.k
+        )
         return None if reply is None else self.link.unpack(reply)
 
     def period(self, *datagrams):
@@ -117,7 +120,9 @@ class Periods:
 def test_a_session_belongs_to_its_host_and_an_intruder_is_never_followed():
     d = Periods()
     w = d.hello()
-    assert w.kind == P.WELCOME and w.session == d.dev.session and w.payload == (1000, 1)
+    assert (
+        w.kind == P.WELCOME and w.session == d.dev.session and w.payload == (1000, P.CAP_EXECUTE, 1)
+    )
     d.enable(2.0)
     assert d.dev.u == 2.0 and d.dev.status & P.ST_ENABLED
     # another host: its HELLO is refused, its commands (any seq, the right session id

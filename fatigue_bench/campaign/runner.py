@@ -165,11 +165,11 @@ class CampaignRunner:
         status, reason = COMPLETED, ""
         try:
             if self.next_cycle <= self.planned and h[H.end_code] == END_RUNNING:
-                homing = self.bench.home(self.controller)
                 session = self.manifest["sessions"][-1]
+                session.update(getattr(self.bench, "session_notes", None) or {})
+                homing = self.bench.home(self.controller)
                 if homing:
                     session["homing"] = homing
-                session.update(getattr(self.bench, "session_notes", None) or {})
             while self.next_cycle <= self.planned and h[H.end_code] == END_RUNNING:
                 if should_stop():
                     status, reason = INTERRUPTED, "interrupted by a signal (Ctrl-C or SIGTERM)"

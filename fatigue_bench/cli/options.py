@@ -13,8 +13,9 @@ PlantOption = Annotated[
     typer.Option(
         "--plant",
         help="simulated (the default), or udp://HOST:PORT for a bench (or "
-        "'fatigue-bench emulate') behind the hardware link, or NAME:ARG for a bench "
-        "plug-in; a resumed run goes on on its own plant.",
+        "'fatigue-bench emulate') behind the hardware link (add ?executes=device for a "
+        "device that runs the controller step itself), or NAME:ARG for a bench plug-in; "
+        "a resumed run goes on on its own plant.",
     ),
 ]
 SetOption = Annotated[

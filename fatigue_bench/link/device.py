@@ -19,6 +19,13 @@ frame.
 * An enabling command counts for the sample it answers only: a duplicate, a late or an
   early one is ignored.
 * No valid command for ``watchdog_periods`` periods: the safe state, the watchdog bit.
+
+A HELLO may ask for a **device-executed** session (``MODE_DEVICE``), if the device can
+(``can_execute``: the WELCOME says so). The device then runs the controller step itself
+from jobs its host sends ahead (:mod:`fatigue_bench.link.executor`): no command per
+sample, a heartbeat (a command with the run flag, naming the job) at least every
+``heartbeat_periods`` periods, the job's safety limits checked by the device every
+sample, and TELEMETRY frames of what it did instead of sensor frames.
 """
 
 from __future__ import annotations
@@ -27,8 +34,9 @@ import math
 from dataclasses import dataclass, field
 
 from . import protocol as P
+from .executor import Executor, Telemetry
 
-LATCHED = P.ST_ESTOP | P.ST_WATCHDOG | P.ST_FAULT | P.ST_BAD_COMMAND
+LATCHED = P.ST_ESTOP | P.ST_WATCHDOG | P.ST_FAULT | P.ST_BAD_COMMAND | P.ST_LIMIT
 
 
 @dataclass
@@ -50,6 +58,9 @@ class DeviceSession:
     period_us: int
     watchdog_periods: int = 20
     session_timeout: int = 1000
+    can_execute: bool = True  # whether it can run device-executed sessions
+    heartbeat_periods: int = 100  # a device-executed session's watchdog
+    mode: int = P.MODE_HOST
     session: int = 0
     peer: tuple | None = None
     status: int = 0
@@ -62,6 +73,8 @@ class DeviceSession:
     _got: bool = False
     _nonce: int | None = None
     _welcome: bytes = b""
+    executor: Executor = field(default_factory=Executor)
+    telemetry: Telemetry = field(default_factory=Telemetry)
 
     @property
     def open(self) -> bool:
@@ -72,9 +85,32 @@ class DeviceSession:
         """Whether this period has had its command (or a stop, or a disable)."""
         return self._got
 
+    @property
+    def executes(self) -> bool:
+        """Whether the session is device-executed."""
+        return self.open and self.mode == P.MODE_DEVICE
+
     def safe_state(self, bits: int = 0) -> None:
         self.u = 0.0
         self.status = (self.status | bits) & ~P.ST_ENABLED
+        self.executor.halt()
+
+    def execute(self, meas, sensed_status: int = 0) -> tuple[int, int]:
+        """A device-executed period: the controller step on ``meas`` sets the command
+        (the safe state on a breached limit, or on a low supply); ``(job, row)`` run
+        (job 0: none; row -1: holding on the job's last row)."""
+        ex = self.executor
+        if sensed_status & P.ST_SUPPLY_LOW and ex.job is not None:
+            self.safe_state(P.ST_FAULT)
+        if ex.job is None or self.status & LATCHED:
+            return 0, -1
+        u, row, code = ex.step(meas)
+        if code:
+            self.safe_state(P.ST_FAULT | P.ST_LIMIT)
+            return ex.job_id, row
+        self.u = u
+        self.status |= P.ST_ENABLED
+        return ex.job_id, row
 
     def receive(self, data: bytes, addr, k: int) -> bytes | None:
         """Take one datagram during sample ``k``; the reply to send back to ``addr``, if any."""
@@ -93,12 +129,20 @@ class DeviceSession:
             self._close()
         elif f.kind == P.COMMAND:
             self._command(P.as_command(f), k)
+        elif self.executes and f.kind == P.JOB_DATA:
+            self.executor.data(f.seq, f.payload)
+        elif self.executes and f.kind == P.JOB_COMMIT:
+            state, detail = self.executor.commit(f.seq, f.payload)
+            return self.link.pack(P.JOB_READY, self.session, f.seq, state, detail)
+        elif self.executes and f.kind == P.RESEND:
+            return self.telemetry.frame(self.link, self.session, f.seq, self.late,
+                                        self.counters.ignored)  # fmt: skip
         else:
             self.counters.foreign += 1
         return None
 
     def _hello(self, f: P.Frame, addr) -> bytes | None:
-        nonce = f.payload[1]
+        nonce = f.payload[2]
         if self.open and addr == self.peer and nonce == self._nonce:
             return self._welcome  # the host did not get the WELCOME: say it again
         if self.open and addr != self.peer:
@@ -109,7 +153,10 @@ class DeviceSession:
         self._quiet = self._silent = 0
         self._answered = -1
         self.safe_state()
-        self._welcome = self.link.pack(P.WELCOME, self.session, 0, self.period_us, nonce)
+        self.mode = f.payload[1] if self.can_execute else P.MODE_HOST
+        self.executor, self.telemetry = Executor(), Telemetry()
+        caps = P.CAP_EXECUTE if self.can_execute else 0
+        self._welcome = self.link.pack(P.WELCOME, self.session, 0, self.period_us, caps, nonce)
         return self._welcome
 
     def _command(self, c: P.Command, k: int) -> None:
@@ -126,6 +173,12 @@ class DeviceSession:
             self.safe_state()
             self.status &= ~LATCHED
             self._got = True
+            return
+        if self.mode == P.MODE_DEVICE:
+            if c.flags & P.FL_RUN:  # the heartbeat, naming the job to run
+                self._got = True
+                if not self.status & LATCHED:
+                    self.executor.start(c.seq)
             return
         if c.seq != k or self._answered == k:
             if c.seq <= self._answered or self._answered == k:
@@ -146,9 +199,10 @@ class DeviceSession:
             self._quiet = 0
         else:
             self._quiet += 1
-            self.late += 1
+            self.late += self.mode == P.MODE_HOST  # device-executed: the device's overruns
         self._got = False
-        if self._quiet >= self.watchdog_periods:
+        limit = self.heartbeat_periods if self.mode == P.MODE_DEVICE else self.watchdog_periods
+        if self._quiet >= limit:
             self.safe_state(P.ST_WATCHDOG)
         self._silent += 1
         if self._silent >= self.session_timeout:

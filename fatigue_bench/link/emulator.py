@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..campaign.damage import next_damage, stiffness
+from ..control.controller import Controller
 from ..plant.integrator import advance
 from ..plant.model import contact_force
 from ..plant.params import P_KS, P_PS, X_V, X_Y, BenchParams
@@ -30,6 +31,9 @@ from ..plant.simulate import held_state
 from ..profile.schema import Profile
 from . import protocol as P
 from .device import DeviceSession
+from .executor import Executor
+from .job import Job
+from .limits import limit_values
 
 
 @dataclass
@@ -37,6 +41,7 @@ class EmulatorOptions:
     """The device's watchdog, and faults to inject (for testing the host's reactions)."""
 
     watchdog_periods: int = 20
+    heartbeat_periods: int = 100  # the watchdog of a device-executed session
     max_samples: int | None = None  # stop after this many samples (tests)
     loss: float = 0.0  # share of sensor frames dropped at random
     duplicate: float = 0.0  # share of sensor frames sent twice
@@ -141,6 +146,7 @@ class Emulator:
             u_max=profile.bench.valve.u_max_v,
             period_us=round(profile.control.sample_period_s * 1e6),
             watchdog_periods=self.options.watchdog_periods,
+            heartbeat_periods=self.options.heartbeat_periods,
         )
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind((host, port))
@@ -165,6 +171,13 @@ class Emulator:
             self.profile.control.substeps,
         )
         contact_force(x[X_Y], x[X_V], self.bench.to_array())
+        # the controller step a device-executed session runs, on the profile's own job
+        ctl = Controller(self.profile)
+        ex = Executor()
+        ex.pending = (1, Job(limit_values(self.profile.safety), ctl.c, ctl.p_nom, ctl.st,
+                             ctl.refs[:2], True))  # fmt: skip
+        ex.start(1)
+        ex.step(np.array([0.0, 3e5, 3e5, 0.0]))
 
     def serve(self) -> None:
         """Wait for the first datagram, then run the plant in real time.
@@ -186,16 +199,16 @@ class Emulator:
         gc.collect()
         gc.freeze()  # what is loaded stays out of the collector's walks: no pauses of ms
         self.sock.settimeout(None)
-        data, addr = self.sock.recvfrom(512)  # the clock starts with the first datagram
+        data, addr = self.sock.recvfrom(2048)  # the clock starts with the first datagram
         self.sock.setblocking(False)
         self._reply(dev.receive(data, addr, 0), addr)
         k = 0
         noise = noise_stream(seed, 10_000_000, block)
-        rng = np.random.default_rng(seed + 1)
+        self.rng = np.random.default_rng(seed + 1)
         frozen_y = None
         specimen = AgeingSpecimen(self.profile, p)
-        in_transit: deque[tuple[float, bytes, tuple]] = deque()  # (due, frame, to)
-        held_back: bytes | None = None  # a frame to send after the next one (reordering)
+        self.in_transit: deque[tuple[float, bytes, tuple]] = deque()  # (due, frame, to)
+        self.held_back: bytes | None = None  # a frame sent after the next one (reordering)
         t0 = time.perf_counter()
         while o.max_samples is None or k < o.max_samples:
             t = k * dt
@@ -212,41 +225,63 @@ class Emulator:
                 frozen_y = meas[M_Y] if frozen_y is None else frozen_y
                 meas[M_Y] = frozen_y
             sent = time.perf_counter()
-            if dev.open:
-                frame = dev.link.sensor(
-                    dev.session,
-                    P.Sensor(
-                        k,
-                        dev.status | supply,
-                        dev.late,
-                        dev.counters.ignored,
-                        int((sent - t0) * 1e6),
-                        meas[M_Y],
-                        meas[M_PP],
-                        meas[M_PN],
-                        float(meas[M_F]),
-                    ),
-                )
-                copies = [] if o.loss and rng.random() < o.loss else [frame]
-                if copies and o.duplicate and rng.random() < o.duplicate:
-                    copies.append(frame)
-                if copies and o.reorder and held_back is None and rng.random() < o.reorder:
-                    held_back, copies = frame, []
-                elif copies and held_back is not None:
-                    copies.append(held_back)
-                    held_back = None
-                in_transit.extend((sent + o.delay_s, f, dev.peer) for f in copies)
-            while in_transit and in_transit[0][0] <= sent:  # delivered by now
-                _, f, to = in_transit.popleft()
-                if to == dev.peer:
-                    self._send(f, to)
-            self._await_command(k, t0 + (k + 0.8) * dt)
+            t_us = int((sent - t0) * 1e6)
+            if dev.executes:  # the device runs the controller step itself
+                self._drain(k)
+                job, row = dev.execute(meas, supply)
+                if dev.telemetry.add(dev.status | supply, job, row, t_us, meas, dev.u):
+                    k0 = dev.telemetry.k - P.TELEMETRY_SAMPLES
+                    ignored = dev.counters.ignored
+                    self._emit(dev.telemetry.frame(dev.link, dev.session, k0, dev.late, ignored))
+            elif dev.open:
+                self._emit(
+                    dev.link.sensor(
+                        dev.session,
+                        P.Sensor(k, dev.status | supply, dev.late, dev.counters.ignored, t_us,
+                                 meas[M_Y], meas[M_PP], meas[M_PN], float(meas[M_F])),
+                    )
+                )  # fmt: skip
+            self._deliver(time.perf_counter())
+            if not dev.executes:
+                self._await_command(k, t0 + (k + 0.8) * dt)
             dev.end_period()
             advance(x, dev.u, p, dt, substeps)
             specimen.feel(contact_force(x[X_Y], x[X_V], p))
             k += 1
+            # device-executed, the command is always the period's own (the plant runs in
+            # its own time): a late start shows in the sampling jitter, not as lateness
             _wait_until(t0 + k * dt)
         return
+
+    def _emit(self, frame: bytes) -> None:
+        """Send ``frame`` to the session's host, through the faults asked for."""
+        o = self.options
+        copies = [] if o.loss and self.rng.random() < o.loss else [frame]
+        if copies and o.duplicate and self.rng.random() < o.duplicate:
+            copies.append(frame)
+        if copies and o.reorder and self.held_back is None and self.rng.random() < o.reorder:
+            self.held_back, copies = frame, []
+        elif copies and self.held_back is not None:
+            copies.append(self.held_back)
+            self.held_back = None
+        now = time.perf_counter()
+        self.in_transit.extend((now + o.delay_s, f, self.device.peer) for f in copies)
+
+    def _deliver(self, now: float) -> None:
+        """Send what is due by ``now`` (to the host it was meant for, if still the one)."""
+        while self.in_transit and self.in_transit[0][0] <= now:
+            _, f, to = self.in_transit.popleft()
+            if to == self.device.peer:
+                self._send(f, to)
+
+    def _drain(self, k: int) -> None:
+        """Take every datagram waiting (a device-executed period waits for none)."""
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(2048)
+            except BlockingIOError:
+                return
+            self._reply(self.device.receive(data, addr, k), addr)
 
     def _reply(self, reply: bytes | None, addr) -> None:
         if reply is not None:
@@ -263,7 +298,7 @@ class Emulator:
         spin_until = time.perf_counter() + SPIN_S
         while not self.device.served:
             try:
-                data, addr = self.sock.recvfrom(512)
+                data, addr = self.sock.recvfrom(2048)
             except BlockingIOError:
                 now = time.perf_counter()
                 if now >= deadline:

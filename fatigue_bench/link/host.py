@@ -127,6 +127,7 @@ class LinkedBench(Bench):
 
     kind = "udp"
     knows_truth = False
+    mode = P.MODE_HOST  # the host runs the controller step
 
     def __init__(self, profile: Profile, host: str, port: int, timeout_s: float | None = None):
         self.profile = profile
@@ -227,7 +228,7 @@ class LinkedBench(Bench):
         """HELLO, said again every HELLO_EVERY_S, until the WELCOME that answers it."""
         nonce = P.new_nonce()
         period_us = round(self.profile.control.sample_period_s * 1e6)
-        hello = self.link.pack(P.HELLO, 0, 0, period_us, nonce)
+        hello = self.link.pack(P.HELLO, 0, 0, period_us, self.mode, nonce)
         deadline = time.monotonic() + CONNECT_TIMEOUT_S
         self.sock.settimeout(HELLO_EVERY_S)
         while time.monotonic() < deadline:
@@ -240,14 +241,22 @@ class LinkedBench(Bench):
                     break
                 except P.FrameError:
                     continue
-                if f.kind == P.WELCOME and f.payload[1] == nonce and f.session:
-                    if f.payload[0] != period_us:
-                        raise BenchUnavailable(
-                            f"the device at {self._where()} samples every {f.payload[0]} us, "
-                            f"the profile every {period_us} us (control.sample_period_s)"
-                        )
+                if f.kind == P.WELCOME and f.payload[2] == nonce and f.session:
+                    self._check_welcome(f, period_us)
                     return f.session
         raise BenchUnavailable(self._unavailable(f"within {CONNECT_TIMEOUT_S:g} s"))
+
+    def _check_welcome(self, f: P.Frame, period_us: int) -> None:
+        why = ""
+        if f.payload[0] != period_us:
+            why = (f"the device at {self._where()} samples every {f.payload[0]} us, the "
+                   f"profile every {period_us} us (control.sample_period_s)")  # fmt: skip
+        elif self.mode == P.MODE_DEVICE and not f.payload[1] & P.CAP_EXECUTE:
+            why = (f"the device at {self._where()} cannot run the controller step itself: "
+                   f"drop '?executes=device' from --plant")  # fmt: skip
+        if why:
+            self.sock.send(self.link.pack(P.BYE, f.session, 0))
+            raise BenchUnavailable(why)
 
     def _where(self) -> str:
         return f"{self.peer[0]}:{self.peer[1]}"

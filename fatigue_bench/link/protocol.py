@@ -20,16 +20,25 @@ from pathlib import Path
 
 MAGIC, VERSION = 0x4246, 2
 SENSOR, COMMAND, HELLO, WELCOME, BYE = 1, 2, 3, 4, 5
-ST_ENABLED, ST_ESTOP, ST_FAULT, ST_WATCHDOG, ST_SUPPLY_LOW, ST_BAD_COMMAND = (
+# a device-executed session's frames (job.py)
+JOB_DATA, JOB_COMMIT, JOB_READY, TELEMETRY, RESEND = 6, 7, 8, 9, 10
+ST_ENABLED, ST_ESTOP, ST_FAULT, ST_WATCHDOG, ST_SUPPLY_LOW, ST_BAD_COMMAND, ST_LIMIT = (
     1,
     2,
     4,
     8,
     16,
     32,
+    64,
 )
-FL_ENABLE, FL_ESTOP = 1, 2
+FL_ENABLE, FL_ESTOP, FL_RUN = 1, 2, 4
+#: who runs the controller step in a session (HELLO), what a device can (WELCOME)
+MODE_HOST, MODE_DEVICE = 0, 1
+CAP_EXECUTE = 1
 MAC_SIZE = 16
+JOB_WORDS = 160  # float64 words per JOB_DATA frame
+MAX_JOB_WORDS = 1 << 22  # the largest job a device takes (32 MiB)
+TELEMETRY_SAMPLES, SAMPLE_SIZE, TELEMETRY_HEAD = 24, 56, 20
 #: environment variables that give the shared key (never the command line)
 KEY_ENV, KEY_FILE_ENV = "FATIGUE_BENCH_LINK_KEY", "FATIGUE_BENCH_LINK_KEY_FILE"
 
@@ -39,9 +48,17 @@ _PAYLOAD = {
     # status, late, ignored, t_us, y_m, p_p_pa, p_n_pa, load_n
     SENSOR: struct.Struct("<IIIQdddf"),
     COMMAND: struct.Struct("<Id"),  # flags, u_v
-    HELLO: struct.Struct("<IQ"),  # the host's sample period (us), its nonce
-    WELCOME: struct.Struct("<IQ"),  # the device's sample period (us), the nonce it answers
+    HELLO: struct.Struct("<IIQ"),  # the host's sample period (us), the mode, its nonce
+    # the device's sample period (us), its capabilities, the nonce it answers
+    WELCOME: struct.Struct("<IIQ"),
     BYE: struct.Struct("<"),
+    JOB_DATA: struct.Struct(f"<III{JOB_WORDS}d"),  # offset, count, 0, the words
+    # words, CRC-32, rows, row size, constants, parameters, state size, layout id, flags
+    JOB_COMMIT: struct.Struct("<IIIIIIIII"),
+    JOB_READY: struct.Struct("<II"),  # state (0 ready, 1 incomplete, 2 refused), detail
+    # count, late, ignored, 0, 0, then the samples (job.SAMPLE)
+    TELEMETRY: struct.Struct(f"<IIIII{TELEMETRY_SAMPLES * SAMPLE_SIZE}x"),
+    RESEND: struct.Struct("<I"),  # the frames to send again, from the one at seq
 }
 HEADER_SIZE = _HEADER.size
 assert HEADER_SIZE == 12
@@ -102,6 +119,10 @@ class Link:
 
     def pack(self, kind: int, session: int, seq: int, *payload) -> bytes:
         data = _HEADER.pack(MAGIC, VERSION, kind, session, seq) + _PAYLOAD[kind].pack(*payload)
+        return self.seal(data)
+
+    def seal(self, data: bytes) -> bytes:
+        """``data`` (header and payload) with its MAC, on a keyed link."""
         return data + self._mac(data) if self.key else data
 
     def unpack(self, data: bytes) -> Frame:
@@ -138,6 +159,13 @@ class Link:
 
     def command(self, session: int, c: Command) -> bytes:
         return self.pack(COMMAND, session, c.seq, c.flags, c.u_v)
+
+
+def telemetry_head(session: int, k0: int, count: int, late: int, ignored: int) -> bytes:
+    """Header and head of a TELEMETRY frame (its samples follow)."""
+    return _HEADER.pack(MAGIC, VERSION, TELEMETRY, session, k0) + struct.pack(
+        "<IIIII", count, late, ignored, 0, 0
+    )
 
 
 def as_sensor(f: Frame) -> Sensor:

@@ -26,18 +26,15 @@ from ..control.layout import R, S
 from ..control.record import record_sample
 from ..control.step import controller_step
 from . import protocol as P
+from .limits import breach
 from .rt_layout import (
     QUIT,
     REST,
     STOP_ASKED,
     STOP_DEVICE,
-    STOP_FOLLOWING,
     STOP_LINK_LOST,
-    STOP_LOAD,
     STOP_LOST,
     STOP_NOT_ARMED,
-    STOP_POSITION,
-    STOP_PRESSURE,
     B,
 )
 from .rt_layout import C as K
@@ -53,23 +50,6 @@ SPIN_NS, LATE_NS = 300_000, 300_000
 DRIFT_NS = 50.0
 #: status bits that end a run once the device has reported itself enabled
 STOP_BITS = P.ST_ESTOP | P.ST_WATCHDOG | P.ST_FAULT | P.ST_SUPPLY_LOW
-
-
-@njit(cache=True, nogil=True)
-def breach(cfg, meas, y_d: float, position_mode: bool) -> tuple[int, float]:
-    """The first safety limit the sensed signals break (its code, the value), or (0, 0)."""
-    y, pp, pn, load = meas[0], meas[1], meas[2], meas[3]
-    if not cfg[K.position_min] <= y <= cfg[K.position_max]:
-        return STOP_POSITION, y
-    if not pp <= cfg[K.max_pressure]:  # NaN breaks it too (max() would drop a NaN)
-        return STOP_PRESSURE, pp
-    if not pn <= cfg[K.max_pressure]:
-        return STOP_PRESSURE, pn
-    if load == load and load > cfg[K.max_load]:
-        return STOP_LOAD, load
-    if position_mode and not abs(y - y_d) <= cfg[K.max_following]:
-        return STOP_FOLLOWING, abs(y - y_d)
-    return 0, 0.0
 
 
 @njit(cache=True, nogil=True)

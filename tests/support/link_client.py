@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import time
 
 from fatigue_bench.link import protocol as P
 
@@ -17,17 +18,17 @@ class RawClient:
         self.sock.connect(("127.0.0.1", port))
         self.session = 0
 
-    def hello(self, period_us: int = 1000, tries: int = 100) -> int:
+    def hello(self, period_us: int = 1000, tries: int = 100, mode: int = P.MODE_HOST) -> int:
         """Open a session; its id (0 when the device did not welcome this client)."""
         nonce = P.new_nonce()
         self.sock.settimeout(0.05)
         try:
             for _ in range(tries):
-                self.sock.send(self.link.pack(P.HELLO, 0, 0, period_us, nonce))
+                self.sock.send(self.link.pack(P.HELLO, 0, 0, period_us, mode, nonce))
                 try:
                     while True:
                         f = self.link.unpack(self.sock.recv(512))
-                        if f.kind == P.WELCOME and f.payload[1] == nonce:
+                        if f.kind == P.WELCOME and f.payload[2] == nonce:
                             self.session = f.session
                             return f.session
                 except (TimeoutError, P.FrameError):
@@ -58,6 +59,19 @@ class RawClient:
             out.append(s)
             self.command(s.seq, flags, u)
         return out
+
+    def wait_for_a_host(self, stop) -> None:
+        """Until another host holds the device's session (or ``stop`` is set): an unkeyed
+        device serves whoever says HELLO first, so an intruder that means to be refused
+        waits until the device, once seen to welcome it, refuses it."""
+        seen = False
+        while not stop.is_set():
+            if self.hello(tries=1 if not seen else 5):
+                seen = True
+                self.bye()
+                time.sleep(0.01)
+            elif seen:
+                return
 
     def bye(self) -> None:
         self.sock.send(self.link.pack(P.BYE, self.session, 0))

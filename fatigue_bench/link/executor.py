@@ -1,0 +1,111 @@
+"""The device's controller in a device-executed session: it runs the jobs its host sent.
+
+Every period, :meth:`Executor.step` runs the shared controller step (the one the host
+and the simulation run) on the sensed signals and the job's next reference row, then the
+job's safety limits on the same signals; after the last row it holds that row under
+control until the next job starts. :class:`Telemetry` keeps what the device did, sample
+by sample, for the TELEMETRY frames and for resending the ones the host missed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..control.layout import R, S
+from ..control.step import controller_step
+from . import protocol as P
+from .job import INCOMPLETE, LIMITS, READY, REFUSED, SAMPLE, Job, JobAssembly, pack_telemetry
+from .limits import breach, limits_config
+
+#: samples the device keeps for resending (about a minute at 1 kHz)
+HISTORY = 1 << 16
+
+
+class Executor:
+    def __init__(self) -> None:
+        self.assembly: JobAssembly | None = None
+        self.pending: tuple[int, Job] | None = None  # committed, not started
+        self.job: Job | None = None
+        self.job_id = 0
+        self.next_row = -1  # the row to run next; -1: holding on the last one
+        self.st: np.ndarray | None = None
+        self.cfg = limits_config(np.zeros(len(LIMITS)))
+        self.meas = np.zeros(4)
+
+    @property
+    def running(self) -> bool:
+        """Whether a job's rows are being run (not yet holding)."""
+        return self.job is not None and self.next_row >= 0
+
+    def data(self, job_id: int, payload: tuple) -> None:
+        if self.assembly is None or self.assembly.job_id != job_id:
+            self.assembly = JobAssembly(job_id)
+        offset, count, _ = payload[:3]
+        self.assembly.add(offset, count, np.asarray(payload[3:]))
+
+    def commit(self, job_id: int, payload: tuple) -> tuple[int, int]:
+        """The JOB_READY payload that answers a commit of ``job_id``."""
+        if job_id == self.job_id and self.job is not None:
+            return READY, 0  # said again: it runs already
+        if self.assembly is None or self.assembly.job_id != job_id:
+            return INCOMPLETE, 0
+        state, detail, job = self.assembly.check(payload)
+        if job is not None:
+            if not job.take_state and self.st is None:
+                return REFUSED, 4  # no state to go on with
+            self.pending = (job_id, job)
+        return state, detail
+
+    def start(self, job_id: int) -> None:
+        """Start ``job_id`` if it is committed and no other job's rows are running."""
+        if self.pending is None or self.pending[0] != job_id or self.running:
+            return
+        _, job = self.pending
+        self.pending, self.assembly = None, None
+        if job.take_state or self.st is None:
+            self.st = job.st.copy()
+        self.job, self.job_id, self.next_row = job, job_id, 0
+        self.cfg = limits_config(job.limits)
+
+    def halt(self) -> None:
+        """The safe state: no more steps (the state is kept as it was)."""
+        self.job, self.next_row = None, -1
+
+    def step(self, meas: np.ndarray) -> tuple[float, int, int]:
+        """One period: ``(u, row, breach code)``; ``row`` is the job's row run (-1: the
+        hold). A breach code other than 0 means the command must not be applied."""
+        job = self.job
+        row = self.next_row
+        ref = job.rows[row] if row >= 0 else job.rows[-1]
+        self.meas[:] = meas
+        u = controller_step(self.st, self.meas, ref, job.c, job.p_nom)
+        code, _ = breach(self.cfg, self.meas, ref[R.y_d], self.st[S.mode] < 0.5)
+        if row >= 0:
+            self.next_row = row + 1 if row + 1 < len(job.rows) else -1
+        return u, row, code
+
+
+class Telemetry:
+    """What the device did, sample by sample: the frames to send, and to send again."""
+
+    def __init__(self) -> None:
+        self.ring = np.zeros(HISTORY, SAMPLE)
+        self.k = 0  # samples so far in this session
+
+    def reset(self) -> None:
+        self.k = 0
+
+    def add(self, status: int, job: int, row: int, t_us: int, meas, u: float) -> bool:
+        """Keep one sample; whether a frame's worth is complete."""
+        s = self.ring[self.k % HISTORY]
+        s["status"], s["job"], s["row"], s["t_us"] = status, job, row, t_us & 0xFFFFFFFF
+        s["y"], s["p_p"], s["p_n"], s["load"], s["u"] = meas[0], meas[1], meas[2], meas[3], u
+        self.k += 1
+        return self.k % P.TELEMETRY_SAMPLES == 0
+
+    def frame(self, link: P.Link, session: int, k0: int, late: int, ignored: int) -> bytes | None:
+        """The TELEMETRY frame that starts at sample ``k0`` (None once it is forgotten)."""
+        if k0 % P.TELEMETRY_SAMPLES or k0 + P.TELEMETRY_SAMPLES > self.k or k0 < self.k - HISTORY:
+            return None
+        at = np.arange(k0, k0 + P.TELEMETRY_SAMPLES) % HISTORY
+        return pack_telemetry(link, session, k0, late, ignored, self.ring[at])

@@ -1,0 +1,255 @@
+"""Device-executed sessions: the device runs the shared controller step from jobs sent ahead.
+
+Frame by frame first (the job's assembly and checks, the device's rules, the host's
+replay), then against the real emulator in real time.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fatigue_bench.campaign.inputs import load_checked
+from fatigue_bench.control.controller import Controller
+from fatigue_bench.control.record import REC
+from fatigue_bench.control.step import controller_step
+from fatigue_bench.link import protocol as P
+from fatigue_bench.link.device import DeviceSession
+from fatigue_bench.link.job import INCOMPLETE, READY, REFUSED, Job, JobAssembly
+from fatigue_bench.link.limits import limit_values, limits_config
+from fatigue_bench.link.replay import replay
+from fatigue_bench.link.rt_layout import STOP_POSITION
+
+from .support.cli import cli, start
+from .support.link_client import RawClient
+
+LINK = str(Path(__file__).parent / "data" / "link-smoke.yaml")
+HOST, INTRUDER = ("127.0.0.1", 40000), ("127.0.0.1", 40001)
+
+
+@pytest.fixture(scope="module")
+def ctl():
+    return Controller(load_checked(LINK))
+
+
+def a_job(ctl, rows=None, take_state=True):
+    rows = ctl.refs[:50] if rows is None else rows
+    return Job(limit_values(ctl.profile.safety), ctl.c, ctl.p_nom, ctl.st, rows, take_state)
+
+
+def test_a_job_is_assembled_from_its_chunks_in_any_order_and_checked(ctl):
+    job = a_job(ctl, ctl.refs)  # a whole cycle: 5400 rows
+    link = P.Link(None)
+    frames = job.frames(link, 7, 3)
+    assert len(frames) == -(-job.words().size // P.JOB_WORDS) and len(frames[0]) < 1472
+    asm = JobAssembly(3)
+    order = np.random.default_rng(1).permutation(len(frames))
+    missing = int(order[-1])
+    for i in order[:-1]:
+        asm.add(*link.unpack(frames[i]).payload[:2], np.asarray(link.unpack(frames[i]).payload[3:]))
+    state, first, _ = asm.check(job.commit())
+    assert state == INCOMPLETE and first == missing * P.JOB_WORDS
+    f = link.unpack(frames[missing])
+    asm.add(f.payload[0], f.payload[1], np.asarray(f.payload[3:]))
+    state, _, got = asm.check(job.commit())
+    assert state == READY and np.array_equal(got.rows, ctl.refs) and np.array_equal(got.c, ctl.c)
+    bad_crc = (*job.commit()[:1], job.commit()[1] ^ 1, *job.commit()[2:])
+    assert asm.check(bad_crc)[:2] == (REFUSED, 2)
+    other_step = (*job.commit()[:7], job.commit()[7] ^ 1, job.commit()[8])
+    assert asm.check(other_step)[:2] == (REFUSED, 3)
+    bad_sizes = (*job.commit()[:2], job.commit()[2] + 1, *job.commit()[3:])
+    assert asm.check(bad_sizes)[:2] == (REFUSED, 1)
+
+
+class Device:
+    """A DeviceSession in a device-executed session, driven period by period."""
+
+    def __init__(self, heartbeat=100):
+        self.link = P.Link(None)
+        self.dev = DeviceSession(self.link, u_max=10.0, period_us=1000, heartbeat_periods=heartbeat)
+        w = self.link.unpack(
+            self.dev.receive(self.link.pack(P.HELLO, 0, 0, 1000, P.MODE_DEVICE, 5), HOST, 0)
+        )
+        assert w.payload[1] & P.CAP_EXECUTE and self.dev.executes
+        self.s = w.session
+
+    def send(self, data, addr=HOST):
+        reply = self.dev.receive(data, addr, 0)
+        return None if reply is None else self.link.unpack(reply)
+
+    def load(self, job, job_id=1, addr=HOST):
+        for f in job.frames(self.link, self.s, job_id):
+            self.send(f, addr)
+        return self.send(self.link.pack(P.JOB_COMMIT, self.s, job_id, *job.commit()), addr)
+
+    def beat(self, job_id=1, flags=P.FL_ENABLE | P.FL_RUN, addr=HOST, session=None):
+        s = self.s if session is None else session
+        self.send(self.link.command(s, P.Command(job_id, flags, 0.0)), addr)
+
+    def period(self, meas):
+        out = self.dev.execute(meas)
+        self.dev.end_period()
+        return out
+
+
+MEAS = np.array([-0.227, 3.0e5, 3.0e5, 0.0])
+
+
+def test_the_device_runs_the_job_with_the_shared_step_then_holds_its_last_row(ctl):
+    d, job = Device(), a_job(ctl)
+    assert d.load(job).payload == (READY, 0)
+    assert d.period(MEAS) == (0, -1) and d.dev.u == 0.0  # committed, not started
+    d.beat()
+    st = ctl.st.copy()
+    for k in range(50):
+        assert d.period(MEAS) == (1, k)
+        assert d.dev.u == controller_step(st, MEAS.copy(), ctl.refs[k], ctl.c, ctl.p_nom)
+    assert d.period(MEAS) == (1, -1)  # holding on the last row
+    assert d.dev.status & P.ST_ENABLED
+
+
+def test_an_intruder_cannot_load_start_or_stop_a_device_executed_job(ctl):
+    d, job = Device(), a_job(ctl)
+    assert d.load(job, addr=INTRUDER) is None  # not the session's host
+    d.beat(addr=INTRUDER)
+    d.beat(session=d.s ^ 1)
+    assert d.period(MEAS) == (0, -1) and d.dev.counters.foreign > 0
+    d.load(job)
+    d.beat()
+    d.period(MEAS)
+    d.beat(flags=P.FL_ESTOP, addr=INTRUDER)
+    assert d.period(MEAS)[0] == 1 and d.dev.status & P.ST_ENABLED
+
+
+def test_a_stop_a_lost_heartbeat_and_a_breached_limit_each_halt_the_device(ctl):
+    d = Device(heartbeat=10)
+    d.load(a_job(ctl))
+    d.beat()
+    d.period(MEAS)
+    d.beat(job_id=999_999, flags=P.FL_ESTOP)  # any number
+    assert d.period(MEAS) == (0, -1) and d.dev.status & P.ST_ESTOP and d.dev.u == 0.0
+    d = Device(heartbeat=10)
+    d.load(a_job(ctl))
+    d.beat()
+    for _ in range(12):
+        d.period(MEAS)
+    assert d.dev.status & P.ST_WATCHDOG and not d.dev.status & P.ST_ENABLED
+    d = Device()
+    d.load(a_job(ctl))
+    d.beat()
+    d.period(MEAS)
+    out_of_window = np.array([0.249, 3e5, 3e5, 0.0])
+    assert d.period(out_of_window) == (1, 1)
+    assert d.dev.status & P.ST_LIMIT and d.dev.u == 0.0 and d.period(MEAS) == (0, -1)
+
+
+def test_the_hosts_replay_finds_a_device_that_does_not_run_the_shared_step(ctl):
+    n = 40
+    meas = np.tile(MEAS, (n, 1))
+    u_dev, st = np.zeros(n), ctl.st.copy()
+    for k in range(n):
+        u_dev[k] = controller_step(st, meas[k].copy(), ctl.refs[k], ctl.c, ctl.p_nom)
+    cfg = limits_config(limit_values(ctl.profile.safety))
+    rec = np.zeros((n, REC.size))
+    rows, row = ctl.refs[:n], np.arange(n)
+
+    def again():  # from the job's first state, every time
+        return replay(meas, u_dev, row, rows, rows[-1], ctl.st.copy(), ctl.c, ctl.p_nom, cfg, rec)
+
+    assert again() == (n, 0, 0.0)
+    assert np.allclose(rec[:, REC.index.u_v], u_dev)
+    u_dev[17] += 1e-3
+    assert again()[:2] == (17, -1)
+    meas[30, 0] = 0.3
+    assert again()[:2] == (17, -1)  # the first thing wrong
+    u_dev[17] -= 1e-3
+    assert again()[:2] == (30, STOP_POSITION)
+
+
+# --- against the emulator in real time ------------------------------------------------
+def start_emulator(*args, env=None):
+    proc = start("emulate", LINK, "--listen", "127.0.0.1:0", *args, env=env)
+    line = proc.stdout.readline()
+    assert line.startswith("listening on"), proc.stderr.read()
+    return proc, int(line.rsplit(":", 1)[1])
+
+
+def run_device(port, out, *extra, profile=LINK, env=None):
+    plant = f"udp://127.0.0.1:{port}?executes=device"
+    return cli("run", profile, "--plant", plant, "--out", str(out), "--no-report", *extra, env=env)
+
+
+def test_a_device_executed_cycle_holds_the_papers_figures_through_loss_and_an_intruder(tmp_path):
+    """20 % of the telemetry frames lost (asked for again), and a third party sending
+    HELLOs and run/stop commands throughout: the cycle is the host's, and complete."""
+    proc, port = start_emulator("--loss", "0.2")
+    stop = threading.Event()
+
+    def intrude() -> None:
+        c = RawClient(port)
+        c.wait_for_a_host(stop)
+        c.sock.setblocking(False)
+        while not stop.is_set():
+            c.sock.send(c.link.pack(P.HELLO, 0, 0, 1000, P.MODE_DEVICE, 11))
+            try:  # welcomed after all (the host was not there yet): leave at once
+                f = c.link.unpack(c.sock.recv(2048))
+                if f.kind == P.WELCOME:
+                    c.sock.send(c.link.pack(P.BYE, f.session, 0))
+            except (BlockingIOError, P.FrameError):
+                pass
+            for seq in range(1, 50):
+                c.command(seq, P.FL_ESTOP if seq % 2 else P.FL_RUN | P.FL_ENABLE, 0.0,
+                          session=seq * 7919)  # fmt: skip
+            time.sleep(0.002)
+        c.close()
+
+    t = threading.Thread(target=intrude, daemon=True)
+    try:
+        t.start()
+        r = run_device(port, tmp_path / "rt", "--cycles", "1")
+        stop.set()
+        t.join(timeout=10)
+        assert r.returncode == 0, r.stdout + r.stderr
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+    row = pd.read_parquet(tmp_path / "rt" / "cycles.parquet").iloc[0]
+    assert row.pos_mae_mm < 1.6 and row.u_sat_frac == 0.0 and row.force_max_err_n < 14.0
+    assert row.lost_frames == 0 and row.late_commands == 0 and row.reordered_frames > 10
+    man = json.loads((tmp_path / "rt" / "manifest.json").read_text())
+    assert man["sessions"][0]["executes"] == "device"
+
+
+def test_a_device_executed_run_stops_on_the_devices_own_limit_check_with_the_data_kept(tmp_path):
+    """On a keyed link: the job, the heartbeats, the telemetry all carry their MAC."""
+    prof = tmp_path / "p.yaml"
+    prof.write_text(f"extends: {LINK}\nname: fault\nsafety: {{max_pressure_pa: 4.6e5}}\n")
+    env = {P.KEY_ENV: "a lab's shared key, 32 bytes long"}
+    proc, port = start_emulator(env=env)
+    try:
+        r = run_device(port, tmp_path / "rt", "--quiet", profile=str(prof), env=env)
+        assert r.returncode == 3, r.stdout + r.stderr
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+    man = json.loads((tmp_path / "rt" / "manifest.json").read_text())
+    assert man["status"] == "aborted" and "chamber pressure" in man["reason"], man["reason"]
+    assert man["sessions"][0]["keyed"] is True
+    partial = list((tmp_path / "rt" / "traces").glob("cycle-*-partial.parquet"))
+    if "homing" in man["reason"]:  # before the first cycle: nothing of a cycle to keep
+        assert man["completed_cycles"] == 0 and not partial
+    else:
+        sample = int(man["reason"].split("sample ")[1].split(":")[0])
+        assert len(partial) == 1 and len(pd.read_parquet(partial[0])) == sample
+    assert "acknowledged the emergency stop 0 period(s)" in man["reason"]  # it stopped itself
+
+
+def test_a_wrong_link_option_is_a_clear_error(tmp_path):
+    r = cli("run", LINK, "--plant", "udp://127.0.0.1:9?executes=gpu", "--out", str(tmp_path))
+    assert r.returncode == 2 and "?executes=device" in r.stderr and "Traceback" not in r.stderr
