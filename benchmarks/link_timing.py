@@ -9,9 +9,10 @@ machine has 2 cores: emulator, host and the load compete), in three ways:
 2. **host-executed**: today's host loop (compiled, outside the interpreter);
 3. **device-executed**: ``?executes=device`` (the device runs the controller step).
 
-For each it prints the medians over the runs of the late commands per cycle (and their
-share of the samples), the p99 and largest period jitter, the lost frames, and how many
-runs aborted; then the ratios of late commands and p99 jitter against the baseline.
+For each it prints the median and the worst run of the late commands per cycle (and
+their share of the samples), the p99 and largest period jitter, the lost frames, and how
+many runs aborted; then the ratios of the medians of late commands and p99 jitter
+against the baseline.
 
 Usage: ``python benchmarks/link_timing.py [--runs N] [--quiet-machine]`` (default 5
 runs per way; ``--quiet-machine``: without the CPU-bound load).
@@ -92,12 +93,15 @@ def load() -> subprocess.Popen:
 
 def summary(name: str, runs: list[dict]) -> dict:
     done = [r for r in runs if not r["aborted"]]
-    med = {k: statistics.median(r[k] for r in done) if done else float("nan")
-           for k in ("late", "p99", "max", "lost")}  # fmt: skip
-    share = med["late"] / 5400
-    print(f"{name:<17} late {med['late']:7.1f} /cycle ({share:7.3%})  p99 {med['p99']:7.0f} us"
-          f"  max {med['max']:7.0f} us  lost {med['lost']:5.1f}  aborted {len(runs) - len(done)}"
-          f"/{len(runs)}")  # fmt: skip
+    keys = ("late", "p99", "max", "lost")
+    med = {k: statistics.median(r[k] for r in done) if done else float("nan") for k in keys}
+    worst = {k: max(r[k] for r in done) if done else float("nan") for k in keys}
+    for what, m in (("median", med), ("worst run", worst)):
+        print(
+            f"{name:<16} {what:<9}  late {m['late']:6.1f} /cycle ({m['late'] / 5400:7.3%})"
+            f"  p99 {m['p99']:6.0f} us  max {m['max']:6.0f} us  lost {m['lost']:4.0f}"
+            + (f"  aborted {len(runs) - len(done)}/{len(runs)}" if what == "median" else "")
+        )
     return med
 
 
@@ -119,12 +123,15 @@ def main() -> None:
             for i in range(args.runs):  # interleaved: the machine's moods hit every way
                 for name, code, query in ways:
                     results[name].append(one_run(code, query, tmp, i))
+            loadavg = os.getloadavg()[0]
         finally:
             if hog:
                 hog.kill()
         beside = "quiet machine" if args.quiet_machine else "beside a CPU-bound campaign"
-        print(f"one cycle of {PROFILE.name} (5400 samples at 1 kHz) per run, medians of "
-              f"{args.runs} runs, {beside}")  # fmt: skip
+        print(
+            f"one cycle of {PROFILE.name} (5400 samples at 1 kHz) per run, {args.runs} runs "
+            f"per way, {beside} (load average {loadavg:.1f}, {os.cpu_count()} cores)"
+        )
         med = {name: summary(name, runs) for name, runs in results.items()}
         base = med["baseline"]
         for name in ("host-executed", "device-executed"):

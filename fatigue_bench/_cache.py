@@ -19,7 +19,7 @@ _PACKAGE = Path(__file__).resolve().parent
 
 
 #: the sub-packages that hold compiled (numba) code or what it calls
-COMPILED = ("plant", "control", "references", "campaign")
+COMPILED = ("plant", "control", "references", "campaign", "link")
 
 
 def source_hash() -> str:

@@ -197,7 +197,9 @@ def test_duplicated_and_reordered_frames_are_counted_and_the_reference_keeps_tim
     n = 5399
     assert 0.02 * n < row.duplicate_frames < 0.08 * n
     assert 0.02 * n < row.reordered_frames < 0.08 * n
-    assert row.lost_frames == 0  # a frame held back came late, it was not lost
+    # a frame held back came late, it was not lost; only one held back across the cycle's
+    # last sample comes after the cycle was closed, and counts as lost there
+    assert row.lost_frames <= 1
     assert row.pos_mae_mm < 1.6 and abs(row.static_err_fwd_mm) < 0.6
     assert "duplicate" in r.stdout and "reordered" in r.stdout
 

@@ -253,3 +253,31 @@ def test_a_device_executed_run_stops_on_the_devices_own_limit_check_with_the_dat
 def test_a_wrong_link_option_is_a_clear_error(tmp_path):
     r = cli("run", LINK, "--plant", "udp://127.0.0.1:9?executes=gpu", "--out", str(tmp_path))
     assert r.returncode == 2 and "?executes=device" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_a_host_killed_mid_cycle_leaves_the_device_in_its_safe_state(tmp_path):
+    """kill -9 of the host while the device runs its cycle: no stop is ever said, and the
+    device's heartbeat watchdog must end the motion by itself."""
+    proc, port = start_emulator("--heartbeat-periods", "50")
+    try:
+        plant = f"udp://127.0.0.1:{port}?executes=device"
+        host = start("run", LINK, "--plant", plant, "--out", str(tmp_path / "rt"), "--no-report")
+        deadline = time.time() + 120
+        while not (tmp_path / "rt" / "manifest.json").exists() and time.time() < deadline:
+            time.sleep(0.05)
+        time.sleep(4.0)  # homed (about 2 s), well into the first cycle
+        assert host.poll() is None, host.communicate()
+        host.kill()
+        host.communicate(timeout=30)
+        time.sleep(1.5)  # the device's session ends 1000 periods after its host fell silent
+        c = RawClient(port)
+        assert c.hello()
+        frames = [c.sensor() for _ in range(200)]
+        c.bye()
+        c.close()
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+    assert frames[0].status & P.ST_WATCHDOG and not frames[0].status & P.ST_ENABLED
+    y = np.array([f.y_m for f in frames])
+    assert np.ptp(y) < 1e-4  # at rest: the valves are shut, the carriage stopped

@@ -23,6 +23,14 @@ _WatchdogPeriods = Annotated[
         help="Safe state after this many periods without a command.",
     ),
 ]
+_HeartbeatPeriods = Annotated[
+    int,
+    typer.Option(
+        "--heartbeat-periods",
+        min=1,
+        help="Device-executed sessions: safe state after this many periods without a heartbeat.",
+    ),
+]
 _Loss = Annotated[
     float,
     typer.Option("--loss", min=0.0, max=1.0, help="Fault: share of sensor frames dropped."),
@@ -89,6 +97,7 @@ def emulate(
     profile: _Profile,
     listen: _Listen = "127.0.0.1:8750",
     watchdog_periods: _WatchdogPeriods = 20,
+    heartbeat_periods: _HeartbeatPeriods = 100,
     loss: _Loss = 0.0,
     duplicate: _Duplicate = 0.0,
     reorder: _Reorder = 0.0,
@@ -112,25 +121,15 @@ def emulate(
     prof = load_checked(profile)
     _check_start(prof, start_position_m)
     host, port, key, warning = _where_to_serve(listen, allow_remote, insecure_no_key)
+    options = EmulatorOptions(
+        watchdog_periods=watchdog_periods, heartbeat_periods=heartbeat_periods, loss=loss,
+        duplicate=duplicate, reorder=reorder, delay_s=delay_ms / 1e3,
+        freeze_position_after_s=freeze_position_after_s,
+        supply_drop_after_s=supply_drop_after_s, supply_drop_to_pa=supply_drop_to_pa,
+        disconnect_after_s=disconnect_after_s, start_m=start_position_m,
+    )  # fmt: skip
     try:
-        emu = Emulator(
-            prof,
-            host,
-            port,
-            EmulatorOptions(
-                watchdog_periods=watchdog_periods,
-                loss=loss,
-                duplicate=duplicate,
-                reorder=reorder,
-                delay_s=delay_ms / 1e3,
-                freeze_position_after_s=freeze_position_after_s,
-                supply_drop_after_s=supply_drop_after_s,
-                supply_drop_to_pa=supply_drop_to_pa,
-                disconnect_after_s=disconnect_after_s,
-                start_m=start_position_m,
-            ),
-            key,
-        )
+        emu = Emulator(prof, host, port, options, key)
     except OSError as exc:
         raise InputError.single("--listen", f"cannot listen on {listen}: {exc.strerror}") from None
     console.print(f"listening on {emu.address[0]}:{emu.address[1]}", highlight=False)

@@ -21,7 +21,6 @@ import numpy as np
 
 from ..campaign.backend import BenchUnavailable
 from ..control.controller import Controller
-from ..control.layout import R
 from ..control.record import REC
 from . import protocol as P
 from . import rt_layout as L
@@ -32,7 +31,6 @@ from .host import (
     LinkedBench,
     LinkLost,
     SafetyStop,
-    homing_rows,
     stop_text,
 )
 from .job import INCOMPLETE, READY, Job
@@ -129,7 +127,7 @@ class DeviceExecutedBench(LinkedBench):
             if end.size and done < n:  # the device stopped running the job
                 self._stop(what, done, L.STOP_DEVICE, float(self.sup.status))
         self.rest[:] = rows[-1]
-        self._st_end = self.st.copy()
+        self.st_end = self.st.copy()
         return n
 
     def _check(self, s, row, rows, rec, what: str, done: int) -> int:
@@ -184,23 +182,16 @@ class DeviceExecutedBench(LinkedBench):
         return self.cfg[L.C.period_ns] / 1e9
 
     # --- the contract ----------------------------------------------------------------
-    def home(self, controller: Controller) -> dict:
+    def _first_position(self) -> float:
         y0 = self.sup.first_position(CONNECT_TIMEOUT_S)
         if y0 is None:
             self._raise_if_lost("homing to the start position: ")
             raise LinkLost(f"no telemetry from {self._where()} within {CONNECT_TIMEOUT_S:g} s")
-        rows = homing_rows(controller.refs[0], y0, self.profile, controller.reference.dt)
-        try:
-            self._run_job(rows, "")
-        except SafetyStop as stop:
-            raise SafetyStop(f"homing to the start position: {stop}") from None
-        controller.st[:] = self._st_end
-        return {"from_m": y0, "to_m": float(controller.refs[0][R.y_d]),
-                "duration_s": len(rows) * controller.reference.dt}  # fmt: skip
+        return y0
 
     def run_cycle(self, cycle: int, controller: Controller, record: np.ndarray) -> dict:
         n = self._run_job(controller.refs, f"at cycle {cycle}, ", record)
-        controller.st[:] = self._st_end
+        controller.st[:] = self.st_end
         period = np.diff(self._times[:n]) % 2**32  # the device's own sampling
         jitter = np.abs(period * 1e3 - self.cfg[L.C.period_ns]) / 1e3
         jitter = jitter if jitter.size else np.full(1, np.nan)

@@ -312,10 +312,7 @@ class LinkedBench(Bench):
         position control, before the first cycle (:func:`homing_rows`). Nothing of it is
         recorded in a cycle; what it did goes into the manifest."""
         self.st[:] = controller.st
-        deadline = time.monotonic() + CONNECT_TIMEOUT_S
-        while not self.box[L.B.frames] and time.monotonic() < deadline:
-            time.sleep(0.002)  # the first sensor frame says where the carriage is
-        y0 = float(self.box[L.B.y])
+        y0 = self._first_position()
         rows = homing_rows(controller.refs[0], y0, self.profile, controller.reference.dt)
         try:
             self._run_job(rows, "")
@@ -324,6 +321,13 @@ class LinkedBench(Bench):
         controller.st[:] = self.st_end
         return {"from_m": y0, "to_m": float(controller.refs[0][R.y_d]),
                 "duration_s": len(rows) * controller.reference.dt}  # fmt: skip
+
+    def _first_position(self) -> float:
+        """Where the carriage is: the first sensor frame of the session says."""
+        deadline = time.monotonic() + CONNECT_TIMEOUT_S
+        while not self.box[L.B.frames] and time.monotonic() < deadline:
+            time.sleep(0.002)
+        return float(self.box[L.B.y])
 
     def run_cycle(self, cycle: int, controller: Controller, record: np.ndarray) -> dict:
         n = self._run_job(controller.refs, f"at cycle {cycle}, ", record)
