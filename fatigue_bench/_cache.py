@@ -35,3 +35,10 @@ def configure() -> None:
         return
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     os.environ["NUMBA_CACHE_DIR"] = str(Path(base) / "fatigue-bench" / f"numba-{source_hash()}")
+
+
+def is_warm() -> bool:
+    """Whether the campaign's kernel has been compiled into the cache already (a first
+    run compiles it, which takes a while)."""
+    folder = Path(os.environ.get("NUMBA_CACHE_DIR", ""))
+    return folder.is_dir() and any(folder.glob("campaign_*/kernel.run_cycle-*.nbi"))

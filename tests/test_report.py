@@ -91,7 +91,11 @@ def test_comparison_over_three_runs(tmp_path, run_dir, capsys):
         assert name in page
     assert (out / "figures" / "comparison-trends.png").is_file()
     assert "data:image/png;base64," in page
-    assert "pos_mae_mm" in (out / "comparison.md").read_text()
+    md = (out / "comparison.md").read_text()
+    assert "pos_mae_mm" in md and "mean / max" in md
+    # each run labelled by what differs, and a table of it
+    assert "What differs" in page and "campaign.seed" in page and "cycles=3, seed=7" in page
+    assert "- campaign.cycles: 4 / 3 / 3" in md and "- campaign.seed: 2000 / 7 / 2000" in md
 
 
 def test_plot_command(run_dir, tmp_path, capsys):
@@ -144,3 +148,47 @@ def test_an_output_folder_that_cannot_be_made_exits_2(where, run_dir, tmp_path, 
     }[where]
     code, text = run_cli(args, capsys)
     assert code == 2 and "cannot be created" in text and "Traceback" not in text, text
+
+
+def test_the_main_trends_show_what_is_judged_and_the_load_and_never_a_flat_series():
+    import numpy as np
+    import pandas as pd
+
+    from fatigue_bench.outputs.plots import trend_groups
+
+    n = 20
+    table = pd.DataFrame(
+        {
+            "cycle": np.arange(1, n + 1),
+            "pos_mae_mm": np.linspace(0.5, 0.6, n),  # judged
+            "u_sat_frac": np.zeros(n),  # judged, flat: still shown (its limit is the point)
+            "load_mae_n": np.linspace(2, 3, n),  # the load: shown, judged or not
+            "impact_speed_mm_s": np.linspace(8, 9, n),  # varies: the secondary figure
+            "damage": np.zeros(n),  # flat: nowhere
+            "jitter_p99_us": np.full(n, np.nan),  # not on this bench: nowhere
+        }
+    )
+    limits = {"pos_mae_mm": {"max": 1.6}, "u_sat_frac": {"max": 0.0}}
+    main, more = trend_groups(table, limits)
+    assert main == ["pos_mae_mm", "load_mae_n", "u_sat_frac"]
+    assert more == ["impact_speed_mm_s"]
+
+
+def test_the_best_sweep_variant_is_a_passing_one_or_none_is_named():
+    import pandas as pd
+
+    from fatigue_bench.outputs.sweep_report import _best_line
+
+    key = "references.switch.threshold_m"
+    table = pd.DataFrame(
+        {
+            "id": ["v0001", "v0002", "v0003"],
+            key: [0.2265, 0.226549999999, 0.2266],
+            "status": ["failed-acceptance", "completed", "completed"],
+            "force_max_err_n_max": [15.32, 12.5, 13.0],
+        }
+    )
+    line = _best_line(table, [key], "force_max_err_n_max")
+    assert "Best passing variant" in line and "12.5 at" in line and "0.22655 (v0002)" in line
+    none = _best_line(table.assign(status="failed-acceptance"), [key], "force_max_err_n_max")
+    assert "No variant passes acceptance" in none and "15.32" not in none

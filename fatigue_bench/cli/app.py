@@ -11,6 +11,11 @@ import sys
 import typer
 from rich.console import Console
 
+try:  # typer vendors click from 0.2x on; before, it used click itself
+    from typer._click import exceptions as click_errors
+except ImportError:  # pragma: no cover
+    from click import exceptions as click_errors
+
 from ..profile.errors import InputError
 
 EXIT_OK, EXIT_FAILED_ACCEPTANCE, EXIT_BAD_INPUT, EXIT_ABORTED = 0, 1, 2, 3
@@ -22,9 +27,42 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+
+
+def _version(asked: bool) -> None:
+    if asked:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            typer.echo(f"fatigue-bench {version('fatigue-bench')}")
+        except PackageNotFoundError:  # run from a source tree that is not installed
+            typer.echo("fatigue-bench (not installed)")
+        raise typer.Exit(EXIT_OK)
+
+
+@app.callback()
+def _options(
+    show_version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="Print the version and exit."
+    ),
+) -> None:
+    """Fatigue-test campaigns on electropneumatic benches (hybrid position/force control)."""
+
+
 # Markup is off by default: paths, profile names and messages are the user's text, and
 # "[/]" or ":x:" in them must print as written (never a MarkupError, never an emoji).
 # The few styled lines ask for markup and escape what they interpolate.
+
+
+def _flag_type(self, ctx):
+    """No '<bool>' beside a flag in --help (typer shows one for every option): a flag
+    takes no value."""
+    return None if getattr(self, "is_flag", False) else _option_type(self, ctx)
+
+
+_option_type = typer.core.TyperOption.display_type_rich
+typer.core.TyperOption.display_type_rich = _flag_type
+
 console = Console(soft_wrap=True, markup=False, emoji=False)
 err_console = Console(stderr=True, soft_wrap=True, markup=False, emoji=False)
 
@@ -62,14 +100,28 @@ def _register() -> None:
         run_cmd,
         simulate_cmd,
         sweep_cmd,
+        watch_cmd,
     )
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Console entry point."""
+    """Console entry point. Every mistake of the user's, in the command line (click's
+    usage errors) or in the files it names, prints in one style, exit code 2."""
     _register()
     try:
-        app(args=argv, standalone_mode=True)
+        code = app(args=argv, standalone_mode=False)
     except InputError as exc:
         report_input_error(exc)
         sys.exit(EXIT_BAD_INPUT)
+    except click_errors.NoArgsIsHelpError as exc:
+        exc.show()  # the help itself
+        sys.exit(EXIT_BAD_INPUT)
+    except click_errors.ClickException as exc:
+        where = exc.ctx.command_path if getattr(exc, "ctx", None) else "fatigue-bench"
+        message = exc.format_message().rstrip(".")
+        report_input_error(InputError.single(where, f"{message} (see '{where} --help')"))
+        sys.exit(EXIT_BAD_INPUT)
+    except typer.Abort:
+        err_console.print("interrupted", highlight=False)
+        sys.exit(EXIT_ABORTED)
+    sys.exit(code if isinstance(code, int) else EXIT_OK)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Annotated
 
 import typer
@@ -16,6 +17,14 @@ PlantOption = Annotated[
         "'fatigue-bench emulate') behind the hardware link (add ?executes=device for a "
         "device that runs the controller step itself), or NAME:ARG for a bench plug-in; "
         "a resumed run goes on on its own plant.",
+    ),
+]
+JunitOption = Annotated[
+    Path | None,
+    typer.Option(
+        "--junit",
+        help="Also write the acceptance verdict to FILE as JUnit XML (one test case per "
+        "limit, failed with its failing cycles), for CI test reporters.",
     ),
 ]
 SetOption = Annotated[

@@ -8,23 +8,27 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from ..campaign.inputs import load_checked
+from ..campaign.inputs import load_for_run
 from ..profile import InputError, bundled_profiles, dump_profile
 from ..profile.yaml_source import load as load_yaml
 from ..references.motion import DoubleS
-from ..references.switching import switch_warning
+from ..references.notes import profile_notes
 from .app import EXIT_BAD_INPUT, app, console, report_input_error
+from .options import SetOption
+from .options import settings as parse_settings
 
 
 @app.command()
 def validate(
     profiles: Annotated[list[str], typer.Argument(help="Profile files or bundled names.")],
+    settings: SetOption = None,
 ) -> None:
-    """Check profiles (schema and physics); print a short resolved summary of each."""
+    """Check profiles (schema and physics, with any --set keys); print a summary of each."""
     failed = 0
+    sets = parse_settings(settings)
     for spec in profiles:
         try:
-            prof = load_checked(spec)
+            prof = load_for_run(spec, sets)
         except InputError as exc:
             report_input_error(exc)
             failed += 1
@@ -44,17 +48,19 @@ def validate(
             highlight=False,
             markup=True,
         )
-        note = switch_warning(prof)
-        if note:
+        for note in profile_notes(prof):
             console.print(f"  [yellow]note[/]: {escape(note)}", highlight=False, markup=True)
     if failed:
         raise typer.Exit(EXIT_BAD_INPUT)
 
 
 @app.command()
-def show(profile: Annotated[str, typer.Argument(help="Profile file or bundled name.")]) -> None:
-    """Print the fully resolved profile as YAML, every default filled in."""
-    typer.echo(dump_profile(load_checked(profile)), nl=False)
+def show(
+    profile: Annotated[str, typer.Argument(help="Profile file or bundled name.")],
+    settings: SetOption = None,
+) -> None:
+    """Print the fully resolved profile (and any --set keys) as YAML, every default filled in."""
+    typer.echo(dump_profile(load_for_run(profile, parse_settings(settings))), nl=False)
 
 
 @app.command("profiles")

@@ -10,6 +10,7 @@ import typer
 
 from ..profile import InputError
 from .app import app, console
+from .options import JunitOption
 
 
 @app.command()
@@ -24,12 +25,19 @@ def report(
             "./comparison-report).",
         ),
     ] = None,
+    junit: JunitOption = None,
 ) -> None:
     """Rebuild report.html and summary.md of a run, or compare several runs."""
     from ..outputs.report import build_comparison, build_report
 
+    if junit is not None and len(run_dirs) != 1:
+        raise InputError.single("--junit", "writes the verdict of one run: give one folder")
     if len(run_dirs) == 1:
         paths = build_report(run_dirs[0], out)
+        if junit is not None:
+            from ..outputs.junit import write_junit
+
+            console.print(f"wrote {write_junit(run_dirs[0], junit)}", highlight=False)
     else:
         paths = build_comparison(run_dirs, out or Path("comparison-report"))
     console.print(

@@ -11,7 +11,7 @@ from typing import Annotated
 import typer
 
 from .app import EXIT_ABORTED, EXIT_FAILED_ACCEPTANCE, EXIT_OK, app
-from .options import PlantOption, SetOption
+from .options import JunitOption, PlantOption, SetOption
 
 _STOP = {"flag": False}
 
@@ -63,9 +63,10 @@ def run(
     plant: PlantOption = None,
     no_report: _NoReport = False,
     settings: SetOption = None,
+    junit: JunitOption = None,
 ) -> None:
     """Run a fatigue campaign (on the simulated bench unless --plant) and judge every cycle."""
-    from .run_flow import draw_report, open_session, run_session
+    from .run_flow import draw_report, open_session, run_session, write_junit_for
 
     command = shlex.join(["fatigue-bench", *sys.argv[1:]])
     session, prof = open_session(profile, cycles, out, seed, resume, plant, settings, command)
@@ -78,8 +79,10 @@ def run(
     finally:
         for s, h in old.items():
             signal.signal(s, h)
+    if junit is not None:
+        write_junit_for(outcome.folder, junit)
     if prof.outputs.report and not no_report and outcome.completed:
-        draw_report(outcome.folder)
+        draw_report(outcome.folder, interrupted=outcome.status == "interrupted")
     if outcome.status in ("interrupted", "aborted"):
         raise typer.Exit(EXIT_ABORTED)
     raise typer.Exit(EXIT_FAILED_ACCEPTANCE if outcome.status == "failed-acceptance" else EXIT_OK)

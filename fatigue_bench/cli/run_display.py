@@ -14,6 +14,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 from rich.text import Text
 
+from .._cache import is_warm
 from ..campaign.finish import ABORTED, FAILED_ACCEPTANCE, INTERRUPTED, RunOutcome
 from ..campaign.session import Session
 from ..profile.schema import Profile
@@ -55,6 +56,8 @@ def run_with_display(session: Session, quiet: bool, should_stop) -> RunOutcome:
         console=err_console,
     )
     status = _StatusLine()
+    if not is_warm() and session.runner.bench.kind == "simulated":
+        status.text = Text("  compiling the simulation (first run only, up to a minute)")
     with Live(Group(bar, status), console=err_console, refresh_per_second=10, transient=False):
         task = bar.add_task("cycles", total=session.runner.planned, rate="")
         bar.update(task, completed=session.done_before)
@@ -65,12 +68,12 @@ def run_with_display(session: Session, quiet: bool, should_stop) -> RunOutcome:
             if now - last["t"] < 0.1 and p.done < p.planned:
                 return
             last["t"] = now
-            rate = (p.done - p.first_cycle + 1) / max(now - p.started, 1e-9)
+            rate = _rate((p.done - p.first_cycle + 1) / max(now - p.started, 1e-9))
             if not judged:
                 acc = "nothing judged"
             else:
                 acc = "[green]all pass[/]" if not p.failing else f"[red]{p.failing} failing[/]"
-            bar.update(task, completed=p.done, rate=f"{rate:.0f} cycles/s")
+            bar.update(task, completed=p.done, rate=rate)
             status.text = Text.from_markup(
                 f"  worst {p.worst_name} {_g(p.worst_value)} {unit} (cycle {p.worst_cycle}), {acc}"
             )
@@ -80,6 +83,13 @@ def run_with_display(session: Session, quiet: bool, should_stop) -> RunOutcome:
     if not err_console.is_terminal:  # a terminal gets its line break from the display
         err_console.line()
     return outcome
+
+
+def _rate(per_s: float) -> str:
+    """Cycles per second, or seconds per cycle when a cycle takes longer than a second."""
+    if per_s >= 10:
+        return f"{per_s:.0f} cycles/s"
+    return f"{per_s:.1f} cycles/s" if per_s >= 1 else f"{1 / per_s:.1f} s/cycle"
 
 
 def _headline(o: RunOutcome, judged: bool) -> str:

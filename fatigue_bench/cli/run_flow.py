@@ -43,10 +43,9 @@ def open_session(
         err_console.print(f"[yellow]note[/]: {escape(note)}", highlight=False, markup=True)
     prof = session.runner.profile
     if resume is None:
-        from ..references.switching import switch_warning
+        from ..references.notes import profile_notes
 
-        note = switch_warning(prof)
-        if note:
+        for note in profile_notes(prof):
             err_console.print(f"[yellow]note[/]: {escape(note)}", highlight=False, markup=True)
     return session, prof
 
@@ -63,11 +62,13 @@ def run_session(session: Session, prof: Profile, quiet: bool, should_stop):
     return outcome
 
 
-def draw_report(folder: Path) -> None:
+def draw_report(folder: Path, interrupted: bool = False) -> None:
     import typer
 
     from ..outputs.report import build_report
 
+    again = " again" if interrupted else ""
+    err_console.print(f"  drawing the report (Ctrl-C{again} to skip it)", highlight=False)
     try:
         paths = build_report(folder)
         console.print(f"  report: {paths['report']}", highlight=False, soft_wrap=True)
@@ -84,3 +85,14 @@ def draw_report(folder: Path) -> None:
             f"intact: rebuild it with 'fatigue-bench report {folder}'",
             highlight=False,
         )
+
+
+def write_junit_for(folder: Path, path: Path) -> None:
+    """The run's verdict as JUnit XML at ``path`` (said, not fatal, when it cannot be)."""
+    from ..outputs.junit import write_junit
+
+    try:
+        write_junit(folder, path)
+    except OSError as exc:
+        err_console.print(f"warning: could not write {path}: {exc.strerror or exc}",
+                          highlight=False)  # fmt: skip

@@ -58,6 +58,8 @@ pre{background:#fff;border:1px solid #e3e3e3;padding:.8rem;overflow-x:auto;font-
 dl{display:grid;grid-template-columns:max-content 1fr;gap:.2rem 1rem;font-size:.9rem}
 dt{font-weight:600}dd{margin:0;overflow-wrap:anywhere}
 details{margin:.6rem 0;font-size:.9rem}summary{cursor:pointer;color:#1f5fa8}
+@media (max-width:600px){main{padding:.5rem}th,td{padding:.25rem .3rem;font-size:.78rem}
+th{white-space:normal}}
 @media (max-width:600px){main{padding:.6rem}h1{font-size:1.2rem}table{font-size:.8rem}}
 """
 

@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from ..spec.statistics import STATISTICS
+from .marks import mark_largest, off_scale
 
 DPI = 110
 #: the simulation's contact force; a bench's figures name what measured it instead
@@ -144,7 +145,12 @@ def _draw_errors(ax1, ax2, trace: pd.DataFrame, cycle: int, contact: str = TRUE_
     )
     ax2.plot(t, true_err, color=COLORS["true"], lw=0.8, label=f"$F_d$ - {contact}")
     _mark_switches(ax2, sw)
-    ax2.set_ylim(min(-30.0, float(np.nanpercentile(true_err, 1)) * 1.2), 60.0)
+    low, high = min(-30.0, float(np.nanpercentile(true_err, 1)) * 1.2), 60.0
+    ax2.set_ylim(low, high)
+    off_scale(ax2, t, true_err, low, high, COLORS["true"])
+    mark_largest(ax1, t, np.where(~force, err_y, np.nan), "mm", COLORS["fail"])
+    ax1.legend(loc="upper right")
+    mark_largest(ax2, t, np.where(force, fd - trace["force_est_n"], np.nan), "N", COLORS["fail"])
     ax2.set_ylabel("force error (N)")
     ax2.legend(loc="upper right")
 
@@ -214,13 +220,16 @@ TREND_STATS = [name for name in STATISTICS if name != "cycle"]
 
 
 def _breaks(table: pd.DataFrame, limits: dict) -> np.ndarray:
-    """Cycles that break any of ``limits`` (plain ``{"min", "max"}`` dicts)."""
+    """Cycles that break any of ``limits`` (plain ``{"min", "max"}`` dicts), as the verdict
+    judges them (a link statistic a simulated run does not have breaks nothing)."""
+    from ..campaign.acceptance import breaks
     from ..profile.schema import Limit
 
     bad = np.zeros(len(table), dtype=bool)
     for name, lim in limits.items():
         if lim.get("min") is not None or lim.get("max") is not None:
-            bad |= Limit(min=lim.get("min"), max=lim.get("max")).breaks(table[name].to_numpy())
+            limit = Limit(min=lim.get("min"), max=lim.get("max"))
+            bad |= breaks(name, limit, table[name].to_numpy(dtype=float))
     return bad
 
 
@@ -228,15 +237,16 @@ def _limit_lines(ax, lim: dict, horizontal: bool = True) -> None:
     for key in ("min", "max"):
         if lim.get(key) is not None:
             line = ax.axhline if horizontal else ax.axvline
-            line(
-                lim[key], color=COLORS["limit"], ls="--", lw=1.0, label=f"limit {key} {lim[key]:g}"
-            )
+            line(lim[key], color=COLORS["limit"], ls="--", lw=1.0, zorder=1,
+                 label=f"limit {key} {lim[key]:g}")  # fmt: skip
 
 
 def _trend_panel(ax, table: pd.DataFrame, name: str, lim: dict, style: dict) -> None:
     cyc = table["cycle"].to_numpy()
     val = table[name].to_numpy(dtype=float)
-    ax.plot(cyc, val, color=COLORS["meas"], **style)
+    ax.plot(cyc, val, color=COLORS["meas"], zorder=3, **style)  # over its limit line
+    if lim and np.nanmax(val) - np.nanmin(val) == 0:  # a flat series on its limit: widen
+        ax.set_ylim(val[0] - 1, val[0] + 1) if val[0] == 0 else None
     bad = _breaks(table, {name: lim}) if lim else np.zeros(len(table), dtype=bool)
     if bad.any():
         ax.plot(
@@ -255,17 +265,42 @@ def _trend_panel(ax, table: pd.DataFrame, name: str, lim: dict, style: dict) -> 
         ax.legend(loc="best", fontsize=7)
 
 
-def trends_figure(table: pd.DataFrame, limits: dict, path: Path) -> Path:
-    """Every statistic the run has against the cycle number, with its limit."""
+#: the load on the structure: in the main trends whether judged or not
+LOAD_TRENDS = ("load_mae_n", "load_max_err_n", "contact_peak_n", "force_peak_n")
+
+
+def trend_groups(table: pd.DataFrame, limits: dict) -> tuple[list[str], list[str]]:
+    """The statistics of the main trends figure (those the profile judges, and the load
+    on the structure) and of the secondary one (the rest that vary). A statistic this
+    run cannot have (link timing offline, a rigid wall's stiffness) is all NaN, a flat
+    one (no damage, say) says nothing: neither is drawn."""
+
+    def varies(name: str) -> bool:
+        val = table[name].to_numpy(dtype=float)
+        val = val[np.isfinite(val)]
+        return val.size > 0 and (val.size == 1 or float(np.ptp(val)) > 0 or name in limits)
+
+    shown = [s for s in TREND_STATS if s in table and varies(s)]
+    main = [s for s in shown if s in limits or s in LOAD_TRENDS]
+    return main, [s for s in shown if s not in main]
+
+
+def trends_figure(table: pd.DataFrame, limits: dict, path: Path,
+                  stats: list[str] | None = None, title: str = "") -> Path:  # fmt: skip
+    """Statistics against the cycle number, with their limits (``stats``: all that the run
+    has)."""
     plt = _plt()
-    # a statistic this run cannot have (link timing offline, a rigid wall's stiffness) is all NaN
-    stats = [s for s in TREND_STATS if s in table and table[s].notna().any()]
-    ncol = 3
+    if stats is None:
+        stats = [s for s in TREND_STATS if s in table and table[s].notna().any()]
+    ncol = 3 if len(stats) > 4 else 2
     nrow = int(np.ceil(len(stats) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(11, 2.3 * nrow), sharex=True, squeeze=False)
     style = {"lw": 0.8} if len(table) > 60 else {"lw": 0.8, "marker": "o", "ms": 2.5}
+    from matplotlib.ticker import MaxNLocator
+
     for ax, name in zip(axes.ravel(), stats, strict=False):
         _trend_panel(ax, table, name, limits.get(name, {}), style)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # cycles are whole
     for ax in axes.ravel()[len(stats) :]:
         ax.set_visible(False)
     for col in range(ncol):  # the lowest panel of each column carries the cycle axis
@@ -276,8 +311,8 @@ def trends_figure(table: pd.DataFrame, limits: dict, path: Path) -> Path:
     n_bad = int(_breaks(table, limits).sum())
     verdict = f"{n_bad} of {len(table)} cycles fail a limit" if n_bad else "every cycle passes"
     fig.suptitle(
-        f"Per-cycle statistics against the cycle number: {verdict}\n(red dashes: "
-        "acceptance limits; crosses: the cycles that break that limit)",
+        f"{title or 'Per-cycle statistics against the cycle number'}: {verdict}\n(red "
+        "dashes: acceptance limits; crosses: the cycles that break that limit)",
         y=1.0,
     )
     return _save(fig, path)
@@ -313,12 +348,18 @@ def distributions_figure(table: pd.DataFrame, limits: dict, path: Path) -> Path:
 def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[str, Path]:
     """The campaign's trends and error distributions; ``limits`` maps a statistic to
     ``{"min": ..., "max": ...}`` (plain dicts)."""
-    return {
-        "trends": trends_figure(table, limits, out_dir / "campaign-trends.png"),
+    main, more = trend_groups(table, limits)
+    figs = {
+        "trends": trends_figure(table, limits, out_dir / "campaign-trends.png", main,
+                                "What the profile judges, and the load on the structure"),
         "distributions": distributions_figure(
             table, limits, out_dir / "campaign-distributions.png"
         ),
-    }
+    }  # fmt: skip
+    if more:
+        figs["trends-more"] = trends_figure(table, limits, out_dir / "campaign-trends-more.png",
+                                            more, "The other per-cycle statistics")  # fmt: skip
+    return figs
 
 
 def comparison_figure(tables: dict[str, pd.DataFrame], out_dir: Path) -> Path:

@@ -76,20 +76,21 @@ def _verdict_html(run: RunData) -> str:
 
 def _summary_table(run: RunData) -> str:
     paper = bool(run.summary.get("paper_benchmark"))
+    # what the verdict rests on first (limit, worst, failing): on a phone they are on screen
     head = (
-        "<tr><th>statistic</th><th>unit</th><th>mean</th><th>p99</th><th>worst</th>"
-        "<th>worst cycle</th><th>limit</th><th>failing cycles</th>"
+        "<tr><th>statistic</th><th>limit</th><th>worst</th><th>failing cycles</th>"
+        "<th>mean</th><th>p99</th><th>worst cycle</th>"
         + ("<th>paper</th>" if paper else "")
         + "</tr>"
     )
     body = []
     for r in summary_rows(run):
         bad = " class='bad'" if r["failing"] else ""
+        unit = f" ({html.escape(r['unit'])})" if r["unit"] and r["unit"] != "-" else ""
         body.append(
-            f"<tr><td>{r['statistic']}</td><td>{html.escape(r['unit'])}</td>"
-            f"<td>{_fmt(r['mean'])}</td><td>{_fmt(r['p99'])}</td><td>{_fmt(r['max'])}</td>"
-            f"<td>{r['worst_cycle']}</td><td>{_limit_text(r['limit'])}</td>"
-            f"<td{bad}>{_fmt(r['failing'])}</td>"
+            f"<tr><td>{r['statistic']}{unit}</td><td>{_limit_text(r['limit'])}</td>"
+            f"<td>{_fmt(r['max'])}</td><td{bad}>{_fmt(r['failing'])}</td>"
+            f"<td>{_fmt(r['mean'])}</td><td>{_fmt(r['p99'])}</td><td>{r['worst_cycle']}</td>"
             + (f"<td>{html.escape(r['paper'])}</td>" if paper else "")
             + "</tr>"
         )
@@ -152,12 +153,24 @@ def _provenance(m: dict) -> str:
     return f"<h2>Provenance</h2><dl>{items}</dl>"
 
 
+def _campaign_figures(figs: dict) -> list[str]:
+    if not figs:
+        return ["<p>No cycle was completed: there is nothing to plot.</p>"]
+    out = [
+        _img(figs["trends"], "What the profile judges, and the load on the structure"),
+        _img(figs["distributions"], "Distributions of the per-cycle errors"),
+    ]
+    if "trends-more" in figs:
+        out.append(_img(figs["trends-more"], "The other per-cycle statistics that vary"))
+    return out
+
+
 def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
     """Write ``report.html``, ``summary.md`` and ``figures/`` for one run; return the paths."""
     run = load_run(run_dir)
     out_dir = out_dir or run_dir
     fig_dir = writable_dir(out_dir / "figures")
-    figs = plots.campaign_figures(run.table, run.limits, fig_dir)
+    figs = plots.campaign_figures(run.table, run.limits, fig_dir) if len(run.table) else {}
     cycle_figs: dict[int, dict[str, Path]] = {}
     for c in report_cycles(run):
         trace = pd.read_parquet(run.path / "traces" / f"cycle-{c:06d}.parquet")
@@ -173,8 +186,7 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
         "force (Eq. 7) is what the paper measured; the true contact force is what the "
         "structure feels.</p>",
         "<h2>The campaign</h2>",
-        _img(figs["trends"], "Every per-cycle statistic against the cycle number"),
-        _img(figs["distributions"], "Distributions of the per-cycle errors"),
+        *_campaign_figures(figs),
         *_cycle_sections(run, cycle_figs),
         _provenance(run.manifest),
         "<h2>Resolved profile</h2><pre>" + html.escape(run.profile_text) + "</pre>",

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..profile.loader import unit_of
 from ..spec.statistics import STATISTICS
 from . import plots
 from .page import _img, _page
@@ -36,6 +37,8 @@ def _unit(col: str) -> str:
 
 def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path) -> Path:
     plt = plots._plt()
+    from matplotlib.ticker import MaxNLocator
+
     cols = [metric] + [c for c in SWEEP_STATS if c != metric and c in table]
     ok = table[table["status"].isin(["completed", "failed-acceptance"])]
     ncol = 3
@@ -51,26 +54,42 @@ def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path) -> Path:
                 for o, v in zip(others, np.atleast_1d(label), strict=False)
             )
             ax.plot(g[key], g[col], marker="o", ms=3.5, lw=1.0, label=name or None)
-        if len(ok):
-            best = ok.loc[ok[col].idxmin()] if col != "static_err_fwd_mm_mean" else None
-            if best is not None and col == metric:
-                ax.axvline(
-                    best[key],
-                    color=plots.COLORS["switch"],
-                    ls="--",
-                    lw=0.9,
-                    label=f"smallest at {best[key]:g}",
-                )
+        passing = ok[ok["status"] == "completed"]
+        if col == metric and len(passing) and passing[col].notna().any():
+            best = passing.loc[passing[col].idxmin()]
+            ax.axvline(best[key], color=plots.COLORS["switch"], ls="--", lw=0.9,
+                       label=f"best passing at {best[key]:.6g}")  # fmt: skip
         ax.set_title(
             f"{col} ({_unit(col)})", loc="left", fontweight="bold" if col == metric else "normal"
         )
-        ax.set_xlabel(key)
+        unit = unit_of(key.rsplit(".", 1)[-1])
+        ax.set_xlabel(f"{key} ({unit})" if unit else key)
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=4))  # long values: few ticks
+        ax.ticklabel_format(axis="x", useOffset=False, style="plain")
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=7)
     for ax in axes.ravel()[len(cols) :]:
         ax.set_visible(False)
     fig.suptitle(f"Sweep: statistics of every variant against {key}", y=1.0)
     return plots._save(fig, out)
+
+
+def _value(v) -> str:
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def _best_line(table: pd.DataFrame, keys: list[str], metric: str) -> str:
+    """The passing variant with the smallest ``metric``, or that none passes."""
+    if metric not in table:
+        return ""
+    passing = table[table["status"] == "completed"]
+    m = html.escape(metric)
+    if not len(passing) or not passing[metric].notna().any():
+        ran = table[table["status"] == "failed-acceptance"]
+        return f"<p><b>No variant passes acceptance</b> ({len(ran)} ran and failed it).</p>"
+    b = passing.loc[passing[metric].idxmin()]
+    at = ", ".join(f"{html.escape(k)} = {html.escape(_value(b[k]))}" for k in keys)
+    return f"<p><b>Best passing variant, smallest {m}:</b> {b[metric]:.4g} at {at} ({b['id']}).</p>"
 
 
 def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], metric: str) -> Path:
@@ -94,7 +113,7 @@ def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], me
         for c in shown:
             v = r.get(c)
             text = (
-                f"{v:.4g}"
+                (f"{v:.6g}" if c in keys else f"{v:.4g}")
                 if isinstance(v, float) and not np.isnan(v)
                 else ("" if v is None or (isinstance(v, float) and np.isnan(v)) else str(v))
             )
@@ -106,15 +125,7 @@ def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], me
         f"{html.escape(str(r['reason']))}</li>"
         for _, r in bad.iterrows()
     )
-    ok = table[table["status"].isin(["completed", "failed-acceptance"])]
-    best = ""
-    if len(ok) and metric in ok:
-        b = ok.loc[ok[metric].idxmin()]
-        best = (
-            f"<p><b>Smallest {html.escape(metric)}:</b> {b[metric]:.4g} at "
-            + ", ".join(f"{html.escape(k)} = {b[k]}" for k in keys)
-            + f" ({b['id']}).</p>"
-        )
+    best = _best_line(table, keys, metric)
     body = (
         f"<h1>fatigue-bench sweep: {len(table)} variants</h1>{best}"
         + (f"<h2>Variants that did not run</h2><ul>{notes}</ul>" if notes else "")

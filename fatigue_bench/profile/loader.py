@@ -14,7 +14,7 @@ from ..spec.statistics import STATISTICS
 from . import yaml_source
 from .checks import check_campaign
 from .errors import InputError, Problem
-from .schema import REQUIRED_ROOT_SECTIONS, Profile
+from .schema import REQUIRED_ROOT_SECTIONS, Limit, Profile
 from .yaml_source import Key, Marks
 
 _PACKAGE = Path(__file__).resolve().parents[1]
@@ -139,35 +139,72 @@ def _mark_for(marks: Marks, loc: Key, default_file: str) -> tuple[str, int, int]
 def _model_at(loc: Key) -> type[BaseModel] | None:
     """The section model that holds the key at ``loc`` (for 'did you mean')."""
     model: Any = Profile
-    for part in loc:
+    for depth, part in enumerate(loc):
         if isinstance(part, int) or model is None:
             return None
-        if part == "acceptance":
-            return None
+        if part == "acceptance":  # statistic name -> a Limit
+            return Limit if len(loc) > depth + 1 else None
         info = model.model_fields.get(part)
         if info is None:
             return None
-        ann = info.annotation
-        model = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
+        model = _section(info.annotation)
     return model
 
 
+def _section(annotation) -> type[BaseModel] | None:
+    return (
+        annotation if isinstance(annotation, type) and issubclass(annotation, BaseModel) else None
+    )
+
+
+#: the unit a key's name ends in (docs/profile-reference.md: every key is SI)
+UNITS = {"_m": "metres", "_s": "seconds", "_n": "newtons", "_pa": "pascals", "_kg": "kilograms",
+         "_v": "volts", "_hz": "hertz", "_m2": "square metres", "_m3": "cubic metres",
+         "_n_m": "N/m", "_n_s_m": "N s/m", "_m_s": "m/s", "_m_s2": "m/s^2", "_k": "kelvin",
+         "_mm": "millimetres"}  # fmt: skip
+
+
+def unit_of(key: str) -> str:
+    """The unit a key's name says (its longest matching suffix), or ''."""
+    ends = [suffix for suffix in UNITS if key.endswith(suffix)]
+    return UNITS[max(ends, key=len)] if ends else ""
+
+
 def _describe_valid(loc: Key) -> str:
+    """What a leaf key takes, in a few words; '' for a section (its keys say it)."""
     parent = _model_at(loc[:-1]) if loc else None
     if parent is None or not isinstance(loc[-1], str):
         return ""
     info = parent.model_fields.get(loc[-1])
-    if info is None:
+    if info is None or _section(info.annotation) is not None:
         return ""
     bounds = []
     for meta in info.metadata:
         for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
             val = getattr(meta, attr, None)
             if val is not None:
-                bounds.append(f"{sym} {val}")
+                bounds.append(f"{sym} {val:g}" if isinstance(val, float) else f"{sym} {val}")
     ann = getattr(info.annotation, "__name__", str(info.annotation))
+    unit = unit_of(loc[-1])
+    what = f"{ann} in {unit}" if unit else ann
     rng = f" {' and '.join(bounds)}" if bounds else ""
-    return f" Valid: {ann}{rng} ({info.description}; default {info.default!r})."
+    default = info.default
+    shown = f"{default:g}" if isinstance(default, float) else repr(default)
+    return f" Valid: {what}{rng} (default {shown}: {info.description})."
+
+
+def _misplaced(key: str, loc: Key) -> str:
+    """Where ``key`` would be a key, when it is one of a section beside ``loc`` (an
+    indentation slip, say)."""
+    parent = _model_at(loc)
+    if parent is None:
+        return ""
+    for name, info in parent.model_fields.items():
+        sub = _section(info.annotation)
+        if sub is not None and key in sub.model_fields:
+            where = ".".join([*map(str, loc), name])
+            return f" '{key}' is a key of {where}: is it indented under '{name}:'?"
+    return ""
 
 
 def _pydantic_problems(exc: ValidationError, marks: Marks, label: str) -> list[Problem]:
@@ -180,10 +217,9 @@ def _pydantic_problems(exc: ValidationError, marks: Marks, label: str) -> list[P
         if kind == "extra_forbidden":
             parent = _model_at(loc[:-1])
             options = list(parent.model_fields) if parent else []
-            msg = (
-                f"unknown key '{loc[-1]}'.{_suggest(str(loc[-1]), options)} "
-                f"Valid keys here: {', '.join(options)}."
-            )
+            hint = _misplaced(str(loc[-1]), loc[:-1]) or _suggest(str(loc[-1]), options)
+            valid = f" Valid keys here: {', '.join(options)}." if options else ""
+            msg = f"unknown key '{loc[-1]}'.{hint}{valid}"
         elif kind == "missing":
             msg = f"required key '{loc[-1]}' is missing.{_describe_valid(loc)}"
         else:

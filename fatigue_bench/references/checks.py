@@ -56,7 +56,27 @@ def check_references(profile: Profile) -> list[tuple[str, str]]:
             (
                 "references.switch.threshold_m",
                 f"{sw.threshold_m} m is outside the move: the desired position never crosses it; "
-                f"valid: start_m < threshold_m <= end_m ({pos.start_m} .. {pos.end_m})",
+                f"valid: start_m < threshold_m <= end_m ({pos.start_m} .. {pos.end_m})"
+                + _suggested_threshold(profile),
             )
         )
     return out
+
+
+def _suggested_threshold(profile: Profile) -> str:
+    """What ``fatigue-bench design`` would pick for this move: where following the
+    reference takes no pneumatic force on the forward move ('' when it has none)."""
+    from ..plant.params import BenchParams
+    from .switching import switch_report
+
+    pos = profile.references.position
+    refs = profile.references
+    switch = refs.switch.model_copy(update={"threshold_m": pos.end_m})
+    trial = profile.model_copy(update={"references": refs.model_copy(update={"switch": switch})})
+    try:
+        y = switch_report(trial, BenchParams.from_bench(profile.bench))["force_neutral_threshold_m"]
+    except (ValueError, IndexError, ZeroDivisionError):
+        return ""
+    if not pos.start_m < y <= pos.end_m:
+        return ""
+    return f"; for this move, fatigue-bench design suggests threshold_m = {y:.4f}"

@@ -1,0 +1,71 @@
+"""The acceptance verdict of a run as JUnit XML, for CI test reporters (GitLab, Jenkins,
+GitHub): one test case per acceptance limit, failed with the cycles that broke it, plus
+one for the run itself (an aborted or interrupted run is an error)."""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+#: how many failing cycles a failure message lists
+LISTED = 20
+
+
+def _bounds(lim: dict) -> str:
+    low, high = lim.get("min"), lim.get("max")
+    if low is not None and high is not None:
+        return f"within [{low:g}, {high:g}]"
+    return f">= {low:g}" if low is not None else f"<= {high:g}"
+
+
+def junit_xml(summary: dict, run_dir: Path, reason: str = "") -> ET.ElementTree:
+    """The JUnit document of a run's ``summary.json`` (``reason``: why it stopped)."""
+    acc = summary.get("acceptance") or {}
+    limits = acc.get("limits") or {}
+    name = f"fatigue-bench {summary.get('profile', run_dir.name)}"
+    suite = ET.Element("testsuite", name=name, tests=str(len(limits) + 1))
+    failures = errors = skipped = 0
+    status = summary.get("status", "")
+    run_case = ET.SubElement(suite, "testcase", classname="run", name="campaign")
+    done, planned = summary.get("completed_cycles", 0), summary.get("planned_cycles", 0)
+    if status in ("aborted", "interrupted"):
+        errors += 1
+        reason = reason or (summary.get("end") or {}).get("reason", status)
+        first = reason.strip().splitlines()[0] if reason.strip() else status
+        e = ET.SubElement(run_case, "error", type=status, message=f"{status}: {first}")
+        e.text = f"{reason}\n{done} of {planned} cycles completed in {run_dir}"
+    ET.SubElement(run_case, "system-out").text = f"{done}/{planned} cycles in {run_dir}"
+    for stat, lim in limits.items():
+        case = ET.SubElement(suite, "testcase", classname="acceptance",
+                             name=f"{stat} {_bounds(lim)}")  # fmt: skip
+        judged, bad = lim.get("judged_cycles", 0), lim.get("failing_cycles", 0)
+        if judged == 0:
+            skipped += 1
+            ET.SubElement(case, "skipped", message=f"{stat} was not measured on this bench")
+        elif bad:
+            failures += 1
+            cycles = lim.get("first_failing", [])[:LISTED]
+            more = "" if bad <= len(cycles) else f" and {bad - len(cycles)} more"
+            worst = lim.get("worst_value")
+            text = (f"{bad} of {judged} cycles outside {_bounds(lim)}: cycles "
+                    f"{', '.join(map(str, cycles))}{more}; worst {worst:g}")  # fmt: skip
+            f = ET.SubElement(case, "failure", type="acceptance", message=text)
+            f.text = text
+    suite.set("failures", str(failures))
+    suite.set("errors", str(errors))
+    suite.set("skipped", str(skipped))
+    root = ET.Element("testsuites", name="fatigue-bench")
+    root.append(suite)
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def write_junit(run_dir: Path, path: Path) -> Path:
+    """Write the JUnit XML of the run in ``run_dir`` to ``path``."""
+    summary = json.loads((run_dir / "summary.json").read_text())
+    manifest = json.loads((run_dir / "manifest.json").read_text())
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tree = junit_xml(summary, run_dir, manifest.get("reason", ""))
+    tree.write(path, encoding="utf-8", xml_declaration=True)
+    return path

@@ -1,0 +1,189 @@
+"""What ``fatigue-bench watch`` shows of a run in progress, read from its folder alone.
+
+:func:`read_state` reads the manifest and the cycle journal (``cycles.csv``, one row per
+finished cycle), never writing anything and never locking: the run goes on undisturbed,
+from any terminal or machine that sees the folder. :func:`render` draws it: progress,
+cycles/s and the time left, the verdict so far and the latest breaches, small trends of
+the key statistics (the load on the specimen first), and the link's timing on a bench run.
+"""
+
+from __future__ import annotations
+
+import calendar
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+from rich.console import Group
+from rich.table import Table
+from rich.text import Text
+
+from ..campaign.acceptance import breaks
+from ..profile.schema import Limit
+from ..spec.statistics import STATISTICS
+
+#: the trends shown, in this order, when the run has them (the load on the specimen first)
+TRENDS = ("load_mae_n", "contact_peak_n", "force_peak_n", "pos_mae_mm", "force_mae_n",
+          "force_max_err_n", "stiffness_ratio")  # fmt: skip
+LINK = ("jitter_p99_us", "jitter_max_us", "late_commands", "lost_frames", "foreign_frames")
+BARS = "▁▂▃▄▅▆▇█"
+WIDTH = 40  # characters of a trend
+
+
+@dataclass
+class WatchState:
+    folder: Path
+    profile: str = ""
+    status: str = "running"
+    reason: str = ""
+    planned: int = 0
+    done: int = 0
+    rate: float = math.nan  # cycles per second of this session
+    limits: dict[str, Limit] = field(default_factory=dict)
+    table: pd.DataFrame = field(default_factory=pd.DataFrame)
+    failing: int = 0
+    breaches: list[tuple[int, str, float, str]] = field(default_factory=list)
+
+    @property
+    def eta_s(self) -> float:
+        left = self.planned - self.done
+        return left / self.rate if self.rate > 0 and left > 0 else math.nan
+
+    @property
+    def running(self) -> bool:
+        return self.status == "running"
+
+
+def _json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError):  # being rewritten this instant: next time
+        return None
+
+
+def _limits(folder: Path) -> dict[str, Limit]:
+    try:
+        acc = (yaml.safe_load((folder / "profile.yaml").read_text()) or {}).get("acceptance")
+    except (OSError, yaml.YAMLError):
+        return {}
+    return {k: Limit(**{b: v.get(b) for b in ("min", "max")}) for k, v in (acc or {}).items()}
+
+
+def _utc(stamp) -> float:
+    try:
+        return float(calendar.timegm(time.strptime(stamp, "%Y-%m-%dT%H:%M:%SZ")))
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _session(manifest: dict) -> tuple[float, float, int]:
+    """When this session started and ended (epoch seconds; NaN: not yet), its first cycle."""
+    session = (manifest.get("sessions") or [{}])[-1]
+    start = _utc(session.get("started_utc") or manifest.get("started_utc"))
+    return start, _utc(session.get("ended_utc")), int(session.get("from_cycle", 1))
+
+
+def read_state(folder: Path, before: WatchState | None = None) -> WatchState:
+    """The run in ``folder`` as its files say now (``before``: what to keep of a file
+    caught being rewritten)."""
+    manifest = _json(folder / "manifest.json")
+    if manifest is None:
+        if before is not None:
+            return before
+        raise FileNotFoundError(folder / "manifest.json")
+    s = WatchState(folder, manifest.get("profile", folder.name), manifest.get("status", ""),
+                   manifest.get("reason", ""), int(manifest.get("planned_cycles", 0)))  # fmt: skip
+    s.limits = before.limits if before is not None else _limits(folder)
+    try:
+        s.table = pd.read_csv(folder / "cycles.csv")
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError):
+        s.table = before.table if before is not None else pd.DataFrame()
+    s.done = int(s.table["cycle"].max()) if len(s.table) else 0
+    t0, t1, first = _session(manifest)
+    if s.done >= first and math.isfinite(t0):
+        until = t1 if math.isfinite(t1) else time.time()
+        s.rate = (s.done - first + 1) / max(until - t0, 1.0)  # the stamps are whole seconds
+    bad = np.zeros(len(s.table), bool)
+    for name, lim in s.limits.items():
+        if name not in s.table:
+            continue
+        values = s.table[name].to_numpy(dtype=float)
+        hit = breaks(name, lim, values)
+        bad |= hit
+        for i in np.flatnonzero(hit)[-3:]:
+            cycle = int(s.table["cycle"].iloc[i])
+            s.breaches.append((cycle, name, float(values[i]), lim.text()))
+    s.failing = int(bad.sum())
+    s.breaches = sorted(s.breaches)[-3:]
+    return s
+
+
+def sparkline(values: np.ndarray, width: int = WIDTH) -> str:
+    """The series in ``width`` characters (each the largest of its share of the cycles)."""
+    v = values[np.isfinite(values)]
+    if v.size == 0:
+        return ""
+    if v.size > width:
+        v = np.array([chunk.max() for chunk in np.array_split(v, width)])
+    low, high = float(v.min()), float(v.max())
+    span = high - low
+    idx = np.zeros(v.size, int) if span == 0 else np.round((v - low) / span * 7).astype(int)
+    return "".join(BARS[i] for i in idx)
+
+
+def _clock(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "-"
+    seconds = int(seconds)
+    h, rem = divmod(seconds, 3600)
+    return f"{h}:{rem // 60:02d}:{rem % 60:02d}" if h < 48 else f"{seconds / 86400:.1f} days"
+
+
+def _rate(per_s: float) -> str:
+    if not math.isfinite(per_s) or per_s <= 0:
+        return "-"
+    return f"{per_s:.1f} cycles/s" if per_s >= 1 else f"{1 / per_s:.1f} s/cycle"
+
+
+def verdict_text(s: WatchState) -> str:
+    if not s.limits:
+        return "nothing judged (the profile has no acceptance limits)"
+    so_far = " so far" if s.running else ""
+    if not s.failing:
+        return f"every cycle{so_far} passes ({len(s.limits)} limits)"
+    return f"{s.failing} of {s.done} cycles{so_far} fail a limit"
+
+
+def render(s: WatchState) -> Group:
+    head = Text(f"{s.profile}  {s.done}/{s.planned} cycles  {_rate(s.rate)}  ")
+    head.append(f"time left {_clock(s.eta_s)}  " if s.running else "")
+    head.append(s.status, style="bold")
+    verdict = Text(verdict_text(s), style="red" if s.failing else "green")
+    parts = [head, verdict]
+    for cycle, name, value, limit in s.breaches:
+        parts.append(Text(f"  cycle {cycle}: {name} = {value:.4g} (limit {limit})", style="red"))
+    trends = Table(box=None, show_header=False, pad_edge=False)
+    for name in [n for n in TRENDS if n in s.table and s.table[n].notna().any()][:6]:
+        values = s.table[name].to_numpy(dtype=float)
+        lim = s.limits.get(name)
+        trends.add_row(
+            f"{name} ({STATISTICS[name].unit})",
+            sparkline(values),
+            f"last {values[-1]:.4g}" + (f"  limit {lim.text()}" if lim is not None else ""),
+        )
+    parts.append(trends)
+    link = [n for n in LINK if n in s.table and s.table[n].notna().any()]
+    if link:
+        last = s.table.iloc[-1]
+        worst = s.table[link].max()
+        parts.append(Text("link: " + ", ".join(
+            f"{n} {last[n]:.0f} (worst {worst[n]:.0f})" for n in link)))  # fmt: skip
+    if not s.running:
+        end = f"{s.status}: {s.reason}" if s.reason else s.status
+        parts.append(Text(f"{end} - {s.done}/{s.planned} cycles in {s.folder}", style="bold"))
+    return Group(*parts)

@@ -1,0 +1,142 @@
+"""What the command line says to a user who got something wrong, and the small things a
+CLI user expects (--version, --set on validate and show, flags shown as flags, JUnit)."""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from fatigue_bench.outputs.junit import junit_xml
+
+from .support.cli import cli
+
+
+def problem_line(r) -> str:
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr and r.stderr.startswith("error: 1 problem")
+    return r.stderr.splitlines()[1]
+
+
+@pytest.mark.parametrize(
+    ("text", "says", "never"),
+    [
+        ("bench: {stroke_m: 500}\n", ["in metres", "<= 5", "default 0.5"], ["Bench("]),
+        ("references:\n  force:\n  plateau_n: 100\n",
+         ["is a key of references.force", "indented under 'force:'"], []),
+        ("acceptance: {pos_mae_mm: {maximum: 1}}\n",
+         ["Did you mean 'max'?", "Valid keys here: min, max, action."], ["here: ."]),
+    ],
+    ids=["unit", "indentation", "acceptance-key"],
+)  # fmt: skip
+def test_a_wrong_profile_says_what_is_valid_in_a_few_words(tmp_path, text, says, never):
+    prof = tmp_path / "p.yaml"
+    prof.write_text("extends: smoke\n" + text)
+    line = problem_line(cli("validate", str(prof)))
+    assert str(prof) in line and len(line) < 400, line
+    for s in says:
+        assert s in line, line
+    for s in never:
+        assert s not in line, line
+
+
+def test_a_section_level_error_does_not_print_the_section(tmp_path):
+    line = problem_line(cli("validate", "smoke", "--set", "bench.supply_pressure_pa=7"))
+    assert "must exceed atmospheric_pressure_pa" in line and "Bench(" not in line
+    assert len(line) < 200, line
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["validate", "smoke", "--sett", "x"], "No such option: --sett"),
+        (["run", "smoke", "--cycles", "abc"], "Invalid value for '--cycles'"),
+        (["nosuch"], "No such command 'nosuch'"),
+    ],
+)
+def test_command_line_mistakes_print_in_the_same_style_as_profile_mistakes(args, says):
+    line = problem_line(cli(*args))
+    assert says in line and "--help" in line and "╭" not in line
+
+
+def test_version_validate_show_with_set_and_flags_in_help():
+    r = cli("--version")
+    assert r.returncode == 0 and r.stdout.startswith("fatigue-bench ")
+    r = cli("validate", "smoke", "--set", "campaign.cycles=7")
+    assert r.returncode == 0 and "7 cycles" in r.stdout
+    r = cli("show", "smoke", "--set", "campaign.cycles=7")
+    assert r.returncode == 0 and "  cycles: 7\n" in r.stdout
+    r = cli("run", "--help")
+    quiet = next(line for line in r.stdout.splitlines() if "--quiet" in line)
+    assert "<bool>" not in quiet and "<bool>" not in r.stdout
+
+
+SUMMARY = {
+    "profile": "p",
+    "status": "failed-acceptance",
+    "completed_cycles": 30,
+    "planned_cycles": 30,
+    "acceptance": {
+        "limits": {
+            "pos_mae_mm": {"min": None, "max": 1.6, "failing_cycles": 25, "judged_cycles": 30,
+                           "first_failing": list(range(3, 28)), "worst_value": 2.5},
+            "static_err_fwd_mm": {"min": -0.6, "max": 0.6, "failing_cycles": 0,
+                                  "judged_cycles": 30, "first_failing": [], "worst_value": 0.1},
+            "late_commands": {"min": None, "max": 5, "failing_cycles": 0, "judged_cycles": 0,
+                              "first_failing": [], "worst_value": None},
+        }
+    },
+}  # fmt: skip
+
+
+def test_junit_has_one_case_per_limit_failed_with_its_cycles(tmp_path):
+    root = junit_xml(SUMMARY, tmp_path).getroot()
+    suite = root.find("testsuite")
+    assert (suite.get("tests"), suite.get("failures"), suite.get("skipped")) == ("4", "1", "1")
+    cases = {c.get("name"): c for c in suite.iter("testcase")}
+    failure = cases["pos_mae_mm <= 1.6"].find("failure")
+    assert "25 of 30 cycles" in failure.get("message") and "cycles 3, 4," in failure.get("message")
+    assert "and 5 more" in failure.get("message") and "worst 2.5" in failure.get("message")
+    assert cases["static_err_fwd_mm within [-0.6, 0.6]"].find("failure") is None
+    assert cases["late_commands <= 5"].find("skipped") is not None
+    aborted = junit_xml({**SUMMARY, "status": "aborted"}, tmp_path, "SafetyStop: x\nmore").getroot()
+    error = aborted.find("testsuite/testcase/error")
+    assert error.get("message") == "aborted: SafetyStop: x" and "more" in error.text
+
+
+def test_run_writes_junit_that_a_reporter_reads(tmp_path):
+    out, xml = tmp_path / "run", tmp_path / "reports" / "junit.xml"
+    r = cli("run", "smoke", "--cycles", "2", "--out", str(out), "--no-report", "--quiet",
+            "--junit", str(xml))  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    suite = ET.parse(xml).getroot().find("testsuite")
+    assert suite.get("failures") == "0" and suite.get("errors") == "0"
+    assert int(suite.get("tests")) == len(list(suite.iter("testcase"))) >= 7
+
+
+def test_a_duration_typed_in_the_wrong_unit_is_pointed_out(tmp_path):
+    prof = tmp_path / "p.yaml"
+    prof.write_text("extends: smoke\nreferences:\n  position: {rest_before_s: 700}\n")
+    r = cli("validate", str(prof))
+    assert r.returncode == 0
+    assert "rest_before_s = 700 s: durations are in seconds" in r.stdout
+    assert "did you mean 0.7 s?" in r.stdout
+    assert "note" not in cli("validate", "smoke").stdout  # the bundled profiles are plausible
+
+
+def test_simulate_refuses_to_overwrite_and_says_when_the_input_is_long(tmp_path):
+    csv, out = tmp_path / "u.csv", tmp_path / "out.csv"
+    csv.write_text("t_s,u_v\n0,0\n100,1\n120,0\n")  # 120 "s": milliseconds, probably
+    r = cli("simulate", "smoke", "--input", str(csv), "--out", str(out))
+    assert r.returncode == 0 and "column t_s is in seconds" in r.stdout
+    again = cli("simulate", "smoke", "--input", str(csv), "--out", str(out))
+    assert again.returncode == 2 and "--force" in problem_line(again)
+    forced = cli("simulate", "smoke", "--input", str(csv), "--out", str(out), "--force")
+    assert forced.returncode == 0
+
+
+def test_an_inherited_threshold_that_no_longer_fits_says_so_and_what_design_picks(tmp_path):
+    prof = tmp_path / "p.yaml"
+    prof.write_text("extends: smoke\nreferences:\n  position: {end_m: 0.15}\n")
+    line = problem_line(cli("validate", str(prof)))
+    assert "inherited by" in line and "threshold_m = 0.1499" in line

@@ -1,0 +1,51 @@
+"""``fatigue-bench watch``: a run followed from its folder alone."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+from rich.console import Console
+
+from fatigue_bench.outputs.watch import read_state, render, sparkline
+
+from .support.cli import cli, start
+
+
+def test_the_view_of_a_folder_says_progress_breaches_and_trends(tmp_path):
+    (tmp_path / "manifest.json").write_text(json.dumps({
+        "profile": "p", "status": "running", "planned_cycles": 10,
+        "sessions": [{"started_utc": "2026-12-18T07:00:00Z", "from_cycle": 1}]}))  # fmt: skip
+    (tmp_path / "profile.yaml").write_text("acceptance:\n  pos_mae_mm: {max: 1.6}\n")
+    mae = [0.5, 0.6, 1.9, 0.7]
+    rows = ["cycle,pos_mae_mm,load_mae_n,jitter_p99_us"]
+    rows += [f"{i + 1},{m},{2 + i},nan" for i, m in enumerate(mae)]
+    (tmp_path / "cycles.csv").write_text("\n".join(rows) + "\n")
+    s = read_state(tmp_path)
+    assert (s.done, s.planned, s.failing, s.running) == (4, 10, 1, True)
+    assert s.breaches == [(3, "pos_mae_mm", 1.9, "<=1.6")]
+    console = Console(width=100, record=True)
+    console.print(render(s))
+    text = console.export_text()
+    assert "4/10 cycles" in text and "1 of 4 cycles so far fail a limit" in text
+    assert "cycle 3: pos_mae_mm = 1.9 (limit <=1.6)" in text
+    lines = text.splitlines()
+    assert lines.index(next(x for x in lines if x.startswith("load_mae_n"))) < lines.index(
+        next(x for x in lines if x.startswith("pos_mae_mm"))
+    )  # the load first
+    assert "link:" not in text  # no link columns on a simulated run
+    assert sparkline(np.array([0.0, 1.0, 2.0])) == "▁▅█"
+
+
+def test_watch_follows_a_run_to_its_end_and_exits_with_its_code(tmp_path):
+    out = tmp_path / "run"
+    run = start("run", "smoke", "--cycles", "300", "--out", str(out), "--no-report", "--quiet")
+    deadline = time.time() + 120
+    while not (out / "manifest.json").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    r = cli("watch", str(out), "--interval", "0.1")
+    run.communicate(timeout=300)
+    assert r.returncode == run.returncode == 0, r.stdout + r.stderr
+    assert "completed - 300/300 cycles in" in r.stdout and "every cycle passes" in r.stdout
+    assert cli("watch", str(tmp_path)).returncode == 2  # not a run folder
