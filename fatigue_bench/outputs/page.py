@@ -26,12 +26,12 @@ def _fmt(v) -> str:
 def _limit_text(lim: dict | None) -> str:
     if not lim:
         return ""
-    parts = []
-    if lim.get("min") is not None:
-        parts.append(f"&ge; {lim['min']:g}")
-    if lim.get("max") is not None:
-        parts.append(f"&le; {lim['max']:g}")
-    return " and ".join(parts)
+    low, high = lim.get("min"), lim.get("max")
+    if low is not None and high is not None:
+        return f"[{low:g}, {high:g}]"  # short: it stays on one line on a phone
+    if low is not None:
+        return f"&ge; {low:g}"
+    return f"&le; {high:g}" if high is not None else ""
 
 
 CSS = """

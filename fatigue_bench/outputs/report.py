@@ -78,8 +78,8 @@ def _summary_table(run: RunData) -> str:
     paper = bool(run.summary.get("paper_benchmark"))
     # what the verdict rests on first (limit, worst, failing): on a phone they are on screen
     head = (
-        "<tr><th>statistic</th><th>limit</th><th>worst</th><th>failing cycles</th>"
-        "<th>mean</th><th>p99</th><th>worst cycle</th>"
+        "<tr><th>statistic</th><th>limit</th><th>worst</th><th>failing</th>"
+        "<th>mean</th><th>p99</th><th>worst at cycle</th>"
         + ("<th>paper</th>" if paper else "")
         + "</tr>"
     )
@@ -88,7 +88,7 @@ def _summary_table(run: RunData) -> str:
         bad = " class='bad'" if r["failing"] else ""
         unit = f" ({html.escape(r['unit'])})" if r["unit"] and r["unit"] != "-" else ""
         body.append(
-            f"<tr><td>{r['statistic']}{unit}</td><td>{_limit_text(r['limit'])}</td>"
+            f"<tr><td>{r['statistic']}{unit}</td><td class='lim'>{_limit_text(r['limit'])}</td>"
             f"<td>{_fmt(r['max'])}</td><td{bad}>{_fmt(r['failing'])}</td>"
             f"<td>{_fmt(r['mean'])}</td><td>{_fmt(r['p99'])}</td><td>{r['worst_cycle']}</td>"
             + (f"<td>{html.escape(r['paper'])}</td>" if paper else "")
