@@ -126,13 +126,16 @@ def test_a_duration_typed_in_the_wrong_unit_is_pointed_out(tmp_path):
 
 def test_simulate_refuses_to_overwrite_and_says_when_the_input_is_long(tmp_path):
     csv, out = tmp_path / "u.csv", tmp_path / "out.csv"
-    csv.write_text("t_s,u_v\n0,0\n100,1\n120,0\n")  # 120 "s": milliseconds, probably
+    csv.write_text("t_s,u_v\n0,0\n50,1\n61,0\n")  # 61 "s": milliseconds, probably
     r = cli("simulate", "smoke", "--input", str(csv), "--out", str(out))
     assert r.returncode == 0 and "column t_s is in seconds" in r.stdout
     again = cli("simulate", "smoke", "--input", str(csv), "--out", str(out))
     assert again.returncode == 2 and "--force" in problem_line(again)
-    forced = cli("simulate", "smoke", "--input", str(csv), "--out", str(out), "--force")
-    assert forced.returncode == 0
+    short = tmp_path / "short.csv"
+    short.write_text("t_s,u_v\n0,0\n0.5,1\n")
+    forced = cli("simulate", "smoke", "--input", str(short), "--out", str(out), "--force")
+    assert forced.returncode == 0 and "column t_s" not in forced.stdout
+    assert len(out.read_text().splitlines()) < 1000  # overwritten
 
 
 def test_an_inherited_threshold_that_no_longer_fits_says_so_and_what_design_picks(tmp_path):

@@ -95,7 +95,7 @@ def _execute_with_display(folder, spec, scheduler, workers, keys, chosen):
         task = bar.add_task("variants", total=len(spec.variants))
 
         def on_variant(row: dict) -> None:
-            params = ", ".join(f"{k.rsplit('.', 1)[-1]}={row.get(k)}" for k in keys)
+            params = ", ".join(f"{k.rsplit('.', 1)[-1]}={_value(row.get(k))}" for k in keys)
             value = row.get(chosen)
             figure = f"{chosen} {value:.4g}" if isinstance(value, float) else row.get("reason", "")
             bar.console.print(
