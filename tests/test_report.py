@@ -192,3 +192,26 @@ def test_the_best_sweep_variant_is_a_passing_one_or_none_is_named():
     assert "Best passing variant" in line and "12.5 at" in line and "0.22655 (v0002)" in line
     none = _best_line(table.assign(status="failed-acceptance"), [key], "force_max_err_n_max")
     assert "No variant passes acceptance" in none and "15.32" not in none
+
+
+def test_a_sweep_figure_draws_the_per_cycle_limit_of_what_it_aggregates(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fatigue_bench.outputs.sweep_report import _limit_line, variant_limits
+
+    (tmp_path / "variants" / "v0001").mkdir(parents=True)
+    (tmp_path / "variants" / "v0001" / "profile.yaml").write_text(
+        "acceptance:\n  force_max_err_n: {max: 14}\n  static_err_fwd_mm: {min: -0.6, max: 0.6}\n"
+    )
+    limits = variant_limits(tmp_path)
+    assert limits["force_max_err_n"] == {"min": None, "max": 14}
+    fig, ax = plt.subplots()
+    _limit_line(ax, "force_max_err_n_max", limits)
+    _limit_line(ax, "static_err_fwd_mm_mean", limits)
+    _limit_line(ax, "switch_du_v_max", limits)  # no limit: no line
+    drawn = sorted(line.get_ydata()[0] for line in ax.get_lines())
+    plt.close(fig)
+    assert drawn == [-0.6, 0.6, 14]

@@ -35,7 +35,33 @@ def _unit(col: str) -> str:
     return "cycles" if col == "failing_cycles" else ""
 
 
-def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path) -> Path:
+def variant_limits(sweep_dir: Path) -> dict[str, dict]:
+    """The acceptance limits of the sweep's variants (those of its first variant's
+    resolved profile: a sweep varies settings, not limits, unless it says so)."""
+    import yaml
+
+    for profile in sorted((sweep_dir / "variants").glob("*/profile.yaml"))[:1]:
+        try:
+            acc = (yaml.safe_load(profile.read_text()) or {}).get("acceptance") or {}
+        except (OSError, yaml.YAMLError):
+            return {}
+        return {k: {"min": v.get("min"), "max": v.get("max")} for k, v in acc.items()}
+    return {}
+
+
+def _limit_line(ax, col: str, limits: dict) -> None:
+    """The per-cycle limit of the statistic a column aggregates (a column's largest
+    value must stay below a max; its smallest above a min)."""
+    stat, _, agg = col.rpartition("_")
+    lim = limits.get(stat) or {}
+    for bound in ("max", "min"):
+        if lim.get(bound) is not None and (agg == bound or agg == "mean"):
+            ax.axhline(lim[bound], color=plots.COLORS["limit"], ls="--", lw=0.9, zorder=1,
+                       label=f"per-cycle limit {bound} {lim[bound]:g}")  # fmt: skip
+
+
+def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path,
+                 limits: dict | None = None) -> Path:  # fmt: skip
     plt = plots._plt()
     from matplotlib.ticker import MaxNLocator
 
@@ -59,6 +85,7 @@ def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path) -> Path:
             best = passing.loc[passing[col].idxmin()]
             ax.axvline(best[key], color=plots.COLORS["switch"], ls="--", lw=0.9,
                        label=f"best passing at {best[key]:.6g}")  # fmt: skip
+        _limit_line(ax, col, limits or {})
         ax.set_title(
             f"{col} ({_unit(col)})", loc="left", fontweight="bold" if col == metric else "normal"
         )
@@ -94,7 +121,9 @@ def _best_line(table: pd.DataFrame, keys: list[str], metric: str) -> str:
 
 def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], metric: str) -> Path:
     figs = [
-        sweep_figure(table, k, metric, sweep_dir / "figures" / f"sweep-{k}.png")
+        sweep_figure(
+            table, k, metric, sweep_dir / "figures" / f"sweep-{k}.png", variant_limits(sweep_dir)
+        )  # fmt: skip
         for k in keys
         if table[k].nunique() > 1
     ]
