@@ -244,9 +244,11 @@ def test_a_device_executed_run_stops_on_the_devices_own_limit_check_with_the_dat
     partial = list((tmp_path / "rt" / "traces").glob("cycle-*-partial.parquet"))
     if "homing" in man["reason"]:  # before the first cycle: nothing of a cycle to keep
         assert man["completed_cycles"] == 0 and not partial
-    else:
+    else:  # the cycle cut short is kept up to the breach (none of it when at its sample 0:
+        # a slow upload leaves the bench holding the rest row that long, and it can breach)
         sample = int(man["reason"].split("sample ")[1].split(":")[0])
-        assert len(partial) == 1 and len(pd.read_parquet(partial[0])) == sample
+        kept = len(pd.read_parquet(partial[0])) if partial else 0
+        assert len(partial) <= 1 and kept == sample
     assert "acknowledged the emergency stop 0 period(s)" in man["reason"]  # it stopped itself
 
 
