@@ -47,7 +47,7 @@ def test_a_job_is_assembled_from_its_chunks_in_any_order_and_checked(ctl):
     job = a_job(ctl, ctl.refs)  # a whole cycle: 5400 rows
     link = P.Link(None)
     frames = job.frames(link, 7, 3)
-    assert len(frames) == -(-job.words().size // P.JOB_WORDS) and len(frames[0]) < 1472
+    assert len(frames) == -(-job.words.size // P.JOB_WORDS) and len(frames[0]) < 1472
     asm = JobAssembly(3)
     order = np.random.default_rng(1).permutation(len(frames))
     missing = int(order[-1])

@@ -17,6 +17,7 @@ from rich.text import Text
 from .._cache import is_warm
 from ..campaign.finish import ABORTED, FAILED_ACCEPTANCE, INTERRUPTED, RunOutcome
 from ..campaign.session import Session
+from ..outputs.watch import rate_text
 from ..profile.schema import Profile
 from ..spec.statistics import HEADLINE, PAPER, STATISTICS
 from .app import console, err_console
@@ -68,7 +69,7 @@ def run_with_display(session: Session, quiet: bool, should_stop) -> RunOutcome:
             if now - last["t"] < 0.1 and p.done < p.planned:
                 return
             last["t"] = now
-            rate = _rate((p.done - p.first_cycle + 1) / max(now - p.started, 1e-9))
+            rate = rate_text((p.done - p.first_cycle + 1) / max(now - p.started, 1e-9))
             if not judged:
                 acc = "nothing judged"
             else:
@@ -83,13 +84,6 @@ def run_with_display(session: Session, quiet: bool, should_stop) -> RunOutcome:
     if not err_console.is_terminal:  # a terminal gets its line break from the display
         err_console.line()
     return outcome
-
-
-def _rate(per_s: float) -> str:
-    """Cycles per second, or seconds per cycle when a cycle takes longer than a second."""
-    if per_s >= 10:
-        return f"{per_s:.0f} cycles/s"
-    return f"{per_s:.1f} cycles/s" if per_s >= 1 else f"{1 / per_s:.1f} s/cycle"
 
 
 def _headline(o: RunOutcome, judged: bool) -> str:

@@ -9,6 +9,7 @@ import typer
 
 from ..campaign import sweep as sw
 from ..campaign.sweep_plan import SweepPlan
+from ..outputs.sweep_report import value_text
 from .app import EXIT_ABORTED, console, err_console
 
 
@@ -47,7 +48,7 @@ def run_sweep(p: SweepPlan, scheduler: str, workers: int, quiet: bool) -> int:
         b = verdict.best
         console.print(
             f"  smallest {metric} among the passing variants: {b[metric]:.4g} at "
-            + ", ".join(f"{k} = {_value(b[k])}" for k in keys)
+            + ", ".join(f"{k} = {value_text(b[k])}" for k in keys)
             + f" ({b['id']})",
             highlight=False,
         )
@@ -55,10 +56,6 @@ def run_sweep(p: SweepPlan, scheduler: str, workers: int, quiet: bool) -> int:
         console.print("  no variant passes its acceptance limits", highlight=False)
     p.lock.release()
     return verdict.exit_code
-
-
-def _value(v) -> str:
-    return f"{v:.6g}" if isinstance(v, float) else str(v)
 
 
 def _interrupted(folder: Path, detail: str = "") -> None:
@@ -95,7 +92,7 @@ def _execute_with_display(folder, spec, scheduler, workers, keys, chosen):
         task = bar.add_task("variants", total=len(spec.variants))
 
         def on_variant(row: dict) -> None:
-            params = ", ".join(f"{k.rsplit('.', 1)[-1]}={_value(row.get(k))}" for k in keys)
+            params = ", ".join(f"{k.rsplit('.', 1)[-1]}={value_text(row.get(k))}" for k in keys)
             value = row.get(chosen)
             figure = f"{chosen} {value:.4g}" if isinstance(value, float) else row.get("reason", "")
             bar.console.print(

@@ -12,6 +12,7 @@ job, row, time, the sensed signals and the command it applied.
 
 from __future__ import annotations
 
+import functools
 import zlib
 from dataclasses import dataclass
 
@@ -61,12 +62,14 @@ class Job:
     rows: np.ndarray
     take_state: bool
 
+    @functools.cached_property
     def words(self) -> np.ndarray:
+        """The job's words, in order (built once: the commit and the chunks both read them)."""
         return np.concatenate([self.limits, self.c, self.p_nom, self.st, self.rows.ravel()])
 
     def commit(self) -> tuple:
         """The JOB_COMMIT payload of this job."""
-        w = self.words()
+        w = self.words
         return (
             w.size,
             zlib.crc32(w.astype("<f8").tobytes()),
@@ -81,7 +84,7 @@ class Job:
 
     def frames(self, link: P.Link, session: int, job_id: int) -> list[bytes]:
         """The JOB_DATA frames of this job (the last one padded with zeros)."""
-        w = self.words()
+        w = self.words
         out = []
         for at in range(0, w.size, P.JOB_WORDS):
             chunk = np.zeros(P.JOB_WORDS)

@@ -101,7 +101,8 @@ def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path,
     return plots._save(fig, out)
 
 
-def _value(v) -> str:
+def value_text(v) -> str:
+    """A varied key's value as the sweep prints it (6 significant digits)."""
     return f"{v:.6g}" if isinstance(v, float) else str(v)
 
 
@@ -115,7 +116,7 @@ def _best_line(table: pd.DataFrame, keys: list[str], metric: str) -> str:
         ran = table[table["status"] == "failed-acceptance"]
         return f"<p><b>No variant passes acceptance</b> ({len(ran)} ran and failed it).</p>"
     b = passing.loc[passing[metric].idxmin()]
-    at = ", ".join(f"{html.escape(k)} = {html.escape(_value(b[k]))}" for k in keys)
+    at = ", ".join(f"{html.escape(k)} = {html.escape(value_text(b[k]))}" for k in keys)
     return f"<p><b>Best passing variant, smallest {m}:</b> {b[metric]:.4g} at {at} ({b['id']}).</p>"
 
 

@@ -144,9 +144,12 @@ def _clock(seconds: float) -> str:
     return f"{h}:{rem // 60:02d}:{rem % 60:02d}" if h < 48 else f"{seconds / 86400:.1f} days"
 
 
-def _rate(per_s: float) -> str:
+def rate_text(per_s: float) -> str:
+    """Cycles per second, or seconds per cycle when a cycle takes longer than a second."""
     if not math.isfinite(per_s) or per_s <= 0:
         return "-"
+    if per_s >= 10:
+        return f"{per_s:.0f} cycles/s"
     return f"{per_s:.1f} cycles/s" if per_s >= 1 else f"{1 / per_s:.1f} s/cycle"
 
 
@@ -160,7 +163,7 @@ def verdict_text(s: WatchState) -> str:
 
 
 def render(s: WatchState) -> Group:
-    head = Text(f"{s.profile}  {s.done}/{s.planned} cycles  {_rate(s.rate)}  ")
+    head = Text(f"{s.profile}  {s.done}/{s.planned} cycles  {rate_text(s.rate)}  ")
     head.append(f"time left {_clock(s.eta_s)}  " if s.running else "")
     head.append(s.status, style="bold")
     verdict = Text(verdict_text(s), style="red" if s.failing else "green")
