@@ -4,12 +4,16 @@ CLI user expects (--version, --set on validate and show, flags shown as flags, J
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import pytest
+import xmlschema
 
 from fatigue_bench.outputs.junit import junit_xml
 
 from .support.cli import cli
+
+DATA = Path(__file__).parent / "data"
 
 
 def problem_line(r) -> str:
@@ -89,8 +93,23 @@ SUMMARY = {
 }  # fmt: skip
 
 
+def _valid_junit(tree_or_path):
+    """Validate against tests/data/junit.xsd (the format CI reporters read), and check that
+    the suite's counts are those of its test cases."""
+    tree = ET.parse(tree_or_path) if isinstance(tree_or_path, Path) else tree_or_path
+    xmlschema.XMLSchema(DATA / "junit.xsd").validate(tree)
+    suite = tree.getroot().find("testsuite")
+    cases = list(suite.iter("testcase"))
+    for what, tag in (("failures", "failure"), ("errors", "error"), ("skipped", "skipped")):
+        assert int(suite.get(what)) == sum(c.find(tag) is not None for c in cases), what
+    assert int(suite.get("tests")) == len(cases)
+    return tree
+
+
 def test_junit_has_one_case_per_limit_failed_with_its_cycles(tmp_path):
-    root = junit_xml(SUMMARY, tmp_path).getroot()
+    root = _valid_junit(junit_xml(SUMMARY, tmp_path, "", "2026-12-18T06:43:25Z",
+                                  "2026-12-18T06:43:36Z")).getroot()  # fmt: skip
+    assert root.find("testsuite").get("time") == "11.000"
     suite = root.find("testsuite")
     assert (suite.get("tests"), suite.get("failures"), suite.get("skipped")) == ("4", "1", "1")
     cases = {c.get("name"): c for c in suite.iter("testcase")}
@@ -99,7 +118,8 @@ def test_junit_has_one_case_per_limit_failed_with_its_cycles(tmp_path):
     assert "and 5 more" in failure.get("message") and "worst 2.5" in failure.get("message")
     assert cases["static_err_fwd_mm within [-0.6, 0.6]"].find("failure") is None
     assert cases["late_commands <= 5"].find("skipped") is not None
-    aborted = junit_xml({**SUMMARY, "status": "aborted"}, tmp_path, "SafetyStop: x\nmore").getroot()
+    aborted = _valid_junit(junit_xml({**SUMMARY, "status": "aborted"}, tmp_path,
+                                     "SafetyStop: x\nmore")).getroot()  # fmt: skip
     error = aborted.find("testsuite/testcase/error")
     assert error.get("message") == "aborted: SafetyStop: x" and "more" in error.text
 
@@ -109,7 +129,8 @@ def test_run_writes_junit_that_a_reporter_reads(tmp_path):
     r = cli("run", "smoke", "--cycles", "2", "--out", str(out), "--no-report", "--quiet",
             "--junit", str(xml))  # fmt: skip
     assert r.returncode == 0, r.stderr
-    suite = ET.parse(xml).getroot().find("testsuite")
+    suite = _valid_junit(xml).getroot().find("testsuite")
+    assert suite.get("timestamp") and float(suite.get("time")) >= 0
     assert suite.get("failures") == "0" and suite.get("errors") == "0"
     assert int(suite.get("tests")) == len(list(suite.iter("testcase"))) >= 7
 

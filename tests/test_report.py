@@ -215,3 +215,59 @@ def test_a_sweep_figure_draws_the_per_cycle_limit_of_what_it_aggregates(tmp_path
     drawn = sorted(line.get_ydata()[0] for line in ax.get_lines())
     plt.close(fig)
     assert drawn == [-0.6, 0.6, 14]
+
+
+#: where the headless browser may be (the Debian package, Google's, the snap)
+BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
+
+#: measures the laid-out page inside its frame and posts the figures to the frame's parent
+MEASURE = """<script>
+addEventListener('load', () => {
+  const heads = [...document.querySelector('table').querySelectorAll('th')];
+  parent.postMessage(JSON.stringify({
+    w: innerWidth, page: document.documentElement.scrollWidth,
+    right: Object.fromEntries(heads.map(th => [th.textContent.trim(),
+                                               Math.round(th.getBoundingClientRect().right)]))
+  }), '*');
+});
+</script>"""
+
+#: headless Chromium's window is at least 500 px wide: the report is laid out in a frame
+#: of the width under test, and the parent writes what the frame measured into its DOM
+FRAME = """<!doctype html><body style="margin:0">
+<pre id="measured"></pre>
+<script>addEventListener('message', e => {
+  document.getElementById('measured').textContent = e.data; });</script>
+<iframe src="report.html" style="width:WIDTHpx;height:900px;border:0"></iframe></body>"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("width", [390, 1280])
+def test_the_report_reads_on_a_phone_and_a_desktop_without_sideways_scrolling(
+    run_dir, tmp_path, width
+):
+    """At 390 px (a phone) and 1280 px the page never scrolls sideways, and the summary
+    table shows each statistic's limit, worst value and failing cycles on screen."""
+    import json
+    import shutil
+    import subprocess
+
+    browser = next((b for b in map(shutil.which, BROWSERS) if b), None)
+    if browser is None:
+        pytest.skip("no headless Chromium on this machine")
+    page = build_report(run_dir)["report"].read_text()
+    (tmp_path / "report.html").write_text(page.replace("</body>", MEASURE + "</body>"))
+    probe = tmp_path / "frame.html"
+    probe.write_text(FRAME.replace("WIDTH", str(width)))
+    r = subprocess.run(
+        [browser, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+         f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1000",
+         "--virtual-time-budget=10000", "--dump-dom", probe.as_uri()],
+        capture_output=True, text=True, timeout=180,
+    )  # fmt: skip
+    found = re.search(r'<pre id="measured">(.+?)</pre>', r.stdout)
+    assert found, r.stderr[-2000:]
+    seen = json.loads(found.group(1).replace("&quot;", '"'))
+    assert seen["w"] == width and seen["page"] <= width, seen
+    for column in ("statistic", "limit", "worst", "failing"):
+        assert 0 < seen["right"][column] <= width, (column, seen)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import xml.etree.ElementTree as ET
+from datetime import datetime
 from pathlib import Path
 
 #: how many failing cycles a failure message lists
@@ -19,15 +20,29 @@ def _bounds(lim: dict) -> str:
     return f">= {low:g}" if low is not None else f"<= {high:g}"
 
 
-def junit_xml(summary: dict, run_dir: Path, reason: str = "") -> ET.ElementTree:
-    """The JUnit document of a run's ``summary.json`` (``reason``: why it stopped)."""
+def _seconds(started: str, ended: str) -> str:
+    """The wall time between two ISO-8601 UTC stamps of the manifest, as JUnit's ``time``."""
+    try:
+        t0, t1 = (datetime.fromisoformat(t.replace("Z", "+00:00")) for t in (started, ended))
+    except (TypeError, ValueError):
+        return "0"
+    return f"{max((t1 - t0).total_seconds(), 0.0):.3f}"
+
+
+def junit_xml(summary: dict, run_dir: Path, reason: str = "", started: str = "",
+              ended: str = "") -> ET.ElementTree:  # fmt: skip
+    """The JUnit document of a run's ``summary.json`` (``reason``: why it stopped;
+    ``started``/``ended``: the manifest's UTC stamps, for the suite's time)."""
     acc = summary.get("acceptance") or {}
     limits = acc.get("limits") or {}
     name = f"fatigue-bench {summary.get('profile', run_dir.name)}"
-    suite = ET.Element("testsuite", name=name, tests=str(len(limits) + 1))
+    wall = _seconds(started, ended)
+    suite = ET.Element("testsuite", name=name, tests=str(len(limits) + 1), time=wall)
+    if started:
+        suite.set("timestamp", started.rstrip("Z"))
     failures = errors = skipped = 0
     status = summary.get("status", "")
-    run_case = ET.SubElement(suite, "testcase", classname="run", name="campaign")
+    run_case = ET.SubElement(suite, "testcase", classname="run", name="campaign", time=wall)
     done, planned = summary.get("completed_cycles", 0), summary.get("planned_cycles", 0)
     if status in ("aborted", "interrupted"):
         errors += 1
@@ -55,7 +70,8 @@ def junit_xml(summary: dict, run_dir: Path, reason: str = "") -> ET.ElementTree:
     suite.set("failures", str(failures))
     suite.set("errors", str(errors))
     suite.set("skipped", str(skipped))
-    root = ET.Element("testsuites", name="fatigue-bench")
+    root = ET.Element("testsuites", {k: suite.get(k) for k in ("tests", "failures", "errors",
+                                                                  "time")}, name="fatigue-bench")
     root.append(suite)
     ET.indent(root)
     return ET.ElementTree(root)
@@ -66,6 +82,7 @@ def write_junit(run_dir: Path, path: Path) -> Path:
     summary = json.loads((run_dir / "summary.json").read_text())
     manifest = json.loads((run_dir / "manifest.json").read_text())
     path.parent.mkdir(parents=True, exist_ok=True)
-    tree = junit_xml(summary, run_dir, manifest.get("reason", ""))
+    tree = junit_xml(summary, run_dir, manifest.get("reason", ""),
+                     manifest.get("started_utc", ""), manifest.get("ended_utc", ""))  # fmt: skip
     tree.write(path, encoding="utf-8", xml_declaration=True)
     return path
