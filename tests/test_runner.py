@@ -99,6 +99,40 @@ def test_signal_then_resume_is_identical(reference_run, tmp_path, sig):
     pd.testing.assert_frame_equal(a, b, check_exact=True)
 
 
+def test_a_second_ctrl_c_skips_the_report_and_keeps_the_data(tmp_path):
+    """The first Ctrl-C ends the run and draws the report, saying a second one skips it;
+    the second leaves every completed cycle and says how to draw the report later."""
+    import threading
+
+    out = tmp_path / "run"
+    proc = start("run", "smoke", "--cycles", "400", "--out", str(out), "--quiet")
+    wait_rows(out / "cycles.csv", 30, proc)
+    said, drawing = [], threading.Event()
+
+    def read():
+        for line in proc.stderr:
+            said.append(line)
+            drawing.set() if "drawing the report (Ctrl-C again to skip it)" in line else None
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    proc.send_signal(signal.SIGINT)
+    assert drawing.wait(120), "".join(said)
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=120)
+    reader.join(30)
+    stdout = proc.stdout.read()
+    proc.stdout.close(), proc.stderr.close()
+    assert proc.returncode == 3, "".join(said)
+    words = "".join("".join(said).split())  # the terminal may wrap the line anywhere
+    assert "reportskipped(interrupted);thedataisintact:drawitwith" in words
+    assert f"'fatigue-benchreport{out}'" in words
+    assert "fatigue-bench run --resume" in stdout and not (out / "report.html").exists()
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["status"] == "interrupted"
+    assert len(pd.read_parquet(out / "cycles.parquet")) == man["completed_cycles"] >= 30
+
+
 def test_kill_9_loses_at_most_the_cycle_in_progress_and_resumes(reference_run, tmp_path):
     out = tmp_path / "run"
     proc = start("run", "smoke", "--cycles", "400", "--out", str(out), "--quiet")

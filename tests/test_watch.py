@@ -24,12 +24,12 @@ def test_the_view_of_a_folder_says_progress_breaches_and_trends(tmp_path):
     (tmp_path / "cycles.csv").write_text("\n".join(rows) + "\n")
     s = read_state(tmp_path)
     assert (s.done, s.planned, s.failing, s.running) == (4, 10, 1, True)
-    assert s.breaches == [(3, "pos_mae_mm", 1.9, "<=1.6")]
+    assert s.breaches == [(3, "pos_mae_mm", 1.9, "<= 1.6")]
     console = Console(width=100, record=True)
     console.print(render(s))
     text = console.export_text()
     assert "4/10 cycles" in text and "1 of 4 cycles so far fail a limit" in text
-    assert "cycle 3: pos_mae_mm = 1.9 (limit <=1.6)" in text
+    assert "cycle 3: pos_mae_mm = 1.9 (limit <= 1.6)" in text
     lines = text.splitlines()
     assert lines.index(next(x for x in lines if x.startswith("load_mae_n"))) < lines.index(
         next(x for x in lines if x.startswith("pos_mae_mm"))

@@ -74,13 +74,13 @@ def run(
         s: signal.signal(s, lambda *_: _STOP.update(flag=True))
         for s in (signal.SIGINT, signal.SIGTERM)
     }
-    try:
+    try:  # a Ctrl-C before the report (the run's end, the JUnit file) only sets the flag
         outcome = run_session(session, prof, quiet, lambda: _STOP["flag"])
+        if junit is not None:
+            write_junit_for(outcome.folder, junit)
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-    if junit is not None:
-        write_junit_for(outcome.folder, junit)
     if prof.outputs.report and not no_report and outcome.completed:
         draw_report(outcome.folder, interrupted=outcome.status == "interrupted")
     if outcome.status in ("interrupted", "aborted"):

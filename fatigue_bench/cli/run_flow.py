@@ -65,11 +65,11 @@ def run_session(session: Session, prof: Profile, quiet: bool, should_stop):
 def draw_report(folder: Path, interrupted: bool = False) -> None:
     import typer
 
-    from ..outputs.report import build_report
-
     again = " again" if interrupted else ""
-    err_console.print(f"  drawing the report (Ctrl-C{again} to skip it)", highlight=False)
-    try:
+    try:  # the line first, inside: a Ctrl-C the moment it shows still skips the report cleanly
+        err_console.print(f"  drawing the report (Ctrl-C{again} to skip it)", highlight=False)
+        from ..outputs.report import build_report
+
         paths = build_report(folder)
         console.print(f"  report: {paths['report']}", highlight=False, soft_wrap=True)
     except KeyboardInterrupt:

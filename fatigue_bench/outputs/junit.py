@@ -9,15 +9,15 @@ import xml.etree.ElementTree as ET
 from datetime import datetime
 from pathlib import Path
 
+from ..profile.schema import limit_text
+
 #: how many failing cycles a failure message lists
 LISTED = 20
 
 
 def _bounds(lim: dict) -> str:
-    low, high = lim.get("min"), lim.get("max")
-    if low is not None and high is not None:
-        return f"within [{low:g}, {high:g}]"
-    return f">= {low:g}" if low is not None else f"<= {high:g}"
+    text = limit_text(lim.get("min"), lim.get("max"))
+    return f"within {text}" if text.startswith("[") else text
 
 
 def _seconds(started: str, ended: str) -> str:

@@ -6,6 +6,8 @@ import base64
 import html
 from pathlib import Path
 
+from ..profile.schema import limit_text
+
 
 def _img(path: Path, alt: str) -> str:
     data = base64.b64encode(path.read_bytes()).decode("ascii")
@@ -23,15 +25,9 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def _limit_text(lim: dict | None) -> str:
-    if not lim:
-        return ""
-    low, high = lim.get("min"), lim.get("max")
-    if low is not None and high is not None:
-        return f"[{low:g}, {high:g}]"  # short: it stays on one line on a phone
-    if low is not None:
-        return f"&ge; {low:g}"
-    return f"&le; {high:g}" if high is not None else ""
+def _limit_text(lim: dict | None, ge: str = "&ge;", le: str = "&le;") -> str:
+    """A limit of ``summary.json`` ({"min": .., "max": ..}) as the report prints it."""
+    return limit_text(lim.get("min"), lim.get("max"), ge, le) if lim else ""
 
 
 CSS = """

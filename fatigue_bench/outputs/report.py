@@ -235,7 +235,7 @@ def summary_markdown(run: RunData) -> str:
         "|---|---:|---:|---|---:|" + ("---|" if paper else ""),
     ]
     for r in summary_rows(run):
-        lim = _limit_text(r["limit"]).replace("&ge;", ">=").replace("&le;", "<=")
+        lim = _limit_text(r["limit"], ">=", "<=")
         lines.append(
             f"| {r['statistic']} ({r['unit']}) | {_fmt(r['mean'])} | "
             f"{_fmt(r['max'])} ({r['worst_cycle']}) | {lim} | "

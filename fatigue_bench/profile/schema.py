@@ -245,12 +245,18 @@ class Limit(Section):
         return bad
 
     def text(self, ge: str = ">=", le: str = "<=") -> str:
-        """The limit as people read it: ``>=-0.6 <=0.6``, ``<=1.6``."""
-        parts = [
-            f"{ge}{self.min:g}" if self.min is not None else "",
-            f"{le}{self.max:g}" if self.max is not None else "",
-        ]
-        return " ".join(x for x in parts if x)
+        """The limit as people read it (see :func:`limit_text`)."""
+        return limit_text(self.min, self.max, ge, le)
+
+
+def limit_text(low: float | None, high: float | None, ge: str = ">=", le: str = "<=") -> str:
+    """A limit as people read it, in the terminal, the reports and JUnit alike: ``[-0.6, 0.6]``
+    when two-sided (short: it stays on one line on a phone), ``<= 1.6`` or ``>= 0`` else."""
+    if low is not None and high is not None:
+        return f"[{low:g}, {high:g}]"
+    if low is not None:
+        return f"{ge} {low:g}"
+    return f"{le} {high:g}" if high is not None else ""
 
 
 class Outputs(Section):
