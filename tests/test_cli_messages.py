@@ -73,6 +73,8 @@ def test_version_validate_show_with_set_and_flags_in_help():
     r = cli("run", "--help")
     quiet = next(line for line in r.stdout.splitlines() if "--quiet" in line)
     assert "<bool>" not in quiet and "<bool>" not in r.stdout
+    r = cli("emulate", "--help", env={"COLUMNS": "200"})  # a paragraph wraps at the terminal
+    assert "The shared key, if any, comes from the file named by" in r.stdout
 
 
 SUMMARY = {

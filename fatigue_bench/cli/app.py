@@ -6,6 +6,7 @@ Exit codes: 0 success; 1 ran but failed acceptance; 2 bad input or usage;
 
 from __future__ import annotations
 
+import inspect
 import sys
 
 import typer
@@ -102,6 +103,14 @@ def _register() -> None:
         sweep_cmd,
         watch_cmd,
     )
+
+    for command in app.registered_commands:  # typer keeps a docstring's line breaks
+        command.help = command.help or _reflowed(inspect.getdoc(command.callback) or "")
+
+
+def _reflowed(doc: str) -> str:
+    """A docstring's paragraphs, each on one line, for the terminal to wrap."""
+    return "\n\n".join(" ".join(p.split()) for p in doc.split("\n\n"))
 
 
 def main(argv: list[str] | None = None) -> None:

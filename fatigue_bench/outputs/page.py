@@ -5,16 +5,26 @@ from __future__ import annotations
 import base64
 import html
 from pathlib import Path
+from urllib.parse import quote
 
 from ..profile.schema import limit_text
 
 
 def _img(path: Path, alt: str) -> str:
+    """A figure embedded in the page; a tap or click opens its file (in the ``figures``
+    folder beside the page) at full size, which is how a phone reads a grid of panels."""
     data = base64.b64encode(path.read_bytes()).decode("ascii")
+    href = quote(f"{path.parent.name}/{path.name}")
     return (
-        f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(alt)}">'
-        f"<figcaption>{html.escape(alt)}</figcaption></figure>"
+        f'<figure><a href="{href}"><img src="data:image/png;base64,{data}" '
+        f'alt="{html.escape(alt)}"></a><figcaption>{html.escape(alt)}</figcaption></figure>'
     )
+
+
+def wrappable(name: str) -> str:
+    """A long dotted or snake_case name, escaped, that a narrow column may break after a
+    dot or an underscore (``references.switch.threshold_m``)."""
+    return html.escape(name).replace(".", ".<wbr>").replace("_", "_<wbr>")
 
 
 def _fmt(v) -> str:

@@ -11,7 +11,7 @@ import pandas as pd
 from ..profile.loader import unit_of
 from ..spec.statistics import STATISTICS
 from . import plots
-from .page import _img, _page
+from .page import _img, _page, wrappable
 
 #: per varied key, these are drawn against it (the metric of interest first)
 SWEEP_STATS = [
@@ -128,15 +128,16 @@ def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], me
         for k in keys
         if table[k].nunique() > 1
     ]
+    first = [c for c in (metric, "failing_cycles") if c in table]  # what the sweep is for
     shown = [
         "id",
         *keys,
         "status",
+        *first,
+        *[c for c in SWEEP_STATS if c in table and c not in first],
         "completed_cycles",
-        "failing_cycles",
-        *[c for c in SWEEP_STATS if c in table and c != "failing_cycles"],
     ]
-    head = "".join(f"<th>{html.escape(c)}</th>" for c in shown)
+    head = "".join(f"<th>{wrappable(c)}</th>" for c in shown)
     rows = []
     for _, r in table.iterrows():
         cells = []
