@@ -13,6 +13,14 @@ bench:
       exponent: 3.0
       failure_stiffness_ratio: 0.5
       failure_load_ratio: 0.2
+specimen:
+  id: "AGE-001"
+  material: "simulated: Kachanov damage on a 200 kN/m spring"
+  environment: "simulated bench, no temperature effect"
+  failure_criterion: "stiffness down to 50 % of cycle 1's, or the peak load below 20 % of the plateau"
+  # Basquin's curve of the damage law before it accelerates: 600 cycles at a 125 N load
+  # amplitude (the 250 N peak from no load), exponent 3; Miner's sum is taken against it
+  sn_curve: {amplitude: 125.0, cycles: 600, exponent: 3.0}
 campaign:
   cycles: 2000
   trace_every: 50

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..fatigue.counting import RESIDUE_MAX
 from ..profile.errors import InputError
 from ..spec.layout import Field, Layout
 from ..spec.statistics import STATISTICS
@@ -24,7 +25,7 @@ _HEADER = struct.Struct("<4sIII")  # magic, cycle, crc32 of the payload, payload
 #: what the runner carries across cycles besides the controller and the bench
 HEAD = Layout(
     "journal_head",
-    1,
+    2,
     [
         Field(
             "worst_cycle", "the cycle with the worst value of campaign.worst_statistic (0: none)"
@@ -33,6 +34,9 @@ HEAD = Layout(
         Field("reference_stiffness", "stiffness measured in the reference cycle (N/mm)"),
         Field("failing_cycles", "cycles so far that break an acceptance limit"),
         Field("end_code", "0 running on; 1 the specimen failed; 2 a limit with action stop"),
+        Field("miner_closed", "Miner's damage of the rainflow cycles closed so far"),
+        Field("residue_count", "turning points in the rainflow residue"),
+        Field("residue", "the rainflow residue's turning points (N), open cycles", RESIDUE_MAX),
     ],
 )
 H = HEAD.index

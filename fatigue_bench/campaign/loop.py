@@ -16,10 +16,11 @@ import pandas as pd
 
 from ..control.controller import Controller
 from ..control.record import REC
+from ..fatigue.counting import RainflowCounter, SNCurve
 from ..profile.schema import Profile
 from ..spec.statistics import BY_ORIGIN
 from .backend import BenchBackend
-from .statistics import Measuring, cycle_statistics
+from .statistics import Measuring, cycle_statistics, load_signal
 
 
 def measuring(profile: Profile, bench: BenchBackend) -> Measuring:
@@ -34,6 +35,16 @@ def measuring(profile: Profile, bench: BenchBackend) -> Measuring:
     )
 
 
+def sn_curve(profile: Profile) -> SNCurve | None:
+    """The profile's S-N curve in loads (N): a stress curve is scaled by the area."""
+    spec = profile.specimen.sn_curve
+    if spec is None:
+        return None
+    area = profile.specimen.area_mm2
+    scale = area if area is not None else 1.0  # MPa x mm^2 = N
+    return SNCurve(spec.amplitude * scale, spec.cycles, spec.exponent)
+
+
 class CycleLoop:
     """``profile``'s controller on ``bench``: :meth:`run_cycle` gives each cycle's row."""
 
@@ -45,6 +56,11 @@ class CycleLoop:
         self.record = np.zeros((self.controller.reference.n, REC.size))
         #: the stiffness measured in the reference cycle (N/mm), NaN until then
         self.reference_stiffness = float("nan")
+        #: the rainflow count of the load so far, and Miner's damage of its closed cycles
+        top = profile.safety.max_contact_force_n  # the load a run never goes beyond
+        self.rainflow = RainflowCounter(-0.1 * top, top)
+        self.miner_closed = 0.0
+        self.sn_curve = sn_curve(profile)
 
     def run_cycle(self, n: int) -> dict:
         """Cycle ``n`` on the bench; its statistics, every column filled once (the record
@@ -60,6 +76,7 @@ class CycleLoop:
         if n >= ref_cycle and math.isfinite(ref_k) and ref_k > 0:
             ratio = stats["stiffness_n_mm"] / ref_k
         stats["stiffness_ratio"] = ratio
+        stats["miner_damage"] = self._count(load_signal(self.record, self.measuring))
         unknown = set(extras) - set(BY_ORIGIN["bench"])
         if unknown:
             raise ValueError(f"the bench returned statistics it does not own: {sorted(unknown)}")
@@ -67,6 +84,14 @@ class CycleLoop:
             stats[name] = float(extras.get(name, float("nan")))
         self.controller.learn_from(self.record, REC.offset("u_feedback_v"), REC.offset("mode"))
         return stats
+
+    def _count(self, load: np.ndarray) -> float:
+        """Count the cycle's load; Miner's damage so far (the residue as half cycles)."""
+        closed = self.rainflow.add(load)
+        if self.sn_curve is None:
+            return float("nan")
+        self.miner_closed += self.sn_curve.damage(np.abs(closed[:, 1] - closed[:, 0]))
+        return self.miner_closed + self.sn_curve.damage(self.rainflow.residue_ranges(), 0.5)
 
     def snapshot(self) -> tuple[np.ndarray, np.ndarray]:
         return self.controller.snapshot(), self.bench.snapshot()

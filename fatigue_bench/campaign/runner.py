@@ -18,6 +18,7 @@ import numpy as np
 
 from ..control.controller import Controller
 from ..control.record import REC_NAMES
+from ..fatigue.counting import RESIDUE_MAX
 from ..profile.schema import Profile
 from ..spec.statistics import STATISTICS
 from .acceptance import Violation, cycle_violations
@@ -111,6 +112,9 @@ class CampaignRunner:
         self.controller = controller
         self.loop = CycleLoop(profile, bench, controller)
         self.loop.reference_stiffness = float(head[H.reference_stiffness])
+        self.loop.miner_closed = float(head[H.miner_closed])
+        residue = head[HEAD.slice("residue")][: int(head[H.residue_count])]
+        self.loop.rainflow.residue = residue.copy()
         self.journal = journal
         self.manifest = manifest
         self.head = head.copy()
@@ -128,6 +132,10 @@ class CampaignRunner:
         ctl, h = self.controller, self.head
         stats = self.loop.run_cycle(n)
         h[H.reference_stiffness] = self.loop.reference_stiffness
+        h[H.miner_closed] = self.loop.miner_closed
+        residue = self.loop.rainflow.residue
+        h[H.residue_count] = residue.size
+        h[HEAD.slice("residue")] = np.pad(residue, (0, RESIDUE_MAX - residue.size))
         violations = cycle_violations(stats, self.profile.acceptance)
         code, why = end_of_test(self.profile, stats, violations)
         h[H.end_code] = code

@@ -75,6 +75,11 @@ def measured_stiffness(rec: np.ndarray, ref: CycleReference, m: Measuring) -> fl
     return float(slope * 1e-3)
 
 
+def load_signal(rec: np.ndarray, m: Measuring) -> np.ndarray:
+    """The cycle's load on the structure (N), as the load statistics measure it."""
+    return _load_signals(rec, m)[0]
+
+
 def _load_signals(rec: np.ndarray, m: Measuring) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The load on the structure, its peak until the next sample, and the carriage's
     speed: the truth in simulation, else the load cell (above its noise floor) and the
@@ -112,6 +117,21 @@ def _switch_steps(u, moves, switches: tuple[int, int], dt: float) -> tuple[float
     return switch_du, float(np.max(du[ordinary]))
 
 
+def load_cycle(load: np.ndarray) -> tuple[float, float, float]:
+    """The mean, amplitude and R ratio (valley / peak) of one cycle's load history
+    (NaN R for a cycle that carried no load)."""
+    peak, valley = float(np.max(load)), float(np.min(load))
+    r = valley / peak if peak != 0.0 else float("nan")
+    return 0.5 * (peak + valley), 0.5 * (peak - valley), r
+
+
+def loop_energy(position_m: np.ndarray, load_n: np.ndarray) -> float:
+    """The area of the load-displacement loop (J): the integral of the load over the
+    position along the cycle, positive when the loading branch carries more load than
+    the unloading one (energy left in the specimen)."""
+    return float(np.trapezoid(load_n, position_m))
+
+
 def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict:
     """The ``record`` statistics of one cycle (every column of that origin)."""
     dt = ref.dt
@@ -138,6 +158,7 @@ def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict
     u = rec[:, K.u_v]
     measured_f = (rec[:, K.load_meas_n] if m.load_cell else rec[:, K.force_est_n])[force_phase]
     impact, peak = _contact(load, load_peak, speed, f_ref, ref)
+    load_mean, load_amp, load_r = load_cycle(load)
     switch_du, track_du = _switch_steps(u, moves, (k_sw_force, k_sw_pos), dt)
     nan = float("nan")
     return {
@@ -155,6 +176,10 @@ def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict
         "force_valley_n": float(np.min(measured_f)) if measured_f.size else nan,
         "pos_peak_mm": float(np.max(rec[:, K.y_meas_m]) * 1e3),
         "pos_valley_mm": float(np.min(rec[:, K.y_meas_m]) * 1e3),
+        "load_mean_n": load_mean,
+        "load_amplitude_n": load_amp,
+        "load_r_ratio": load_r,
+        "loop_energy_mj": loop_energy(rec[:, K.y_meas_m], load) * 1e3,
         "stiffness_n_mm": measured_stiffness(rec, ref, m),
         "u_max_v": float(np.max(np.abs(u))),
         "u_sat_frac": float(np.mean(np.abs(u) >= m.u_max * (1 - 1e-9))),

@@ -16,13 +16,17 @@ from pydantic import Field, field_validator, model_validator
 from ..spec.statistics import STATISTICS
 from .bench_schema import Bench, Damage, EndStops, Friction, Sensors, Structure, Valve
 from .fields import NAME, Section, _f, printable
+from .specimen_schema import SNCurveSpec, Specimen
 
 StatisticName = Literal[tuple(k for k in STATISTICS if k != "cycle")]  # type: ignore[valid-type]
 
 #: the longest campaign (cycles) a profile or --cycles may ask for
 MAX_CYCLES = 10_000_000
 
-__all__ = ["Bench", "Damage", "EndStops", "Friction", "Profile", "Sensors", "Structure", "Valve"]
+__all__ = [
+    "Bench", "Damage", "EndStops", "Friction", "Profile", "Sensors", "SNCurveSpec", "Specimen",
+    "Structure", "Valve",
+]  # fmt: skip
 
 
 # --- references --------------------------------------------------------------
@@ -281,6 +285,7 @@ class Profile(Section):
     name: str = _f(..., "Short name of the profile (used in run folder names)", min_length=1)
     description: str = _f("", "One line saying what the profile is for", max_length=300)
     bench: Bench = Bench()
+    specimen: Specimen = Specimen()
     references: References = References()
     control: Control = Control()
     campaign: Campaign = Campaign()

@@ -72,6 +72,27 @@ STATISTICS: dict[str, Statistic] = {
     "force_valley_n": Statistic("N", "Smallest measured force of the force phase"),
     "pos_peak_mm": Statistic("mm", "Largest measured position of the cycle"),
     "pos_valley_mm": Statistic("mm", "Smallest measured position of the cycle"),
+    "load_mean_n": Statistic(
+        "N",
+        "Mean of the cycle's load, (peak + valley) / 2 of the load on the structure over the "
+        "whole cycle (the simulation's truth, or a bench's load cell)",
+    ),
+    "load_amplitude_n": Statistic("N", "Amplitude of the cycle's load, (peak - valley) / 2"),
+    "load_r_ratio": Statistic(
+        "-", "R ratio of the cycle's load, valley / peak (0: a load that returns to zero)"
+    ),
+    "loop_energy_mj": Statistic(
+        "mJ",
+        "Area of the cycle's load-displacement loop, the integral of the load over the "
+        "measured position: the work the bench leaves in the specimen in one cycle (its "
+        "hysteresis energy; 0 for a purely elastic specimen)",
+    ),
+    "miner_damage": Statistic(
+        "-",
+        "Miner's damage so far against the profile's S-N curve, from the rainflow count of "
+        "the load history up to the end of the cycle (NaN without an S-N curve)",
+        "runner",
+    ),
     "stiffness_n_mm": Statistic(
         "N/mm",
         "Specimen stiffness measured in the cycle: slope of the measured "

@@ -1,0 +1,106 @@
+"""Rainflow counting (ASTM E1049) of a campaign's load history, streamed cycle by cycle,
+and Miner's damage sum against a Basquin S-N curve.
+
+The counting itself is fatpack's (the four-point algorithm, which returns the residue
+of open cycles by design, so that a history can be counted piece by piece): each
+cycle's load is reduced to its turning points in fixed load classes, joined to the
+residue carried from the cycles before, and counted; the closed cycles are final and
+only the residue is carried on. Memory stays flat over a campaign of any length. At
+any moment the residue's ranges count as half cycles (ASTM E1049, 5.4.4).
+
+The classes are fixed for a campaign (from ``low`` to ``high``), so that every cycle is
+classified alike: turning points are class midpoints, and a range smaller than one
+class is not a cycle (the load cell's noise).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: load classes of the turning points over a campaign's load range
+CLASSES = 1000
+#: the residue a journal record can carry (open cycles of a bounded history are few)
+RESIDUE_MAX = 128
+
+
+def turning_points(seq: np.ndarray) -> np.ndarray:
+    """The peaks and valleys of ``seq`` in order, its first and last point included
+    (repeats merged: a plateau is one point)."""
+    seq = np.asarray(seq, dtype=float)
+    if seq.size == 0:
+        return seq
+    seq = seq[np.r_[True, np.diff(seq) != 0.0]]
+    if seq.size < 3:
+        return seq
+    d = np.diff(seq)
+    return seq[np.r_[True, d[:-1] * d[1:] < 0.0, True]]
+
+
+def classified(history: np.ndarray, low: float, high: float, classes: int) -> np.ndarray:
+    """``history`` in ``classes`` fixed classes from ``low`` to ``high``: each value
+    replaced by its class's midpoint (values outside go to the end classes)."""
+    width = (high - low) / classes
+    k = np.floor((np.asarray(history, dtype=float) - low) / width).clip(0, classes - 1)
+    return low + (k + 0.5) * width
+
+
+@dataclass
+class RainflowCounter:
+    """A streaming rainflow count of one campaign's load (N) from ``low`` to ``high``."""
+
+    low: float
+    high: float
+    classes: int = CLASSES
+    residue: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.residue is None:
+            self.residue = np.zeros(0)
+
+    def add(self, history: np.ndarray) -> np.ndarray:
+        """Count a cycle's load ``history``: the cycles it closes, ``(n, 2)`` from / to."""
+        import fatpack
+
+        new = classified(history, self.low, self.high, self.classes)
+        seq = turning_points(np.concatenate([self.residue, turning_points(new)]))
+        if seq.size < 4:
+            self.residue = seq
+            return np.zeros((0, 2))
+        closed, residue = fatpack.find_rainflow_cycles(seq)
+        self.residue = np.asarray(residue, dtype=float)
+        if self.residue.size > RESIDUE_MAX:
+            raise ValueError(
+                f"the rainflow residue holds {self.residue.size} open cycles, more than "
+                f"{RESIDUE_MAX}: the load history does not look like a cyclic test"
+            )
+        return np.asarray(closed, dtype=float).reshape(-1, 2)
+
+    def residue_ranges(self) -> np.ndarray:
+        """The ranges of the residue's open cycles (each counts as half a cycle)."""
+        return np.abs(np.diff(self.residue))
+
+
+@dataclass(frozen=True)
+class SNCurve:
+    """Basquin's curve: ``N = reference_cycles (S / reference_amplitude) ** -exponent``
+    cycles to failure at amplitude ``S`` (a load in N, or a stress in MPa)."""
+
+    reference_amplitude: float
+    reference_cycles: float
+    exponent: float
+
+    def cycles_to_failure(self, amplitude: np.ndarray) -> np.ndarray:
+        a = np.asarray(amplitude, dtype=float)
+        with np.errstate(divide="ignore"):
+            return self.reference_cycles * (a / self.reference_amplitude) ** -self.exponent
+
+    def damage(self, ranges: np.ndarray, counts: np.ndarray | float = 1.0) -> float:
+        """Miner's sum of ``counts`` cycles of the given ranges (amplitude = range / 2;
+        no mean-stress correction)."""
+        r = np.asarray(ranges, dtype=float)
+        if r.size == 0:
+            return 0.0
+        n = np.broadcast_to(np.asarray(counts, dtype=float), r.shape)
+        return float(np.sum(n / self.cycles_to_failure(0.5 * r)))
