@@ -14,6 +14,7 @@ from fatigue_bench.campaign.session import new_run, resume_run
 from fatigue_bench.campaign.simulated import SimulatedBench
 from fatigue_bench.campaign.statistics import load_cycle, loop_energy
 from fatigue_bench.fatigue.counting import RainflowCounter, SNCurve
+from fatigue_bench.fatigue.sn_fit import fit_e739, fit_mle
 
 #: ASTM E1049-85 (2017), Fig. 6: the rainflow example history and its count (X.4)
 ASTM_HISTORY = [-2, 1, -3, 5, -1, 3, -4, 4, -2]
@@ -103,3 +104,126 @@ def test_the_count_and_miner_damage_carry_over_a_resume_bit_for_bit(tmp_path):
     expected = 1.0 / SNCurve(125.0, 600.0, 3.0).cycles_to_failure(a.load_amplitude_n[1:])
     assert per_cycle == pytest.approx(expected, rel=0.05)
     assert (a.load_r_ratio.abs() < 0.01).all() and (a.loop_energy_mj > 0).all()
+
+
+def _synthetic(seed: int = 11, per_level: int = 40, runout: float = 2e6):
+    """Lives drawn from a known line, log10 N = 12 - 3 log10 S, sigma 0.15, with the
+    longest ones stopped as run-outs."""
+    rng = np.random.default_rng(seed)
+    s = np.repeat([60.0, 80.0, 100.0, 130.0, 160.0], per_level)
+    n = 10 ** (12.0 - 3.0 * np.log10(s) + rng.normal(0.0, 0.15, s.size))
+    failed = n < runout
+    return s, np.minimum(n, runout), failed
+
+
+def test_e739_recovers_a_known_line_and_its_band_holds_it():
+    s, n, _ = _synthetic(runout=np.inf)
+    fit = fit_e739(s, n)
+    assert fit.exponent == pytest.approx(3.0, rel=0.03)
+    assert fit.sigma == pytest.approx(0.15, rel=0.15)
+    lo, hi = fit.band(s)
+    truth = 10 ** (12.0 - 3.0 * np.log10(s))
+    assert np.all((lo < truth) & (truth < hi))
+    assert np.isnan(fit.band(np.array([30.0, 400.0]))[0]).all()  # never extrapolated
+
+
+def test_run_outs_bias_e739_and_the_likelihood_fit_accounts_for_them():
+    s, n, failed = _synthetic()
+    assert 40 < (~failed).sum() < 80  # the lowest level all run-outs, the next about half
+    e739 = fit_e739(s[failed], n[failed])
+    mle = fit_mle(s, n, failed)
+    assert (mle.failures, mle.runouts) == (failed.sum(), (~failed).sum())
+    assert abs(mle.exponent - 3.0) < abs(e739.exponent - 3.0)  # E739 flattens the line
+    assert abs(mle.exponent - 3.0) < 2.5 * np.sqrt(mle.cov[1, 1])  # within its own error
+    assert mle.exponent == pytest.approx(3.0, rel=0.10)
+    lo, hi = mle.band(s)
+    truth = 10 ** (12.0 - 3.0 * np.log10(s))
+    assert np.all((lo < truth) & (truth < hi))
+    assert mle.sigma == pytest.approx(0.15, rel=0.2)
+
+
+def test_lognormal_dispersion_draws_around_its_median_and_bad_ones_are_refused():
+    from fatigue_bench.campaign.sweep import Dispersion, as_dispersion, parse_dispersion
+    from fatigue_bench.profile.errors import InputError
+
+    how = parse_dispersion("lognormal(0.3)")
+    assert how == Dispersion("lognormal", 0.3) and how.text() == "lognormal(0.3)"
+    rng = np.random.default_rng(0)
+    draws = np.array([how.draw(600.0, rng) for _ in range(20_000)])
+    assert np.median(draws) == pytest.approx(600.0, rel=0.02)
+    assert np.std(np.log(draws)) == pytest.approx(0.3, rel=0.03)
+    assert parse_dispersion("+-5%") == Dispersion("uniform", 0.05)
+    assert as_dispersion(0.05) == Dispersion("uniform", 0.05)  # sweeps written before
+    assert as_dispersion(["lognormal", 0.3]) == how  # as sweep.json stores it
+    for bad in ("lognormal(0)", "lognormal(x)", "normal(0.3)", "5%"):
+        with pytest.raises(InputError):
+            parse_dispersion(bad)
+
+
+def _sn_run(tmp_path, plateau: float, **changes):
+    prof = apply_checked(
+        load_checked("sn-specimen"),
+        {"references.force.plateau_n": plateau, **changes},
+        "--set",
+    )
+    return new_run(prof, SimulatedBench, out=tmp_path / f"p{plateau:g}").run(lambda: False)
+
+
+def test_the_test_record_is_stated_in_the_manifest_the_summary_and_the_report(tmp_path):
+    import json
+
+    from fatigue_bench.outputs.report import build_report
+
+    out = _sn_run(tmp_path, 400.0)
+    summary = json.loads((out.folder / "summary.json").read_text())
+    manifest = json.loads((out.folder / "manifest.json").read_text())
+    record = summary["test_record"]
+    assert manifest["test_record"] == record
+    assert record["termination"] == "failure" and "stiffness down to" in record["criterion_fired"]
+    assert record["cycles_completed"] == out.completed < 100  # 400 N: about 34 cycles
+    assert record["load_amplitude_n"] == pytest.approx(200.0, rel=0.01)
+    assert record["r_ratio"] == pytest.approx(0.0, abs=0.01)
+    assert record["stress_amplitude_mpa"] == pytest.approx(record["load_amplitude_n"] / 2.5)
+    assert record["frequency_hz"] == pytest.approx(1 / 6.0, rel=0.02)  # a 6 s cycle
+    assert record["specimen_id"] == "SN" and record["runout_cycles"] == 500
+    assert "load cell" in record["control_mode"] and "400 N" in record["waveform"]
+    paths = build_report(out.folder)
+    page = paths["report"].read_text()
+    assert page.index("Test record") < page.index("class='verdict")  # the record opens it
+    assert "Criterion that ended it" in page and "campaign-loops" in paths.keys().__str__()
+    assert "campaign-fatigue" in paths
+
+
+def test_a_run_out_ends_the_test_at_its_count(tmp_path):
+    import json
+
+    out = _sn_run(tmp_path, 150.0, **{"specimen.runout_cycles": 3})
+    summary = json.loads((out.folder / "summary.json").read_text())
+    assert summary["end"] == {"how": "run-out", "cycle": 3,
+                              "reason": "run-out: 3 cycles without failure"}  # fmt: skip
+    assert summary["test_record"]["termination"] == "run-out" and out.completed == 3
+
+
+def test_an_sn_study_fits_the_table_of_its_specimens(tmp_path):
+    from fatigue_bench.campaign.damage import cycles_to_failure
+    from fatigue_bench.outputs.sn_report import fit_table_text, sn_figure, sn_study
+
+    s, n, failed = _synthetic(seed=5, per_level=6)
+    table = pd.DataFrame({
+        "end": np.where(failed, "specimen-failure", "run-out"), "end_cycle": n,
+        "load_amplitude_n_mean": s, "stress_amplitude_mpa_mean": s / 2.0,
+        "load_r_ratio_mean": 0.0,
+    })  # fmt: skip
+    base = {"bench": {"structure": {"kind": "specimen", "damage": {
+        "enabled": True, "exponent": 3.0, "reference_force_n": 250.0,
+        "reference_cycles": 600.0, "failure_stiffness_ratio": 0.5}}},
+        "specimen": {"area_mm2": 2.0}}  # fmt: skip
+    study = sn_study(table, base)
+    assert study.unit == "MPa" and len(study.fits) == 2
+    c, m = study.truth
+    # the law's median life at a 50 MPa amplitude: a 100 N amplitude, a 200 N peak (R = 0)
+    assert c * 50.0**-m == pytest.approx(cycles_to_failure(200.0, 250.0, 600.0, 3.0, 0.5))
+    text = fit_table_text(study)
+    assert "ASTM E739" in text and "maximum likelihood" in text and "simulated truth" in text
+    assert sn_figure(study, tmp_path / "sn.png").stat().st_size > 10_000
+    assert sn_study(table.assign(end="completed"), base) is None  # no specimen: no study

@@ -106,10 +106,11 @@ def test_plot_command(run_dir, tmp_path, capsys):
     assert code == 2 and "no stored trace" in text and "valid: 1, 2" in text
 
 
-def test_report_of_a_sweep_folder_says_where_its_report_is(tmp_path, capsys):
+def test_report_of_a_damaged_sweep_folder_says_what_is_wrong(tmp_path, capsys):
     (tmp_path / "sweep.json").write_text("{}")
     code, text = run_cli(["report", str(tmp_path)], capsys)
-    assert code == 2 and "is a sweep folder" in text and str(tmp_path / "report.html") in text
+    assert code == 2 and "is not a sweep specification" in text
+    assert str(tmp_path / "sweep.json") in text and "Traceback" not in text
 
 
 def test_report_of_a_non_run_folder_exits_2(tmp_path, capsys):

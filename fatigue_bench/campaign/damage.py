@@ -67,3 +67,18 @@ def failure_reason(
             f"{failure_load_ratio:.0%} of the {plateau_n:g} N plateau"
         )
     return ""
+
+
+def cycles_to_failure(
+    peak_force_n: float,
+    reference_force_n: float,
+    reference_cycles: float,
+    exponent: float,
+    failure_damage: float,
+) -> float:
+    """The law's life at a constant peak force: the cycles until the damage reaches
+    ``failure_damage``, integrating ``(1 - D)^m dD = (F / F_ref)^m dN / N_ref``:
+    ``N = N_ref (F_ref / F)^m (1 - (1 - D_f)^(m + 1)) / (m + 1)``."""
+    m = exponent
+    share = (1.0 - (1.0 - failure_damage) ** (m + 1.0)) / (m + 1.0)
+    return reference_cycles * (reference_force_n / peak_force_n) ** m * share

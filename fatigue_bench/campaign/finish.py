@@ -18,10 +18,11 @@ from ..profile.schema import Profile
 from .acceptance import Violation, cycle_violations, verdict
 from .damage import failure_reason
 from .files import write_json_atomic
-from .journal import END_LIMIT_STOP, END_RUNNING, END_SPECIMEN_FAILURE, H, Journal
+from .journal import END_LIMIT_STOP, END_RUNNING, END_RUNOUT, END_SPECIMEN_FAILURE, H, Journal
 from .notes import is_paper_benchmark, load_notes
 from .rundir import RunFolder, utc_now
 from .summary import aggregates_of_file
+from .test_record import test_record
 
 COMPLETED, FAILED_ACCEPTANCE, INTERRUPTED, ABORTED = (
     "completed",
@@ -29,7 +30,8 @@ COMPLETED, FAILED_ACCEPTANCE, INTERRUPTED, ABORTED = (
     "interrupted",
     "aborted",
 )
-HOW = {END_SPECIMEN_FAILURE: "specimen-failure", END_LIMIT_STOP: "limit-stop"}
+HOW = {END_SPECIMEN_FAILURE: "specimen-failure", END_LIMIT_STOP: "limit-stop",
+       END_RUNOUT: "run-out"}  # fmt: skip
 
 
 @dataclass
@@ -77,6 +79,9 @@ def end_of_test(profile: Profile, stats: dict, violations: list[Violation]) -> t
             END_LIMIT_STOP,
             f"{v.statistic} = {v.value:.4g} breaks its limit {v.limit} (action: stop)",
         )
+    runout = profile.specimen.runout_cycles
+    if runout is not None and stats["cycle"] >= runout:
+        return END_RUNOUT, f"run-out: {int(stats['cycle'])} cycles without failure"
     return END_RUNNING, ""
 
 
@@ -90,7 +95,13 @@ def _ending(journal: Journal, profile: Profile, planned: int, done: int, status,
         if status == COMPLETED:
             reason = f"{why} at cycle {end['cycle']}"
     elif status == COMPLETED and done >= planned:
-        end = {"how": "run-out", "cycle": done, "reason": f"run-out: {done} cycles without failure"}
+        if profile.bench.structure.kind == "specimen" and profile.specimen.runout_cycles is None:
+            # a specimen that outlived the plan is a run-out at the planned count
+            end = {"how": "run-out", "cycle": done,
+                   "reason": f"run-out: {done} cycles without failure"}  # fmt: skip
+        else:
+            end = {"how": "completed", "cycle": done,
+                   "reason": f"the planned {planned} cycles completed"}  # fmt: skip
     else:
         end = {"how": status, "cycle": done, "reason": reason}
     return end, status, reason
@@ -117,7 +128,15 @@ def _summary(folder, journal, profile, planned, done, status, end, ver) -> dict:
         "notes": load_notes(profile, statistics),
         "paper_benchmark": is_paper_benchmark(profile),
         "traces": sorted(p.name for p in folder.traces.glob("cycle-*.parquet")),
+        "test_record": test_record(profile, statistics, end, done, status, _cycle_s(profile)),
     }
+
+
+def _cycle_s(profile: Profile) -> float:
+    from ..references.cycle import build_cycle
+
+    ref = build_cycle(profile)
+    return ref.n * ref.dt
 
 
 def finalize(
@@ -143,7 +162,8 @@ def finalize(
         summary = _summary(folder, journal, profile, planned, done, status, end, ver)
         write_json_atomic(folder.summary_path, summary)
         now = utc_now()
-        manifest.update(status=status, reason=reason, completed_cycles=done, ended_utc=now, end=end)
+        manifest.update(status=status, reason=reason, completed_cycles=done, ended_utc=now, end=end,
+                        test_record=summary["test_record"])  # fmt: skip
         manifest["planned_cycles"] = planned
         manifest["sessions"][-1].update(ended_utc=now, to_cycle=done, status=status)
         folder.write_manifest(manifest)

@@ -33,14 +33,17 @@ HEAD = Layout(
         Field("worst_value", "that value (NaN: none yet)"),
         Field("reference_stiffness", "stiffness measured in the reference cycle (N/mm)"),
         Field("failing_cycles", "cycles so far that break an acceptance limit"),
-        Field("end_code", "0 running on; 1 the specimen failed; 2 a limit with action stop"),
+        Field(
+            "end_code",
+            "0 running on; 1 the specimen failed; 2 a limit with action stop; 3 a run-out",
+        ),
         Field("miner_closed", "Miner's damage of the rainflow cycles closed so far"),
         Field("residue_count", "turning points in the rainflow residue"),
         Field("residue", "the rainflow residue's turning points (N), open cycles", RESIDUE_MAX),
     ],
 )
 H = HEAD.index
-END_RUNNING, END_SPECIMEN_FAILURE, END_LIMIT_STOP = 0.0, 1.0, 2.0
+END_RUNNING, END_SPECIMEN_FAILURE, END_LIMIT_STOP, END_RUNOUT = 0.0, 1.0, 2.0, 3.0
 
 PART_BYTES = 4 * 1024 * 1024  # the journal is compacted once about this much is written
 

@@ -2,8 +2,9 @@
 
 Keys: ``profile`` (a file or bundled name), ``cycles``, ``vary`` (dotted profile key:
 a list, ``"V1,V2,..."`` or ``"START:STOP:STEP"``), ``disperse`` (dotted key:
-``"+-X%"``), ``samples``, ``metric``, ``seed``. A wrong one is reported like a wrong
-profile: file, line and column, the field, what was given and what is valid.
+``"+-X%"`` or ``"lognormal(S)"``), ``samples``, ``metric``, ``seed``. A wrong one is
+reported like a wrong profile: file, line and column, the field, what was given and what
+is valid.
 """
 
 from __future__ import annotations
@@ -38,7 +39,8 @@ class Study(BaseModel):
         description="dotted profile key: a list, 'V1,V2,...' or 'START:STOP:STEP'",
     )
     disperse: dict[str, str] = Field(
-        default_factory=dict, description="dotted profile key: '+-X%', e.g. '+-5%'"
+        default_factory=dict,
+        description="dotted profile key: '+-X%' or 'lognormal(S)', e.g. '+-5%'",
     )
     samples: int = Field(1, ge=1, description="random variants per grid point")
     metric: str | None = Field(None, description="the statistic of interest")

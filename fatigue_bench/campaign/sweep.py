@@ -22,6 +22,7 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -63,17 +64,58 @@ def parse_values(key: str, text: str) -> list:
     return values
 
 
-def parse_dispersion(text: str) -> float:
+class Dispersion(NamedTuple):
+    """How a key's value is drawn around its nominal: ``uniform`` within +-``width`` (a
+    fraction) of it, or ``lognormal``: ln(value) normal with standard deviation
+    ``width`` and the nominal as median (a specimen's life, say)."""
+
+    law: str
+    width: float
+
+    def draw(self, nominal: float, rng: np.random.Generator) -> float:
+        if self.law == "lognormal":
+            return float(nominal) * math.exp(self.width * rng.standard_normal())
+        return float(nominal) * (1.0 + self.width * rng.uniform(-1.0, 1.0))
+
+    def text(self) -> str:
+        if self.law == "lognormal":
+            return f"lognormal({self.width:g})"
+        return f"+-{self.width * 100:g}%"
+
+
+def as_dispersion(stored) -> Dispersion:
+    """A dispersion as a sweep folder stores it (a fraction: uniform, as sweeps first did)."""
+    if isinstance(stored, int | float):
+        return Dispersion("uniform", float(stored))
+    return Dispersion(str(stored[0]), float(stored[1]))
+
+
+def parse_dispersion(text: str) -> Dispersion:
+    """``+-X%`` (uniform within X % of the value) or ``lognormal(S)`` (the value's
+    logarithm normal with standard deviation S, the nominal as median)."""
     t = text.replace(" ", "")
+    if t.startswith("lognormal(") and t.endswith(")"):
+        try:
+            sd = float(t[len("lognormal(") : -1])
+        except ValueError:
+            sd = float("nan")
+        if not 0 < sd <= 3:
+            raise InputError.single(
+                "--disperse", f"'{text}': S in lognormal(S) is the standard deviation of "
+                "ln(value), a number > 0 and <= 3 (e.g. lognormal(0.3))",
+            )  # fmt: skip
+        return Dispersion("lognormal", sd)
     if not (t.startswith("+-") and t.endswith("%")):
-        raise InputError.single("--disperse", f"'{text}' is not +-X% (e.g. +-5%)")
+        raise InputError.single(
+            "--disperse", f"'{text}' is not +-X% or lognormal(S) (e.g. +-5%, lognormal(0.3))"
+        )
     try:
         x = float(t[2:-1])
     except ValueError:
         raise InputError.single("--disperse", f"'{text}': X in +-X% must be a number") from None
     if not 0 < x < 100:
         raise InputError.single("--disperse", f"'{text}': X must be between 0 and 100")
-    return x / 100
+    return Dispersion("uniform", x / 100)
 
 
 def _base_value(data: dict, key: str):
@@ -86,7 +128,7 @@ def _base_value(data: dict, key: str):
 def build_variants(
     base: Profile,
     vary: dict[str, list],
-    disperse: dict[str, float],
+    disperse: dict[str, Dispersion],
     samples: int,
     seed: int,
     label: str = "--vary",
@@ -109,9 +151,9 @@ def build_variants(
     for point in grid:
         for _ in range(samples if disperse else 1):
             params = dict(point)
-            for key, frac in disperse.items():
+            for key, how in disperse.items():
                 nominal = params.get(key, _base_value(data, key))
-                params[key] = float(nominal) * (1.0 + frac * rng.uniform(-1.0, 1.0))
+                params[key] = as_dispersion(how).draw(nominal, rng)
             variants.append({"id": f"v{len(variants) + 1:04d}", "params": params})
     return variants
 
@@ -133,6 +175,7 @@ class SweepSpec:
     disperse: dict
     samples: int
     seed: int
+    metric: str | None = None  # the statistic of interest (sweeps before it: the default)
 
     def to_json(self) -> dict:
         return self.__dict__
@@ -192,6 +235,10 @@ def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row:
     return row
 
 
+#: the per-cycle fatigue quantities a variant's row carries (their means over its cycles)
+FATIGUE_COLUMNS = ("load_amplitude_n", "load_mean_n", "load_r_ratio", "loop_energy_mj")
+
+
 def _row(folder: Path, row: dict) -> dict:
     summary = json.loads((folder / "summary.json").read_text())
     manifest = json.loads((folder / "manifest.json").read_text())
@@ -205,6 +252,14 @@ def _row(folder: Path, row: dict) -> dict:
         s = summary["statistics"].get(name, {})
         row[f"{name}_mean"] = s.get("mean")
         row[f"{name}_max"] = s.get("max")
+    # what an S-N study needs of each specimen: how its test ended, when, at what load
+    end = summary.get("end") or {}
+    row["end"], row["end_cycle"] = end.get("how"), end.get("cycle")
+    for name in FATIGUE_COLUMNS:
+        row[f"{name}_mean"] = summary["statistics"].get(name, {}).get("mean")
+    area = (manifest.get("resolved_profile") or {}).get("specimen.area_mm2")
+    amp = row["load_amplitude_n_mean"]
+    row["stress_amplitude_mpa_mean"] = amp / area if area and amp is not None else None
     return row
 
 
@@ -329,7 +384,12 @@ def read_spec(sweep_dir: Path) -> SweepSpec:
     path = sweep_dir / "sweep.json"
     if not path.is_file():
         raise InputError.single(str(sweep_dir), "is not a sweep folder (no sweep.json)")
-    return SweepSpec.from_json(json.loads(path.read_text()))
+    try:
+        return SweepSpec.from_json(json.loads(path.read_text()))
+    except (ValueError, TypeError) as exc:  # not JSON, or not a sweep's specification
+        raise InputError.single(
+            str(path), f"is not a sweep specification this version can read ({exc})"
+        ) from None
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ class SweepRequest:
 
     profile: str | None = None
     vary: dict[str, str] = field(default_factory=dict)  # key -> "V1,V2" or "A:B:STEP"
-    disperse: dict[str, str] = field(default_factory=dict)  # key -> "+-X%"
+    disperse: dict[str, str] = field(default_factory=dict)  # key -> "+-X%" or "lognormal(S)"
     samples: int = 1
     cycles: int | None = None
     out: Path | None = None
@@ -99,6 +99,7 @@ def plan(req: SweepRequest, command: str = "") -> SweepPlan:
         disp,
         n_samples,
         seed,
+        metric,
     )
     write_spec(folder, spec)
     return SweepPlan(folder, spec, metric, lock)
@@ -108,4 +109,4 @@ def reopen(folder: Path, metric: str | None, command: str = "") -> SweepPlan:
     """A sweep folder to resume (its own specification), locked."""
     spec = read_spec(folder)
     lock = _lock(folder, command)
-    return SweepPlan(folder, spec, _metric(metric or "force_max_err_n_max"), lock)
+    return SweepPlan(folder, spec, _metric(metric or spec.metric or "force_max_err_n_max"), lock)

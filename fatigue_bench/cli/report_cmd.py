@@ -27,11 +27,17 @@ def report(
     ] = None,
     junit: JunitOption = None,
 ) -> None:
-    """Rebuild report.html and summary.md of a run, or compare several runs."""
+    """Rebuild report.html and summary.md of a run, or compare several runs; on a sweep
+    folder, rebuild the sweep's report and print its S-N fits (a study of specimens)."""
     from ..outputs.report import build_comparison, build_report
 
     if junit is not None and len(run_dirs) != 1:
         raise InputError.single("--junit", "writes the verdict of one run: give one folder")
+    if len(run_dirs) == 1 and (run_dirs[0] / "sweep.json").is_file():
+        from .sweep_flow import report_sweep
+
+        report_sweep(run_dirs[0])
+        return
     if len(run_dirs) == 1:
         paths = build_report(run_dirs[0], out)
         if junit is not None:

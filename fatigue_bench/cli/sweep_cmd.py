@@ -28,7 +28,11 @@ _Samples = Annotated[
 ]
 _Disperse = Annotated[
     list[str] | None,
-    typer.Option("--disperse", help="KEY=+-X%: draw KEY uniformly within X % of its value."),
+    typer.Option(
+        "--disperse",
+        help="KEY=+-X%: draw KEY uniformly within X % of its value; KEY=lognormal(S): "
+        "ln(KEY) normal with standard deviation S, the value as median.",
+    ),
 ]
 _Cycles = Annotated[int | None, typer.Option("--cycles", min=1, help="Cycles per variant.")]
 _Out = Annotated[

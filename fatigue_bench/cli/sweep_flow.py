@@ -54,8 +54,41 @@ def run_sweep(p: SweepPlan, scheduler: str, workers: int, quiet: bool) -> int:
         )
     elif verdict.ran:
         console.print("  no variant passes its acceptance limits", highlight=False)
+    print_sn_fits(folder, table)
     p.lock.release()
     return verdict.exit_code
+
+
+def report_sweep(folder: Path) -> None:
+    """``report SWEEP_DIR``: the sweep's report drawn again from its table, and its fits."""
+    import pandas as pd
+
+    from ..outputs.sweep_report import build_sweep_report
+    from ..profile.errors import InputError
+
+    spec = sw.read_spec(folder)
+    table_path = folder / "variants.parquet"
+    if not table_path.is_file():
+        raise InputError.single(
+            str(folder),
+            "has no variants.parquet yet: the sweep has not ended; continue it with "
+            f"'fatigue-bench sweep --resume {folder}'",
+        )
+    table = pd.read_parquet(table_path)
+    keys = sorted({k for v in spec.variants for k in v["params"]})
+    page = build_sweep_report(folder, table, keys, spec.metric or "force_max_err_n_max")
+    console.print(f"wrote {page}", highlight=False, soft_wrap=True)
+    print_sn_fits(folder, table)
+
+
+def print_sn_fits(folder: Path, table) -> None:
+    """The S-N fit table of a sweep whose variants are specimens tested to the end."""
+    from ..outputs.sn_report import fit_table_text
+    from ..outputs.sweep_report import sweep_sn_study
+
+    study = sweep_sn_study(folder, table)
+    if study is not None:
+        console.print(fit_table_text(study), highlight=False, soft_wrap=True)
 
 
 def _interrupted(folder: Path, detail: str = "") -> None:

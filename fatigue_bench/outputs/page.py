@@ -55,6 +55,8 @@ border-bottom:1px solid #ddd;padding-bottom:.2rem}
 table{border-collapse:collapse;font-size:.9rem;background:#fff;min-width:100%}
 th,td{border-bottom:1px solid #e3e3e3;padding:.35rem .55rem;text-align:right;white-space:nowrap}
 th{background:#f0f0f0;position:sticky;top:0}td:first-child,th:first-child{text-align:left}
+.record th,.record td{text-align:left;white-space:normal;vertical-align:top}
+.record th{position:static;width:32%;font-weight:600}
 td.bad{color:#b00020;font-weight:600}td.def{white-space:normal;text-align:left;color:#555;
 min-width:16rem}
 figure{margin:1rem 0;background:#fff;border:1px solid #e3e3e3;border-radius:6px;padding:.5rem}

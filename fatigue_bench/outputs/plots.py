@@ -267,6 +267,9 @@ def _trend_panel(ax, table: pd.DataFrame, name: str, lim: dict, style: dict) -> 
 
 #: the load on the structure: in the main trends whether judged or not
 LOAD_TRENDS = ("load_mae_n", "load_max_err_n", "contact_peak_n", "force_peak_n")
+#: the fatigue quantities, in a figure of their own
+FATIGUE_TRENDS = ("load_mean_n", "load_amplitude_n", "load_r_ratio", "loop_energy_mj",
+                  "stiffness_n_mm", "stiffness_ratio", "damage", "miner_damage")  # fmt: skip
 
 
 def trend_groups(table: pd.DataFrame, limits: dict) -> tuple[list[str], list[str]]:
@@ -282,7 +285,16 @@ def trend_groups(table: pd.DataFrame, limits: dict) -> tuple[list[str], list[str
 
     shown = [s for s in TREND_STATS if s in table and varies(s)]
     main = [s for s in shown if s in limits or s in LOAD_TRENDS]
-    return main, [s for s in shown if s not in main]
+    return main, [s for s in shown if s not in main and s not in FATIGUE_TRENDS]
+
+
+def fatigue_group(table: pd.DataFrame, limits: dict) -> list[str]:
+    """The fatigue quantities of the fatigue figure: those that vary and are not judged
+    (a judged one is in the main figure already)."""
+    main, _ = trend_groups(table, limits)
+    return [s for s in FATIGUE_TRENDS if s in table and s not in main
+            and np.isfinite(table[s].to_numpy(dtype=float)).any()
+            and np.nanmax(table[s]) != np.nanmin(table[s])]  # fmt: skip
 
 
 def trends_figure(table: pd.DataFrame, limits: dict, path: Path,
@@ -356,10 +368,44 @@ def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[s
             table, limits, out_dir / "campaign-distributions.png"
         ),
     }  # fmt: skip
+    fatigue = fatigue_group(table, limits)
+    if fatigue:
+        figs["fatigue"] = trends_figure(table, limits, out_dir / "campaign-fatigue.png", fatigue,
+                                        "Fatigue quantities per cycle")  # fmt: skip
     if more:
         figs["trends-more"] = trends_figure(table, limits, out_dir / "campaign-trends-more.png",
                                             more, "The other per-cycle statistics")  # fmt: skip
     return figs
+
+
+def hysteresis_figure(traces: dict[int, pd.DataFrame], path: Path, load_label: str) -> Path:
+    """The load-displacement loops of the traced cycles overlaid, first to last: the
+    load against the carriage's measured travel since the cycle's first contact."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.5, 4.8))
+    cmap = plt.get_cmap("viridis")
+    cycles = sorted(traces)
+    for i, c in enumerate(cycles):
+        tr = traces[c]
+        load = tr["contact_force_n"].to_numpy()
+        top = float(np.max(load))
+        on = np.flatnonzero(load > 0.005 * top) if top > 0 else np.zeros(0, int)
+        if on.size < 2:
+            continue
+        sl = slice(max(on[0] - 1, 0), on[-1] + 2)
+        x = (tr["y_meas_m"].to_numpy()[sl] - tr["y_meas_m"].to_numpy()[on[0]]) * 1e3
+        ax.plot(x, load[sl], lw=0.9, color=cmap(i / max(len(cycles) - 1, 1)),
+                label=f"cycle {c}")  # fmt: skip
+    ax.set_xlabel("travel since first contact (mm, encoder)")
+    ax.set_ylabel(f"load (N, {load_label})")
+    ax.grid(True, alpha=0.3)
+    if len(cycles) <= 12:
+        ax.legend(fontsize=7, loc="best")
+    else:  # a colour bar for many cycles
+        sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(cycles[0], cycles[-1]))
+        fig.colorbar(sm, ax=ax, label="cycle")
+    ax.set_title("Load-displacement loops of the traced cycles (first to last)")
+    return _save(fig, path)
 
 
 def comparison_figure(tables: dict[str, pd.DataFrame], out_dir: Path) -> Path:

@@ -46,6 +46,21 @@ def summary_rows(run: RunData) -> list[dict]:
     return rows
 
 
+def _record_html(run: RunData) -> str:
+    """The test record (the standards' fields), the report's opening."""
+    from ..campaign.test_record import LABELS, field_text
+
+    record = run.summary.get("test_record")
+    if not record:
+        return ""
+    rows = "".join(
+        f"<tr><th>{html.escape(LABELS[k])}</th><td>{html.escape(field_text(v))}</td></tr>"
+        for k, v in record.items()
+        if k in LABELS
+    )
+    return f"<h2>Test record</h2><div class='scroll'><table class='record'>{rows}</table></div>"
+
+
 def _verdict_html(run: RunData) -> str:
     status = run.manifest.get("status", "running")
     cls, text = VERDICT.get(status, VERDICT["running"])
@@ -160,6 +175,10 @@ def _campaign_figures(figs: dict) -> list[str]:
         _img(figs["trends"], "What the profile judges, and the load on the structure"),
         _img(figs["distributions"], "Distributions of the per-cycle errors"),
     ]
+    if "fatigue" in figs:
+        out.append(_img(figs["fatigue"], "Fatigue quantities per cycle"))
+    if "loops" in figs:
+        out.append(_img(figs["loops"], "Load-displacement loops of the traced cycles"))
     if "trends-more" in figs:
         out.append(_img(figs["trends-more"], "The other per-cycle statistics that vary"))
     return out
@@ -175,9 +194,18 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
     for c in report_cycles(run):
         trace = pd.read_parquet(run.path / "traces" / f"cycle-{c:06d}.parquet")
         cycle_figs[c] = plots.cycle_figures(trace, c, fig_dir, _u_max(run), run.contact_label)
+    resolved = run.manifest.get("resolved_profile") or {}
+    if figs and resolved.get("bench.structure.kind") == "specimen":  # a rigid wall has no loop
+        traces = {int(p.stem.split("-")[1]): pd.read_parquet(p, columns=["y_meas_m",
+                                                                       "contact_force_n"])
+                  for p in sorted((run.path / "traces").glob("cycle-*.parquet"))}  # fmt: skip
+        if traces:
+            figs["loops"] = plots.hysteresis_figure(traces, fig_dir / "campaign-loops.png",
+                                                    run.contact_label)  # fmt: skip
     title = f"fatigue-bench report: {run.manifest.get('profile', run.name)}"
     parts = [
         f"<h1>{html.escape(title)}</h1>",
+        _record_html(run),
         _verdict_html(run),
         "<h2>Summary against the acceptance limits and the paper</h2>",
         _summary_table(run),

@@ -120,6 +120,25 @@ def _best_line(table: pd.DataFrame, keys: list[str], metric: str) -> str:
     return f"<p><b>Best passing variant, smallest {m}:</b> {b[metric]:.4g} at {at} ({b['id']}).</p>"
 
 
+def sweep_sn_study(sweep_dir: Path, table: pd.DataFrame):
+    """The S-N study of a sweep's specimens (None: the sweep is not one)."""
+    from ..campaign.sweep import read_spec
+    from .sn_report import sn_study
+
+    return sn_study(table, read_spec(sweep_dir).base)
+
+
+def _sn_section(sweep_dir: Path, table: pd.DataFrame) -> str:
+    from .sn_report import fit_table_html, sn_figure
+
+    study = sweep_sn_study(sweep_dir, table)
+    if study is None:
+        return ""
+    fig = sn_figure(study, sweep_dir / "figures" / "sn-curve.png")
+    return ("<h2>S-N curve</h2>" + fit_table_html(study)
+            + _img(fig, "S-N curve: failures, run-outs, both fits and their bands"))  # fmt: skip
+
+
 def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], metric: str) -> Path:
     figs = [
         sweep_figure(
@@ -159,6 +178,7 @@ def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], me
     best = _best_line(table, keys, metric)
     body = (
         f"<h1>fatigue-bench sweep: {len(table)} variants</h1>{best}"
+        + _sn_section(sweep_dir, table)
         + (f"<h2>Variants that did not run</h2><ul>{notes}</ul>" if notes else "")
         + "<h2>All variants</h2><div class='scroll'><table><tr>"
         + head
