@@ -1,6 +1,7 @@
 # A specimen of an S-N study (studies/sn-curve.yaml): the ageing specimen, tested to its
-# failure or to a run-out at 500 cycles. The study varies the plateau, so the peak load
-# is judged by the load statistics relative to it, not by bounds around 250 N.
+# failure or to a run-out at 500 cycles. The study varies the plateau up to 350 N, so
+# the load is judged against 1 % and 5 % of that (not 250 N), and the peak load by the
+# load statistics, not by bounds around 250 N.
 extends: ageing-specimen
 name: sn-specimen
 description: "An S-N study's specimen: the ageing specimen to failure, or a run-out at 500 cycles"
@@ -12,4 +13,7 @@ campaign:
   cycles: 500
   trace_every: 200
 acceptance:
+  load_mae_n: {max: 3.5}        # 1 % of 350 N
+  load_max_err_n: {max: 17.5}   # 5 %
+  contact_peak_n: {max: 17.5}   # 5 %
   force_peak_n: null

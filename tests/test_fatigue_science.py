@@ -143,7 +143,7 @@ def test_run_outs_bias_e739_and_the_likelihood_fit_accounts_for_them():
 
 
 def test_lognormal_dispersion_draws_around_its_median_and_bad_ones_are_refused():
-    from fatigue_bench.campaign.sweep import Dispersion, as_dispersion, parse_dispersion
+    from fatigue_bench.campaign.sweep_values import Dispersion, as_dispersion, parse_dispersion
     from fatigue_bench.profile.errors import InputError
 
     how = parse_dispersion("lognormal(0.3)")
@@ -226,4 +226,31 @@ def test_an_sn_study_fits_the_table_of_its_specimens(tmp_path):
     text = fit_table_text(study)
     assert "ASTM E739" in text and "maximum likelihood" in text and "simulated truth" in text
     assert sn_figure(study, tmp_path / "sn.png").stat().st_size > 10_000
-    assert sn_study(table.assign(end="completed"), base) is None  # no specimen: no study
+    assert sn_study(table.assign(end="aborted"), base) is None  # no specimen tested: no study
+    assert len(sn_study(table.assign(end="completed"), base).life) == len(table)  # censored
+
+
+@pytest.mark.slow
+def test_a_small_sn_study_runs_reports_its_curve_and_prints_its_fits(tmp_path, capsys):
+    from .test_profiles import run_cli
+
+    study = tmp_path / "sn.yaml"
+    study.write_text(
+        "profile: sn-specimen\ncycles: 60\n"
+        "vary: {references.force.plateau_n: [350, 450]}\n"
+        "disperse: {bench.structure.damage.reference_cycles: 'lognormal(0.2)'}\n"
+        "samples: 3\nseed: 3\nmetric: load_mae_n_mean\n"
+    )
+    out = tmp_path / "sweep"
+    code, text = run_cli(["sweep", "--study", str(study), "--out", str(out), "--quiet"], capsys)
+    assert code in (0, 1), text
+    assert "S-N curve, log10 N = A - m log10 S (S: amplitude in MPa)" in text
+    assert "maximum likelihood (run-outs censored)" in text
+    page = (out / "report.html").read_text()
+    assert "<h2>S-N curve</h2>" in page and (out / "figures" / "sn-curve.png").is_file()
+    table = pd.read_parquet(out / "variants.parquet")
+    # 60 cycles, short of the profile's 500-cycle run-out: a survivor is censored there
+    assert set(table["end"]) <= {"specimen-failure", "completed"}
+    assert (table.loc[table["end"] == "completed", "end_cycle"] == 60).all()
+    code, again = run_cli(["report", str(out)], capsys)  # the fits again, from the folder
+    assert code == 0 and "ASTM E739" in again and "the damage law (simulated truth)" in again

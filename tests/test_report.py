@@ -224,7 +224,7 @@ BROWSERS = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stab
 #: measures the laid-out page inside its frame and posts the figures to the frame's parent
 MEASURE = """<script>
 addEventListener('load', () => {
-  const heads = [...document.querySelector('table').querySelectorAll('th')];
+  const heads = [...document.querySelector('table.summary').querySelectorAll('th')];
   parent.postMessage(JSON.stringify({
     w: innerWidth, page: document.documentElement.scrollWidth,
     right: Object.fromEntries(heads.map(th => [th.textContent.trim(),

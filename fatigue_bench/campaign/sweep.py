@@ -13,7 +13,6 @@ from __future__ import annotations
 import contextlib
 import itertools
 import json
-import math
 import multiprocessing
 import os
 import signal
@@ -22,11 +21,9 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
-import yaml
 
 from ..profile.errors import InputError
 from ..profile.schema import Profile
@@ -36,86 +33,10 @@ from .files import atomic_writer, write_json_atomic
 from .inputs import apply_checked, load_checked
 from .session import new_run, resume_run
 from .simulated import SimulatedBench
+from .sweep_values import Dispersion, as_dispersion
 
 DONE = ("completed", "failed-acceptance")
 INTERRUPTED = "interrupted"
-
-
-def parse_values(key: str, text: str) -> list:
-    """``"V1,V2,..."`` (YAML scalars) or ``"START:STOP:STEP"`` (inclusive of STOP)."""
-    if ":" in text and "," not in text:
-        try:
-            start, stop, step = (float(x) for x in text.split(":"))
-        except ValueError:
-            raise InputError.single(
-                "--vary",
-                f"{key}={text}: a range is START:STOP:STEP of "
-                "three numbers, e.g. 0.2260:0.2270:0.0001",
-            ) from None
-        if step <= 0 or stop < start:
-            raise InputError.single("--vary", f"{key}={text}: needs STEP > 0 and STOP >= START")
-        n = int(math.floor((stop - start) / step + 1e-9)) + 1
-        if n > 10_000:
-            raise InputError.single("--vary", f"{key}={text} makes {n} values; at most 10000")
-        return [round(start + i * step, 12) for i in range(n)]
-    values = [yaml.safe_load(v) for v in text.split(",") if v.strip()]
-    if not values:
-        raise InputError.single("--vary", f"{key}={text}: give at least one value")
-    return values
-
-
-class Dispersion(NamedTuple):
-    """How a key's value is drawn around its nominal: ``uniform`` within +-``width`` (a
-    fraction) of it, or ``lognormal``: ln(value) normal with standard deviation
-    ``width`` and the nominal as median (a specimen's life, say)."""
-
-    law: str
-    width: float
-
-    def draw(self, nominal: float, rng: np.random.Generator) -> float:
-        if self.law == "lognormal":
-            return float(nominal) * math.exp(self.width * rng.standard_normal())
-        return float(nominal) * (1.0 + self.width * rng.uniform(-1.0, 1.0))
-
-    def text(self) -> str:
-        if self.law == "lognormal":
-            return f"lognormal({self.width:g})"
-        return f"+-{self.width * 100:g}%"
-
-
-def as_dispersion(stored) -> Dispersion:
-    """A dispersion as a sweep folder stores it (a fraction: uniform, as sweeps first did)."""
-    if isinstance(stored, int | float):
-        return Dispersion("uniform", float(stored))
-    return Dispersion(str(stored[0]), float(stored[1]))
-
-
-def parse_dispersion(text: str) -> Dispersion:
-    """``+-X%`` (uniform within X % of the value) or ``lognormal(S)`` (the value's
-    logarithm normal with standard deviation S, the nominal as median)."""
-    t = text.replace(" ", "")
-    if t.startswith("lognormal(") and t.endswith(")"):
-        try:
-            sd = float(t[len("lognormal(") : -1])
-        except ValueError:
-            sd = float("nan")
-        if not 0 < sd <= 3:
-            raise InputError.single(
-                "--disperse", f"'{text}': S in lognormal(S) is the standard deviation of "
-                "ln(value), a number > 0 and <= 3 (e.g. lognormal(0.3))",
-            )  # fmt: skip
-        return Dispersion("lognormal", sd)
-    if not (t.startswith("+-") and t.endswith("%")):
-        raise InputError.single(
-            "--disperse", f"'{text}' is not +-X% or lognormal(S) (e.g. +-5%, lognormal(0.3))"
-        )
-    try:
-        x = float(t[2:-1])
-    except ValueError:
-        raise InputError.single("--disperse", f"'{text}': X in +-X% must be a number") from None
-    if not 0 < x < 100:
-        raise InputError.single("--disperse", f"'{text}': X must be between 0 and 100")
-    return Dispersion("uniform", x / 100)
 
 
 def _base_value(data: dict, key: str):

@@ -15,7 +15,8 @@ from .files import FolderLock, make_empty_folder
 from .inputs import load_checked
 from .rundir import new_run_dir, utc_now
 from .study import Study, load_study
-from .sweep import SweepSpec, build_variants, parse_dispersion, parse_values, read_spec, write_spec
+from .sweep import SweepSpec, build_variants, read_spec, write_spec
+from .sweep_values import parse_dispersion, parse_values
 
 #: the most variants one sweep may have
 MAX_VARIANTS = 100_000

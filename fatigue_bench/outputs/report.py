@@ -114,7 +114,7 @@ def _summary_table(run: RunData) -> str:
         for r in summary_rows(run)
     )
     return (
-        f"<div class='scroll'><table>{head}{''.join(body)}</table></div>"
+        f"<div class='scroll'><table class='summary'>{head}{''.join(body)}</table></div>"
         f"<details><summary>Definitions of the statistics</summary><dl>{defs}</dl></details>"
     )
 
@@ -200,8 +200,10 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
                                                                        "contact_force_n"])
                   for p in sorted((run.path / "traces").glob("cycle-*.parquet"))}  # fmt: skip
         if traces:
-            figs["loops"] = plots.hysteresis_figure(traces, fig_dir / "campaign-loops.png",
-                                                    run.contact_label)  # fmt: skip
+            from .fatigue_plots import hysteresis_figure
+
+            figs["loops"] = hysteresis_figure(traces, fig_dir / "campaign-loops.png",
+                                              run.contact_label)  # fmt: skip
     title = f"fatigue-bench report: {run.manifest.get('profile', run.name)}"
     parts = [
         f"<h1>{html.escape(title)}</h1>",

@@ -1,7 +1,8 @@
 """The S-N part of a sweep's report: each specimen's life at its load, the curve fitted
 two ways (ASTM E739 and maximum likelihood with run-outs), the S-N plot, the fit table.
 
-A variant is a specimen when its test ended by its failure or as a run-out. Its
+A variant is a specimen when its test ended by its failure, as a run-out, or (on a
+specimen) at the planned count: a life known to be longer, censored like a run-out. Its
 amplitude is the mean over its cycles of the measured load amplitude (a stress in MPa
 when the profile gives the specimen's area), its life the cycle its test ended at.
 Where the base profile's specimen follows the simulation's damage law, the law's own
@@ -58,7 +59,10 @@ def sn_study(table: pd.DataFrame, base: dict) -> SNStudy | None:
     """The specimens of a sweep table and their fits (None: the sweep is no S-N study)."""
     if "end" not in table:
         return None
-    rows = table[table["end"].isin(["specimen-failure", "run-out"])]
+    ended = ["specimen-failure", "run-out"]
+    if base.get("bench", {}).get("structure", {}).get("kind") == "specimen":
+        ended.append("completed")  # stopped at the planned count, short of a run-out: censored
+    rows = table[table["end"].isin(ended)]
     if rows.empty:
         return None
     stress = bool(rows["stress_amplitude_mpa_mean"].notna().all())
@@ -141,6 +145,12 @@ def sn_figure(study: SNStudy, out: Path) -> Path:
     if r.any():
         ax.scatter(study.life[r], study.amplitude[r], s=60, marker=r"$\rightarrow$",
                    color="C2", zorder=3, label=f"run-out ({int(r.sum())})")  # fmt: skip
+        at = np.c_[study.life[r], np.round(study.amplitude[r], 1)]
+        points, counts = np.unique(at, axis=0, return_counts=True)
+        for (n, a), k in zip(points, counts, strict=True):
+            if k > 1:  # run-outs at one count and load coincide: say how many
+                ax.annotate(f"x{k}", (n, a), xytext=(9, 3), textcoords="offset points",
+                            fontsize=8, color="C2")  # fmt: skip
     lo = min(study.amplitude.min(), *(g.tested[0] for g in study.fits)) if study.fits else 0
     hi = max(study.amplitude.max(), *(g.tested[1] for g in study.fits)) if study.fits else 0
     s = np.geomspace(lo, hi, 100) if study.fits else np.zeros(0)
@@ -153,11 +163,17 @@ def sn_figure(study: SNStudy, out: Path) -> Path:
     if study.truth is not None and s.size:
         ax.plot(study.true_life(s), s, ":", color="k", lw=1.2,
                 label=f"the damage law (truth): m = {study.truth[1]:g}")  # fmt: skip
+    from matplotlib.ticker import LogLocator, ScalarFormatter
+
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("cycles to failure N")
-    ax.set_ylabel(f"load amplitude S ({study.unit})")
+    ax.yaxis.set_major_locator(LogLocator(subs=tuple(range(1, 10))))
+    ax.yaxis.set_major_formatter(ScalarFormatter())
+    ax.yaxis.set_minor_formatter(plt.NullFormatter())
+    ax.set_xlabel("cycles to failure N (run-outs: cycles survived)")
+    what = "stress" if study.unit == "MPa" else "load"
+    ax.set_ylabel(f"{what} amplitude S ({study.unit})")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="lower left")
     ax.set_title("S-N curve of the study")
     return plots._save(fig, out)

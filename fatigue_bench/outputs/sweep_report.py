@@ -61,7 +61,10 @@ def _limit_line(ax, col: str, limits: dict) -> None:
 
 
 def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path,
-                 limits: dict | None = None) -> Path:  # fmt: skip
+                 limits: dict | None = None, grid: list[str] | None = None) -> Path:  # fmt: skip
+    """Every statistic against ``key``, one line per value of the other ``grid`` keys
+    (default: every varied key); variants drawn at random around a grid point (a
+    dispersion) are points, and the line joins their means."""
     plt = plots._plt()
     from matplotlib.ticker import MaxNLocator
 
@@ -70,16 +73,23 @@ def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path,
     ncol = 3
     nrow = int(np.ceil(len(cols) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(11, 2.6 * nrow))
-    others = [k for k in ok.columns if "." in k and k != key]
+    grid = [k for k in ok.columns if "." in k] if grid is None else grid
+    others = [k for k in grid if k != key and k in ok]
     for ax, col in zip(axes.ravel(), cols, strict=False):
         groups = ok.groupby(others) if others else [((), ok)]
-        for label, g in groups:
+        for i, (label, g) in enumerate(groups):
             g = g.sort_values(key)
             name = ", ".join(
                 f"{o}={v:g}" if isinstance(v, float) else f"{o}={v}"
                 for o, v in zip(others, np.atleast_1d(label), strict=False)
             )
-            ax.plot(g[key], g[col], marker="o", ms=3.5, lw=1.0, label=name or None)
+            means = g.groupby(key, sort=True)[col].mean()
+            if len(means) < len(g):  # several samples a point: the points, and their means
+                ax.plot(g[key], g[col], "o", ms=3, alpha=0.5, color=f"C{i % 10}")
+                ax.plot(means.index, means.to_numpy(), marker="o", ms=3.5, lw=1.0,
+                        color=f"C{i % 10}", label=name or None)  # fmt: skip
+            else:
+                ax.plot(g[key], g[col], marker="o", ms=3.5, lw=1.0, label=name or None)
         passing = ok[ok["status"] == "completed"]
         if col == metric and len(passing) and passing[col].notna().any():
             best = passing.loc[passing[col].idxmin()]
@@ -140,11 +150,13 @@ def _sn_section(sweep_dir: Path, table: pd.DataFrame) -> str:
 
 
 def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], metric: str) -> Path:
+    from ..campaign.sweep import read_spec
+
+    grid = [k for k in read_spec(sweep_dir).vary if k in table] or keys  # not the dispersed
+    limits = variant_limits(sweep_dir)
     figs = [
-        sweep_figure(
-            table, k, metric, sweep_dir / "figures" / f"sweep-{k}.png", variant_limits(sweep_dir)
-        )  # fmt: skip
-        for k in keys
+        sweep_figure(table, k, metric, sweep_dir / "figures" / f"sweep-{k}.png", limits, grid)
+        for k in grid
         if table[k].nunique() > 1
     ]
     first = [c for c in (metric, "failing_cycles") if c in table]  # what the sweep is for
