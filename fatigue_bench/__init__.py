@@ -4,13 +4,18 @@ Hybrid position/force control after Brun, Thomasset and Scavarda, on a
 simulated bench or a real one.
 """
 
-from importlib.metadata import PackageNotFoundError, version
-
 from ._cache import configure as _configure_cache
 
 _configure_cache()  # before numba is imported anywhere in the package
 
-try:
-    __version__ = version("fatigue-bench")
-except PackageNotFoundError:  # running from a source tree that is not installed
-    __version__ = "0.0.0+source"
+
+def __getattr__(name: str):
+    """``__version__``, read from the installed metadata on first use (not at start-up)."""
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            return version("fatigue-bench")
+        except PackageNotFoundError:  # a source tree that is not installed
+            return "0.0.0+source"
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

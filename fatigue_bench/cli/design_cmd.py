@@ -10,7 +10,6 @@ import typer
 from rich import box
 from rich.table import Table
 
-from ..campaign.inputs import load_checked
 from .app import app, console
 
 
@@ -20,6 +19,7 @@ def design(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Print the linearised model (paper Eq. 2-5, 11-12) and the controller gains."""
+    from ..campaign.inputs import load_checked
     from ..control.design_report import design_report
 
     rep = design_report(load_checked(profile))

@@ -6,7 +6,6 @@ from typing import Annotated
 
 import typer
 
-from ..campaign.inputs import load_checked
 from ..profile import InputError
 from .app import EXIT_ABORTED, app, console, parse_host_port
 
@@ -115,6 +114,7 @@ def emulate(
     It serves on loopback unless --allow-remote is given. The shared key, if any, comes
     from the file named by FATIGUE_BENCH_LINK_KEY_FILE or from FATIGUE_BENCH_LINK_KEY,
     never from the command line; the host needs the same."""
+    from ..campaign.inputs import load_checked
     from ..link import realtime
     from ..link.emulator import Emulator, EmulatorOptions
 

@@ -8,11 +8,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from ..campaign.inputs import load_for_run
-from ..profile import InputError, bundled_profiles, dump_profile
-from ..profile.yaml_source import load as load_yaml
-from ..references.motion import DoubleS
-from ..references.notes import profile_notes
+from ..profile.errors import InputError
 from .app import EXIT_BAD_INPUT, app, console, report_input_error
 from .options import SetOption
 from .options import settings as parse_settings
@@ -24,6 +20,10 @@ def validate(
     settings: SetOption = None,
 ) -> None:
     """Check profiles (schema and physics, with any --set keys); print a summary of each."""
+    from ..campaign.inputs import load_for_run
+    from ..references.motion import DoubleS
+    from ..references.notes import profile_notes
+
     failed = 0
     sets = parse_settings(settings)
     for spec in profiles:
@@ -60,12 +60,18 @@ def show(
     settings: SetOption = None,
 ) -> None:
     """Print the fully resolved profile (and any --set keys) as YAML, every default filled in."""
+    from ..campaign.inputs import load_for_run
+    from ..profile.loader import dump_profile
+
     typer.echo(dump_profile(load_for_run(profile, parse_settings(settings))), nl=False)
 
 
 @app.command("profiles")
 def list_profiles() -> None:
     """List the bundled profiles with one line each."""
+    from ..profile.loader import bundled_profiles
+    from ..profile.yaml_source import load as load_yaml
+
     table = Table("name", "description", box=None)
     for name, path in bundled_profiles().items():
         try:

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
-import pandas as pd
 import typer
 
 from ..profile import InputError
@@ -60,6 +59,8 @@ def plot(
     ] = None,
 ) -> None:
     """Draw one cycle's tracking, errors and control signal into one PNG."""
+    import pandas as pd
+
     from ..outputs.plots import cycle_overview
     from ..outputs.run_data import _u_max, load_run, traced_in, writable_dir
 

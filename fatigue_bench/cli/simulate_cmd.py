@@ -7,11 +7,6 @@ from typing import Annotated
 
 import typer
 
-from ..campaign.inputs import load_checked
-from ..outputs.input_csv import read_voltage_csv
-from ..plant.params import BenchParams
-from ..plant.sensors import SensorParams
-from ..plant.simulate import hold_input, simulate_open_loop
 from ..profile import InputError
 from .app import app, console
 
@@ -31,6 +26,11 @@ def simulate(
     force: Annotated[bool, typer.Option("--force", help="Overwrite --out if it exists.")] = False,
 ) -> None:
     """Open-loop response to a held voltage sequence, from rest, chambers at u = 0 equilibrium."""
+    from ..campaign.inputs import load_checked
+    from ..outputs.input_csv import read_voltage_csv
+    from ..plant.params import BenchParams
+    from ..plant.sensors import SensorParams
+    from ..plant.simulate import hold_input, simulate_open_loop
     if out.is_dir():
         raise InputError.single(str(out), "is a directory; give the output CSV file name")
     if out.exists() and not force:

@@ -1,0 +1,37 @@
+"""A tool that starts at once: ``--help``, ``validate`` and ``show`` load neither numba,
+scipy, pandas nor matplotlib, nor the compiled plant or kernel (how fast they start is
+measured in benchmarks/startup.py, never here)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+HEAVY = ("numba", "scipy", "pandas", "matplotlib", "dask", "pyarrow")
+COMPILED = ("fatigue_bench.plant.model", "fatigue_bench.plant.integrator",
+            "fatigue_bench.campaign.kernel", "fatigue_bench.control.step")  # fmt: skip
+
+PROBE = """
+import json, sys
+from fatigue_bench.cli.app import main
+try:
+    main(sys.argv[1:])
+except SystemExit:
+    pass
+print(json.dumps(sorted(sys.modules)), file=sys.stderr)
+"""
+
+
+@pytest.mark.parametrize("args", [["--help"], ["run", "--help"], ["validate", "smoke"],
+                                  ["show", "smoke"]], ids=" ".join)  # fmt: skip
+def test_the_quick_commands_load_nothing_heavy(args):
+    r = subprocess.run([sys.executable, "-c", PROBE, *args], capture_output=True, text=True,
+                       timeout=120)  # fmt: skip
+    loaded = set(json.loads(r.stderr.strip().splitlines()[-1]))
+    assert not {m for m in loaded if m.split(".")[0] in HEAVY}, args
+    assert not loaded & set(COMPILED), args
+    if args == ["--help"]:  # (a command's help: typer itself looks for pydantic types)
+        assert "pydantic" not in loaded  # no profile is read to print the help
