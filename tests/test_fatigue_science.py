@@ -192,6 +192,8 @@ def test_the_test_record_is_stated_in_the_manifest_the_summary_and_the_report(tm
     assert page.index("Test record") < page.index("class='verdict")  # the record opens it
     assert "Criterion that ended it" in page and "campaign-loops" in paths.keys().__str__()
     assert "campaign-fatigue" in paths
+    md = paths["summary"].read_text()
+    assert "### Test record" in md and "| Termination | failure |" in md
 
 
 def test_a_run_out_ends_the_test_at_its_count(tmp_path):

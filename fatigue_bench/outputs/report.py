@@ -271,4 +271,17 @@ def summary_markdown(run: RunData) -> str:
             f"{_fmt(r['max'])} ({r['worst_cycle']}) | {lim} | "
             f"{_fmt(r['failing'])} |" + (f" {r['paper']} |" if paper else "")
         )
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + _record_markdown(run)) + "\n"
+
+
+def _record_markdown(run: RunData) -> list[str]:
+    """The test record, after the verdict and the statistics (a CI job summary's reader
+    wants the verdict first)."""
+    from ..campaign.test_record import LABELS, field_text
+
+    record = run.summary.get("test_record")
+    if not record:
+        return []
+    rows = [f"| {LABELS[k]} | {field_text(v).replace('|', '/')} |"
+            for k, v in record.items() if k in LABELS]  # fmt: skip
+    return ["", "### Test record", "", "| field | value |", "|---|---|", *rows]
