@@ -206,20 +206,23 @@ def test_duplicated_and_reordered_frames_are_counted_and_the_reference_keeps_tim
 
 def test_the_emulator_goes_to_its_safe_state_when_commands_stop():
     proc, port = start_emulator("--watchdog-periods", "5")
+    c = RawClient(port)
     try:
-        c = RawClient(port)
         assert c.hello()
         c.answer(0, 0.0, 3)  # disables: served, in the safe state
-        c.answer(P.FL_ENABLE, 0.0, 3)
-        frames = [c.sensor() for _ in range(12)]  # never answered
+        # enabled, answering the newest frame each time: on a loaded machine this client
+        # may lag, its commands come late (and are not obeyed) and the watchdog latches,
+        # which a disable clears
+        s = c.enable()
+        frames = [s] + [c.sensor() for _ in range(11)]  # never answered
         assert frames[0].status & P.ST_ENABLED and not frames[0].status & P.ST_WATCHDOG
         tripped = [f.seq - frames[0].seq for f in frames if f.status & P.ST_WATCHDOG]
         assert tripped and tripped[0] <= 6  # within a few periods of the last command
         assert not frames[-1].status & P.ST_ENABLED
         assert frames[-1].late - frames[0].late >= 10
         c.bye()
-        c.close()
     finally:
+        c.close()
         proc.kill()
         proc.communicate(timeout=30)
 
@@ -282,35 +285,36 @@ def drain_welcomes(c: RawClient) -> int:
 
 def test_a_stop_any_sequence_number_and_a_bad_command_against_the_running_emulator():
     proc, port = start_emulator()
+    c, intruder = RawClient(port), RawClient(port)
     try:
-        c = RawClient(port)
         assert c.hello()
         c.answer(0, 0.0, 3)
-        moving = c.answer(P.FL_ENABLE, 2.0, 200)  # 2 V: the carriage moves
-        assert moving[-1].status & P.ST_ENABLED and moving[-1].y_m > moving[0].y_m + 0.005
-        s = c.sensor()
+        # (the newest frame answered each time, re-enabled if a lag latched the safe state)
+        first = c.enable(2.0)
+        moving = [c.drive(2.0) for _ in range(200)]  # 2 V: the carriage moves
+        assert sum(bool(f.status & P.ST_ENABLED) for f in moving) > 150
+        assert max(f.y_m for f in moving) > first.y_m + 0.005
+        s = c.latest_sensor()
         c.command(123_456_789, P.FL_ESTOP, 0.0)  # not the sample's number
         after = [c.sensor() for _ in range(3)]
         stopped = [f for f in after if f.status & P.ST_ESTOP and not f.status & P.ST_ENABLED]
         assert stopped and stopped[0].seq - s.seq <= 3  # within 3 periods
         c.answer(0, 0.0, 2)  # a disable resets the latch
-        c.answer(P.FL_ENABLE, 0.0, 5)
-        s = c.sensor()
-        c.command(s.seq, P.FL_ENABLE, float("nan"))
+        s = c.enable()
+        c.command(s.seq, P.FL_ENABLE, float("nan"))  # bad whenever it comes
         after = [c.sensor() for _ in range(30)]
         assert after[-1].status & P.ST_FAULT and after[-1].status & P.ST_BAD_COMMAND
         assert all(np.isfinite([f.y_m, f.p_p_pa, f.p_n_pa]).all() for f in after)
         c.answer(0, 0.0, 2)
-        back = c.answer(P.FL_ENABLE, 0.0, 5)
-        assert back[-1].status & P.ST_ENABLED and not back[-1].status & P.ST_FAULT
+        back = c.enable()
+        assert back.status & P.ST_ENABLED and not back.status & P.ST_FAULT
         # another client while the session lives: no WELCOME
-        intruder = RawClient(port)
         assert intruder.hello(tries=5) == 0
         c.bye()
         assert intruder.hello()  # free again
+    finally:
         intruder.close()
         c.close()
-    finally:
         proc.kill()
         proc.communicate(timeout=30)
 

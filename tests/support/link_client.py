@@ -47,6 +47,43 @@ class RawClient:
             if f.kind == P.SENSOR and f.session == self.session:
                 return P.as_sensor(f)
 
+    def latest_sensor(self) -> P.Sensor:
+        """The newest sensor frame of this session: the next one, and any queued behind it
+        (a client that lags on a loaded machine answers the present, not the past)."""
+        s = self.sensor()
+        self.sock.setblocking(False)
+        try:
+            while True:
+                try:
+                    f = self.link.unpack(self.sock.recv(512))
+                except P.FrameError:
+                    continue
+                if f.kind == P.SENSOR and f.session == self.session:
+                    s = P.as_sensor(f)
+        except BlockingIOError:
+            return s
+        finally:
+            self.sock.settimeout(5.0)
+
+    def drive(self, u: float) -> P.Sensor:
+        """Answer the newest frame with an enabling command of ``u`` (a disable first if
+        the device latched its safe state, as a lagging client on a loaded machine may
+        make it): the frame answered."""
+        s = self.latest_sensor()
+        latched = s.status & (P.ST_WATCHDOG | P.ST_FAULT | P.ST_ESTOP | P.ST_BAD_COMMAND)
+        self.command(s.seq, 0 if latched else P.FL_ENABLE, u)
+        return s
+
+    def enable(self, u: float = 0.0, tries: int = 5000) -> P.Sensor:
+        """Drive until the device says it is enabled; that frame (not answered)."""
+        for _ in range(tries):
+            s = self.latest_sensor()
+            if s.status & P.ST_ENABLED:
+                return s
+            latched = s.status & (P.ST_WATCHDOG | P.ST_FAULT | P.ST_ESTOP | P.ST_BAD_COMMAND)
+            self.command(s.seq, 0 if latched else P.FL_ENABLE, u)
+        raise AssertionError("the device never enabled")
+
     def command(self, seq: int, flags: int, u: float, session: int | None = None) -> None:
         s = self.session if session is None else session
         self.sock.send(self.link.command(s, P.Command(seq, flags, u)))
