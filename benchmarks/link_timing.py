@@ -26,12 +26,12 @@ import socket
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 import time
 from pathlib import Path
 
 import pandas as pd
+from baseline import baseline_tree  # benchmarks/baseline.py
 
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE = "2ab403c"
@@ -42,16 +42,6 @@ def free_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-def baseline_tree(tmp: Path) -> Path:
-    """The package as it was at the baseline commit."""
-    archive = tmp / "baseline.tar"
-    subprocess.run(["git", "-C", str(ROOT), "archive", "-o", str(archive), BASELINE], check=True)
-    tree = tmp / "baseline"
-    with tarfile.open(archive) as tar:
-        tar.extractall(tree, filter="data")
-    return tree
 
 
 def one_run(code: Path, plant_query: str, tmp: Path, i: int) -> dict:
@@ -112,7 +102,7 @@ def main() -> None:
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
-        ways = [("baseline", baseline_tree(tmp), ""), ("host-executed", ROOT, ""),
+        ways = [("baseline", baseline_tree(tmp, BASELINE), ""), ("host-executed", ROOT, ""),
                 ("device-executed", ROOT, "?executes=device")]  # fmt: skip
         for _, code, query in ways:  # compile (or load) once, outside the measurement
             one_run(code, query, tmp, -1)

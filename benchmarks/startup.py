@@ -16,23 +16,15 @@ import os
 import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 import time
 from pathlib import Path
 
+from baseline import baseline_tree  # benchmarks/baseline.py
+
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE = "5e01d11"  # main before the lazy imports
 GOALS = {"--help": 0.3, "validate smoke": 0.5, "first cycle of run smoke": 0.6}
-
-
-def baseline_tree(tmp: Path) -> Path:
-    archive = tmp / "baseline.tar"
-    subprocess.run(["git", "-C", str(ROOT), "archive", "-o", str(archive), BASELINE], check=True)
-    tree = tmp / "baseline"
-    with tarfile.open(archive) as tar:
-        tar.extractall(tree, filter="data")
-    return tree
 
 
 def wall(code: Path, args: list[str], cache: Path) -> float:
@@ -65,7 +57,7 @@ def main() -> None:
     n = ap.parse_args().repeats
     with tempfile.TemporaryDirectory() as tmp_s:
         tmp = Path(tmp_s)
-        trees = {"baseline": baseline_tree(tmp), "today": ROOT}
+        trees = {"baseline": baseline_tree(tmp, BASELINE), "today": ROOT}
         caches = {k: tmp / f"numba-{k}" for k in trees}
         for k, code in trees.items():  # compile each once: the figures are warm ones
             first_cycle(code, caches[k], tmp / f"warm-{k}")

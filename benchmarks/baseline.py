@@ -1,0 +1,20 @@
+"""The package as it was at an earlier commit, for a benchmark's baseline in the same run."""
+
+from __future__ import annotations
+
+import subprocess
+import tarfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def baseline_tree(tmp: Path, commit: str) -> Path:
+    """``commit``'s tree, from ``git archive``, in ``tmp/baseline`` (run it with
+    ``PYTHONPATH`` set to the folder returned)."""
+    archive = tmp / "baseline.tar"
+    subprocess.run(["git", "-C", str(ROOT), "archive", "-o", str(archive), commit], check=True)
+    tree = tmp / "baseline"
+    with tarfile.open(archive) as tar:
+        tar.extractall(tree, filter="data")
+    return tree
