@@ -6,6 +6,7 @@ import socket
 import time
 
 from fatigue_bench.link import protocol as P
+from fatigue_bench.link.device import LATCHED
 
 
 class RawClient:
@@ -37,41 +38,42 @@ class RawClient:
         finally:
             self.sock.settimeout(5.0)
 
+    def _received(self) -> P.Sensor | None:
+        """One datagram: a sensor frame of this client's session, or None (anything else)."""
+        try:
+            f = self.link.unpack(self.sock.recv(512))
+        except P.FrameError:
+            return None
+        return P.as_sensor(f) if f.kind == P.SENSOR and f.session == self.session else None
+
     def sensor(self) -> P.Sensor:
         """The next sensor frame of this client's session."""
-        while True:
-            try:
-                f = self.link.unpack(self.sock.recv(512))
-            except P.FrameError:
-                continue
-            if f.kind == P.SENSOR and f.session == self.session:
-                return P.as_sensor(f)
+        while (s := self._received()) is None:
+            pass
+        return s
 
     def latest_sensor(self) -> P.Sensor:
         """The newest sensor frame of this session: the next one, and any queued behind it
         (a client that lags on a loaded machine answers the present, not the past)."""
-        s = self.sensor()
+        s, timeout = self.sensor(), self.sock.gettimeout()
         self.sock.setblocking(False)
         try:
             while True:
-                try:
-                    f = self.link.unpack(self.sock.recv(512))
-                except P.FrameError:
-                    continue
-                if f.kind == P.SENSOR and f.session == self.session:
-                    s = P.as_sensor(f)
+                s = self._received() or s
         except BlockingIOError:
             return s
         finally:
-            self.sock.settimeout(5.0)
+            self.sock.settimeout(timeout)
+
+    def _answer_enabling(self, s: P.Sensor, u: float) -> None:
+        """Answer ``s`` with an enabling command of ``u``, or with a disable if the device
+        latched its safe state (as a lagging client on a loaded machine may make it)."""
+        self.command(s.seq, 0 if s.status & LATCHED else P.FL_ENABLE, u)
 
     def drive(self, u: float) -> P.Sensor:
-        """Answer the newest frame with an enabling command of ``u`` (a disable first if
-        the device latched its safe state, as a lagging client on a loaded machine may
-        make it): the frame answered."""
+        """Answer the newest frame with an enabling command of ``u``: the frame answered."""
         s = self.latest_sensor()
-        latched = s.status & (P.ST_WATCHDOG | P.ST_FAULT | P.ST_ESTOP | P.ST_BAD_COMMAND)
-        self.command(s.seq, 0 if latched else P.FL_ENABLE, u)
+        self._answer_enabling(s, u)
         return s
 
     def enable(self, u: float = 0.0, tries: int = 5000) -> P.Sensor:
@@ -80,8 +82,7 @@ class RawClient:
             s = self.latest_sensor()
             if s.status & P.ST_ENABLED:
                 return s
-            latched = s.status & (P.ST_WATCHDOG | P.ST_FAULT | P.ST_ESTOP | P.ST_BAD_COMMAND)
-            self.command(s.seq, 0 if latched else P.FL_ENABLE, u)
+            self._answer_enabling(s, u)
         raise AssertionError("the device never enabled")
 
     def command(self, seq: int, flags: int, u: float, session: int | None = None) -> None:
