@@ -32,7 +32,7 @@ def _waveform(p: Profile) -> str:
             f"{f.plateau_n:g} N for {f.hold_s:g} s, ramp down {f.ramp_down_s:g} s")  # fmt: skip
 
 
-def _termination(end: dict, done: int, status: str) -> tuple[str, str]:
+def _termination(end: dict, status: str) -> tuple[str, str]:
     """(failure | run-out | limit | interrupt | completed | aborted, the criterion fired)."""
     how = end.get("how", status)
     word = {"specimen-failure": "failure", "run-out": "run-out", "limit-stop": "limit",
@@ -47,7 +47,7 @@ def test_record(profile: Profile, statistics: dict, end: dict, done: int, status
     amp, mean = _mean(statistics, "load_amplitude_n"), _mean(statistics, "load_mean_n")
     peak = _mean(statistics, "force_peak_n")
     area = sp.area_mm2
-    how, fired = _termination(end, done, status)
+    how, fired = _termination(end, status)
     record = {
         "specimen_id": sp.id or NOT_STATED,
         "material": sp.material or NOT_STATED,

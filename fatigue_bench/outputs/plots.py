@@ -288,10 +288,9 @@ def trend_groups(table: pd.DataFrame, limits: dict) -> tuple[list[str], list[str
     return main, [s for s in shown if s not in main and s not in FATIGUE_TRENDS]
 
 
-def fatigue_group(table: pd.DataFrame, limits: dict) -> list[str]:
-    """The fatigue quantities of the fatigue figure: those that vary and are not judged
-    (a judged one is in the main figure already)."""
-    main, _ = trend_groups(table, limits)
+def fatigue_group(table: pd.DataFrame, main: list[str]) -> list[str]:
+    """The fatigue quantities of the fatigue figure: those that vary and are not in the
+    main figure (``main``, of :func:`trend_groups`) already."""
     return [s for s in FATIGUE_TRENDS if s in table and s not in main
             and np.isfinite(table[s].to_numpy(dtype=float)).any()
             and np.nanmax(table[s]) != np.nanmin(table[s])]  # fmt: skip
@@ -368,7 +367,7 @@ def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[s
             table, limits, out_dir / "campaign-distributions.png"
         ),
     }  # fmt: skip
-    fatigue = fatigue_group(table, limits)
+    fatigue = fatigue_group(table, main)
     if fatigue:
         figs["fatigue"] = trends_figure(table, limits, out_dir / "campaign-fatigue.png", fatigue,
                                         "Fatigue quantities per cycle")  # fmt: skip

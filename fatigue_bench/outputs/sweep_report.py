@@ -138,10 +138,10 @@ def sweep_sn_study(sweep_dir: Path, table: pd.DataFrame):
     return sn_study(table, read_spec(sweep_dir).base)
 
 
-def _sn_section(sweep_dir: Path, table: pd.DataFrame) -> str:
-    from .sn_report import fit_table_html, sn_figure
+def _sn_section(sweep_dir: Path, table: pd.DataFrame, base: dict) -> str:
+    from .sn_report import fit_table_html, sn_figure, sn_study
 
-    study = sweep_sn_study(sweep_dir, table)
+    study = sn_study(table, base)
     if study is None:
         return ""
     fig = sn_figure(study, sweep_dir / "figures" / "sn-curve.png")
@@ -152,7 +152,8 @@ def _sn_section(sweep_dir: Path, table: pd.DataFrame) -> str:
 def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], metric: str) -> Path:
     from ..campaign.sweep import read_spec
 
-    grid = [k for k in read_spec(sweep_dir).vary if k in table] or keys  # not the dispersed
+    spec = read_spec(sweep_dir)
+    grid = [k for k in spec.vary if k in table] or keys  # not the dispersed
     limits = variant_limits(sweep_dir)
     figs = [
         sweep_figure(table, k, metric, sweep_dir / "figures" / f"sweep-{k}.png", limits, grid)
@@ -190,7 +191,7 @@ def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], me
     best = _best_line(table, keys, metric)
     body = (
         f"<h1>fatigue-bench sweep: {len(table)} variants</h1>{best}"
-        + _sn_section(sweep_dir, table)
+        + _sn_section(sweep_dir, table, spec.base)
         + (f"<h2>Variants that did not run</h2><ul>{notes}</ul>" if notes else "")
         + "<h2>All variants</h2><div class='scroll'><table><tr>"
         + head
