@@ -38,7 +38,9 @@ references:
 
 control:
   sample_period_s: 0.001
-  substeps: 3
+  # one RK4 step a period in free motion; the contacts, stick and slip and the pressure
+  # equations refine their own steps (docs/bench.md, "Integration")
+  substeps: 1
 
 campaign:
   cycles: 1000

@@ -15,9 +15,10 @@ references:
     approach_lead_m: 1.0e-5
     contact_detect_n: 5.0
 control:
-  # the landing and the load ride on stick and slip, which 3 RK4 substeps a period integrate
-  # too coarsely at rest: 30 match an independent integration (tests/test_load_control.py)
-  substeps: 30
+  # The soft landing creeps at 0.5 mm/s on a 10 um encoder: the closed loop amplifies any
+  # integration error until an encoder count flips, so the free motion takes 10 RK4 steps
+  # a period (converged: 30 give the same cycle to 1 nm; tests/test_load_control.py)
+  substeps: 10
   force:
     feedback: load-cell
     load_bandwidth_hz: 6

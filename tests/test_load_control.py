@@ -150,7 +150,9 @@ def test_a_load_controlled_cycle_matches_a_tight_solve_ivp_loop():
     prof = load_checked("specimen")
     ours = simulate(prof, 1)[0].iloc[0]
     bench, controller = SimulatedBench(prof), Controller(prof)
-    rec = reference_cycle(bench, controller, 1)
+    # at rtol 1e-8 the reference itself drifts 27 nm from a tighter one within 0.8 s, and
+    # the creep on a 10 um encoder turns such a drift into another landing
+    rec = reference_cycle(bench, controller, 1, rtol=1e-10)
     theirs = cycle_statistics(rec, controller.reference, measuring(prof, bench))
     tol = {
         "pos_mae_mm": 0.01,

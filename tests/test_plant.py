@@ -1,4 +1,4 @@
-"""The simulated bench: physics invariants, linear model, fixed-step kernel against solve_ivp."""
+"""The simulated bench: physics invariants, linear model, the integrator against solve_ivp."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from fatigue_bench.plant.flow import chamber_flow
 from fatigue_bench.plant.integrator import advance
 from fatigue_bench.plant.linear import force_of, force_point, position_model, zero_flow_pressure
 from fatigue_bench.plant.model import applied_force, contact_force, derivatives
-from fatigue_bench.plant.params import X_PN, X_PP, X_V, X_Y, BenchParams
+from fatigue_bench.plant.params import X_PN, X_PP, X_V, X_XV, X_Y, BenchParams
 from fatigue_bench.plant.simulate import rest_state
 
 from .support.reference_plant import reference_response
@@ -25,7 +25,10 @@ def bp() -> BenchParams:
     return BenchParams.from_bench(load_profile("brun2000").bench)
 
 
-def run_fixed(bp, x0, u, substeps=3):  # the default
+SUBSTEPS = load_profile("brun2000").control.substeps  # the default
+
+
+def run_fixed(bp, x0, u, substeps=SUBSTEPS):
     p, x = bp.to_array(), np.array(x0, dtype=float)
     out = np.empty((len(u), x.size))
     for k in range(len(u)):
@@ -101,11 +104,11 @@ def test_fixed_step_against_solve_ivp(bp, friction):
     assert ref[-1, X_Y] < 0
     dy = np.abs(fx[:, X_Y] - ref[:, X_Y]).max()
     dp = np.abs(fx[:, :2] - ref[:, :2]).max()
-    # Stated bounds at the default 3 substeps per 1 ms: the worst deviations come from the
-    # bounces on the rigid structure (k_s = 5e7 N/m) after an impact at ~50 mm/s.
-    # (measured: 5.3 um and 61 Pa without dry friction, 4.6 um and 59 Pa with it)
-    assert dy < 20e-6, f"position deviation {dy * 1e3:.4f} mm"
-    assert dp < 250.0, f"pressure deviation {dp:.0f} Pa"
+    # At the default step (one RK4 step a period in free motion, the contacts and stick
+    # and slip stepping on their own): measured 0.56 um and 4.9 Pa without dry friction,
+    # 0.57 um and 4.4 Pa with it (the integrator before: 5.3 um and 61 Pa at 3 substeps)
+    assert dy < 2e-6, f"position deviation {dy * 1e3:.4f} mm"
+    assert dp < 25.0, f"pressure deviation {dp:.0f} Pa"
 
 
 def test_carriage_stays_stuck_until_force_beats_static_friction(bp):
@@ -205,3 +208,41 @@ def test_force_point_holds_the_force_at_rest(bp):
         p = bp.to_array()
         assert abs(chamber_flow(pt.u_v, pt.p_p_pa, p)[0]) < 1e-12
         assert abs(chamber_flow(-pt.u_v, pt.p_n_pa, p)[0]) < 1e-12
+
+
+@pytest.mark.parametrize("speed, force", [(0.5e-3, 40.0), (0.95e-3, 60.0), (2.0e-3, 100.0)])
+def test_a_landing_holds_the_force_of_an_independent_integration(bp, speed, force):
+    """Open loop: the carriage creeps into the rigid structure under a held command and
+    comes to rest on it. The force it holds there hangs on where the ringing contact
+    sticks; the default step must hold the same force as Radau with located stick events
+    (within 1 N; measured within 0.03 N, against 6 N off for the integrator before)."""
+    p = bp.to_array()
+    pt = force_point(bp, force)
+    x0 = np.zeros(6)
+    x0[X_PP], x0[X_PN], x0[X_XV] = pt.p_p_pa, pt.p_n_pa, pt.u_v
+    x0[X_Y], x0[X_V] = bp.structure_position_m - 20e-6, speed
+    u = np.full(300, pt.u_v)
+    ref = reference_response(x0, u, p, DT, rtol=1e-10)
+    ours = run_fixed(bp, x0, u)
+    held_ref = contact_force(ref[-1, X_Y], ref[-1, X_V], p)
+    held = contact_force(ours[-1, X_Y], ours[-1, X_V], p)
+    assert ours[-1, X_V] == 0.0 and ours[-1, X_Y] > bp.structure_position_m  # stuck on it
+    # at rest for the last quarter second
+    assert np.ptp([contact_force(z[X_Y], z[X_V], p) for z in ours[-250:]]) < 1e-9
+    assert held == pytest.approx(held_ref, abs=1.0)
+    assert held > 0.5 * force
+
+
+def test_the_valve_lag_is_exact(bp):
+    """The spool's transition over a step is the matrix exponential of its linear lag."""
+    from scipy.linalg import expm
+
+    from fatigue_bench.plant.integrator import valve_transition
+
+    w = bp.valve_omega_rad_s
+    for damping in (bp.valve_damping, 1.0, 1.6):  # under-, critically and over-damped
+        ad = np.array([[0.0, 1.0], [-w * w, -2 * damping * w]])
+        q = bp.with_(valve_damping=damping).to_array()
+        for tau in (1e-5, 5e-4, 1e-3):
+            got = np.array(valve_transition(tau, q)).reshape(2, 2)
+            np.testing.assert_allclose(got, expm(ad * tau), rtol=1e-9, atol=1e-12 * w * w)

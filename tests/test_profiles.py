@@ -170,7 +170,7 @@ BROKEN = [
     ),
     (
         "sample-period-too-long",
-        BASE + "control: {sample_period_s: 0.01, substeps: 1}\n",
+        BASE + "control: {sample_period_s: 0.05, substeps: 1}\n",
         ["control.sample_period_s", "RK4 step", "substeps >="],
     ),
     ("rod-thicker-than-bore", BASE + "bench: {rod_m: 0.05}\n", ["rod_m", "smaller than bore_m"]),

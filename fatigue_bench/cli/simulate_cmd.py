@@ -31,6 +31,7 @@ def simulate(
     from ..plant.params import BenchParams
     from ..plant.sensors import SensorParams
     from ..plant.simulate import hold_input, simulate_open_loop
+
     if out.is_dir():
         raise InputError.single(str(out), "is a directory; give the output CSV file name")
     if out.exists() and not force:

@@ -70,8 +70,11 @@ def junit_xml(summary: dict, run_dir: Path, reason: str = "", started: str = "",
     suite.set("failures", str(failures))
     suite.set("errors", str(errors))
     suite.set("skipped", str(skipped))
-    root = ET.Element("testsuites", {k: suite.get(k) for k in ("tests", "failures", "errors",
-                                                                  "time")}, name="fatigue-bench")
+    root = ET.Element(
+        "testsuites",
+        {k: suite.get(k) for k in ("tests", "failures", "errors", "time")},
+        name="fatigue-bench",
+    )
     root.append(suite)
     ET.indent(root)
     return ET.ElementTree(root)

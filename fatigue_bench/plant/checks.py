@@ -5,33 +5,23 @@ from __future__ import annotations
 import math
 
 from ..profile.schema import Profile
-from .params import RHO0, T0, BenchParams
+from .params import BenchParams
 
 #: RK4's stability limit on the imaginary axis is 2.83; keep a margin for accuracy.
 RK4_MAX_H_OMEGA = 2.0
 
 
 def fastest_mode_rad_s(bp: BenchParams) -> tuple[float, str]:
-    """The fastest plant mode (rad/s) and its name, for the integrator's step limit."""
-    modes = {
-        "contact with the structure": math.sqrt(bp.structure_stiffness_n_m / bp.mass_kg)
-        + bp.structure_damping_n_s_m / bp.mass_kg,
-        "end-stop contact": math.sqrt(bp.stop_stiffness_n_m / bp.mass_kg)
-        + bp.stop_damping_n_s_m / bp.mass_kg,
-    }
-    if bp.valve_dynamics:
-        modes["valve spool"] = bp.valve_omega_rad_s * max(1.0, 2 * bp.valve_damping)
-    # laminar flow near equal pressures, in the smallest chamber (the dead volume)
-    phi_l = math.sqrt(
-        max(1 - ((bp.laminar_ratio - bp.critical_ratio) / (1 - bp.critical_ratio)) ** 2, 0.0)
-    )
-    dq_dp = (
-        bp.c_max_m3_s_pa * RHO0 * math.sqrt(T0 / bp.temperature_k) * phi_l / (1 - bp.laminar_ratio)
-    )
-    vmin = min(bp.dead_volume_p_m3, bp.dead_volume_n_m3)
-    modes["laminar valve flow in the dead volume"] = bp.krt / vmin * dq_dp
-    name = max(modes, key=modes.get)
-    return modes[name], name
+    """The fastest plant mode (rad/s) the free-motion step must resolve, and its name.
+
+    The integrator chooses its own steps for the contacts, the pressure equations and
+    stick and slip, and the valve lag is exact (``plant/integrator.py``); what is left to
+    the fixed free-motion step is the carriage on its air springs, stiffest at a stroke
+    end with both chambers at supply pressure."""
+    k_air = 0.0
+    for area, v0 in ((bp.area_p_m2, bp.dead_volume_p_m3), (bp.area_n_m2, bp.dead_volume_n_m3)):
+        k_air += bp.polytropic_index * bp.supply_pressure_pa * area**2 / v0
+    return math.sqrt(k_air / bp.mass_kg), "the carriage on its air springs at a stroke end"
 
 
 def check_plant(profile: Profile) -> list[tuple[str, str]]:

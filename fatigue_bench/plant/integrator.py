@@ -1,112 +1,338 @@
-"""Fixed-step RK4 over one control period, with the stick projection of the Karnopp band.
+"""One control period of the plant: a hybrid integrator that follows the dynamics.
 
 ``advance`` is the only integrator the hot loop calls; the open-loop
-``simulate_open_loop`` and, later, the closed-loop cycle kernel call it once
-per control period.
+``simulate_open_loop``, the closed-loop cycle kernel and the link's emulator call it once
+per control period. Within the period the command is held, and:
+
+- **The valve lag is exact.** The spool is a linear second-order lag driven by a
+  constant command: its state at any time of the period is the closed-form solution
+  (a 2x2 transition matrix), evaluated at the Runge-Kutta stage times.
+- **Stiction is a constraint.** The carriage is either stuck (``v = 0`` exactly, ``y``
+  fixed, the friction force whatever balances the applied force) or sliding in one
+  direction (the Stribeck friction against that direction, for every stage of a step).
+  A sliding carriage whose velocity reaches zero, and a stuck one whose applied force
+  reaches static friction, end the step there: the event is located, and the mode is
+  chosen anew from the forces at that instant.
+- **The steps follow the state.** Free motion takes ``substeps`` RK4 steps a period; a
+  carriage sliding in a contact (the structure, an end stop) takes steps of
+  ``CONTACT_H_OMEGA`` over the contact's natural frequency; the pressure equations
+  bound the step by their own time constant (``PRESSURE_H_LAMBDA``); contacts that open
+  or close end the step where they do.
+
+The mechanics of a mode and its events are those of the independent reference in the
+tests (solve_ivp with located stick and breakaway events).
 """
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
-from .model import applied_force_s, contact_force, rates, stop_force
-from .params import P_FS, P_VSTICK
+from .model import (
+    applied_force_s,
+    chamber_rates,
+    contact_force,
+    pneumatic_force,
+    sliding_friction,
+    stop_springs,
+    structure_spring,
+)
+from .params import (
+    P_CS,
+    P_CSTOP,
+    P_FS,
+    P_FV,
+    P_INVM,
+    P_KS,
+    P_KSTOP,
+    P_L,
+    P_UMAX,
+    P_VDYN,
+    P_VW,
+    P_VZ,
+    P_YS,
+)
 
-#: A substep in which a contact opens or closes is redone in this many smaller steps,
-#: so that the kink of the contact force does not cost RK4 its accuracy.
-CONTACT_REFINE = 16
-#: While the carriage moves faster than this in a contact (m/s), substeps are cut in
-#: IMPACT_REFINE: a bounce on a 5e7 N/m wall rings at ~270 Hz with the default mass.
-IMPACT_SPEED = 1e-3
-IMPACT_REFINE = 4
+#: Step of a carriage sliding in a contact, as a fraction of the contact's period over 2 pi:
+#: RK4 at h omega = 0.2 keeps a bounce's amplitude to 1e-6 a step.
+CONTACT_H_OMEGA = 0.2
+#: A carriage sliding in a contact slower than this (m/s, the speed amplitude of its
+#: ringing about the quasi-static state: 0.6 N of force on the default structure) creeps
+#: with the forces; its steps only keep RK4 stable and close on the contact's mode:
+#: h omega = QUIET_H_OMEGA (|R| = 0.994 a step there).
+RING_SPEED = 2e-5
+QUIET_H_OMEGA = 1.0
+#: The step never exceeds this many time constants of the pressure equations (RK4 is
+#: stable to 2.78 on the real axis; the laminar flow near supply in a dead volume is the
+#: fastest of them).
+PRESSURE_H_LAMBDA = 1.5
+#: A bound on the steps of one period, against a chatter of events that would not let
+#: time move on (never reached in the bundled profiles).
+MAX_STEPS = 100_000
+#: Events are located to this width of their time bracket (s).
+TAU_TOL = 1e-10
+EVENT_ITERATIONS = 100
+
+STUCK = 0.0
+N_EVENTS = 10
 
 
 @njit(cache=True)
-def _contacts_s(y: float, v: float, p) -> int:
-    """Bit mask of the active contacts: 1 the structure, 2 an end stop."""
-    return (1 if contact_force(y, v, p) > 0.0 else 0) + (2 if stop_force(y, v, p) != 0.0 else 0)
+def valve_transition(tau: float, p):
+    """The spool's transition over ``tau`` under a held command: ``(a11, a12, a21, a22)``
+    with ``e(tau) = a11 e0 + a12 de0`` and ``de(tau) = a21 e0 + a22 de0``, where ``e`` is
+    the spool opening minus the command (V) and ``de`` its rate (V/s)."""
+    w, z = p[P_VW], p[P_VZ]
+    sig = z * w
+    ex = math.exp(-sig * tau)
+    if z < 1.0:
+        wd = w * math.sqrt(1.0 - z * z)
+        c = math.cos(wd * tau)
+        s = math.sin(wd * tau) / wd
+    elif z > 1.0:
+        kap = w * math.sqrt(z * z - 1.0)
+        c = math.cosh(kap * tau)
+        s = math.sinh(kap * tau) / kap
+    else:
+        c = 1.0
+        s = tau
+    return ex * (c + sig * s), ex * s, -ex * w * w * s, ex * (c - sig * s)
 
 
-@njit(cache=True)
-def _rk4(a0, a1, a2, a3, a4, a5, u, p, h):
-    """One classical RK4 step on the six scalar states; returns the new states."""
-    k1 = rates(a0, a1, a2, a3, a4, a5, u, p)
+@njit(cache=True, inline="always")
+def _rhs(pp, pn, v, y, xv, mode, touch, p):
+    """``(dp_P, dp_N, dv, dy, d(dp_P)/dp_P, d(dp_N)/dp_N)`` with the spool at ``xv``, in a
+    friction mode (``0`` stuck, ``+1`` / ``-1`` sliding forwards / backwards) and a contact
+    mode ``touch`` (:func:`_touching`): each mode's forces are smooth, so that no RK4 stage
+    feels a contact the step has not reached, or one it has left."""
+    d_pp, d_pn, jp, jn = chamber_rates(xv, pp, pn, y, v, p)
+    if mode == STUCK:
+        return d_pp, d_pn, 0.0, 0.0, jp, jn
+    f_app = pneumatic_force(pp, pn, p) - p[P_FV] * v
+    if touch & 1:
+        f_app -= structure_spring(y, v, p)
+    if touch & 6:
+        upper, lower = stop_springs(y, v, p)
+        f_app -= upper if touch & 2 else lower
+    return d_pp, d_pn, (f_app - mode * sliding_friction(v, p)) * p[P_INVM], v, jp, jn
+
+
+@njit(cache=True, inline="always")
+def _touching(y: float, v: float, p) -> int:
+    """The contacts that push at a state: 1 the structure, 2 the upper end stop, 4 the
+    lower one (as :func:`~fatigue_bench.plant.model.contact_force` and ``stop_force``)."""
+    return (
+        (1 if contact_force(y, v, p) > 0.0 else 0)
+        + (2 if y > 0.5 * p[P_L] and stop_springs(y, v, p)[0] > 0.0 else 0)
+        + (4 if y < -0.5 * p[P_L] and stop_springs(y, v, p)[1] < 0.0 else 0)
+    )
+
+
+@njit(cache=True, inline="always")
+def _rk4(pp, pn, v, y, xvm, xv1, mode, touch, p, h, k1):
+    """One RK4 step of the pressures and the mechanics from the first stage ``k1``, with
+    the spool at the step's middle and end given (``xvm``, ``xv1``)."""
     hh = 0.5 * h
-    k2 = rates(
-        a0 + hh * k1[0],
-        a1 + hh * k1[1],
-        a2 + hh * k1[2],
-        a3 + hh * k1[3],
-        a4 + hh * k1[4],
-        a5 + hh * k1[5],
-        u,
-        p,
-    )
-    k3 = rates(
-        a0 + hh * k2[0],
-        a1 + hh * k2[1],
-        a2 + hh * k2[2],
-        a3 + hh * k2[3],
-        a4 + hh * k2[4],
-        a5 + hh * k2[5],
-        u,
-        p,
-    )
-    k4 = rates(
-        a0 + h * k3[0],
-        a1 + h * k3[1],
-        a2 + h * k3[2],
-        a3 + h * k3[3],
-        a4 + h * k3[4],
-        a5 + h * k3[5],
-        u,
-        p,
-    )
+    k2 = _rhs(pp + hh * k1[0], pn + hh * k1[1], v + hh * k1[2], y + hh * k1[3], xvm, mode, touch, p)
+    k3 = _rhs(pp + hh * k2[0], pn + hh * k2[1], v + hh * k2[2], y + hh * k2[3], xvm, mode, touch, p)
+    k4 = _rhs(pp + h * k3[0], pn + h * k3[1], v + h * k3[2], y + h * k3[3], xv1, mode, touch, p)
     s = h / 6.0
     return (
-        a0 + s * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-        a1 + s * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-        a2 + s * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-        a3 + s * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
-        a4 + s * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
-        a5 + s * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
+        pp + s * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
+        pn + s * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
+        v + s * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
+        y + s * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
     )
+
+
+@njit(cache=True, inline="always")
+def _spool(e0, de0, uc, a):
+    """The spool opening and rate after a transition ``a`` from the error ``(e0, de0)``."""
+    return uc + a[0] * e0 + a[1] * de0, a[2] * e0 + a[3] * de0
+
+
+@njit(cache=True)
+def _trial(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free):
+    """The state ``(p_P, p_N, v, y, x_v, dx_v)`` after a step ``h`` from ``st``
+    (``a_free``: the spool's transition over half the free step ``h_free``)."""
+    umax = p[P_UMAX]
+    if vdyn:
+        a = a_free if h == h_free else valve_transition(0.5 * h, p)
+        e0, de0 = st[4] - uc, st[5]
+        xm, dm = _spool(e0, de0, uc, a)
+        x1, d1 = _spool(xm - uc, dm, uc, a)
+        fm = min(max(xm, -umax), umax)
+        f1 = min(max(x1, -umax), umax)
+    else:
+        x1, d1 = st[4], st[5]
+        fm = f1 = uc
+    r = _rk4(st[0], st[1], st[2], st[3], fm, f1, mode, touch, p, h, k1)
+    return r[0], r[1], r[2], r[3], x1, d1
+
+
+@njit(cache=True, inline="always")
+def _event_values(s, mode, p):
+    """The event functions at state ``s``: the velocity in the sliding direction (or the
+    margin of static friction over the applied force, stuck), and the carriage's distance
+    beyond the structure and beyond each end stop, the force of each contact's spring
+    and damper (a contact pushes only while it is positive), and the spool opening at its
+    null and at its limits (the flow's kinks in time)."""
+    half = 0.5 * p[P_L]
+    if mode == STUCK:
+        g0 = p[P_FS] - abs(applied_force_s(s[0], s[1], 0.0, s[3], p))
+    else:
+        g0 = mode * s[2]
+    y, v, xv, umax = s[3], s[2], s[4], p[P_UMAX]
+    upper, lower = stop_springs(y, v, p)
+    return (
+        g0,
+        y - p[P_YS],
+        y - half,
+        y + half,
+        # where a contact's spring and damper stop pushing: a contact only pushes
+        structure_spring(y, v, p),
+        upper,
+        lower,
+        # the spool through its null (supply and exhaust ports swap) and its limits
+        xv,
+        xv - umax,
+        xv + umax,
+    )
+
+
+@njit(cache=True, inline="always")
+def _crossed(a, b, i: int) -> bool:
+    """Whether event ``i`` fired between the event values ``a`` and ``b``: strictly to the
+    other side (a contact force is zero at the contact's edge, so landing on the edge is
+    not yet inside)."""
+    if i == 0:
+        return a[0] >= 0.0 and b[0] < 0.0
+    return a[i] * b[i] < 0.0 or (a[i] == 0.0 and b[i] != 0.0)
+
+
+@njit(cache=True, inline="always")
+def _first_crossed(g_start, g, g_lo, lo: float, hi: float) -> int:
+    """Of the events that fired between ``g_start`` and ``g`` (at ``hi``), the one whose
+    linear estimate from ``g_lo`` (at ``lo``) fired first; -1 when none did."""
+    first, when = -1, hi
+    for i in range(N_EVENTS):
+        if _crossed(g_start, g, i):
+            est = lo + (hi - lo) * g_lo[i] / (g_lo[i] - g[i]) if g_lo[i] != g[i] else hi
+            if first < 0 or est < when:
+                first, when = i, est
+    return first
+
+
+@njit(cache=True)
+def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end):
+    """The earliest event of a step ``h`` from ``st`` that ended at ``end`` with an event
+    fired: the step ``tau`` just past it (to ``TAU_TOL``) and the state there.
+
+    Illinois on the event that fires first, the bracket kept by "has any event fired",
+    so that a step through a kink (where RK4 is no guide) cannot skip an earlier event."""
+    lo, hi = 0.0, h
+    g_lo = g_start
+    g_hi = _event_values(end, mode, p)
+    best = end
+    i = _first_crossed(g_start, g_hi, g_lo, lo, hi)
+    a, b = g_lo[i], g_hi[i]
+    side = 0
+    for _ in range(EVENT_ITERATIONS):
+        if hi - lo <= TAU_TOL:
+            break
+        tau = hi - b * (hi - lo) / (b - a) if a != b else 0.5 * (lo + hi)
+        if not (lo < tau < hi):
+            tau = 0.5 * (lo + hi)
+        trial = _trial(st, uc, mode, touch, p, tau, k1, vdyn, a_free, h_free)
+        g = _event_values(trial, mode, p)
+        j = _first_crossed(g_start, g, g_lo, lo, tau)
+        if j >= 0:
+            hi, g_hi, best = tau, g, trial
+            if j != i:  # an earlier event: follow it instead
+                i, side = j, 0
+                a = g_lo[i]
+            elif side == 1:
+                a *= 0.5
+            b = g[i]
+            side = 1
+        else:
+            lo, g_lo = tau, g
+            a = g[i]
+            if side == -1:
+                b *= 0.5
+            side = -1
+    return hi, best
+
+
+@njit(cache=True, inline="always")
+def _contact_omega(k: float, c: float, p) -> float:
+    """A contact's fastest rate (rad/s): its natural frequency plus its damping rate."""
+    return max(math.sqrt(k * p[P_INVM]) + c * p[P_INVM], 1e-9)
+
+
+@njit(cache=True)
+def _mode_of(pp, pn, v, y, p) -> float:
+    """The friction mode at a state: sliding with the velocity, or, at rest, stuck
+    unless the applied force beats static friction (then sliding its way)."""
+    if v > 0.0:
+        return 1.0
+    if v < 0.0:
+        return -1.0
+    f = applied_force_s(pp, pn, 0.0, y, p)
+    if abs(f) <= p[P_FS]:
+        return STUCK
+    return 1.0 if f > 0.0 else -1.0
 
 
 @njit(cache=True)
 def advance(x, u: float, p, dt: float, substeps: int) -> float:
     """Advance the plant state ``x`` by one control period ``dt`` under a held command ``u``.
 
-    Returns the largest contact force on the structure at the substep ends (N),
-    so that an impact between two control samples is not missed.
-
-    After each substep, a carriage whose velocity entered the stick band or
-    crossed zero while the applied force is below static friction is stuck:
-    its velocity is set to exactly zero (Karnopp).
+    ``substeps`` RK4 steps a period in free motion; contacts, stick and slip choose their
+    own (module docstring). Returns the largest contact force on the structure at the
+    step ends (N), so that an impact between two control samples is not missed.
     """
-    h = dt / substeps
-    peak = 0.0
-    a0, a1, a2, a3, a4, a5 = x[0], x[1], x[2], x[3], x[4], x[5]
-    for _ in range(substeps):
-        v_old = a2
-        c_old = _contacts_s(a3, a2, p)
-        if c_old != 0 and abs(v_old) > IMPACT_SPEED:
-            # bouncing on a stiff contact: resolve the contact oscillation finely
-            for _ in range(IMPACT_REFINE):
-                a0, a1, a2, a3, a4, a5 = _rk4(a0, a1, a2, a3, a4, a5, u, p, h / IMPACT_REFINE)
-                peak = max(peak, contact_force(a3, a2, p))
-        else:
-            b = _rk4(a0, a1, a2, a3, a4, a5, u, p, h)
-            if _contacts_s(b[3], b[2], p) != c_old:
-                for _ in range(CONTACT_REFINE):
-                    a0, a1, a2, a3, a4, a5 = _rk4(a0, a1, a2, a3, a4, a5, u, p, h / CONTACT_REFINE)
-                    peak = max(peak, contact_force(a3, a2, p))
-            else:
-                a0, a1, a2, a3, a4, a5 = b
-        if (abs(a2) < p[P_VSTICK] or v_old * a2 < 0.0) and abs(
-            applied_force_s(a0, a1, 0.0, a3, p)
-        ) <= p[P_FS]:
-            a2 = 0.0
-        peak = max(peak, contact_force(a3, a2, p))
-    x[0], x[1], x[2], x[3], x[4], x[5] = a0, a1, a2, a3, a4, a5
+    umax = p[P_UMAX]
+    uc = min(max(u, -umax), umax)
+    vdyn = p[P_VDYN] > 0.0
+    h_free = dt / substeps
+    a_free = valve_transition(0.5 * h_free, p)
+    w_structure = _contact_omega(p[P_KS], p[P_CS], p)
+    w_stop = _contact_omega(p[P_KSTOP], p[P_CSTOP], p)
+    st = (x[0], x[1], x[2], x[3], x[4], x[5])
+    peak = contact_force(st[3], st[2], p)
+    t = 0.0
+    for _ in range(MAX_STEPS):
+        if dt - t <= TAU_TOL:
+            break
+        mode = _mode_of(st[0], st[1], st[2], st[3], p)
+        if mode == STUCK:
+            st = (st[0], st[1], 0.0, st[3], st[4], st[5])
+        f_xv = min(max(st[4], -umax), umax) if vdyn else uc
+        touch = _touching(st[3], st[2], p)
+        k1 = _rhs(st[0], st[1], st[2], st[3], f_xv, mode, touch, p)
+        h = min(h_free, dt - t)
+        stiff = max(-k1[4], -k1[5], 0.0)
+        if stiff * h > PRESSURE_H_LAMBDA:
+            h = PRESSURE_H_LAMBDA / stiff
+        if mode != STUCK and touch:
+            # sliding in a contact: resolve its ringing, or only keep RK4 stable on it
+            w = w_structure if touch & 1 else w_stop
+            ring = math.sqrt(st[2] * st[2] + (k1[2] / w) ** 2)
+            h_c = (CONTACT_H_OMEGA if ring > RING_SPEED else QUIET_H_OMEGA) / w
+            if h > h_c:
+                h = h_c
+        end = _trial(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free)
+        g0 = _event_values(st, mode, p)
+        g1 = _event_values(end, mode, p)
+        if _first_crossed(g0, g1, g0, 0.0, h) >= 0:
+            h, end = _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g0, end)
+            if mode != STUCK and _crossed(g0, _event_values(end, mode, p), 0):
+                # the velocity reached zero: the next step chooses stuck or reversing
+                end = (end[0], end[1], 0.0, end[3], end[4], end[5])
+        st = end
+        t += h
+        peak = max(peak, contact_force(st[3], st[2], p))
+    x[0], x[1], x[2], x[3], x[4], x[5] = st
     return peak

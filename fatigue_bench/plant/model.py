@@ -47,21 +47,37 @@ from .params import (
 
 
 @njit(cache=True, inline="always")
+def structure_spring(y: float, v: float, p) -> float:
+    """The structure's spring and damper, ``k_s (y - y_s) + c_s v`` (N, pushing towards
+    -y while positive); it acts only in contact (:func:`contact_force`)."""
+    return p[P_KS] * (y - p[P_YS]) + p[P_CS] * v
+
+
+@njit(cache=True, inline="always")
+def stop_springs(y: float, v: float, p) -> tuple[float, float]:
+    """The end stops' springs and dampers at ``+L/2`` and ``-L/2`` (N, towards +y when
+    negative); each acts only beyond its stop (:func:`stop_force`)."""
+    half = 0.5 * p[P_L]
+    return p[P_KSTOP] * (y - half) + p[P_CSTOP] * v, p[P_KSTOP] * (y + half) + p[P_CSTOP] * v
+
+
+@njit(cache=True, inline="always")
 def contact_force(y: float, v: float, p) -> float:
     """Force of the structure on the carriage (N, pushing towards -y); it only pushes."""
     if y <= p[P_YS]:
         return 0.0
-    return max(0.0, p[P_KS] * (y - p[P_YS]) + p[P_CS] * v)
+    return max(0.0, structure_spring(y, v, p))
 
 
 @njit(cache=True, inline="always")
 def stop_force(y: float, v: float, p) -> float:
     """Force of the cylinder's end stops (N, opposing penetration beyond +-L/2)."""
     half = 0.5 * p[P_L]
+    upper, lower = stop_springs(y, v, p)
     if y > half:
-        return max(0.0, p[P_KSTOP] * (y - half) + p[P_CSTOP] * v)
+        return max(0.0, upper)
     if y < -half:
-        return min(0.0, p[P_KSTOP] * (y + half) + p[P_CSTOP] * v)
+        return min(0.0, lower)
     return 0.0
 
 
@@ -106,13 +122,20 @@ def dry_friction(v: float, f_app: float, p) -> float:
     Inside ``|v| < v_stick`` the friction balances the applied force up to the
     static level ``F_s``, so the carriage stays stuck until that force beats ``F_s``.
     """
-    fs, fc = p[P_FS], p[P_FC]
+    fs = p[P_FS]
     if abs(v) < p[P_VSTICK]:
         return min(max(f_app, -fs), fs)
+    mag = sliding_friction(v, p)
+    return mag if v > 0.0 else -mag
+
+
+@njit(cache=True, inline="always")
+def sliding_friction(v: float, p) -> float:
+    """The Stribeck curve: the magnitude of dry friction while sliding at ``v`` (N)."""
+    fs, fc = p[P_FS], p[P_FC]
     r = v / p[P_VS]
     r2 = r * r
-    mag = fc + (fs - fc) * math.exp(-r2) if r2 < 50.0 else fc
-    return mag if v > 0.0 else -mag
+    return fc + (fs - fc) * math.exp(-r2) if r2 < 50.0 else fc
 
 
 @njit(cache=True, inline="always")

@@ -38,7 +38,11 @@ class Friction(Section):
     static_n: float = _f(35.0, "Static (breakaway) friction F_s, at least F_c", ge=0, le=1e5)
     stribeck_velocity_m_s: float = _f(0.01, "Stribeck velocity v_s", gt=0, le=10)
     stick_velocity_m_s: float = _f(
-        1.0e-4, "Below this speed the carriage may stick (Karnopp band)", gt=0, le=0.01
+        1.0e-4,
+        "Karnopp stick band of the smooth right-hand side (plant.model.derivatives) that "
+        "outside integrators use; the simulation holds a stuck carriage exactly",
+        gt=0,
+        le=0.01,
     )
 
     @model_validator(mode="after")

@@ -168,7 +168,13 @@ class Control(Section):
     sample_period_s: float = _f(
         1.0e-3, "Control period (the controller runs once per period)", gt=0, le=1
     )
-    substeps: int = _f(3, "RK4 substeps of the plant per control period", ge=1, le=1000)
+    substeps: int = _f(
+        1,
+        "RK4 steps of the plant per control period in free motion (contacts, stick and "
+        "slip and the pressure equations choose finer steps of their own)",
+        ge=1,
+        le=1000,
+    )
     bumpless_s: float = _f(
         0.03, "Time constant of the bumpless-transfer offset after a switch", gt=0, le=10
     )

@@ -37,7 +37,8 @@ class Specimen(Section):
     environment: str = _f("", "Test environment, free text (air, temperature, humidity)",
                           max_length=300)  # fmt: skip
     failure_criterion: str = _f(
-        "", "The failure criterion in words (the numbers are the damage law's and the limits')",
+        "",
+        "The failure criterion in words (the numbers are the damage law's and the limits')",
         max_length=300,
     )
     runout_cycles: int | None = _f(

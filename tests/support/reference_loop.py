@@ -21,8 +21,12 @@ from fatigue_bench.plant.sensors import N_MEAS, measure, noise_stream
 from .reference_plant import _hybrid_segment
 
 
-def reference_cycle(bench: SimulatedBench, controller: Controller, cycle: int) -> np.ndarray:
-    """One cycle of the same closed loop with solve_ivp between the samples; its record."""
+def reference_cycle(
+    bench: SimulatedBench, controller: Controller, cycle: int, rtol: float = 1e-8
+) -> np.ndarray:
+    """One cycle of the same closed loop with solve_ivp between the samples; its record.
+
+    The absolute tolerances scale with ``rtol`` (1e-10 m on the position at 1e-8)."""
     ref, prof = controller.reference, bench.profile
     p, s = bench._p, bench._s
     c, p_nom, refs, st = controller.c, controller.p_nom, controller.refs, controller.st
@@ -31,14 +35,14 @@ def reference_cycle(bench: SimulatedBench, controller: Controller, cycle: int) -
     meas = np.zeros(N_MEAS)
     dx = np.zeros_like(bench.x)
     x, dt = bench.x, ref.dt
-    atol = np.array([1e-3, 1e-3, 1e-9, 1e-10, 1e-7, 1e-4])
+    atol = np.array([1e-3, 1e-3, 1e-9, 1e-10, 1e-7, 1e-4]) * (rtol / 1e-8)
     sub = dt * np.arange(1, 11) / 10
     for k in range(ref.n):
         measure(x, p, s, noise[k], meas)
         u = controller_step(st, meas, refs[k], c, p_nom)
         record_truth(rec[k], x, p)
         record_sample(rec[k], meas, u, st, c)
-        x, states = _hybrid_segment(x, u, p, k * dt, (k + 1) * dt, k * dt + sub, 1e-8, atol, dx)
+        x, states = _hybrid_segment(x, u, p, k * dt, (k + 1) * dt, k * dt + sub, rtol, atol, dx)
         rec[k, K.contact_peak_in_period_n] = max(
             rec[k, K.contact_force_n], max(contact_force(z[X_Y], z[X_V], p) for z in states)
         )
