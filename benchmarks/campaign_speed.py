@@ -1,22 +1,32 @@
-"""Speed of the main job, measured (never asserted in the tests).
+"""Speed of the main job against the code before the integrator work, in the same run.
 
-1. The full ``profiles/brun2000.yaml`` (1000 cycles, about 5,400 s of bench time) through
-   the CLI, writing everything: median wall time of warm runs, cycles/s and the
-   real-time factor against the bench itself; the cold first run (compilation
-   included) separately; the time from the command to its first completed cycle.
-2. A straightforward ``scipy.integrate.solve_ivp`` implementation of the same
-   closed loop (the same compiled controller step, sampled every period; the plant
-   integrated by Radau between samples under the held command, dry friction as a
-   hybrid system with events) on a few cycles: the speed ratio per cycle and the
-   per-cycle statistics of both.
-3. Peak memory (max RSS) of 100-cycle and 10,000-cycle runs.
+Each figure is measured on both trees, interleaved so that both see the same load of
+this shared machine, and printed as medians beside its goal (issue 19) and the ratio:
 
-Usage: ``python benchmarks/campaign_speed.py [--quick]`` (``--quick``: fewer repeats,
-no 10,000-cycle run).
+1. ``run brun2000 --no-report --quiet``, 1000 cycles, warm: the wall time of the command
+   (goal: at most 2.5 s), and the compiled cycle kernel alone, per cycle, in process
+   (goal: at least 2.4x faster than the baseline's kernel).
+2. The report of 1000 cycles: the default run's wall time minus the ``--no-report`` run's
+   (goal: at most 1.5 s more).
+3. A fresh environment's first ``run smoke``, compile included, into an empty compile
+   cache (goal: at most 6 s).
+4. How soon the command answers (``benchmarks/startup.py``): ``--help`` (0.3 s),
+   ``validate smoke`` (0.5 s), the first cycle of a warm ``run smoke`` (0.6 s).
+5. The sweep speed-up on 2 workers over 1 (``benchmarks/sweep_speedup.py``; goal 1.9x).
+6. The same closed loop with ``solve_ivp`` between the samples (today's tree): speed and
+   the per-cycle statistics of both.
+
+The baseline is commit ``BASELINE`` from ``git archive``, run with the same interpreter
+and dependencies (``PYTHONPATH``), each tree with its own compile cache.
+
+Usage: ``python benchmarks/campaign_speed.py [--repeats N] [--quick]`` (``--quick``: no
+sweep, no solve_ivp loop).
 """
 
 from __future__ import annotations
 
+import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -24,83 +34,71 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+from baseline import baseline_tree  # benchmarks/baseline.py
 
 ROOT = Path(__file__).resolve().parents[1]
+BASELINE = "5e01d11"  # main when issue 19 was filed
 sys.path.insert(0, str(ROOT))
 
-from fatigue_bench.campaign.inputs import load_checked as load_profile  # noqa: E402
-from fatigue_bench.campaign.loop import CycleLoop, measuring  # noqa: E402
-from fatigue_bench.campaign.simulated import SimulatedBench  # noqa: E402
-from fatigue_bench.campaign.statistics import cycle_statistics  # noqa: E402
-from fatigue_bench.control.controller import Controller  # noqa: E402
-from tests.support.reference_loop import reference_cycle  # noqa: E402
-
-CLI = [sys.executable, "-m", "fatigue_bench"]
-
-
-def timed_run(args: list[str], env=None) -> tuple[float, float]:
-    """(wall time of the command, time until its first cycle row appeared)."""
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "run"
-        t0 = time.perf_counter()
-        proc = subprocess.Popen(
-            [*CLI, "run", *args, "--out", str(out), "--quiet"],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-            env=env,
-        )
-        first = float("nan")
-        csv = out / "cycles.csv"
-        while proc.poll() is None:
-            if np.isnan(first) and csv.exists() and csv.stat().st_size > 400:
-                first = time.perf_counter() - t0
-            time.sleep(0.005)
-        wall = time.perf_counter() - t0
-        if proc.returncode not in (0, 1):
-            raise SystemExit(f"run failed with exit code {proc.returncode}")
-        return wall, first
+KERNEL = """
+import time, statistics
+import fatigue_bench.campaign.simulated as sim
+from fatigue_bench.campaign.inputs import load_checked
+from fatigue_bench.campaign.loop import CycleLoop
+p = load_checked("brun2000")
+loop = CycleLoop(p, sim.SimulatedBench(p)); loop.run_cycle(1)
+spent, kernel = [], sim.run_cycle
+def timed(*a):
+    t0 = time.perf_counter(); kernel(*a); spent.append(time.perf_counter() - t0)
+sim.run_cycle = timed
+for n in range(2, 202):
+    loop.run_cycle(n)
+print(statistics.median(spent))
+"""
 
 
-def peak_rss_mb(args: list[str]) -> float:
-    with tempfile.TemporaryDirectory() as tmp:
-        code = (
-            "import resource, sys; from fatigue_bench.cli.app import main\n"
-            "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
-        )
-        r = subprocess.run(
-            [sys.executable, "-c", code, "run", *args, "--out", str(Path(tmp) / "run"), "--quiet"],
-            capture_output=True,
-            text=True,
-        )
-        return int(r.stdout.strip().splitlines()[-1]) / 1024
+def _env(code: Path, cache: Path) -> dict:
+    return {**os.environ, "PYTHONPATH": str(code), "NUMBA_CACHE_DIR": str(cache)}
+
+
+def run_wall(code: Path, cache: Path, out: Path, args: list[str]) -> float:
+    t0 = time.perf_counter()
+    r = subprocess.run([sys.executable, "-m", "fatigue_bench", "run", *args, "--out", str(out),
+                        "--quiet"], env=_env(code, cache), cwd=code, capture_output=True,
+                       text=True)  # fmt: skip
+    if r.returncode not in (0, 1):
+        raise SystemExit(f"run {args} failed in {code} ({r.returncode}):\n{r.stderr}")
+    return time.perf_counter() - t0
+
+
+def kernel_s(code: Path, cache: Path) -> float:
+    r = subprocess.run([sys.executable, "-c", KERNEL], env=_env(code, cache), cwd=code,
+                       capture_output=True, text=True, check=True)  # fmt: skip
+    return float(r.stdout.strip().splitlines()[-1])
+
+
+def row(name: str, base: float, today: float, goal: str, met: bool, unit: str = "s") -> None:
+    ratio = base / today if today else float("nan")
+    print(f"{name:44} {base:9.3f}{unit} {today:9.3f}{unit} {ratio:7.2f}x  {goal:22} "
+          f"{'met' if met else 'MISSED'}")  # fmt: skip
 
 
 def compare_with_solve_ivp(cycles: int) -> None:
-    prof = load_profile("brun2000")
-    CycleLoop(prof, SimulatedBench(prof)).run_cycle(1)  # warm the compiled kernel
+    from fatigue_bench.campaign.inputs import load_checked
+    from fatigue_bench.campaign.loop import CycleLoop, measuring
+    from fatigue_bench.campaign.simulated import SimulatedBench
+    from fatigue_bench.campaign.statistics import cycle_statistics
+    from fatigue_bench.control.controller import Controller
+    from tests.support.reference_loop import reference_cycle
+
+    prof = load_checked("brun2000")
     ours = CycleLoop(prof, SimulatedBench(prof))
     theirs, theirs_ctl = SimulatedBench(prof), Controller(prof)
-    print(
-        f"\n2. The same closed loop with solve_ivp (Radau, rtol 1e-8) between samples, "
-        f"{cycles} cycles"
-    )
-    keys = (
-        "pos_mae_mm",
-        "pos_max_err_mm",
-        "static_err_fwd_mm",
-        "force_mae_n",
-        "force_max_err_n",
-        "load_mae_n",
-        "impact_speed_mm_s",
-        "contact_peak_n",
-        "u_max_v",
-    )
-    print(
-        f"{'cycle':>5} {'ours s':>8} {'ivp s':>8} {'ratio':>7}   "
-        + "  ".join(f"{k:>17}" for k in keys)
-    )
+    keys = ("pos_mae_mm", "static_err_fwd_mm", "force_mae_n", "force_max_err_n",
+            "load_mae_n", "impact_speed_mm_s", "contact_peak_n")  # fmt: skip
+    print(f"\n6. The same closed loop with solve_ivp (Radau, rtol 1e-8) between samples, "
+          f"{cycles} cycles (each statistic: ours / solve_ivp)")  # fmt: skip
+    print(f"{'cycle':>5} {'ours s':>8} {'ivp s':>7} {'ratio':>6}  " + "  ".join(keys))
     for n in range(1, cycles + 1):
         t0 = time.perf_counter()
         a = ours.run_cycle(n)
@@ -109,47 +107,55 @@ def compare_with_solve_ivp(cycles: int) -> None:
         rec = reference_cycle(theirs, theirs_ctl, n)
         t_ivp = time.perf_counter() - t0
         b = cycle_statistics(rec, theirs_ctl.reference, measuring(prof, theirs))
-        print(
-            f"{n:5d} {t_ours:8.4f} {t_ivp:8.2f} {t_ivp / t_ours:7.0f}x  "
-            + "  ".join(f"{a[k]:8.3f}/{b[k]:<8.3f}" for k in keys)
-        )
-    print("   (each statistic: fixed-step kernel / solve_ivp loop)")
+        print(f"{n:5d} {t_ours:8.4f} {t_ivp:7.1f} {t_ivp / t_ours:5.0f}x  "
+              + "  ".join(f"{a[k]:.3f}/{b[k]:.3f}" for k in keys))  # fmt: skip
 
 
 def main() -> None:
-    quick = "--quick" in sys.argv
-    repeats = 2 if quick else 3
-    bench_s = Controller(load_profile("brun2000")).reference.duration_s * 1000
-    print(
-        "1. fatigue-bench run (profiles/brun2000.yaml, 1000 cycles, "
-        f"{bench_s:.0f} s of bench time, writing everything)"
-    )
-    with tempfile.TemporaryDirectory() as cache:
-        import os
-
-        cold, cold_first = timed_run(["--no-report"], env={**os.environ, "NUMBA_CACHE_DIR": cache})
-    runs = [timed_run(["--no-report"]) for _ in range(repeats)]
-    wall = statistics.median(r[0] for r in runs)
-    first = statistics.median(r[1] for r in runs)
-    print(
-        f"   warm, --no-report: median {wall:.2f} s wall over {repeats} runs "
-        f"({', '.join(f'{r[0]:.2f}' for r in runs)}), {1000 / wall:.0f} cycles/s, "
-        f"real-time factor {bench_s / wall:.0f}x (target >= 540x, i.e. <= 10 s)"
-    )
-    print(f"   warm: first cycle completed {first:.2f} s after the command (target <= 2 s)")
-    print(
-        f"   cold (compiling into an empty cache): {cold:.2f} s wall, first cycle after "
-        f"{cold_first:.2f} s"
-    )
-    with_report = statistics.median(timed_run([])[0] for _ in range(repeats))
-    print(f"   warm, default (figures and report.html drawn at the end): {with_report:.2f} s")
-    compare_with_solve_ivp(2 if quick else 3)
-    print("\n3. Peak memory (max RSS of the whole process)")
-    m100 = peak_rss_mb(["smoke", "--cycles", "100", "--no-report"])
-    print(f"   100 cycles: {m100:.0f} MB")
-    if not quick:
-        m10k = peak_rss_mb(["smoke", "--cycles", "10000", "--no-report"])
-        print(f"   10,000 cycles: {m10k:.0f} MB (ratio {m10k / m100:.2f} against 100 cycles)")
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args()
+    sys.stdout.reconfigure(line_buffering=True)
+    n = args.repeats
+    with tempfile.TemporaryDirectory() as tmp_s:
+        tmp = Path(tmp_s)
+        trees = {"baseline": baseline_tree(tmp, BASELINE), "today": ROOT}
+        caches = {k: tmp / f"numba-{k}" for k in trees}
+        t = {k: {m: [] for m in ("run", "report", "kernel", "cold")} for k in trees}
+        for k, code in trees.items():  # compile each once: the warm figures
+            run_wall(code, caches[k], tmp / f"warm-{k}", ["smoke", "--no-report"])
+        for i in range(n):  # interleaved
+            for k, code in trees.items():
+                c = caches[k]
+                t[k]["run"].append(run_wall(code, c, tmp / f"r-{k}-{i}", ["--no-report"]))
+                t[k]["report"].append(run_wall(code, c, tmp / f"p-{k}-{i}", []))
+                t[k]["kernel"].append(kernel_s(code, c))
+                cold = tmp / f"cold-{k}-{i}"  # an empty compile cache: a fresh environment
+                t[k]["cold"].append(run_wall(code, cold, tmp / f"c-{k}-{i}", ["smoke"]))
+    med = {k: {m: statistics.median(v) for m, v in d.items()} for k, d in t.items()}
+    b, d = med["baseline"], med["today"]
+    print(f"campaign speed, medians of {n} (baseline: {BASELINE}, same interpreter, "
+          "interleaved)")  # fmt: skip
+    print(f"{'':44} {'baseline':>10} {'today':>10} {'ratio':>8}  {'goal':22}")
+    row("1. run brun2000 --no-report, 1000 cycles", b["run"], d["run"], "<= 2.5 s",
+        d["run"] <= 2.5)  # fmt: skip
+    row("   the compiled cycle kernel, per cycle", b["kernel"] * 1e3, d["kernel"] * 1e3,
+        ">= 2.4x the baseline's", b["kernel"] / d["kernel"] >= 2.4, "ms")  # fmt: skip
+    rep_b, rep_d = b["report"] - b["run"], d["report"] - d["run"]
+    row("2. the report of 1000 cycles (extra)", rep_b, rep_d, "<= 1.5 s", rep_d <= 1.5)
+    row("3. first run smoke, empty compile cache", b["cold"], d["cold"], "<= 6 s",
+        d["cold"] <= 6.0)  # fmt: skip
+    print(f"   (1000 cycles are {1000 / d['run']:.0f} cycles/s today, "
+          f"{1000 / b['run']:.0f} before)")  # fmt: skip
+    print("\n4. ", end="", flush=True)
+    subprocess.run([sys.executable, str(ROOT / "benchmarks" / "startup.py"), "--repeats",
+                    str(max(n, 3))], check=True)  # fmt: skip
+    if args.quick:
+        return
+    print("\n5. sweep speed-up (goal >= 1.9x on 2 workers)", flush=True)
+    subprocess.run([sys.executable, str(ROOT / "benchmarks" / "sweep_speedup.py")], check=True)
+    compare_with_solve_ivp(2)
 
 
 if __name__ == "__main__":

@@ -1,8 +1,8 @@
 """Step-size study of the fixed-step plant against a tight solve_ivp reference.
 
 Open-loop sequence: move forward at 3 V, press on the rigid structure at 0.5 V,
-release at -2 V, run back to the end stop at -4 V (5.1 s). For each substep count
-per 1 ms control period, print the largest deviation of position, pressures and
+release at -2 V, run back to the end stop at -4 V (5.1 s). For each count of free-motion
+steps per 1 ms control period, print the largest deviation of position, pressures and
 velocity from Radau at rtol 1e-10, with and without dry friction.
 """
 
@@ -51,14 +51,11 @@ def main():
             )
         print(f"          (solve_ivp reference took {t_ref:.2f} s)")
     print(
-        "Pressure sensor noise is 1000 Pa (1 sigma), the encoder resolution 0.01 mm. With dry\n"
-        "friction (the default bench) the error is at the encoder resolution from 2 substeps\n"
-        "on; in the frictionless full-speed bounce it stays below the pressure noise from 2\n"
-        "substeps on. Beyond 5 substeps it stops falling: what remains is how the two\n"
-        "integrators resolve the contact kinks and the stick transitions (events in the\n"
-        "reference, refinement in the kernel), not the step size. Default: 3 substeps, where\n"
-        "even the frictionless bounce stays at the encoder resolution (2 would do on the\n"
-        "default bench; the closed-loop statistics at 2, 3 and 10 substeps agree)."
+        "Pressure sensor noise is 1000 Pa (1 sigma), the encoder resolution 0.01 mm. The\n"
+        "substeps are the free motion's RK4 steps a period; contacts, stick and slip and the\n"
+        "pressure equations choose their own, and events (zero speed, breakaway, contact\n"
+        "edges, the spool's null) are located, as the reference locates them. Default: 1\n"
+        "step a period, already well below the encoder resolution and the pressure noise."
     )
 
 

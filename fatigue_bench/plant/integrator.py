@@ -21,6 +21,10 @@ per control period. Within the period the command is held, and:
 
 The mechanics of a mode and its events are those of the independent reference in the
 tests (solve_ivp with located stick and breakaway events).
+
+The helpers here are plain compiled functions, not numba-inlined: inlining them into
+every call site made the first compile of ``advance`` 31 s instead of 7 s for about a
+quarter of its run time.
 """
 
 from __future__ import annotations
@@ -100,7 +104,7 @@ def valve_transition(tau: float, p):
     return ex * (c + sig * s), ex * s, -ex * w * w * s, ex * (c - sig * s)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _rhs(pp, pn, v, y, xv, mode, touch, p):
     """``(dp_P, dp_N, dv, dy, d(dp_P)/dp_P, d(dp_N)/dp_N)`` with the spool at ``xv``, in a
     friction mode (``0`` stuck, ``+1`` / ``-1`` sliding forwards / backwards) and a contact
@@ -118,7 +122,7 @@ def _rhs(pp, pn, v, y, xv, mode, touch, p):
     return d_pp, d_pn, (f_app - mode * sliding_friction(v, p)) * p[P_INVM], v, jp, jn
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _touching(y: float, v: float, p) -> int:
     """The contacts that push at a state: 1 the structure, 2 the upper end stop, 4 the
     lower one (as :func:`~fatigue_bench.plant.model.contact_force` and ``stop_force``)."""
@@ -129,7 +133,7 @@ def _touching(y: float, v: float, p) -> int:
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _rk4(pp, pn, v, y, xvm, xv1, mode, touch, p, h, k1):
     """One RK4 step of the pressures and the mechanics from the first stage ``k1``, with
     the spool at the step's middle and end given (``xvm``, ``xv1``)."""
@@ -146,7 +150,7 @@ def _rk4(pp, pn, v, y, xvm, xv1, mode, touch, p, h, k1):
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _spool(e0, de0, uc, a):
     """The spool opening and rate after a transition ``a`` from the error ``(e0, de0)``."""
     return uc + a[0] * e0 + a[1] * de0, a[2] * e0 + a[3] * de0
@@ -171,7 +175,7 @@ def _trial(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free):
     return r[0], r[1], r[2], r[3], x1, d1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _event_values(s, mode, p):
     """The event functions at state ``s``: the velocity in the sliding direction (or the
     margin of static friction over the applied force, stuck), and the carriage's distance
@@ -201,7 +205,7 @@ def _event_values(s, mode, p):
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _crossed(a, b, i: int) -> bool:
     """Whether event ``i`` fired between the event values ``a`` and ``b``: strictly to the
     other side (a contact force is zero at the contact's edge, so landing on the edge is
@@ -211,7 +215,7 @@ def _crossed(a, b, i: int) -> bool:
     return a[i] * b[i] < 0.0 or (a[i] == 0.0 and b[i] != 0.0)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _first_crossed(g_start, g, g_lo, lo: float, hi: float) -> int:
     """Of the events that fired between ``g_start`` and ``g`` (at ``hi``), the one whose
     linear estimate from ``g_lo`` (at ``lo``) fired first; -1 when none did."""
@@ -265,7 +269,7 @@ def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end):
     return hi, best
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _contact_omega(k: float, c: float, p) -> float:
     """A contact's fastest rate (rad/s): its natural frequency plus its damping rate."""
     return max(math.sqrt(k * p[P_INVM]) + c * p[P_INVM], 1e-9)
