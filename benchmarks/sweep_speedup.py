@@ -21,6 +21,7 @@ sys.path.insert(0, str(ROOT))
 
 from fatigue_bench.campaign import sweep as sw  # noqa: E402
 from fatigue_bench.campaign.inputs import load_checked as load_profile  # noqa: E402
+from fatigue_bench.campaign.sweep_values import parse_values  # noqa: E402
 
 KERNEL = """
 import time, statistics
@@ -49,7 +50,7 @@ def sweep_seconds(workers: int) -> float:
     base = load_profile("smoke")
     variants = sw.build_variants(
         base,
-        {"references.switch.threshold_m": sw.parse_values("t", "0.2263:0.2270:0.0001")},
+        {"references.switch.threshold_m": parse_values("t", "0.2263:0.2270:0.0001")},
         {},
         1,
         0,
