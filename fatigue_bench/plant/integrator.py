@@ -13,11 +13,14 @@ per control period. Within the period the command is held, and:
   A sliding carriage whose velocity reaches zero, and a stuck one whose applied force
   reaches static friction, end the step there: the event is located, and the mode is
   chosen anew from the forces at that instant.
+- **Contacts are modes.** A contact's spring and damper act in a step only if they
+  pushed at its start; a step that reaches a contact's edge, the point where it stops
+  pushing, or the spool's null or limits (the flow's kinks) ends there.
 - **The steps follow the state.** Free motion takes ``substeps`` RK4 steps a period; a
   carriage sliding in a contact (the structure, an end stop) takes steps of
-  ``CONTACT_H_OMEGA`` over the contact's natural frequency; the pressure equations
-  bound the step by their own time constant (``PRESSURE_H_LAMBDA``); contacts that open
-  or close end the step where they do.
+  ``CONTACT_H_OMEGA`` over the contact's rate while it rings, ``QUIET_H_OMEGA`` once it
+  only creeps (``RING_SPEED``); the pressure equations bound the step by their own time
+  constant (``PRESSURE_H_LAMBDA``).
 
 The mechanics of a mode and its events are those of the independent reference in the
 tests (solve_ivp with located stick and breakaway events).
@@ -39,6 +42,7 @@ from .model import (
     contact_force,
     pneumatic_force,
     sliding_friction,
+    stop_force,
     stop_springs,
     structure_spring,
 )
@@ -126,10 +130,11 @@ def _rhs(pp, pn, v, y, xv, mode, touch, p):
 def _touching(y: float, v: float, p) -> int:
     """The contacts that push at a state: 1 the structure, 2 the upper end stop, 4 the
     lower one (as :func:`~fatigue_bench.plant.model.contact_force` and ``stop_force``)."""
+    stop = stop_force(y, v, p)
     return (
         (1 if contact_force(y, v, p) > 0.0 else 0)
-        + (2 if y > 0.5 * p[P_L] and stop_springs(y, v, p)[0] > 0.0 else 0)
-        + (4 if y < -0.5 * p[P_L] and stop_springs(y, v, p)[1] < 0.0 else 0)
+        + (2 if stop > 0.0 else 0)
+        + (4 if stop < 0.0 else 0)
     )
 
 
@@ -229,16 +234,15 @@ def _first_crossed(g_start, g, g_lo, lo: float, hi: float) -> int:
 
 
 @njit(cache=True)
-def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end):
-    """The earliest event of a step ``h`` from ``st`` that ended at ``end`` with an event
-    fired: the step ``tau`` just past it (to ``TAU_TOL``) and the state there.
+def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end, g_end):
+    """The earliest event of a step ``h`` from ``st`` that ended at ``end`` (event values
+    ``g_end``) with an event fired: the step ``tau`` just past it (to ``TAU_TOL``), the
+    state there and its event values.
 
     Illinois on the event that fires first, the bracket kept by "has any event fired",
     so that a step through a kink (where RK4 is no guide) cannot skip an earlier event."""
     lo, hi = 0.0, h
-    g_lo = g_start
-    g_hi = _event_values(end, mode, p)
-    best = end
+    g_lo, g_hi, best = g_start, g_end, end
     i = _first_crossed(g_start, g_hi, g_lo, lo, hi)
     a, b = g_lo[i], g_hi[i]
     side = 0
@@ -266,7 +270,7 @@ def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end):
             if side == -1:
                 b *= 0.5
             side = -1
-    return hi, best
+    return hi, best, g_hi
 
 
 @njit(cache=True)
@@ -331,8 +335,8 @@ def advance(x, u: float, p, dt: float, substeps: int) -> float:
         g0 = _event_values(st, mode, p)
         g1 = _event_values(end, mode, p)
         if _first_crossed(g0, g1, g0, 0.0, h) >= 0:
-            h, end = _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g0, end)
-            if mode != STUCK and _crossed(g0, _event_values(end, mode, p), 0):
+            h, end, g1 = _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g0, end, g1)
+            if mode != STUCK and _crossed(g0, g1, 0):
                 # the velocity reached zero: the next step chooses stuck or reversing
                 end = (end[0], end[1], 0.0, end[3], end[4], end[5])
         st = end
