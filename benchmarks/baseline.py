@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import tarfile
 from pathlib import Path
@@ -18,3 +19,8 @@ def baseline_tree(tmp: Path, commit: str) -> Path:
     with tarfile.open(archive) as tar:
         tar.extractall(tree, filter="data")
     return tree
+
+
+def tree_env(code: Path, cache: Path) -> dict:
+    """The environment that runs the package in ``code`` with the compile cache ``cache``."""
+    return {**os.environ, "PYTHONPATH": str(code), "NUMBA_CACHE_DIR": str(cache)}

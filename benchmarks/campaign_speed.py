@@ -26,7 +26,6 @@ sweep, no solve_ivp loop).
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import subprocess
 import sys
@@ -34,7 +33,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from baseline import baseline_tree  # benchmarks/baseline.py
+from baseline import baseline_tree, tree_env  # benchmarks/baseline.py
 
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE = "5e01d11"  # main when issue 19 was filed
@@ -57,14 +56,10 @@ print(statistics.median(spent))
 """
 
 
-def _env(code: Path, cache: Path) -> dict:
-    return {**os.environ, "PYTHONPATH": str(code), "NUMBA_CACHE_DIR": str(cache)}
-
-
 def run_wall(code: Path, cache: Path, out: Path, args: list[str]) -> float:
     t0 = time.perf_counter()
     r = subprocess.run([sys.executable, "-m", "fatigue_bench", "run", *args, "--out", str(out),
-                        "--quiet"], env=_env(code, cache), cwd=code, capture_output=True,
+                        "--quiet"], env=tree_env(code, cache), cwd=code, capture_output=True,
                        text=True)  # fmt: skip
     if r.returncode not in (0, 1):
         raise SystemExit(f"run {args} failed in {code} ({r.returncode}):\n{r.stderr}")
@@ -72,7 +67,7 @@ def run_wall(code: Path, cache: Path, out: Path, args: list[str]) -> float:
 
 
 def kernel_s(code: Path, cache: Path) -> float:
-    r = subprocess.run([sys.executable, "-c", KERNEL], env=_env(code, cache), cwd=code,
+    r = subprocess.run([sys.executable, "-c", KERNEL], env=tree_env(code, cache), cwd=code,
                        capture_output=True, text=True, check=True)  # fmt: skip
     return float(r.stdout.strip().splitlines()[-1])
 

@@ -31,7 +31,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
-from baseline import baseline_tree  # benchmarks/baseline.py
+from baseline import baseline_tree, tree_env  # benchmarks/baseline.py
 
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE = "2ab403c"
@@ -46,7 +46,7 @@ def free_port() -> int:
 
 def one_run(code: Path, plant_query: str, tmp: Path, i: int) -> dict:
     """One cycle over the link with the package in ``code``; its cycle row (or the abort)."""
-    env = {**os.environ, "PYTHONPATH": str(code), "NUMBA_CACHE_DIR": str(tmp / "numba" / code.name)}
+    env = tree_env(code, tmp / "numba" / code.name)
     cli = [sys.executable, "-m", "fatigue_bench"]
     port = free_port()
     serve = [*cli, "emulate", "smoke", "--listen", f"127.0.0.1:{port}", "--watchdog-periods", "500"]

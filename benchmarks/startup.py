@@ -12,7 +12,6 @@ Usage: ``python benchmarks/startup.py [--repeats N]``
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import subprocess
 import sys
@@ -20,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from baseline import baseline_tree  # benchmarks/baseline.py
+from baseline import baseline_tree, tree_env  # benchmarks/baseline.py
 
 ROOT = Path(__file__).resolve().parents[1]
 BASELINE = "5e01d11"  # main before the lazy imports
@@ -28,7 +27,7 @@ GOALS = {"--help": 0.3, "validate smoke": 0.5, "first cycle of run smoke": 0.6}
 
 
 def wall(code: Path, args: list[str], cache: Path) -> float:
-    env = {**os.environ, "PYTHONPATH": str(code), "NUMBA_CACHE_DIR": str(cache)}
+    env = tree_env(code, cache)
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "fatigue_bench", *args], env=env, cwd=code,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=False)  # fmt: skip
@@ -37,7 +36,7 @@ def wall(code: Path, args: list[str], cache: Path) -> float:
 
 def first_cycle(code: Path, cache: Path, out: Path) -> float:
     """Seconds from the command to the first cycle's row in cycles.csv (warm cache)."""
-    env = {**os.environ, "PYTHONPATH": str(code), "NUMBA_CACHE_DIR": str(cache)}
+    env = tree_env(code, cache)
     t0 = time.perf_counter()
     proc = subprocess.Popen(
         [sys.executable, "-m", "fatigue_bench", "run", "smoke", "--out", str(out), "--quiet",
