@@ -33,7 +33,7 @@ from ..plant.sensors import M_F
 from .layout import FORCE_TABLE, C, S
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def _table(c, at: int, f: float) -> float:
     """Linear interpolation of the force table starting at ``c[at]``, clamped at its ends."""
     x = (f - c[C.ft_f0]) / c[C.ft_df]
@@ -46,7 +46,7 @@ def _table(c, at: int, f: float) -> float:
     return c[at + i] * (1.0 - w) + c[at + i + 1] * w
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def load_phase_reference(st, c, j: float) -> tuple[float, float]:
     """The load reference ``(F_d, dF_d/dt)`` of a load phase that began at a sensed contact:
     from the load sensed then, a ramp up to the plateau, the hold, a ramp down to the
@@ -64,7 +64,7 @@ def load_phase_reference(st, c, j: float) -> tuple[float, float]:
     return base, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def load_law(st, meas, f_d: float, fdot: float, fdot_lead: float, c) -> tuple[float, float]:
     """The command ``(u_law, u_fb)`` that makes the measured load follow ``f_d``
     (``fdot`` its rate now, ``fdot_lead`` a little ahead, where the friction turns)."""

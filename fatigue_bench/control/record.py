@@ -53,7 +53,7 @@ REC_NAMES = REC.names()
 TRUTH = tuple(f.name for f in REC.fields if f.doc.startswith("truth:"))
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def record_sample(row, meas, u: float, st, c) -> None:
     """The sensed signals and what the controller made of them, into one record row."""
     row[K.y_meas_m] = meas[M_Y]
@@ -71,7 +71,7 @@ def record_sample(row, meas, u: float, st, c) -> None:
     row[K.f_ref_n] = st[S.f_ref]
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def record_truth(row, x, p) -> None:
     """The simulated plant's true state at the sample, into one record row (the contact
     peak until the next sample is set once the plant has advanced)."""

@@ -29,18 +29,18 @@ def new_state() -> np.ndarray:
     return st
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def _row4(c, at: int, z0: float, z1: float, z2: float, z3: float) -> float:
     """Row ``at`` of a 4x4 row-major matrix stored in ``c``, times ``z``."""
     return c[at] * z0 + c[at + 1] * z1 + c[at + 2] * z2 + c[at + 3] * z3
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def _row3(c, at: int, z0: float, z1: float, z2: float) -> float:
     return c[at] * z0 + c[at + 1] * z1 + c[at + 2] * z2
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def filter_pressures(st, meas, c, p_nom) -> None:
     """Model-based pressure filter: predict with the chamber equations of the nominal model
     under the last command, correct with the sensors (a fixed-gain Kalman-like filter)."""
@@ -59,19 +59,19 @@ def filter_pressures(st, meas, c, p_nom) -> None:
     st[S.p_n_hat] = pnn + g * (meas[M_PN] - pnn)
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def pneumatic_force_est(st, c) -> float:
     """Net pneumatic force from the filtered pressures (N)."""
     return eq7_force(st[S.p_p_hat], st[S.p_n_hat], c[C.s_p], c[C.s_n], c[C.f_pn0])
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def force_eq7(pp: float, pn: float, c) -> float:
     """The paper's Eq. 7 force estimate from two pressures (N)."""
     return eq7_force(pp, pn, c[C.s_p], c[C.s_n], c[C.f_eq7])
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def observe(st, meas, c, p_nom) -> float:
     """Update the pressure, position, velocity and unknown-force estimates.
 
@@ -100,7 +100,7 @@ def observe(st, meas, c, p_nom) -> float:
     return (fpn - c[C.f_v] * st[S.v_hat] - st[S.d_hat]) / c[C.mass]
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def position_law(st, a_hat: float, ref, c, dy: float, dv: float) -> tuple[float, float]:
     """Eq. 13-15 with consistent signs: cancel the model, then place the error dynamics.
 
@@ -124,7 +124,7 @@ def position_law(st, a_hat: float, ref, c, dy: float, dv: float) -> tuple[float,
     return (c[C.w2] * st[S.v_hat] + c[C.two_zw] * a_hat + j_c) / c[C.b], u_fb
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def advance_transient(st, c) -> None:
     """One control period of the transfer transient ``e_r`` (exact discretisation)."""
     e0, e1, e2 = st[S.e_y], st[S.e_v], st[S.e_a]
@@ -134,7 +134,7 @@ def advance_transient(st, c) -> None:
     st[S.e_a] = _row3(c, a + 6, e0, e1, e2)
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def force_law(st, ref) -> tuple[float, float]:
     """Eq. 16 around the off-line reference trajectory of state and input (filtered
     pressures); returns ``(u_law, u_fb)``."""

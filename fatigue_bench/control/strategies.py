@@ -24,14 +24,14 @@ CONTACT = STRATEGIES["contact"].code
 SOFT_LANDING = STRATEGIES["soft-landing"].code
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def desired_position(st, meas, ref, c):
     """The paper's: the desired position alone decides, through the threshold
     (precomputed in ``ref[R.want_force]``)."""
     return (MODE_FORCE if ref[R.want_force] > 0.5 else MODE_POSITION), 0.0, 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def contact(st, meas, ref, c):
     """Where the paper would switch, position control goes on and creeps towards the
     structure at the approach speed until the contact is sensed (the load cell, or
@@ -54,7 +54,7 @@ def contact(st, meas, ref, c):
     return MODE_POSITION, c[C.v_app] * st[S.approach_k] * c[C.dt], c[C.v_app]
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def soft_landing(st, meas, ref, c):
     """Creep on to the structure in position control, and at the sensed contact (the load
     cell) start the load phase: its reference begins at the load sensed then (no step in
@@ -86,7 +86,7 @@ def soft_landing(st, meas, ref, c):
     return MODE_POSITION, dy, (dy - old) / c[C.dt]
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def supervise(st, meas, ref, c):
     """The strategy of ``c[C.strategy]``: ``(mode, dy, dv)`` for this sample."""
     code = c[C.strategy]

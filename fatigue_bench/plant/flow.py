@@ -25,7 +25,7 @@ from .params import (
 )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def phi(x: float, b: float, xl: float, inv1b: float, lslope: float) -> tuple[float, float]:
     """Normalised flow ``m / (C rho0 p_u sqrt(T0/T))`` and its derivative in ``x = p_d/p_u``.
 
@@ -44,7 +44,7 @@ def phi(x: float, b: float, xl: float, inv1b: float, lslope: float) -> tuple[flo
     return lslope * (1.0 - x), -lslope
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def mass_flow(c: float, p1: float, p2: float, p) -> tuple[float, float, float]:
     """Mass flow (kg/s) from port 1 to port 2 through conductance ``c`` (m3/(s Pa)).
 
@@ -63,7 +63,7 @@ def mass_flow(c: float, p1: float, p2: float, p) -> tuple[float, float, float]:
     return -k * p2 * f, -k * df, -k * (f - x * df)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def chamber_flow(u: float, pc: float, p) -> tuple[float, float]:
     """Mass flow into a chamber at ``pc`` from its valve at opening ``u`` (V).
 

@@ -25,9 +25,9 @@ per control period. Within the period the command is held, and:
 The mechanics of a mode and its events are those of the independent reference in the
 tests (solve_ivp with located stick and breakaway events).
 
-The helpers here are plain compiled functions, not numba-inlined: inlining them into
-every call site made the first compile of ``advance`` 31 s instead of 7 s for about a
-quarter of its run time.
+The helpers are inlined by LLVM (``forceinline``), not by numba (``inline="always"``):
+numba's inlining re-types every call site, and made the first compile of ``advance``
+31 s; LLVM's costs about 1 s and runs as fast.
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ STUCK = 0.0
 N_EVENTS = 10
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def valve_transition(tau: float, p):
     """The spool's transition over ``tau`` under a held command: ``(a11, a12, a21, a22)``
     with ``e(tau) = a11 e0 + a12 de0`` and ``de(tau) = a21 e0 + a22 de0``, where ``e`` is
@@ -108,7 +108,7 @@ def valve_transition(tau: float, p):
     return ex * (c + sig * s), ex * s, -ex * w * w * s, ex * (c - sig * s)
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _rhs(pp, pn, v, y, xv, mode, touch, p):
     """``(dp_P, dp_N, dv, dy, d(dp_P)/dp_P, d(dp_N)/dp_N)`` with the spool at ``xv``, in a
     friction mode (``0`` stuck, ``+1`` / ``-1`` sliding forwards / backwards) and a contact
@@ -126,7 +126,7 @@ def _rhs(pp, pn, v, y, xv, mode, touch, p):
     return d_pp, d_pn, (f_app - mode * sliding_friction(v, p)) * p[P_INVM], v, jp, jn
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _touching(y: float, v: float, p) -> int:
     """The contacts that push at a state: 1 the structure, 2 the upper end stop, 4 the
     lower one (as :func:`~fatigue_bench.plant.model.contact_force` and ``stop_force``)."""
@@ -138,7 +138,7 @@ def _touching(y: float, v: float, p) -> int:
     )
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _rk4(pp, pn, v, y, xvm, xv1, mode, touch, p, h, k1):
     """One RK4 step of the pressures and the mechanics from the first stage ``k1``, with
     the spool at the step's middle and end given (``xvm``, ``xv1``)."""
@@ -155,13 +155,13 @@ def _rk4(pp, pn, v, y, xvm, xv1, mode, touch, p, h, k1):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _spool(e0, de0, uc, a):
     """The spool opening and rate after a transition ``a`` from the error ``(e0, de0)``."""
     return uc + a[0] * e0 + a[1] * de0, a[2] * e0 + a[3] * de0
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _trial(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free):
     """The state ``(p_P, p_N, v, y, x_v, dx_v)`` after a step ``h`` from ``st``
     (``a_free``: the spool's transition over half the free step ``h_free``)."""
@@ -180,7 +180,7 @@ def _trial(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free):
     return r[0], r[1], r[2], r[3], x1, d1
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _event_values(s, mode, p):
     """The event functions at state ``s``: the velocity in the sliding direction (or the
     margin of static friction over the applied force, stuck), and the carriage's distance
@@ -210,7 +210,7 @@ def _event_values(s, mode, p):
     )
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _crossed(a, b, i: int) -> bool:
     """Whether event ``i`` fired between the event values ``a`` and ``b``: strictly to the
     other side (a contact force is zero at the contact's edge, so landing on the edge is
@@ -220,7 +220,7 @@ def _crossed(a, b, i: int) -> bool:
     return a[i] * b[i] < 0.0 or (a[i] == 0.0 and b[i] != 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _first_crossed(g_start, g, g_lo, lo: float, hi: float) -> int:
     """Of the events that fired between ``g_start`` and ``g`` (at ``hi``), the one whose
     linear estimate from ``g_lo`` (at ``lo``) fired first; -1 when none did."""
@@ -233,7 +233,7 @@ def _first_crossed(g_start, g, g_lo, lo: float, hi: float) -> int:
     return first
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end, g_end):
     """The earliest event of a step ``h`` from ``st`` that ended at ``end`` (event values
     ``g_end``) with an event fired: the step ``tau`` just past it (to ``TAU_TOL``), the
@@ -273,13 +273,13 @@ def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end, g
     return hi, best, g_hi
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _contact_omega(k: float, c: float, p) -> float:
     """A contact's fastest rate (rad/s): its natural frequency plus its damping rate."""
     return max(math.sqrt(k * p[P_INVM]) + c * p[P_INVM], 1e-9)
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _mode_of(pp, pn, v, y, p) -> float:
     """The friction mode at a state: sliding with the velocity, or, at rest, stuck
     unless the applied force beats static friction (then sliding its way)."""
@@ -293,7 +293,7 @@ def _mode_of(pp, pn, v, y, p) -> float:
     return 1.0 if f > 0.0 else -1.0
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def advance(x, u: float, p, dt: float, substeps: int) -> float:
     """Advance the plant state ``x`` by one control period ``dt`` under a held command ``u``.
 

@@ -46,14 +46,14 @@ from .params import (
 )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def structure_spring(y: float, v: float, p) -> float:
     """The structure's spring and damper, ``k_s (y - y_s) + c_s v`` (N, pushing towards
     -y while positive); it acts only in contact (:func:`contact_force`)."""
     return p[P_KS] * (y - p[P_YS]) + p[P_CS] * v
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def stop_springs(y: float, v: float, p) -> tuple[float, float]:
     """The end stops' springs and dampers at ``+L/2`` and ``-L/2`` (N, towards +y when
     negative); each acts only beyond its stop (:func:`stop_force`)."""
@@ -61,7 +61,7 @@ def stop_springs(y: float, v: float, p) -> tuple[float, float]:
     return p[P_KSTOP] * (y - half) + p[P_CSTOP] * v, p[P_KSTOP] * (y + half) + p[P_CSTOP] * v
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def contact_force(y: float, v: float, p) -> float:
     """Force of the structure on the carriage (N, pushing towards -y); it only pushes."""
     if y <= p[P_YS]:
@@ -69,7 +69,7 @@ def contact_force(y: float, v: float, p) -> float:
     return max(0.0, structure_spring(y, v, p))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def stop_force(y: float, v: float, p) -> float:
     """Force of the cylinder's end stops (N, opposing penetration beyond +-L/2)."""
     half = 0.5 * p[P_L]
@@ -81,7 +81,7 @@ def stop_force(y: float, v: float, p) -> float:
     return 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def eq7_force(pp: float, pn: float, s_p: float, s_n: float, offset: float) -> float:
     """The force of two chamber pressures, ``S_P p_P - S_N p_N - offset`` (N, towards +y).
 
@@ -91,19 +91,19 @@ def eq7_force(pp: float, pn: float, s_p: float, s_n: float, offset: float) -> fl
     return s_p * pp - s_n * pn - offset
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def eq7_pressure_p(force: float, pn: float, s_p: float, s_n: float, offset: float) -> float:
     """The chamber P pressure that makes :func:`eq7_force` equal ``force`` with ``pn``."""
     return (force + s_n * pn + offset) / s_p
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def pneumatic_force(pp: float, pn: float, p) -> float:
     """Net pneumatic force on the piston (N, towards +y), atmosphere on the rod side."""
     return eq7_force(pp, pn, p[P_SP], p[P_SN], (p[P_SP] - p[P_SN]) * p[P_PATM])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def applied_force_s(pp: float, pn: float, v: float, y: float, p) -> float:
     """Every force on the carriage except dry friction (N, towards +y), from scalars."""
     return pneumatic_force(pp, pn, p) - p[P_FV] * v - contact_force(y, v, p) - stop_force(y, v, p)
@@ -115,7 +115,7 @@ def applied_force(x, p) -> float:
     return applied_force_s(x[X_PP], x[X_PN], x[X_V], x[X_Y], p)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def dry_friction(v: float, f_app: float, p) -> float:
     """Dry friction (N, opposing motion): Stribeck curve when sliding, Karnopp stick band.
 
@@ -129,7 +129,7 @@ def dry_friction(v: float, f_app: float, p) -> float:
     return mag if v > 0.0 else -mag
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def sliding_friction(v: float, p) -> float:
     """The Stribeck curve: the magnitude of dry friction while sliding at ``v`` (N)."""
     fs, fc = p[P_FS], p[P_FC]
@@ -138,7 +138,7 @@ def sliding_friction(v: float, p) -> float:
     return fc + (fs - fc) * math.exp(-r2) if r2 < 50.0 else fc
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def volumes(y: float, p) -> tuple[float, float]:
     """Chamber volumes (m3), never below half the dead volume (end-stop penetration)."""
     half = 0.5 * p[P_L]
@@ -147,7 +147,7 @@ def volumes(y: float, p) -> tuple[float, float]:
     return vp, vn
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, forceinline=True)
 def chamber_rates(u: float, pp: float, pn: float, y: float, v: float, p):
     """The chamber equations (the pressure rates, Pa/s) and their partials in the
     pressures, ``(dp_P, dp_N, d(dp_P)/dp_P, d(dp_N)/dp_N)``, for the valve opening ``u``

@@ -57,7 +57,7 @@ def noise_stream(seed: int, cycle: int, n_samples: int) -> np.ndarray:
     return rng.standard_normal((n_samples, N_MEAS))
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def measure(x, p, s, noise_row, out) -> None:
     """Sensor readings of state ``x`` into ``out`` (shape (N_MEAS,)); NaN load without a cell."""
     y = x[X_Y] + s[SENS_SIG_Y] * noise_row[M_Y]
