@@ -272,3 +272,41 @@ def test_the_report_reads_on_a_phone_and_a_desktop_without_sideways_scrolling(
     assert seen["w"] == width and seen["page"] <= width, seen
     for column in ("statistic", "limit", "worst", "failing"):
         assert 0 < seen["right"][column] <= width, (column, seen)
+
+
+def _square(path: Path, fail: bool = False) -> Path:
+    """A small figure job (module level: a forked worker runs it by reference)."""
+    from fatigue_bench.outputs.plots import _plt, _save
+
+    if fail:
+        raise ValueError("this figure cannot be drawn")
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(2, 2))
+    ax.plot([0, 1, 2], [0, 1, 0])
+    ax.set_title(path.stem)
+    return _save(fig, path)
+
+
+def test_figures_drawn_side_by_side_are_the_ones_drawn_in_turn(tmp_path, monkeypatch):
+    from fatigue_bench.outputs import drawing
+
+    def jobs(folder: Path) -> dict:
+        return {f"f{i}": (_square, (folder / f"f{i}.png",)) for i in range(4)}
+
+    monkeypatch.setattr(drawing, "workers", lambda: 1)
+    alone = drawing.draw(jobs(tmp_path / "alone"))
+    monkeypatch.setattr(drawing, "workers", lambda: 2)
+    side = drawing.draw(jobs(tmp_path / "side"))
+    assert list(side) == list(alone) == ["f0", "f1", "f2", "f3"]
+    for key in alone:
+        assert side[key].parent.name == "side"
+        assert side[key].read_bytes() == alone[key].read_bytes()
+
+
+def test_a_figure_that_fails_in_a_worker_fails_the_draw(tmp_path, monkeypatch):
+    from fatigue_bench.outputs import drawing
+
+    monkeypatch.setattr(drawing, "workers", lambda: 2)
+    jobs = {f"f{i}": (_square, (tmp_path / f"f{i}.png", i == 2)) for i in range(4)}
+    with pytest.raises(ValueError, match="cannot be drawn"):
+        drawing.draw(jobs)

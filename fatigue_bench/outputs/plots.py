@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from ..spec.statistics import STATISTICS
+from .drawing import Job, draw
 from .marks import mark_largest, off_scale
 
 DPI = 110
@@ -171,33 +172,45 @@ def _draw_control(ax, trace: pd.DataFrame, cycle: int, u_max: float) -> None:
     ax.legend(loc="lower left", ncol=3)
 
 
-def cycle_figures(
-    trace: pd.DataFrame,
-    cycle: int,
-    out_dir: Path,
-    u_max: float,
+CYCLE_FIGURES = ("tracking", "errors", "control")
+
+
+def cycle_figure(
+    kind: str, trace: pd.DataFrame, cycle: int, path: Path, u_max: float,
     contact: str = TRUE_CONTACT,
-) -> dict[str, Path]:
-    """The paper's Fig. 5-7 for one cycle (tracking, errors, control), as PNG files.
+) -> Path:  # fmt: skip
+    """One of the paper's Fig. 5-7 for one cycle as a PNG: ``kind`` is ``tracking``,
+    ``errors`` or ``control`` (:data:`CYCLE_FIGURES`).
 
     ``contact`` names the contact-force signal: the simulation's truth, or on a real
     bench what measures it (the load cell)."""
     plt = _plt()
-    name = f"cycle-{cycle:06d}"
-    out: dict[str, Path] = {}
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.6), sharex=True)
-    _draw_tracking(ax1, ax2, trace, cycle, contact)
-    ax2.set_xlabel("time in the cycle (s)")
-    out["tracking"] = _save(fig, out_dir / f"{name}-tracking.png")
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.6), sharex=True)
-    _draw_errors(ax1, ax2, trace, cycle, contact)
-    ax2.set_xlabel("time in the cycle (s)")
-    out["errors"] = _save(fig, out_dir / f"{name}-errors.png")
-    fig, ax = plt.subplots(figsize=(8, 3.2))
-    _draw_control(ax, trace, cycle, u_max)
+    if kind == "control":
+        fig, ax = plt.subplots(figsize=(8, 3.2))
+        _draw_control(ax, trace, cycle, u_max)
+    else:
+        fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.6), sharex=True)
+        draw = _draw_tracking if kind == "tracking" else _draw_errors
+        draw(ax1, ax2, trace, cycle, contact)
+        ax = ax2
     ax.set_xlabel("time in the cycle (s)")
-    out["control"] = _save(fig, out_dir / f"{name}-control.png")
-    return out
+    return _save(fig, path)
+
+
+def cycle_jobs(
+    trace: pd.DataFrame, cycle: int, out_dir: Path, u_max: float, contact: str = TRUE_CONTACT
+) -> dict[str, Job]:
+    """The jobs (:mod:`.drawing`) that draw the paper's three figures of one cycle."""
+    name = f"cycle-{cycle:06d}"
+    return {kind: (cycle_figure, (kind, trace, cycle, out_dir / f"{name}-{kind}.png", u_max,
+                                  contact)) for kind in CYCLE_FIGURES}  # fmt: skip
+
+
+def cycle_figures(
+    trace: pd.DataFrame, cycle: int, out_dir: Path, u_max: float, contact: str = TRUE_CONTACT
+) -> dict[str, Path]:
+    """The paper's Fig. 5-7 for one cycle (tracking, errors, control), as PNG files."""
+    return draw(cycle_jobs(trace, cycle, out_dir, u_max, contact))
 
 
 def cycle_overview(
@@ -356,25 +369,30 @@ def distributions_figure(table: pd.DataFrame, limits: dict, path: Path) -> Path:
     return _save(fig, path)
 
 
-def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[str, Path]:
-    """The campaign's trends and error distributions; ``limits`` maps a statistic to
-    ``{"min": ..., "max": ...}`` (plain dicts)."""
+def campaign_jobs(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[str, Job]:
+    """The jobs (:mod:`.drawing`) that draw the campaign's trends and error distributions;
+    ``limits`` maps a statistic to ``{"min": ..., "max": ...}`` (plain dicts)."""
     main, more = trend_groups(table, limits)
-    figs = {
-        "trends": trends_figure(table, limits, out_dir / "campaign-trends.png", main,
-                                "What the profile judges, and the load on the structure"),
-        "distributions": distributions_figure(
-            table, limits, out_dir / "campaign-distributions.png"
-        ),
+    jobs: dict[str, Job] = {
+        "trends": (trends_figure, (table, limits, out_dir / "campaign-trends.png", main,
+                                   "What the profile judges, and the load on the structure")),
+        "distributions": (distributions_figure,
+                          (table, limits, out_dir / "campaign-distributions.png")),
     }  # fmt: skip
     fatigue = fatigue_group(table, main)
     if fatigue:
-        figs["fatigue"] = trends_figure(table, limits, out_dir / "campaign-fatigue.png", fatigue,
-                                        "Fatigue quantities per cycle")  # fmt: skip
+        jobs["fatigue"] = (trends_figure, (table, limits, out_dir / "campaign-fatigue.png",
+                                           fatigue, "Fatigue quantities per cycle"))  # fmt: skip
     if more:
-        figs["trends-more"] = trends_figure(table, limits, out_dir / "campaign-trends-more.png",
-                                            more, "The other per-cycle statistics")  # fmt: skip
-    return figs
+        jobs["trends-more"] = (trends_figure, (table, limits,
+                                               out_dir / "campaign-trends-more.png", more,
+                                               "The other per-cycle statistics"))  # fmt: skip
+    return jobs
+
+
+def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[str, Path]:
+    """The campaign's trends and error distributions, as PNG files."""
+    return draw(campaign_jobs(table, limits, out_dir))
 
 
 def comparison_figure(tables: dict[str, pd.DataFrame], out_dir: Path) -> Path:

@@ -15,6 +15,7 @@ import pandas as pd
 from ..spec.statistics import HEADLINE, PAPER, STATISTICS
 from . import plots
 from .comparison import build_comparison
+from .drawing import Job, draw
 from .page import _fmt, _img, _limit_text, _page
 from .run_data import VERDICT, RunData, _u_max, load_run, report_cycles, writable_dir
 
@@ -189,21 +190,30 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
     run = load_run(run_dir)
     out_dir = out_dir or run_dir
     fig_dir = writable_dir(out_dir / "figures")
-    figs = plots.campaign_figures(run.table, run.limits, fig_dir) if len(run.table) else {}
-    cycle_figs: dict[int, dict[str, Path]] = {}
-    for c in report_cycles(run):
+    jobs: dict[str, Job] = {}
+    if len(run.table):
+        jobs |= {f"campaign-{k}": job for k, job in
+                 plots.campaign_jobs(run.table, run.limits, fig_dir).items()}  # fmt: skip
+    cycles = report_cycles(run)
+    for c in cycles:
         trace = pd.read_parquet(run.path / "traces" / f"cycle-{c:06d}.parquet")
-        cycle_figs[c] = plots.cycle_figures(trace, c, fig_dir, _u_max(run), run.contact_label)
+        drawn = plots.cycle_jobs(trace, c, fig_dir, _u_max(run), run.contact_label)
+        jobs |= {f"cycle-{c}-{k}": job for k, job in drawn.items()}
     resolved = run.manifest.get("resolved_profile") or {}
-    if figs and resolved.get("bench.structure.kind") == "specimen":  # a rigid wall has no loop
+    if (
+        len(run.table) and resolved.get("bench.structure.kind") == "specimen"
+    ):  # a rigid wall has no loop
         traces = {int(p.stem.split("-")[1]): pd.read_parquet(p, columns=["y_meas_m",
                                                                        "contact_force_n"])
                   for p in sorted((run.path / "traces").glob("cycle-*.parquet"))}  # fmt: skip
         if traces:
             from .fatigue_plots import hysteresis_figure
 
-            figs["loops"] = hysteresis_figure(traces, fig_dir / "campaign-loops.png",
-                                              run.contact_label)  # fmt: skip
+            jobs["campaign-loops"] = (hysteresis_figure, (traces, fig_dir / "campaign-loops.png",
+                                                          run.contact_label))  # fmt: skip
+    drawn = draw(jobs)  # side by side (drawing.py)
+    figs = {k.removeprefix("campaign-"): v for k, v in drawn.items() if k.startswith("campaign-")}
+    cycle_figs = {c: {k: drawn[f"cycle-{c}-{k}"] for k in plots.CYCLE_FIGURES} for c in cycles}
     title = f"fatigue-bench report: {run.manifest.get('profile', run.name)}"
     parts = [
         f"<h1>{html.escape(title)}</h1>",
