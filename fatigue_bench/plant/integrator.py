@@ -15,7 +15,9 @@ per control period. Within the period the command is held, and:
   chosen anew from the forces at that instant.
 - **Contacts are modes.** A contact's spring and damper act in a step only if they
   pushed at its start; a step that reaches a contact's edge, the point where it stops
-  pushing, or the spool's null or limits (the flow's kinks) ends there.
+  pushing, or the spool's null or limits (the flow's kinks) ends there. A spool event is
+  timed on the spool's closed form alone (one trial step checks it), the others by
+  Illinois on trial steps.
 - **The steps follow the state.** Free motion takes ``substeps`` RK4 steps a period; a
   carriage sliding in a contact (the structure, an end stop) takes steps of
   ``CONTACT_H_OMEGA`` over the contact's rate while it rings, ``QUIET_H_OMEGA`` once it
@@ -84,6 +86,8 @@ EVENT_ITERATIONS = 100
 
 STUCK = 0.0
 N_EVENTS = 10
+#: the first of the spool's events (its null, then its limits), the last three
+SPOOL_EVENTS = 7
 
 
 @njit(cache=True, forceinline=True)
@@ -233,6 +237,47 @@ def _first_crossed(g_start, g, g_lo, lo: float, hi: float) -> int:
     return first
 
 
+@njit(cache=True)
+def _spool_crossing(e0: float, de0: float, offset: float, h: float, p) -> tuple[float, float]:
+    """A bracket ``(t0, t1)`` no wider than ``TAU_TOL`` of a zero of the spool's
+    ``offset + e(t)`` in ``[0, h]`` (``e``: its error from ``(e0, de0)``, in closed form),
+    given one sign at 0 and the other at ``h``: Illinois on the spool alone."""
+    t0, t1 = 0.0, h
+    a = offset + e0
+    tr = valve_transition(h, p)
+    b = offset + tr[0] * e0 + tr[1] * de0
+    side = 0
+    for _ in range(EVENT_ITERATIONS):
+        if t1 - t0 <= TAU_TOL:
+            break
+        tau = t1 - b * (t1 - t0) / (b - a) if a != b else 0.5 * (t0 + t1)
+        if not (t0 < tau < t1):
+            tau = 0.5 * (t0 + t1)
+        tr = valve_transition(tau, p)
+        g = offset + tr[0] * e0 + tr[1] * de0
+        if g * a > 0.0:  # before the crossing
+            t0, a = tau, g
+            if side == -1:
+                b *= 0.5
+            side = -1
+        else:
+            t1, b = tau, g
+            if side == 1:
+                a *= 0.5
+            side = 1
+    return t0, t1
+
+
+@njit(cache=True, forceinline=True)
+def _n_crossed(a, b) -> int:
+    """How many events fired between the event values ``a`` and ``b``."""
+    n = 0
+    for i in range(N_EVENTS):
+        if _crossed(a, b, i):
+            n += 1
+    return n
+
+
 @njit(cache=True, forceinline=True)
 def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end, g_end):
     """The earliest event of a step ``h`` from ``st`` that ended at ``end`` (event values
@@ -246,6 +291,22 @@ def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end, g
     i = _first_crossed(g_start, g_hi, g_lo, lo, hi)
     a, b = g_lo[i], g_hi[i]
     side = 0
+    if vdyn and i >= SPOOL_EVENTS:
+        # the spool's kink: its motion is known in closed form, so the crossing is timed
+        # on it alone; one trial step checks that nothing else fired before it
+        level = (0.0, p[P_UMAX], -p[P_UMAX])[i - SPOOL_EVENTS]
+        t0, t1 = _spool_crossing(st[4] - uc, st[5], uc - level, h, p)
+        trial = _trial(st, uc, mode, touch, p, t1, k1, vdyn, a_free, h_free)
+        g = _event_values(trial, mode, p)
+        if _crossed(g_start, g, i) and _n_crossed(g_start, g) == 1:
+            return t1, trial, g
+        if _first_crossed(g_start, g, g_lo, lo, t1) >= 0:  # another event came first
+            hi, g_hi, best = t1, g, trial
+            i = _first_crossed(g_start, g, g_lo, lo, t1)
+            b = g[i]
+        else:  # rounding left the step's end short of the kink: past it from there
+            lo, g_lo = t1, g
+        a = g_lo[i]
     for _ in range(EVENT_ITERATIONS):
         if hi - lo <= TAU_TOL:
             break
