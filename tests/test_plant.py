@@ -246,3 +246,22 @@ def test_the_valve_lag_is_exact(bp):
         for tau in (1e-5, 5e-4, 1e-3):
             got = np.array(valve_transition(tau, q)).reshape(2, 2)
             np.testing.assert_allclose(got, expm(ad * tau), rtol=1e-9, atol=1e-12 * w * w)
+
+
+def test_a_period_the_integrator_cannot_finish_is_an_error(bp, monkeypatch):
+    """A period that needs more steps than the bound stops the run with an error; it is
+    never cut short in silence (the interpreted step, with the bound lowered)."""
+    import fatigue_bench.plant.integrator as integrator
+
+    p = bp.to_array()
+    pt = force_point(bp, 60.0)
+    x = np.zeros(6)
+    x[X_PP], x[X_PN], x[X_XV] = pt.p_p_pa, pt.p_n_pa, pt.u_v
+    x[X_Y], x[X_V] = bp.structure_position_m + 1e-6, 1e-3  # ringing in the contact
+    step = integrator.advance.py_func
+    before = x.copy()
+    step(x, pt.u_v, p, DT, 1)  # the bound as shipped: the period completes
+    assert not np.array_equal(x, before)
+    monkeypatch.setattr(integrator, "MAX_STEPS", 3)
+    with pytest.raises(RuntimeError, match="did not finish a control period"):
+        step(before.copy(), pt.u_v, p, DT, 1)

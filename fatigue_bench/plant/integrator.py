@@ -78,7 +78,8 @@ QUIET_H_OMEGA = 1.0
 #: fastest of them).
 PRESSURE_H_LAMBDA = 1.5
 #: A bound on the steps of one period, against a chatter of events that would not let
-#: time move on (never reached in the bundled profiles).
+#: time move on (never reached in the bundled profiles): a period that reaches it is an
+#: error (the run stops, its completed cycles kept), never a period cut short.
 MAX_STEPS = 100_000
 #: Events are located to this width of their time bracket (s).
 TAU_TOL = 1e-10
@@ -403,5 +404,9 @@ def advance(x, u: float, p, dt: float, substeps: int) -> float:
         st = end
         t += h
         peak = max(peak, contact_force(st[3], st[2], p))
+    if dt - t > TAU_TOL:  # never a period cut short in silence
+        raise RuntimeError(
+            "the plant's integrator did not finish a control period in MAX_STEPS steps"
+        )
     x[0], x[1], x[2], x[3], x[4], x[5] = st
     return peak
