@@ -237,7 +237,7 @@ def test_the_valve_lag_is_exact(bp):
     """The spool's transition over a step is the matrix exponential of its linear lag."""
     from scipy.linalg import expm
 
-    from fatigue_bench.plant.integrator import valve_transition
+    from fatigue_bench.plant.spool import valve_transition
 
     w = bp.valve_omega_rad_s
     for damping in (bp.valve_damping, 1.0, 1.6):  # under-, critically and over-damped

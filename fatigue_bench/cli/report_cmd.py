@@ -61,7 +61,7 @@ def plot(
     """Draw one cycle's tracking, errors and control signal into one PNG."""
     import pandas as pd
 
-    from ..outputs.plots import cycle_overview
+    from ..outputs.cycle_plots import cycle_overview
     from ..outputs.run_data import _u_max, load_run, traced_in, writable_dir
 
     run = load_run(run_dir)

@@ -13,7 +13,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..spec.statistics import HEADLINE, PAPER, STATISTICS
-from . import plots
+from . import cycle_plots, plots
 from .comparison import build_comparison
 from .drawing import Job, draw
 from .page import _fmt, _img, _limit_text, _page
@@ -197,7 +197,7 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
     cycles = report_cycles(run)
     for c in cycles:
         trace = pd.read_parquet(run.path / "traces" / f"cycle-{c:06d}.parquet")
-        drawn = plots.cycle_jobs(trace, c, fig_dir, _u_max(run), run.contact_label)
+        drawn = cycle_plots.cycle_jobs(trace, c, fig_dir, _u_max(run), run.contact_label)
         jobs |= {f"cycle-{c}-{k}": job for k, job in drawn.items()}
     resolved = run.manifest.get("resolved_profile") or {}
     if (
@@ -213,7 +213,8 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
                                                           run.contact_label))  # fmt: skip
     drawn = draw(jobs)  # side by side (drawing.py)
     figs = {k.removeprefix("campaign-"): v for k, v in drawn.items() if k.startswith("campaign-")}
-    cycle_figs = {c: {k: drawn[f"cycle-{c}-{k}"] for k in plots.CYCLE_FIGURES} for c in cycles}
+    kinds = cycle_plots.CYCLE_FIGURES
+    cycle_figs = {c: {k: drawn[f"cycle-{c}-{k}"] for k in kinds} for c in cycles}
     title = f"fatigue-bench report: {run.manifest.get('profile', run.name)}"
     parts = [
         f"<h1>{html.escape(title)}</h1>",

@@ -6,7 +6,7 @@ per control period. Within the period the command is held, and:
 
 - **The valve lag is exact.** The spool is a linear second-order lag driven by a
   constant command: its state at any time of the period is the closed-form solution
-  (a 2x2 transition matrix), evaluated at the Runge-Kutta stage times.
+  (a 2x2 transition matrix, :mod:`.spool`), evaluated at the Runge-Kutta stage times.
 - **Stiction is a constraint.** The carriage is either stuck (``v = 0`` exactly, ``y``
   fixed, the friction force whatever balances the applied force) or sliding in one
   direction (the Stribeck friction against that direction, for every stage of a step).
@@ -59,10 +59,9 @@ from .params import (
     P_L,
     P_UMAX,
     P_VDYN,
-    P_VW,
-    P_VZ,
     P_YS,
 )
+from .spool import spool_after, spool_crossing, valve_transition
 
 #: Step of a carriage sliding in a contact, as a fraction of the contact's period over 2 pi:
 #: RK4 at h omega = 0.2 keeps a bounce's amplitude to 1e-6 a step.
@@ -89,28 +88,6 @@ STUCK = 0.0
 N_EVENTS = 10
 #: the first of the spool's events (its null, then its limits), the last three
 SPOOL_EVENTS = 7
-
-
-@njit(cache=True, forceinline=True)
-def valve_transition(tau: float, p):
-    """The spool's transition over ``tau`` under a held command: ``(a11, a12, a21, a22)``
-    with ``e(tau) = a11 e0 + a12 de0`` and ``de(tau) = a21 e0 + a22 de0``, where ``e`` is
-    the spool opening minus the command (V) and ``de`` its rate (V/s)."""
-    w, z = p[P_VW], p[P_VZ]
-    sig = z * w
-    ex = math.exp(-sig * tau)
-    if z < 1.0:
-        wd = w * math.sqrt(1.0 - z * z)
-        c = math.cos(wd * tau)
-        s = math.sin(wd * tau) / wd
-    elif z > 1.0:
-        kap = w * math.sqrt(z * z - 1.0)
-        c = math.cosh(kap * tau)
-        s = math.sinh(kap * tau) / kap
-    else:
-        c = 1.0
-        s = tau
-    return ex * (c + sig * s), ex * s, -ex * w * w * s, ex * (c - sig * s)
 
 
 @njit(cache=True, forceinline=True)
@@ -161,12 +138,6 @@ def _rk4(pp, pn, v, y, xvm, xv1, mode, touch, p, h, k1):
 
 
 @njit(cache=True, forceinline=True)
-def _spool(e0, de0, uc, a):
-    """The spool opening and rate after a transition ``a`` from the error ``(e0, de0)``."""
-    return uc + a[0] * e0 + a[1] * de0, a[2] * e0 + a[3] * de0
-
-
-@njit(cache=True, forceinline=True)
 def _trial(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free):
     """The state ``(p_P, p_N, v, y, x_v, dx_v)`` after a step ``h`` from ``st``
     (``a_free``: the spool's transition over half the free step ``h_free``)."""
@@ -174,8 +145,8 @@ def _trial(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free):
     if vdyn:
         a = a_free if h == h_free else valve_transition(0.5 * h, p)
         e0, de0 = st[4] - uc, st[5]
-        xm, dm = _spool(e0, de0, uc, a)
-        x1, d1 = _spool(xm - uc, dm, uc, a)
+        xm, dm = spool_after(e0, de0, uc, a)
+        x1, d1 = spool_after(xm - uc, dm, uc, a)
         fm = min(max(xm, -umax), umax)
         f1 = min(max(x1, -umax), umax)
     else:
@@ -238,37 +209,6 @@ def _first_crossed(g_start, g, g_lo, lo: float, hi: float) -> int:
     return first
 
 
-@njit(cache=True)
-def _spool_crossing(e0: float, de0: float, offset: float, h: float, p) -> tuple[float, float]:
-    """A bracket ``(t0, t1)`` no wider than ``TAU_TOL`` of a zero of the spool's
-    ``offset + e(t)`` in ``[0, h]`` (``e``: its error from ``(e0, de0)``, in closed form),
-    given one sign at 0 and the other at ``h``: Illinois on the spool alone."""
-    t0, t1 = 0.0, h
-    a = offset + e0
-    tr = valve_transition(h, p)
-    b = offset + tr[0] * e0 + tr[1] * de0
-    side = 0
-    for _ in range(EVENT_ITERATIONS):
-        if t1 - t0 <= TAU_TOL:
-            break
-        tau = t1 - b * (t1 - t0) / (b - a) if a != b else 0.5 * (t0 + t1)
-        if not (t0 < tau < t1):
-            tau = 0.5 * (t0 + t1)
-        tr = valve_transition(tau, p)
-        g = offset + tr[0] * e0 + tr[1] * de0
-        if g * a > 0.0:  # before the crossing
-            t0, a = tau, g
-            if side == -1:
-                b *= 0.5
-            side = -1
-        else:
-            t1, b = tau, g
-            if side == 1:
-                a *= 0.5
-            side = 1
-    return t0, t1
-
-
 @njit(cache=True, forceinline=True)
 def _n_crossed(a, b) -> int:
     """How many events fired between the event values ``a`` and ``b``."""
@@ -296,7 +236,7 @@ def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end, g
         # the spool's kink: its motion is known in closed form, so the crossing is timed
         # on it alone; one trial step checks that nothing else fired before it
         level = (0.0, p[P_UMAX], -p[P_UMAX])[i - SPOOL_EVENTS]
-        t0, t1 = _spool_crossing(st[4] - uc, st[5], uc - level, h, p)
+        t0, t1 = spool_crossing(st[4] - uc, st[5], uc - level, h, p, TAU_TOL, EVENT_ITERATIONS)
         trial = _trial(st, uc, mode, touch, p, t1, k1, vdyn, a_free, h_free)
         g = _event_values(trial, mode, p)
         if _crossed(g_start, g, i) and _n_crossed(g_start, g) == 1:
