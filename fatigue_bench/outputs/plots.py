@@ -53,6 +53,10 @@ def _plt():
 def _save(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
+    # tight_layout leaves a placeholder layout engine behind, and savefig then draws the
+    # whole figure once more "for the layout" (its ticks and texts are most of a figure's
+    # cost): the layout is done, so no engine
+    fig.set_layout_engine(None)
     fig.savefig(path, dpi=DPI)
     import matplotlib.pyplot as plt
 
