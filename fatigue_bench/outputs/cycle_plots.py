@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .drawing import Job, draw
+from .drawing import Job
 from .marks import mark_largest, off_scale
 from .plots import COLORS, TRUE_CONTACT, _plt, _save
 
@@ -158,13 +158,6 @@ def cycle_jobs(
     name = f"cycle-{cycle:06d}"
     return {kind: (cycle_figure, (kind, trace, cycle, out_dir / f"{name}-{kind}.png", u_max,
                                   contact)) for kind in CYCLE_FIGURES}  # fmt: skip
-
-
-def cycle_figures(
-    trace: pd.DataFrame, cycle: int, out_dir: Path, u_max: float, contact: str = TRUE_CONTACT
-) -> dict[str, Path]:
-    """The paper's Fig. 5-7 for one cycle (tracking, errors, control), as PNG files."""
-    return draw(cycle_jobs(trace, cycle, out_dir, u_max, contact))
 
 
 def cycle_overview(

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from ..spec.statistics import STATISTICS
-from .drawing import Job, draw
+from .drawing import Job
 
 DPI = 110
 #: the simulation's contact force; a bench's figures name what measured it instead
@@ -224,11 +224,6 @@ def campaign_jobs(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[str,
                                                out_dir / "campaign-trends-more.png", more,
                                                "The other per-cycle statistics"))  # fmt: skip
     return jobs
-
-
-def campaign_figures(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[str, Path]:
-    """The campaign's trends and error distributions, as PNG files."""
-    return draw(campaign_jobs(table, limits, out_dir))
 
 
 def comparison_figure(tables: dict[str, pd.DataFrame], out_dir: Path) -> Path:

@@ -241,9 +241,9 @@ def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end, g
         g = _event_values(trial, mode, p)
         if _crossed(g_start, g, i) and _n_crossed(g_start, g) == 1:
             return t1, trial, g
-        if _first_crossed(g_start, g, g_lo, lo, t1) >= 0:  # another event came first
-            hi, g_hi, best = t1, g, trial
-            i = _first_crossed(g_start, g, g_lo, lo, t1)
+        j = _first_crossed(g_start, g, g_lo, lo, t1)
+        if j >= 0:  # another event came first
+            hi, g_hi, best, i = t1, g, trial, j
             b = g[i]
         else:  # rounding left the step's end short of the kink: past it from there
             lo, g_lo = t1, g

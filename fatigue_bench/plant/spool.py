@@ -49,8 +49,7 @@ def spool_crossing(
     given one sign at 0 and the other at ``h``: Illinois on the spool alone."""
     t0, t1 = 0.0, h
     a = offset + e0
-    tr = valve_transition(h, p)
-    b = offset + tr[0] * e0 + tr[1] * de0
+    b = spool_after(e0, de0, offset, valve_transition(h, p))[0]
     side = 0
     for _ in range(iterations):
         if t1 - t0 <= tol:
@@ -58,8 +57,7 @@ def spool_crossing(
         tau = t1 - b * (t1 - t0) / (b - a) if a != b else 0.5 * (t0 + t1)
         if not (t0 < tau < t1):
             tau = 0.5 * (t0 + t1)
-        tr = valve_transition(tau, p)
-        g = offset + tr[0] * e0 + tr[1] * de0
+        g = spool_after(e0, de0, offset, valve_transition(tau, p))[0]
         if g * a > 0.0:  # before the crossing
             t0, a = tau, g
             if side == -1:
