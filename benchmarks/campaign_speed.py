@@ -99,7 +99,7 @@ def compare_with_solve_ivp(cycles: int) -> None:
         a = ours.run_cycle(n)
         t_ours = time.perf_counter() - t0
         t0 = time.perf_counter()
-        rec = reference_cycle(theirs, theirs_ctl, n)
+        rec = reference_cycle(theirs, theirs_ctl, n, method="Radau")
         t_ivp = time.perf_counter() - t0
         b = cycle_statistics(rec, theirs_ctl.reference, measuring(prof, theirs))
         print(f"{n:5d} {t_ours:8.4f} {t_ivp:7.1f} {t_ivp / t_ours:5.0f}x  "

@@ -93,7 +93,7 @@ def test_contact_strategy_lands_softer_than_the_papers(first20):
 
 @pytest.mark.slow
 def test_kernel_matches_a_tight_solve_ivp_loop_on_a_whole_cycle():
-    """The first cycle of the paper's benchmark, the kernel against Radau with located
+    """The first cycle of the paper's benchmark, the kernel against LSODA with located
     stiction events between the same samples (same controller, sensors and noise): every
     statistic, the true contact force and the impact included."""
     from fatigue_bench.campaign.loop import measuring

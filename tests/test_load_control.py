@@ -136,7 +136,7 @@ def test_the_papers_column_is_for_the_papers_benchmark_only():
 
 @pytest.mark.slow
 def test_a_load_controlled_cycle_matches_a_tight_solve_ivp_loop():
-    """The first cycle of the load-controlled specimen, the kernel against Radau with
+    """The first cycle of the load-controlled specimen, the kernel against LSODA with
     located stiction events between the same samples (same controller, sensors, noise):
     the statistics of the load and of the position within the tolerances of the paper's
     benchmark."""

@@ -1,9 +1,11 @@
 """A tight scipy reference of the open-loop plant, for comparison with the fixed-step kernel.
 
 Each constant-voltage segment is integrated separately (the command is held), with
-Radau at rtol 1e-9. Dry friction is handled as a hybrid system with events: sliding
-until the velocity crosses zero, stuck (v = 0, y fixed) until the applied force
-beats static friction. This is independent of the kernel's Karnopp projection.
+Radau at rtol 1e-9 unless told otherwise (``method``: a ``solve_ivp`` method for stiff
+problems; the closed loop uses LSODA, see ``reference_loop``). Dry friction is handled as
+a hybrid system with events: sliding until the velocity crosses zero, stuck (v = 0,
+y fixed) until the applied force beats static friction. This is independent of the
+kernel's Karnopp projection.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ NO_BAND = 1e-12
 RELEASE_SPEED = 1e-9  # the velocity a breakaway starts from, in the applied force's direction
 
 
-def reference_response(x0, u_seq, p, dt, rtol=1e-9, atol=None):
+def reference_response(x0, u_seq, p, dt, rtol=1e-9, atol=None, method="Radau"):
     """States at every sample time ``k dt``, shape (len(u_seq), 6)."""
     atol = np.array([1e-3, 1e-3, 1e-9, 1e-10, 1e-7, 1e-4]) if atol is None else atol
     x = np.array(x0, dtype=float)
@@ -37,7 +39,7 @@ def reference_response(x0, u_seq, p, dt, rtol=1e-9, atol=None):
         t0, t1 = k * dt, (j + 1) * dt
         u = float(u_seq[k])
         times = np.arange(k + 1, j + 2) * dt
-        x, states = _hybrid_segment(x, u, p, t0, t1, times, rtol, atol, dx)
+        x, states = _hybrid_segment(x, u, p, t0, t1, times, rtol, atol, dx, method)
         out[k + 1 : j + 2] = states
         k = j + 1
     return out
@@ -49,7 +51,7 @@ def _stuck(x, p):
     return abs(applied_force(xs, p)) <= p[P_FS]
 
 
-def _hybrid_segment(x, u, p, t0, t1, times, rtol, atol, dx):
+def _hybrid_segment(x, u, p, t0, t1, times, rtol, atol, dx, method="Radau"):
     p = p.copy()
     p[P_VSTICK] = NO_BAND
     states = np.empty((len(times), x.size))
@@ -90,7 +92,7 @@ def _hybrid_segment(x, u, p, t0, t1, times, rtol, atol, dx):
             rhs,
             (t, t1),
             x,
-            method="Radau",
+            method=method,
             rtol=rtol,
             atol=atol,
             events=events,
