@@ -6,6 +6,11 @@ The baseline is commit ``BASELINE`` from ``git archive`` in a temporary folder, 
 the same interpreter and dependencies (``PYTHONPATH``). Goals (issue 19): ``--help`` at
 most 0.3 s, ``validate smoke`` at most 0.5 s, the first cycle within 0.6 s of the command.
 
+Beside them it measures the floor of any command that runs compiled code: a fresh
+interpreter that imports numpy and numba and calls one cached one-line ``@njit``
+function. Before its first cycle a run also pays its own imports and the controller's
+design, so the first cycle cannot come sooner than this floor.
+
 Usage: ``python benchmarks/startup.py [--repeats N]``
 """
 
@@ -50,6 +55,28 @@ def first_cycle(code: Path, cache: Path, out: Path) -> float:
     return seen
 
 
+FLOOR = """
+import numpy as np
+from numba import njit
+
+@njit(cache=True)
+def total(x):
+    return x.sum()
+
+total(np.ones(3))
+"""
+
+
+def numba_floor(tmp: Path) -> float:
+    """Seconds of a fresh interpreter that calls one cached ``@njit`` function (warm)."""
+    script = tmp / "floor.py"  # a file: numba caches only functions with a source file
+    script.write_text(FLOOR)
+    env = {**tree_env(tmp, tmp / "numba-floor")}
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, str(script)], env=env, check=True)
+    return time.perf_counter() - t0
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=5)
@@ -61,7 +88,10 @@ def main() -> None:
         for k, code in trees.items():  # compile each once: the figures are warm ones
             first_cycle(code, caches[k], tmp / f"warm-{k}")
         times: dict[str, dict[str, list[float]]] = {k: {g: [] for g in GOALS} for k in trees}
+        numba_floor(tmp)  # compiles it once
+        floor = []
         for i in range(n):  # interleaved: both see the same load
+            floor.append(numba_floor(tmp))
             for k, code in trees.items():
                 times[k]["--help"].append(wall(code, ["--help"], caches[k]))
                 times[k]["validate smoke"].append(wall(code, ["validate", "smoke"], caches[k]))
@@ -73,6 +103,8 @@ def main() -> None:
         b, t = statistics.median(times["baseline"][g]), statistics.median(times["today"][g])
         met = "met" if t <= goal else "MISSED"
         print(f"{g:28} {b:8.3f}s {t:8.3f}s {t / b:6.2f}x {goal:6.1f}s  {met}")
+    print(f"the floor of compiled code: numpy + numba + one cached function, "
+          f"{statistics.median(floor):.3f} s")  # fmt: skip
 
 
 if __name__ == "__main__":
