@@ -125,9 +125,9 @@ def new_run(
     command: str = "",
 ) -> Session:
     """A new campaign of ``profile``: the bench is reached first, then the folder is made."""
-    controller = Controller(profile)
-    bench = bench_factory(profile)
+    bench = bench_factory(profile)  # first: a simulated one may start compiling aside
     try:
+        controller = Controller(profile)
         bench.connect(controller)  # BenchUnavailable: nothing has been written
         target = (
             out if out is not None else new_run_dir(Path(profile.outputs.directory), profile.name)

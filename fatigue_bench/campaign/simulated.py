@@ -18,7 +18,7 @@ from ..plant.simulate import held_state
 from ..profile.schema import Profile
 from .backend import Bench
 from .damage import next_damage, stiffness
-from .kernel import run_cycle
+from .kernel import compile_aside, join_aside, run_cycle
 
 
 class SimulatedBench(Bench):
@@ -37,6 +37,7 @@ class SimulatedBench(Bench):
         self.damage = 0.0  # of the specimen (stays 0 unless its damage law is enabled)
         s = profile.bench.structure
         self.ages = s.kind == "specimen" and s.damage.enabled
+        compile_aside()  # on an empty compile cache: the plant's step, on another core
 
     # --- what carries over ---------------------------------------------------------
     @property
@@ -72,7 +73,7 @@ class SimulatedBench(Bench):
     def run_cycle(self, cycle: int, controller: Controller, record: np.ndarray) -> dict:
         ref = controller.reference
         noise = noise_stream(self.profile.campaign.seed, cycle, ref.n)
-        run_cycle(
+        args = (
             self.x,
             controller.st,
             self._p,
@@ -85,5 +86,7 @@ class SimulatedBench(Bench):
             self.profile.control.substeps,
             record,
         )
+        join_aside(*args)  # a first compile: the plant's step compiled aside (kernel.py)
+        run_cycle(*args)
         self._age(record)
         return {"damage": self.damage}

@@ -1,0 +1,99 @@
+"""A first run on an empty compile cache compiles the plant's step in a child process while
+it compiles the rest (``campaign/kernel.py``, ``plant/precompile.py``): the kernel then
+loads the step from the cache, the records are the same, and a child that fails or hangs
+costs nothing but the time it would have saved."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import fatigue_bench.campaign.kernel as kernel
+from fatigue_bench.campaign.inputs import load_checked
+from fatigue_bench.campaign.loop import CycleLoop
+from fatigue_bench.campaign.simulated import SimulatedBench
+from fatigue_bench.plant.sensors import N_MEAS
+
+COLD = """
+import json, sys
+import numpy as np
+from numba.core import event
+compiled = []
+class Seen(event.Listener):
+    def on_start(self, e): pass
+    def on_end(self, e): compiled.append(e.data["dispatcher"].py_func.__qualname__)
+event.register("numba:compile", Seen())
+from fatigue_bench.campaign.inputs import load_checked
+from fatigue_bench.campaign.loop import CycleLoop
+from fatigue_bench.campaign.simulated import SimulatedBench
+prof = load_checked("smoke")
+loop = CycleLoop(prof, SimulatedBench(prof))
+loop.run_cycle(1)
+np.save(sys.argv[1], loop.record)
+print(json.dumps(compiled))
+"""
+
+
+def _args(prof_name: str = "smoke"):
+    prof = load_checked(prof_name)
+    loop = CycleLoop(prof, SimulatedBench(prof))
+    c, ref = loop.controller, loop.controller.reference
+    noise = np.zeros((ref.n, N_MEAS))
+    rec = np.zeros_like(loop.record)
+    x = loop.bench.x.copy()
+    return (x, c.st.copy(), loop.bench._p, loop.bench._s, c.c, c.p_nom, c.refs, noise, ref.dt,
+            prof.control.substeps, rec)  # fmt: skip
+
+
+@pytest.mark.slow
+def test_a_cold_compile_takes_the_plant_step_from_the_child(tmp_path):
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    r = subprocess.run([sys.executable, "-c", COLD, str(tmp_path / "cold.npy")], env=env,
+                       capture_output=True, text=True, timeout=600)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    compiled = json.loads(r.stdout.strip().splitlines()[-1])
+    # the kernel and the controller's step compiled here, the plant's step not: loaded
+    assert "run_cycle" in compiled and "controller_step" in compiled
+    assert "advance" not in compiled and "_locate" not in compiled
+    prof = load_checked("smoke")
+    loop = CycleLoop(prof, SimulatedBench(prof))  # this process: the warm cache
+    loop.run_cycle(1)
+    assert np.array_equal(np.load(tmp_path / "cold.npy"), loop.record)
+
+
+def test_a_child_that_fails_or_hangs_costs_nothing(monkeypatch):
+    args = _args()
+    failed = subprocess.Popen([sys.executable, "-c", "raise SystemExit(3)"])
+    monkeypatch.setattr(kernel, "_aside", failed)
+    kernel.join_aside(*args)
+    assert failed.returncode == 3 and kernel._aside is None
+    hung = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+    monkeypatch.setattr(kernel, "_aside", hung)
+    monkeypatch.setattr(kernel, "ASIDE_TIMEOUT_S", 0.2)
+    kernel.join_aside(*args)
+    assert hung.poll() is not None  # killed, and waited for
+    kernel.run_cycle(*args)  # the kernel runs all the same
+    assert np.isfinite(args[-1]).all()
+
+
+def test_a_child_only_on_an_empty_cache_and_never_in_a_worker(monkeypatch):
+    started = []
+    monkeypatch.setattr(kernel.subprocess, "Popen", lambda cmd, **kw: started.append(cmd))
+    monkeypatch.setattr(kernel, "_aside", None)
+    monkeypatch.setattr(kernel, "is_warm", lambda: True)
+    kernel.compile_aside()
+    assert started == []
+    monkeypatch.setattr(kernel, "is_warm", lambda: False)
+    monkeypatch.setattr(kernel.multiprocessing, "parent_process", lambda: object())
+    kernel.compile_aside()
+    assert started == []  # a sweep's worker
+    monkeypatch.setattr(kernel.multiprocessing, "parent_process", lambda: None)
+    monkeypatch.setattr(kernel.os, "sched_getaffinity", lambda _pid: {0, 1}, raising=False)
+    kernel.compile_aside()
+    assert started == [[sys.executable, "-m", "fatigue_bench.plant.precompile"]]
+    monkeypatch.setattr(kernel, "_aside", None)
