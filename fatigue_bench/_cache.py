@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import hashlib
 import os
+import subprocess
+import sys
 from pathlib import Path
 
 _PACKAGE = Path(__file__).resolve().parent
+_aside: subprocess.Popen | None = None
 
 
 #: the sub-packages that hold compiled (numba) code or what it calls
@@ -42,3 +45,42 @@ def is_warm() -> bool:
     run compiles it, which takes a while)."""
     folder = Path(os.environ.get("NUMBA_CACHE_DIR", ""))
     return folder.is_dir() and any(folder.glob("campaign_*/kernel.run_cycle-*.nbi"))
+
+
+def compile_aside() -> None:
+    """On an empty compile cache, start compiling the plant's step (with the sensors and
+    the record) in a child process (``python -m fatigue_bench.campaign.precompile``), so
+    that a first run compiles on two cores (the kernel waits for it:
+    ``campaign/kernel.py:join_aside``). Cheap to call early: it imports neither numba
+    nor the plant. Not in a worker process (a sweep's workers compile side by side
+    already), not on one core, not with numba's JIT disabled; a child still compiling
+    when this process exits is stopped."""
+    global _aside
+    if _aside is not None or os.environ.get("NUMBA_DISABLE_JIT", "0") != "0" or is_warm():
+        return
+    import atexit
+    import multiprocessing
+
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    if (cores or 1) < 2 or multiprocessing.parent_process() is not None:
+        return
+    _aside = subprocess.Popen(
+        [sys.executable, "-m", "fatigue_bench.campaign.precompile"],
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    atexit.register(_stop, _aside)
+
+
+def take_aside() -> subprocess.Popen | None:
+    """The child that :func:`compile_aside` started, if any, now the caller's to wait for."""
+    global _aside
+    child, _aside = _aside, None
+    return child
+
+
+def _stop(child: subprocess.Popen) -> None:
+    if child.poll() is None:
+        child.kill()
+        child.wait()

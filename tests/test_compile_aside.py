@@ -1,5 +1,5 @@
 """A first run on an empty compile cache compiles the plant's step in a child process while
-it compiles the rest (``campaign/kernel.py``, ``plant/precompile.py``): the kernel then
+it compiles the rest (``campaign/kernel.py``, ``campaign/precompile.py``): the kernel then
 loads the step from the cache, the records are the same, and a child that fails or hangs
 costs nothing but the time it would have saved."""
 
@@ -13,6 +13,7 @@ import sys
 import numpy as np
 import pytest
 
+import fatigue_bench._cache as cache
 import fatigue_bench.campaign.kernel as kernel
 from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.campaign.loop import CycleLoop
@@ -69,11 +70,11 @@ def test_a_cold_compile_takes_the_plant_step_from_the_child(tmp_path):
 def test_a_child_that_fails_or_hangs_costs_nothing(monkeypatch):
     args = _args()
     failed = subprocess.Popen([sys.executable, "-c", "raise SystemExit(3)"])
-    monkeypatch.setattr(kernel, "_aside", failed)
+    monkeypatch.setattr(cache, "_aside", failed)
     kernel.join_aside(*args)
-    assert failed.returncode == 3 and kernel._aside is None
+    assert failed.returncode == 3 and cache._aside is None
     hung = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
-    monkeypatch.setattr(kernel, "_aside", hung)
+    monkeypatch.setattr(cache, "_aside", hung)
     monkeypatch.setattr(kernel, "ASIDE_TIMEOUT_S", 0.2)
     kernel.join_aside(*args)
     assert hung.poll() is not None  # killed, and waited for
@@ -83,17 +84,25 @@ def test_a_child_that_fails_or_hangs_costs_nothing(monkeypatch):
 
 def test_a_child_only_on_an_empty_cache_and_never_in_a_worker(monkeypatch):
     started = []
-    monkeypatch.setattr(kernel.subprocess, "Popen", lambda cmd, **kw: started.append(cmd))
-    monkeypatch.setattr(kernel, "_aside", None)
-    monkeypatch.setattr(kernel, "is_warm", lambda: True)
-    kernel.compile_aside()
+    monkeypatch.setattr(cache.subprocess, "Popen", lambda cmd, **kw: started.append(cmd) or 1)
+    import atexit
+
+    monkeypatch.setattr(atexit, "register", lambda *a: None)
+    monkeypatch.setattr(cache, "_aside", None)
+    monkeypatch.setattr(cache, "is_warm", lambda: True)
+    cache.compile_aside()
     assert started == []
-    monkeypatch.setattr(kernel, "is_warm", lambda: False)
-    monkeypatch.setattr(kernel.multiprocessing, "parent_process", lambda: object())
-    kernel.compile_aside()
+    monkeypatch.setattr(cache, "is_warm", lambda: False)
+    import multiprocessing
+
+    monkeypatch.setattr(multiprocessing, "parent_process", lambda: object())
+    cache.compile_aside()
     assert started == []  # a sweep's worker
-    monkeypatch.setattr(kernel.multiprocessing, "parent_process", lambda: None)
-    monkeypatch.setattr(kernel.os, "sched_getaffinity", lambda _pid: {0, 1}, raising=False)
-    kernel.compile_aside()
-    assert started == [[sys.executable, "-m", "fatigue_bench.plant.precompile"]]
-    monkeypatch.setattr(kernel, "_aside", None)
+    monkeypatch.setattr(multiprocessing, "parent_process", lambda: None)
+    monkeypatch.setattr(cache.os, "sched_getaffinity", lambda _pid: {0}, raising=False)
+    cache.compile_aside()
+    assert started == []  # one core
+    monkeypatch.setattr(cache.os, "sched_getaffinity", lambda _pid: {0, 1}, raising=False)
+    cache.compile_aside()
+    assert started == [[sys.executable, "-m", "fatigue_bench.campaign.precompile"]]
+    assert cache.take_aside() == 1 and cache.take_aside() is None

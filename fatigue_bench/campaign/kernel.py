@@ -8,16 +8,13 @@ carry over from one cycle to the next (one continuous experiment).
 
 from __future__ import annotations
 
-import multiprocessing
-import os
 import subprocess
-import sys
 
 import numba
 import numpy as np
 from numba import njit
 
-from .._cache import is_warm
+from .._cache import take_aside
 from ..control.record import K, record_sample, record_truth
 from ..control.step import controller_step
 from ..plant.integrator import advance
@@ -25,7 +22,6 @@ from ..plant.sensors import N_MEAS, measure
 
 #: how long the run waits for the plant's step compiled aside before compiling it itself (s)
 ASIDE_TIMEOUT_S = 120.0
-_aside: subprocess.Popen | None = None
 
 
 @njit(cache=True)
@@ -55,41 +51,18 @@ def run_cycle(x, st, p, s, c, p_nom, refs, noise, dt, substeps, rec) -> None:
         )
 
 
-def compile_aside() -> None:
-    """On an empty compile cache, start compiling the plant's step in a child process
-    (:mod:`fatigue_bench.plant.precompile`): the first cycle's compile then takes two
-    cores. Not in a worker process (a sweep's workers compile side by side already), not
-    on one core, not with numba's JIT disabled."""
-    global _aside
-    if _aside is not None or numba.config.DISABLE_JIT or is_warm():
-        return
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    if (cores or 1) < 2 or multiprocessing.parent_process() is not None:
-        return
-    _aside = subprocess.Popen(
-        [sys.executable, "-m", "fatigue_bench.plant.precompile"],
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-
-
 def join_aside(x, st, p, s, c, p_nom, refs, noise, dt, substeps, rec) -> None:
     """Before the kernel's first call (with its arguments), when the plant's step compiles
-    aside: compile what else the kernel calls here meanwhile (the controller's step, the
-    sensors, the record), then wait for the plant's step, which the kernel's own compile
-    then loads from the cache. A child that fails or hangs costs only the time it would
-    have saved: the kernel compiles whatever the cache lacks."""
-    global _aside
-    child, _aside = _aside, None
+    aside (``_cache.compile_aside``, ``precompile.py``): compile the controller's step
+    here meanwhile, then wait for the child, whose functions the kernel's own compile
+    then loads from the cache. A child that fails or hangs
+    costs only the time it would have saved: the kernel compiles what the cache lacks."""
+    child = take_aside()
     if child is None:
         return
-    t, meas = numba.typeof, np.zeros(N_MEAS)
+    t = numba.typeof
     try:
-        controller_step.compile((t(st), t(meas), t(refs[0]), t(c), t(p_nom)))
-        measure.compile((t(x), t(p), t(s), t(noise[0]), t(meas)))
-        record_truth.compile((t(rec[0]), t(x), t(p)))
-        record_sample.compile((t(rec[0]), t(meas), numba.float64, t(st), t(c)))
+        controller_step.compile((t(st), t(np.zeros(N_MEAS)), t(refs[0]), t(c), t(p_nom)))
         child.wait(timeout=ASIDE_TIMEOUT_S)
     except subprocess.TimeoutExpired:
         pass

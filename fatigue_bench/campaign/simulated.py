@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._cache import compile_aside
 from ..control.controller import Controller
 from ..control.record import K
 from ..plant.params import N_STATE, P_KS, BenchParams
@@ -18,7 +19,7 @@ from ..plant.simulate import held_state
 from ..profile.schema import Profile
 from .backend import Bench
 from .damage import next_damage, stiffness
-from .kernel import compile_aside, join_aside, run_cycle
+from .kernel import join_aside, run_cycle
 
 
 class SimulatedBench(Bench):

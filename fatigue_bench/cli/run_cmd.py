@@ -66,6 +66,10 @@ def run(
     junit: JunitOption = None,
 ) -> None:
     """Run a fatigue campaign (on the simulated bench unless --plant) and judge every cycle."""
+    if plant in (None, "simulated"):  # on an empty compile cache: before the imports
+        from .._cache import compile_aside
+
+        compile_aside()
     from .run_flow import draw_report, open_session, run_session, write_junit_for
 
     command = shlex.join(["fatigue-bench", *sys.argv[1:]])
