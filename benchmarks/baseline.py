@@ -22,5 +22,9 @@ def baseline_tree(tmp: Path, commit: str) -> Path:
 
 
 def tree_env(code: Path, cache: Path) -> dict:
-    """The environment that runs the package in ``code`` with the compile cache ``cache``."""
-    return {**os.environ, "PYTHONPATH": str(code), "NUMBA_CACHE_DIR": str(cache)}
+    """The environment that runs the package in ``code`` with the compile cache ``cache``,
+    and Python's bytecode cache on, as on a user's machine (a shell that turns it off
+    would make every start compile the package's modules from source)."""
+    env = {**os.environ, "PYTHONPATH": str(code), "NUMBA_CACHE_DIR": str(cache)}
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
