@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import hashlib
 import os
-import subprocess
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # (subprocess is imported when a child is started: --help needs none)
+    import subprocess
 
 _PACKAGE = Path(__file__).resolve().parent
 _aside: subprocess.Popen | None = None
@@ -60,6 +63,7 @@ def compile_aside() -> None:
         return
     import atexit
     import multiprocessing
+    import subprocess
 
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     if (cores or 1) < 2 or multiprocessing.parent_process() is not None:

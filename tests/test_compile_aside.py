@@ -84,7 +84,7 @@ def test_a_child_that_fails_or_hangs_costs_nothing(monkeypatch):
 
 def test_a_child_only_on_an_empty_cache_and_never_in_a_worker(monkeypatch):
     started = []
-    monkeypatch.setattr(cache.subprocess, "Popen", lambda cmd, **kw: started.append(cmd) or 1)
+    monkeypatch.setattr(subprocess, "Popen", lambda cmd, **kw: started.append(cmd) or 1)
     import atexit
 
     monkeypatch.setattr(atexit, "register", lambda *a: None)
