@@ -166,3 +166,19 @@ def test_an_inherited_threshold_that_no_longer_fits_says_so_and_what_design_pick
     prof.write_text("extends: smoke\nreferences:\n  position: {end_m: 0.15}\n")
     line = problem_line(cli("validate", str(prof)))
     assert "inherited by" in line and "threshold_m = 0.1499" in line
+
+
+def test_a_ctrl_c_no_command_caught_is_said(tmp_path, monkeypatch, capsys):
+    """A Ctrl-C while a run starts (designing, compiling) ends with a line, not silence."""
+    import fatigue_bench.cli.run_flow as run_flow
+    from fatigue_bench.cli.app import EXIT_SIGINT, main
+
+    def interrupted(*_args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run_flow, "open_session", interrupted)
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", "smoke", "--out", str(tmp_path / "run"), "--quiet"])
+    assert exit_.value.code == EXIT_SIGINT
+    assert "interrupted (Ctrl-C)" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()

@@ -20,6 +20,8 @@ except ImportError:  # pragma: no cover
 from ..profile.errors import InputError
 
 EXIT_OK, EXIT_FAILED_ACCEPTANCE, EXIT_BAD_INPUT, EXIT_ABORTED = 0, 1, 2, 3
+#: the exit code of a Ctrl-C that no command caught (typer's, the shells' convention)
+EXIT_SIGINT = 130
 
 app = typer.Typer(
     name="fatigue-bench",
@@ -133,4 +135,6 @@ def main(argv: list[str] | None = None) -> None:
     except typer.Abort:
         err_console.print("interrupted", highlight=False)
         sys.exit(EXIT_ABORTED)
+    if code == EXIT_SIGINT:  # typer turns a Ctrl-C no command caught into 130, silently
+        err_console.print("interrupted (Ctrl-C)", highlight=False)
     sys.exit(code if isinstance(code, int) else EXIT_OK)
