@@ -56,8 +56,9 @@ def compile_aside() -> None:
     that a first run compiles on two cores (the kernel waits for it:
     ``campaign/kernel.py:join_aside``). Cheap to call early: it imports neither numba
     nor the plant. Not in a worker process (a sweep's workers compile side by side
-    already), not on one core, not with numba's JIT disabled; a child still compiling
-    when this process exits is stopped."""
+    already), not on one core, not with numba's JIT disabled. A Ctrl-C leaves the child
+    compiling (the run ends its cycle in progress, and needs the step for it); a child
+    still compiling when this process exits is stopped."""
     global _aside
     if _aside is not None or os.environ.get("NUMBA_DISABLE_JIT", "0") != "0" or is_warm():
         return
@@ -66,14 +67,18 @@ def compile_aside() -> None:
     import subprocess
 
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    if (cores or 1) < 2 or multiprocessing.parent_process() is not None:
+    if (cores or 1) < 2 or multiprocessing.parent_process() is not None or not sys.executable:
         return
-    _aside = subprocess.Popen(
-        [sys.executable, "-m", "fatigue_bench.campaign.precompile"],
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    try:  # a session of its own: a Ctrl-C at the terminal stops the run, not the compile
+        _aside = subprocess.Popen(
+            [sys.executable, "-m", "fatigue_bench.campaign.precompile"],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,
+        )
+    except OSError:  # no child: the run compiles everything itself, as on one core
+        return
     atexit.register(_stop, _aside)
 
 
