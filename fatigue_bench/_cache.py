@@ -79,7 +79,7 @@ def compile_aside() -> None:
         )
     except OSError:  # no child: the run compiles everything itself, as on one core
         return
-    atexit.register(_stop, _aside)
+    atexit.register(stop_child, _aside)
 
 
 def take_aside() -> subprocess.Popen | None:
@@ -89,7 +89,8 @@ def take_aside() -> subprocess.Popen | None:
     return child
 
 
-def _stop(child: subprocess.Popen) -> None:
+def stop_child(child: subprocess.Popen) -> None:
+    """Kill ``child`` if it still runs, and reap it."""
     if child.poll() is None:
         child.kill()
         child.wait()

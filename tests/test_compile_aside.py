@@ -51,6 +51,11 @@ def _args(prof_name: str = "smoke"):
             prof.control.substeps, rec)  # fmt: skip
 
 
+def _controller_arrays(args):
+    """``st, c, p_nom, refs`` of the kernel's arguments, what :func:`join_aside` takes."""
+    return args[1], args[4], args[5], args[6]
+
+
 @pytest.mark.slow
 def test_a_cold_compile_takes_the_plant_step_from_the_child(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
@@ -71,12 +76,12 @@ def test_a_child_that_fails_or_hangs_costs_nothing(monkeypatch):
     args = _args()
     failed = subprocess.Popen([sys.executable, "-c", "raise SystemExit(3)"])
     monkeypatch.setattr(cache, "_aside", failed)
-    kernel.join_aside(*args)
+    kernel.join_aside(*_controller_arrays(args))
     assert failed.returncode == 3 and cache._aside is None
     hung = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
     monkeypatch.setattr(cache, "_aside", hung)
     monkeypatch.setattr(kernel, "ASIDE_TIMEOUT_S", 0.2)
-    kernel.join_aside(*args)
+    kernel.join_aside(*_controller_arrays(args))
     assert hung.poll() is not None  # killed, and waited for
     kernel.run_cycle(*args)  # the kernel runs all the same
     assert np.isfinite(args[-1]).all()

@@ -14,7 +14,7 @@ import numba
 import numpy as np
 from numba import njit
 
-from .._cache import take_aside
+from .._cache import stop_child, take_aside
 from ..control.record import K, record_sample, record_truth
 from ..control.step import controller_step
 from ..plant.integrator import advance
@@ -51,12 +51,12 @@ def run_cycle(x, st, p, s, c, p_nom, refs, noise, dt, substeps, rec) -> None:
         )
 
 
-def join_aside(x, st, p, s, c, p_nom, refs, noise, dt, substeps, rec) -> None:
-    """Before the kernel's first call (with its arguments), when the plant's step compiles
-    aside (``_cache.compile_aside``, ``precompile.py``): compile the controller's step
-    here meanwhile, then wait for the child, whose functions the kernel's own compile
-    then loads from the cache. A child that fails or hangs
-    costs only the time it would have saved: the kernel compiles what the cache lacks."""
+def join_aside(st, c, p_nom, refs) -> None:
+    """Before the kernel's first call, when the plant's step compiles aside
+    (``_cache.compile_aside``, ``precompile.py``): compile the controller's step for the
+    controller's arrays here meanwhile, then wait for the child, whose functions the
+    kernel's own compile then loads from the cache. A child that fails or hangs costs
+    only the time it would have saved: the kernel compiles what the cache lacks."""
     child = take_aside()
     if child is None:
         return
@@ -67,6 +67,4 @@ def join_aside(x, st, p, s, c, p_nom, refs, noise, dt, substeps, rec) -> None:
     except subprocess.TimeoutExpired:
         pass
     finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
+        stop_child(child)

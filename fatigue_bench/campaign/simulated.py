@@ -87,7 +87,8 @@ class SimulatedBench(Bench):
             self.profile.control.substeps,
             record,
         )
-        join_aside(*args)  # a first compile: the plant's step compiled aside (kernel.py)
+        # a first compile: the plant's step compiled aside (kernel.py)
+        join_aside(controller.st, controller.c, controller.p_nom, controller.refs)
         run_cycle(*args)
         self._age(record)
         return {"damage": self.damage}
