@@ -240,10 +240,7 @@ def test_an_intruder_never_moves_the_bench_while_a_host_runs(tmp_path):
         c.wait_for_a_host(stop)  # (unkeyed, first come first served: see the keyed test)
         c.sock.setblocking(False)
         while not stop.is_set():
-            c.sock.send(c.link.pack(P.HELLO, 0, 0, 1000, 0, int(rng.integers(2**63))))
-            welcomed = drain_welcomes(c)
-            if welcomed:  # the device was free after all (the host not there yet): leave it
-                c.sock.send(c.link.pack(P.BYE, welcomed, 0))
+            c.say_hello_and_leave(int(rng.integers(2**63)))
             for seq in range(0, 40_000, 97):
                 session = int(rng.integers(0, 2**32)) if seq % 2 else 0
                 c.command(seq, P.FL_ENABLE, -4.0 if seq % 3 else 4.0, session=session)
@@ -271,19 +268,7 @@ def test_an_intruder_never_moves_the_bench_while_a_host_runs(tmp_path):
     assert trace.y_meas_m.between(-0.2275, 0.2275).all()
 
 
-def drain_welcomes(c: RawClient) -> int:
-    """Read what waits on a non-blocking client socket; the session id of a WELCOME in it."""
-    session = 0
-    while True:
-        try:
-            f = c.link.unpack(c.sock.recv(512))
-        except (BlockingIOError, P.FrameError):
-            return session
-        if f.kind == P.WELCOME:
-            session = f.session
-
-
-def test_a_stop_any_sequence_number_and_a_bad_command_against_the_running_emulator():
+def test_a_fresh_stop_a_stale_one_and_a_bad_command_against_the_running_emulator():
     proc, port = start_emulator()
     c, intruder = RawClient(port), RawClient(port)
     try:
@@ -294,8 +279,11 @@ def test_a_stop_any_sequence_number_and_a_bad_command_against_the_running_emulat
         moving = [c.drive(2.0) for _ in range(200)]  # 2 V: the carriage moves
         assert sum(bool(f.status & P.ST_ENABLED) for f in moving) > 150
         assert max(f.y_m for f in moving) > first.y_m + 0.005
+        c.command(123_456_789, P.FL_ESTOP, 0.0)  # a sample not yet sent: not fresh
+        c.command(moving[0].seq, P.FL_ESTOP, 0.0)  # older than the commands taken since
+        assert all(f.status & P.ST_ENABLED for f in [c.drive(2.0) for _ in range(20)][5:])
         s = c.latest_sensor()
-        c.command(123_456_789, P.FL_ESTOP, 0.0)  # not the sample's number
+        c.command(s.seq, P.FL_ESTOP, 0.0)  # the newest sample's: obeyed
         after = [c.sensor() for _ in range(3)]
         stopped = [f for f in after if f.status & P.ST_ESTOP and not f.status & P.ST_ENABLED]
         assert stopped and stopped[0].seq - s.seq <= 3  # within 3 periods

@@ -70,14 +70,19 @@ def test_a_job_is_assembled_from_its_chunks_in_any_order_and_checked(ctl):
 class Device:
     """A DeviceSession in a device-executed session, driven period by period."""
 
-    def __init__(self, heartbeat=100):
-        self.link = P.Link(None)
-        self.dev = DeviceSession(self.link, u_max=10.0, period_us=1000, heartbeat_periods=heartbeat)
-        w = self.link.unpack(
-            self.dev.receive(self.link.pack(P.HELLO, 0, 0, 1000, P.MODE_DEVICE, 5), HOST, 0)
-        )
+    def __init__(self, heartbeat=100, key=None):
+        self.shared = P.Link(key)
+        self.dev = DeviceSession(self.shared, u_max=10.0, period_us=1000,
+                                 heartbeat_periods=heartbeat)  # fmt: skip
+        ch = self.shared.unpack(self.dev.receive(self._hello(0), HOST, 0))
+        w = self.shared.unpack(self.dev.receive(self._hello(ch.payload[4]), HOST, 0))
         assert w.payload[1] & P.CAP_EXECUTE and self.dev.executes
         self.s = w.session
+        self.link = self.shared.for_session(5, ch.payload[4], w.session)
+        self.beats = 0
+
+    def _hello(self, cookie):
+        return self.shared.pack(P.HELLO, 0, 0, 1000, P.MODE_DEVICE, 0, 5, cookie)
 
     def send(self, data, addr=HOST):
         reply = self.dev.receive(data, addr, 0)
@@ -88,12 +93,19 @@ class Device:
             self.send(f, addr)
         return self.send(self.link.pack(P.JOB_COMMIT, self.s, job_id, *job.commit()), addr)
 
-    def beat(self, job_id=1, flags=P.FL_ENABLE | P.FL_RUN, addr=HOST, session=None):
+    def heartbeat(self, job_id=1, flags=P.FL_ENABLE | P.FL_RUN, session=None, seen=None):
+        """A heartbeat as the host sends it: the next counter, the newest sample sent."""
+        self.beats += 1
+        seen = self.dev.telemetry.k if seen is None else seen
         s = self.s if session is None else session
-        self.send(self.link.command(s, P.Command(job_id, flags, 0.0)), addr)
+        return self.link.pack(P.HEARTBEAT, s, self.beats, flags, job_id, seen, 0)
+
+    def beat(self, job_id=1, flags=P.FL_ENABLE | P.FL_RUN, addr=HOST, session=None, seen=None):
+        self.send(self.heartbeat(job_id, flags, session, seen), addr)
 
     def period(self, meas):
         out = self.dev.execute(meas)
+        self.dev.telemetry.add(self.dev.status, *out, 0, meas, self.dev.u)
         self.dev.end_period()
         return out
 
@@ -196,16 +208,10 @@ def test_a_device_executed_cycle_holds_the_papers_figures_through_loss_and_an_in
         c.wait_for_a_host(stop)
         c.sock.setblocking(False)
         while not stop.is_set():
-            c.sock.send(c.link.pack(P.HELLO, 0, 0, 1000, P.MODE_DEVICE, 11))
-            try:  # welcomed after all (the host was not there yet): leave at once
-                f = c.link.unpack(c.sock.recv(2048))
-                if f.kind == P.WELCOME:
-                    c.sock.send(c.link.pack(P.BYE, f.session, 0))
-            except (BlockingIOError, P.FrameError):
-                pass
+            c.say_hello_and_leave(11, P.MODE_DEVICE)
             for seq in range(1, 50):
-                c.command(seq, P.FL_ESTOP if seq % 2 else P.FL_RUN | P.FL_ENABLE, 0.0,
-                          session=seq * 7919)  # fmt: skip
+                flags = P.FL_ESTOP if seq % 2 else P.FL_RUN | P.FL_ENABLE
+                c.sock.send(c.link.pack(P.HEARTBEAT, seq * 7919, seq, flags, seq, 0, 0))
             time.sleep(0.002)
         c.close()
 

@@ -60,10 +60,11 @@ def test_the_compiled_codec_agrees_with_the_protocol_byte_for_byte(key):
     data = link.sensor(99, sensor())
     buf = np.zeros(512, np.uint8)
     buf[: len(data)] = np.frombuffer(data, np.uint8)
-    assert W.valid(buf, len(data), P.SENSOR, 99, k, scratch, md_len)
-    assert not W.valid(buf, len(data), P.SENSOR, 98, k, scratch, md_len)  # another session
-    assert not W.valid(buf, len(data), P.COMMAND, 99, k, scratch, md_len)
-    assert not W.valid(buf, len(data) - 1, P.SENSOR, 99, k, scratch, md_len)
+    sb, cb = W.SENSOR_BODY, W.COMMAND_BODY
+    assert W.valid(buf, len(data), P.SENSOR, sb, 99, k, scratch, md_len)
+    assert not W.valid(buf, len(data), P.SENSOR, sb, 98, k, scratch, md_len)  # another session
+    assert not W.valid(buf, len(data), P.COMMAND, cb, 99, k, scratch, md_len)
+    assert not W.valid(buf, len(data) - 1, P.SENSOR, sb, 99, k, scratch, md_len)
     meas, head = np.zeros(4), np.zeros(4, np.int64)
     W.read_sensor(buf, meas, head)
     s = sensor()
@@ -71,7 +72,7 @@ def test_the_compiled_codec_agrees_with_the_protocol_byte_for_byte(key):
     assert meas.tolist() == [s.y_m, s.p_p_pa, s.p_n_pa, s.load_n]
     if key:
         buf[30] ^= 1
-        assert not W.valid(buf, len(data), P.SENSOR, 99, k, scratch, md_len)
+        assert not W.valid(buf, len(data), P.SENSOR, sb, 99, k, scratch, md_len)
     out = np.zeros(128, np.uint8)
     n = W.write_command(out, 99, 7, P.FL_ENABLE, -1.25, k, scratch, md_len)
     assert bytes(out[:n]) == link.command(99, P.Command(7, P.FL_ENABLE, -1.25))
@@ -91,15 +92,27 @@ class Periods:
     """A DeviceSession driven period by period, as the emulator drives it."""
 
     def __init__(self, key=None, watchdog=20):
-        self.link = P.Link(key)
-        self.dev = DeviceSession(self.link, u_max=10.0, period_us=1000, watchdog_periods=watchdog)
+        self.shared = P.Link(key)
+        self.link = self.shared  # the session's, once one is open
+        self.dev = DeviceSession(self.shared, u_max=10.0, period_us=1000,
+                                 watchdog_periods=watchdog)  # fmt: skip
         self.k = 0
 
-    def hello(self, addr=HOST, nonce=1):
-        reply = self.dev.receive(
-            self.link.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, nonce), addr, self.k
-        )
-        return None if reply is None else self.link.unpack(reply)
+    def say(self, data, addr=HOST):
+        reply = self.dev.receive(data, addr, self.k)
+        return None if reply is None else self.shared.unpack(reply)
+
+    def hello(self, addr=HOST, nonce=1, cookie=0):
+        """HELLO, and HELLO again with the challenge's cookie: the WELCOME (or the
+        challenge when the device opened no session)."""
+        f = self.say(self.shared.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, 0, nonce, cookie), addr)
+        if f is not None and f.kind == P.CHALLENGE and f.payload[4]:
+            self.hello2 = self.shared.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, 0, nonce,
+                                           f.payload[4])  # fmt: skip
+            f = self.say(self.hello2, addr)
+        if f is not None and f.kind == P.WELCOME:
+            self.link = self.shared.for_session(nonce, f.payload[4], f.session)
+        return f
 
     def period(self, *datagrams):
         """One period: the datagrams ``(addr, bytes)`` arrive, then it ends."""
@@ -120,14 +133,14 @@ class Periods:
 def test_a_session_belongs_to_its_host_and_an_intruder_is_never_followed():
     d = Periods()
     w = d.hello()
-    assert (
-        w.kind == P.WELCOME and w.session == d.dev.session and w.payload == (1000, P.CAP_EXECUTE, 1)
-    )
+    assert w.kind == P.WELCOME and w.session == d.dev.session
+    assert w.payload[:2] == (1000, P.CAP_EXECUTE) and w.payload[3] == 1
     d.enable(2.0)
     assert d.dev.u == 2.0 and d.dev.status & P.ST_ENABLED
-    # another host: its HELLO is refused, its commands (any seq, the right session id
-    # even, guessed or sniffed) are not followed, its stops neither
-    assert d.hello(INTRUDER, nonce=2) is None
+    # another host: its HELLO is answered "busy", its commands (any seq, the right
+    # session id even, guessed or sniffed) are not followed, its stops neither
+    busy = d.hello(INTRUDER, nonce=2)
+    assert busy.kind == P.CHALLENGE and busy.payload[0] & P.CH_BUSY and busy.payload[4] == 0
     for seq in (d.k, d.k + 1, 0, 2**32 - 1):
         for flags, u in ((P.FL_ENABLE, -4.0), (P.FL_ESTOP, 0.0), (0, 0.0)):
             d.period(d.cmd(flags, u, seq=seq, addr=INTRUDER), d.cmd(P.FL_ENABLE, 2.0))
@@ -148,26 +161,43 @@ def test_a_replayed_or_duplicated_command_answers_no_sample():
     d.period((addr, captured))
     assert d.dev.late == 1  # the replay did not count as this period's command
     d.period((addr, captured), d.cmd(P.FL_ENABLE, 1.0))
-    assert d.dev.u == 1.0 and d.dev.counters.duplicates == 2
+    assert d.dev.u == 1.0 and d.dev.counters.stale == 2
     d.period(d.cmd(P.FL_ENABLE, 1.5), d.cmd(P.FL_ENABLE, 9.0))  # the same sample twice
-    assert d.dev.u == 1.5 and d.dev.counters.duplicates == 3
+    assert d.dev.u == 1.5 and d.dev.counters.duplicates == 1
     d.period((INTRUDER, captured))  # from elsewhere: foreign
     assert d.dev.counters.foreign == 1
 
 
-@pytest.mark.parametrize("seq", [0, 5, 2**31, 2**32 - 1])
-def test_an_emergency_stop_is_obeyed_whatever_its_sequence_number(seq):
+def test_a_fresh_emergency_stop_is_obeyed_at_once_and_latches_until_a_disable():
     d = Periods()
     d.hello()
     d.enable(4.0)
-    d.period(d.cmd(P.FL_ESTOP, 0.0, seq=seq))
+    d.period()  # its command did not come in time: the stop that answers it comes next
+    d.period(d.cmd(P.FL_ESTOP, 0.0, seq=d.k - 1))  # late by a period, still the newest
     assert d.dev.u == 0.0 and d.dev.status & P.ST_ESTOP and not d.dev.status & P.ST_ENABLED
     d.enable(4.0)  # latched: enabling again needs a disable first
     assert d.dev.u == 0.0 and not d.dev.status & P.ST_ENABLED
-    d.period(d.cmd(0, 0.0, seq=seq))  # a disable, any seq: the safe state, latches reset
+    d.period(d.cmd(0, 0.0))  # a disable: the safe state, latches reset
     assert not d.dev.status & P.ST_ESTOP
     d.enable(4.0)
     assert d.dev.u == 4.0
+
+
+@pytest.mark.parametrize("when", ["replayed", "older", "from the future", "sample 0"])
+def test_a_stop_or_a_disable_that_is_not_fresh_is_not_obeyed(when):
+    """A captured stop or disable, replayed from the host's own address (a keyed link:
+    its MAC holds), changes nothing; nor does one that names a sample not yet sent."""
+    d = Periods(key=KEY)
+    d.hello()
+    d.period(d.cmd(0, 0.0))
+    captured = {flags: d.cmd(flags, 0.0, seq=d.k - 1) for flags in (P.FL_ESTOP, 0)}
+    d.enable(4.0, periods=5)
+    for flags in (P.FL_ESTOP, 0):
+        seq = {"older": d.k - 3, "from the future": d.k + 1, "sample 0": 0}.get(when)
+        frame = captured[flags] if seq is None else d.cmd(flags, 0.0, seq=seq)
+        d.period(frame, d.cmd(P.FL_ENABLE, 4.0))
+        assert d.dev.u == 4.0 and d.dev.status & P.ST_ENABLED, (when, flags)
+    assert d.dev.counters.stale == 2
 
 
 @pytest.mark.parametrize("u", [math.nan, math.inf, -math.inf, 10.5, -1e300])
@@ -206,10 +236,49 @@ def test_the_watchdog_and_the_end_of_a_session():
 def test_the_same_host_restarted_gets_a_new_session_and_a_lost_welcome_is_said_again():
     d = Periods()
     first = d.hello(nonce=1)
-    assert d.hello(nonce=1) == first  # the WELCOME was lost: the same one again
+    assert d.say(d.hello2) == first  # the WELCOME was lost: the same one again
     d.enable(2.0)
     second = d.hello(nonce=2)  # the host started again from the same port
     assert second.session != first.session and d.dev.u == 0.0
+
+
+@pytest.mark.parametrize("key", [None, KEY], ids=["unkeyed", "keyed"])
+def test_a_replayed_hello_opens_no_session_and_locks_no_host_out(key):
+    """Both HELLOs of a session, captured and replayed from the host's address after the
+    session ended, at once and later: each gets a challenge, never a WELCOME, and a
+    new host is welcomed between the replays."""
+    d = Periods(key=key)
+    first = d.say(d.shared.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, 0, 7, 0))
+    hello1 = d.shared.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, 0, 7, 0)
+    assert first.kind == P.CHALLENGE and first.payload[4]
+    hello2 = d.shared.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, 0, 7, first.payload[4])
+    assert d.say(hello2).kind == P.WELCOME
+    d.period((HOST, d.shared.for_session(7, first.payload[4], d.dev.session).pack(
+        P.BYE, d.dev.session, 0)))  # fmt: skip
+    assert not d.dev.open
+    for wait in (0, 10, 1500, 5000):  # periods after the session ended
+        for _ in range(wait):
+            d.period()
+        for replay in (hello1, hello2):
+            got = d.say(replay)
+            assert got.kind == P.CHALLENGE and not d.dev.open, wait
+        assert d.hello(INTRUDER, nonce=wait + 100).kind == P.WELCOME  # free for a new host
+        d.period((INTRUDER, d.link.pack(P.BYE, d.dev.session, 0)))
+        assert not d.dev.open
+
+
+def test_a_cookie_is_the_devices_own_and_ages_out():
+    d = Periods(key=KEY)
+    ch = d.say(d.shared.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, 0, 9, 0))
+    # another address, another nonce, a guessed cookie: a new challenge, no session
+    for addr, nonce, cookie in ((INTRUDER, 9, ch.payload[4]), (HOST, 10, ch.payload[4]),
+                                (HOST, 9, ch.payload[4] ^ 1)):  # fmt: skip
+        got = d.say(d.shared.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, 0, nonce, cookie), addr)
+        assert got.kind == P.CHALLENGE and not d.dev.open
+    for _ in range(2000):  # two epochs later
+        d.period()
+    got = d.say(d.shared.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, 0, 9, ch.payload[4]))
+    assert got.kind == P.CHALLENGE and got.payload[4] != ch.payload[4] and not d.dev.open
 
 
 def test_a_keyed_device_follows_only_frames_with_the_key():
@@ -222,6 +291,10 @@ def test_a_keyed_device_follows_only_frames_with_the_key():
     unkeyed = P.Link(None).command(d.dev.session, P.Command(d.k, P.FL_ESTOP, 0.0))
     d.period((HOST, unkeyed), d.cmd(P.FL_ENABLE, 2.0))
     assert d.dev.u == 2.0 and d.dev.counters.foreign == 2
+    # the shared key itself does not seal frames of a session: the session's key does
+    shared = d.shared.command(d.dev.session, P.Command(d.k, P.FL_ESTOP, 0.0))
+    d.period((HOST, shared), d.cmd(P.FL_ENABLE, 2.0))
+    assert d.dev.u == 2.0 and d.dev.counters.foreign == 3
 
 
 # --- the host's filter ----------------------------------------------------------------

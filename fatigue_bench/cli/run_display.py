@@ -151,7 +151,7 @@ def _link_line(s: dict) -> str:
         if name in s and total(name)
     ]
     if odd:
-        line += f"; {', '.join(odd)} frames not answered"
+        line += f"; the host counted {', '.join(odd)} frames"
     if "ignored_by_device" in s and total("ignored_by_device"):
         line += (
             f"; the device ignored {total('ignored_by_device'):.0f} datagrams not of the session"

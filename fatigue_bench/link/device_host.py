@@ -14,7 +14,6 @@ commands are the step's.
 
 from __future__ import annotations
 
-import threading
 import time
 
 import numpy as np
@@ -58,16 +57,17 @@ class DeviceExecutedBench(LinkedBench):
         self.st = controller.st.copy()
         self.rest = controller.refs[0].copy()
         self._first = True
+        Supervisor.warm(self.key.size)  # before the device waits for its host
         try:
             self.sock.connect(self.peer)
             self.session = self._handshake()
         except OSError as exc:
             raise BenchUnavailable(self._unavailable(f"({exc.strerror or exc})")) from None
-        self.session_notes = {"executes": "device", "keyed": bool(self.key.size)}
         self.sup = Supervisor(self.sock, self.link, self.session, self.timeout_s)
-        self._thread = threading.Thread(target=self.sup.serve, name="link-supervisor",
-                                        daemon=True)  # fmt: skip
-        self._thread.start()
+        self.sup.start()
+        self._thread = self.sup  # the session is served from now on
+        self.session_notes = {"executes": "device", "keyed": bool(self.key.size),
+                              "scheduling": self.sup.scheduling}  # fmt: skip
 
     # --- a job -----------------------------------------------------------------------
     def _send_job(self, rows: np.ndarray) -> int:
@@ -77,7 +77,6 @@ class DeviceExecutedBench(LinkedBench):
         job = Job(limit_values(self.profile.safety), ctl.c, ctl.p_nom, self.st, rows, self._first)
         frames, commit = job.frames(self.link, self.session, self._job), job.commit()
         commit_frame = self.link.pack(P.JOB_COMMIT, self.session, self._job, *commit)
-        self.sup.ready.pop(self._job, None)
         deadline, first = time.monotonic() + CONNECT_TIMEOUT_S, 0
         while time.monotonic() < deadline:
             self.sup.send_paced(frames[first // P.JOB_WORDS :])
@@ -170,11 +169,16 @@ class DeviceExecutedBench(LinkedBench):
         box[L.B.stop_ack] = 0.0 if local else ack
         kind = LinkLost if code == L.STOP_LINK_LOST else SafetyStop
         at = "" if what == BETWEEN else f"sample {k}: "
-        raise kind(f"{what}{at}{stop_text(box, self.profile.safety, self._where())}",
+        why = stop_text(box, self.profile.safety, self._where(), heard="telemetry")
+        raise kind(f"{what}{at}{why}",
                    samples=k if at else 0)  # fmt: skip
 
     def _raise_if_lost(self, what: str, k: int = 0) -> None:
         if self.sup.lost_for_ms:
+            why = self.sup.lost_why()
+            if why:
+                self.sup.emergency_stop(ACK_FRAMES * self._dt)
+                raise LinkLost(f"{what}{why}", samples=k)
             self._stop(what, k, L.STOP_LINK_LOST, self.sup.lost_for_ms)
 
     @property
@@ -214,7 +218,6 @@ class DeviceExecutedBench(LinkedBench):
         if self._thread is not None:
             self.sup.emergency_stop(ACK_FRAMES * self._dt)
             self.sup.quit()
-            self._thread.join(timeout=2.0)
             self._thread = None
         super().close()
 

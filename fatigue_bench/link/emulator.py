@@ -232,10 +232,10 @@ class Emulator:
                 if dev.telemetry.add(dev.status | supply, job, row, t_us, meas, dev.u):
                     k0 = dev.telemetry.k - P.TELEMETRY_SAMPLES
                     ignored = dev.counters.ignored
-                    self._emit(dev.telemetry.frame(dev.link, dev.session, k0, dev.late, ignored))
+                    self._emit(dev.telemetry.frame(dev.slink, dev.session, k0, dev.late, ignored))
             elif dev.open:
                 self._emit(
-                    dev.link.sensor(
+                    dev.slink.sensor(
                         dev.session,
                         P.Sensor(k, dev.status | supply, dev.late, dev.counters.ignored, t_us,
                                  meas[M_Y], meas[M_PP], meas[M_PN], float(meas[M_F])),

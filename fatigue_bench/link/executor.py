@@ -14,7 +14,17 @@ import numpy as np
 from ..control.layout import R, S
 from ..control.step import controller_step
 from . import protocol as P
-from .job import INCOMPLETE, LIMITS, READY, REFUSED, SAMPLE, Job, JobAssembly, pack_telemetry
+from .job import (
+    INCOMPLETE,
+    LIMITS,
+    NO_STATE,
+    READY,
+    REFUSED,
+    SAMPLE,
+    Job,
+    JobAssembly,
+    pack_telemetry,
+)
 from .limits import breach, limits_config
 
 #: samples the device keeps for resending (about a minute at 1 kHz)
@@ -37,22 +47,30 @@ class Executor:
         """Whether a job's rows are being run (not yet holding)."""
         return self.job is not None and self.next_row >= 0
 
-    def data(self, job_id: int, payload: tuple) -> None:
+    def data(self, job_id: int, payload: tuple) -> bool:
+        """Take a JOB_DATA chunk; whether it was fresh (job ids only grow: a chunk of a job
+        already started, or older than the one being assembled, is a replay)."""
+        if job_id <= self.job_id or (self.assembly and job_id < self.assembly.job_id):
+            return False
         if self.assembly is None or self.assembly.job_id != job_id:
             self.assembly = JobAssembly(job_id)
         offset, count, _ = payload[:3]
         self.assembly.add(offset, count, np.asarray(payload[3:]))
+        return True
 
-    def commit(self, job_id: int, payload: tuple) -> tuple[int, int]:
-        """The JOB_READY payload that answers a commit of ``job_id``."""
+    def commit(self, job_id: int, payload: tuple) -> tuple[int, int] | None:
+        """The JOB_READY payload that answers a commit of ``job_id`` (None: a stale commit,
+        of a job older than the one that runs, not answered)."""
         if job_id == self.job_id and self.job is not None:
             return READY, 0  # said again: it runs already
+        if job_id <= self.job_id:
+            return None
         if self.assembly is None or self.assembly.job_id != job_id:
             return INCOMPLETE, 0
         state, detail, job = self.assembly.check(payload)
         if job is not None:
             if not job.take_state and self.st is None:
-                return REFUSED, 4  # no state to go on with
+                return REFUSED, NO_STATE  # no state to go on with
             self.pending = (job_id, job)
         return state, detail
 

@@ -62,6 +62,11 @@ CONNECT_TIMEOUT_S, HELLO_EVERY_S = 5.0, 0.05
 JUMP_SLACK = 10  # frames a sample number may run ahead of the time elapsed
 
 
+def _key_array(key: bytes | None) -> np.ndarray:
+    """A key as the compiled loops take it (empty: an unkeyed link)."""
+    return np.frombuffer(key, np.uint8).copy() if key else np.zeros(0, np.uint8)
+
+
 def _motion_rows(rest: np.ndarray, y, v=0.0, a=0.0, j=0.0) -> np.ndarray:
     """Copies of the reference row ``rest`` with the motion references ``y_d, v_d, a_d, j_d``
     set (scalars or arrays, one row per value of ``y``)."""
@@ -92,8 +97,9 @@ def device_stop(status: int) -> str:
     return "; ".join(why for bit, why in DEVICE_STOPS if status & bit)
 
 
-def stop_text(box: np.ndarray, safety, host: str) -> str:
-    """Why the loop stopped, in words, from its mailbox."""
+def stop_text(box: np.ndarray, safety, host: str, heard: str = "sensor frame") -> str:
+    """Why the loop stopped, in words, from its mailbox (``heard``: what the host takes
+    from the device, for a lost link)."""
     code, value, status = int(box[L.B.stop]), box[L.B.stop_value], int(box[L.B.stop_status])
     s = safety
     texts = {
@@ -109,7 +115,7 @@ def stop_text(box: np.ndarray, safety, host: str) -> str:
         L.STOP_DEVICE: device_stop(status),
         L.STOP_NOT_ARMED: f"the device stays in its safe state after {ARM_FRAMES} enabling "
         f"commands ({device_stop(status) or 'not enabled'})",
-        L.STOP_LINK_LOST: f"no sensor frame from {host} for {value:.0f} ms",
+        L.STOP_LINK_LOST: f"no {heard} from {host} for {value:.0f} ms",
     }
     why = texts.get(code, f"the link's loop stopped (code {code})")
     if code != L.STOP_LINK_LOST:
@@ -137,8 +143,9 @@ class LinkedBench(Bench):
             key = P.key_from_environment()
         except (OSError, ValueError) as exc:
             raise BenchUnavailable(f"the link key: {exc}") from None
-        self.link = P.Link(key)
-        self.key = np.frombuffer(key, np.uint8).copy() if key else np.zeros(0, np.uint8)
+        self.shared = P.Link(key)  # the handshake's frames
+        self.link = self.shared  # the session's, once it is open
+        self.key = _key_array(key)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.session = 0
         self.session_notes: dict = {}
@@ -225,23 +232,33 @@ class LinkedBench(Bench):
                          self.st_end.copy(), ctl.c, ctl.p_nom)  # fmt: skip
 
     def _handshake(self) -> int:
-        """HELLO, said again every HELLO_EVERY_S, until the WELCOME that answers it."""
-        nonce = P.new_nonce()
+        """Open a session: HELLO, said again every HELLO_EVERY_S, until the CHALLENGE that
+        answers it; the HELLO again with its cookie, until the WELCOME. From then on the
+        frames of the session are sealed with its own key (``self.link``, ``self.key``)."""
+        nonce, cookie = P.new_nonce(), 0
         period_us = round(self.profile.control.sample_period_s * 1e6)
-        hello = self.link.pack(P.HELLO, 0, 0, period_us, self.mode, nonce)
         deadline = time.monotonic() + CONNECT_TIMEOUT_S
         self.sock.settimeout(HELLO_EVERY_S)
+        self._busy = self._challenged = False
         while time.monotonic() < deadline:
-            self.sock.send(hello)
+            self.sock.send(self.shared.pack(P.HELLO, 0, 0, period_us, self.mode, 0, nonce, cookie))
             end = min(deadline, time.monotonic() + HELLO_EVERY_S)
             while time.monotonic() < end:
                 try:
-                    f = self.link.unpack(self.sock.recv(512))
+                    f = self.shared.unpack(self.sock.recv(512))
                 except (TimeoutError, ConnectionRefusedError):
                     break
                 except P.FrameError:
                     continue
-                if f.kind == P.WELCOME and f.payload[2] == nonce and f.session:
+                if f.kind == P.CHALLENGE and f.payload[3] == nonce:
+                    self._challenged = True
+                    self._busy = bool(f.payload[0] & P.CH_BUSY)
+                    if f.payload[4] and f.payload[4] != cookie:
+                        cookie = f.payload[4]
+                        break  # answer it at once
+                elif f.kind == P.WELCOME and f.payload[3:] == (nonce, cookie) and f.session:
+                    self.link = self.shared.for_session(nonce, cookie, f.session)
+                    self.key = _key_array(self.link.key)
                     self._check_welcome(f, period_us)
                     return f.session
         raise BenchUnavailable(self._unavailable(f"within {CONNECT_TIMEOUT_S:g} s"))
@@ -263,15 +280,22 @@ class LinkedBench(Bench):
 
     def _unavailable(self, detail: str = "") -> str:
         h, p = self.peer
+        if getattr(self, "_busy", False):
+            return (
+                f"the bench at {h}:{p} serves another host {detail}: a device serves one host "
+                "at a time; wait for that run to end (or stop it), then try again"
+            ).replace("  ", " ")
+        if getattr(self, "_challenged", False):
+            return (f"the bench at {h}:{p} answered but opened no session {detail}; try "
+                    "again").replace("  ", " ")  # fmt: skip
         keyed = (
-            "the link is keyed here: the device needs the same key"
-            if self.key.size
+            "the link is keyed here: a device with another key (or none) does not answer"
+            if self.shared.key
             else f"a keyed device needs the key in {P.KEY_FILE_ENV} or {P.KEY_ENV} here too"
         )
         return (
-            f"no bench answered at {h}:{p} {detail}: is it running and listening there, and "
-            f"free (a device serves one host at a time)? {keyed} "
-            f"(try 'fatigue-bench emulate PROFILE --listen {h}:{p}')"
+            f"no bench answered at {h}:{p} {detail}: is it running and listening there? "
+            f"{keyed} (try 'fatigue-bench emulate PROFILE --listen {h}:{p}')"
         ).replace("  ", " ")
 
     # --- jobs ----------------------------------------------------------------------

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.layout import CONST, REF, STATE
+from ..plant.params import MODEL_SIGNATURE, N_PARAMS
 from . import protocol as P
 
 #: the safety limits at the head of a job, in this order (the device checks them)
@@ -27,6 +28,8 @@ LIMITS = ("position_min", "position_max", "max_pressure", "max_load", "max_follo
 TAKE_STATE = 1
 #: JOB_READY states
 READY, INCOMPLETE, REFUSED = 0, 1, 2
+#: why a job is refused (JOB_READY's detail when REFUSED)
+BAD_SIZES, BAD_CRC, BAD_LAYOUT, NO_STATE, NOT_FINITE = 1, 2, 3, 4, 5
 
 SAMPLE = np.dtype(
     [
@@ -44,11 +47,24 @@ SAMPLE = np.dtype(
 assert SAMPLE.itemsize == P.SAMPLE_SIZE
 
 
+def layout_signature() -> str:
+    """The layouts a job is made of, in its order: the limits, the controller's
+    constants, the nominal bench model, the controller's state, a reference row."""
+    limits = f"job_limits/{len(LIMITS)}:" + ",".join(LIMITS)
+    return "|".join((limits, CONST.signature, MODEL_SIGNATURE, STATE.signature, REF.signature))
+
+
 def step_layout_id() -> int:
-    """A number for the layouts the shared controller step reads (a device built for
-    other layouts refuses the job)."""
-    text = "|".join((REF.signature, CONST.signature, STATE.signature))
-    return zlib.crc32(text.encode())
+    """A number for the layouts of a job and of the shared controller step (a device
+    built for other layouts refuses the job)."""
+    return zlib.crc32(layout_signature().encode())
+
+
+#: the size of each part of a job, as the layouts declare it (the rows apart)
+PART_SIZES = {"constants": CONST.size, "model": N_PARAMS, "state": STATE.size,
+              "row": REF.size}  # fmt: skip
+#: the most rows a job may carry
+MAX_ROWS = (P.MAX_JOB_WORDS - len(LIMITS) - CONST.size - N_PARAMS - STATE.size) // REF.size
 
 
 @dataclass
@@ -115,21 +131,26 @@ class JobAssembly:
 
     def check(self, commit: tuple) -> tuple[int, int, Job | None]:
         """(state, detail, job): READY with the job; INCOMPLETE with the first word
-        missing; REFUSED with why (1 sizes, 2 CRC, 3 layout)."""
+        missing; REFUSED with why: BAD_LAYOUT (not this step's layouts, or a part whose
+        size is not its layout's), BAD_SIZES (the words do not add up), BAD_CRC,
+        NOT_FINITE (a word that is not a finite number)."""
         total, crc, n_rows, n_ref, n_c, n_p, n_st, layout, flags = commit
-        if layout != step_layout_id() or n_ref != REF.size:
-            return REFUSED, 3, None
-        if len(LIMITS) + n_c + n_p + n_st + n_rows * n_ref != total or n_rows < 1:
-            return REFUSED, 1, None
+        sizes = {"constants": n_c, "model": n_p, "state": n_st, "row": n_ref}
+        if layout != step_layout_id() or sizes != PART_SIZES or flags & ~TAKE_STATE:
+            return REFUSED, BAD_LAYOUT, None
+        if not 1 <= n_rows <= MAX_ROWS or len(LIMITS) + n_c + n_p + n_st + n_rows * n_ref != total:
+            return REFUSED, BAD_SIZES, None
         have = np.concatenate([self.have, np.zeros(max(0, total - self.have.size), bool)])
         if not have[:total].all():
             return INCOMPLETE, int(np.argmin(have[:total])), None
         w = self.words[:total]
         if zlib.crc32(w.astype("<f8").tobytes()) != crc:
-            return REFUSED, 2, None
+            return REFUSED, BAD_CRC, None
+        if not np.isfinite(w).all():
+            return REFUSED, NOT_FINITE, None
         cuts = np.cumsum([len(LIMITS), n_c, n_p, n_st])
-        limits, c, p_nom, st, rows = np.split(w, cuts)
-        rows = rows.reshape(n_rows, n_ref).copy()
+        limits, c, p_nom, st, rows = (part.copy() for part in np.split(w, cuts))
+        rows = rows.reshape(n_rows, n_ref)
         return READY, 0, Job(limits, c, p_nom, st, rows, bool(flags & TAKE_STATE))
 
 

@@ -1,11 +1,16 @@
-"""Frames of the hardware link, version 2 (docs/hardware-link.md is normative).
+"""Frames of the hardware link, version 3 (docs/hardware-link.md is normative).
 
 Every frame is ``header | payload | mac``: the header ``magic, version, kind, session,
 seq`` (little-endian, 12 bytes), a payload fixed by the kind, and, on a keyed link, the
-first 16 bytes of HMAC-SHA256 over header and payload with the shared key. A device opens
-a session to one host (HELLO, answered by WELCOME with a fresh random session id); from
-then on both ends take only the frames of that session, from that address, whose MAC
-holds.
+first 16 bytes of HMAC-SHA256 over header and payload. A device opens a session to one
+host in three frames: the host's HELLO, the device's CHALLENGE (a cookie only this
+device makes, valid for about a second), the host's HELLO again with that cookie,
+answered by WELCOME with a fresh random session id. The handshake is sealed with the
+shared key; every frame of the session with a key of its own, derived from the shared
+key, both nonces and the session id (:meth:`Link.for_session`), so that nothing of one
+session holds in another. Within a session every frame that changes what the device
+does is fresh: a command answers the newest sample, a heartbeat carries a counter that
+only grows and the newest sample the host has seen.
 """
 
 from __future__ import annotations
@@ -18,10 +23,14 @@ import struct
 from dataclasses import dataclass
 from pathlib import Path
 
-MAGIC, VERSION = 0x4246, 2
+MAGIC, VERSION = 0x4246, 3
 SENSOR, COMMAND, HELLO, WELCOME, BYE = 1, 2, 3, 4, 5
 # a device-executed session's frames (job.py)
 JOB_DATA, JOB_COMMIT, JOB_READY, TELEMETRY, RESEND = 6, 7, 8, 9, 10
+#: the handshake's challenge (device -> host), and a device-executed session's heartbeat
+CHALLENGE, HEARTBEAT = 11, 12
+#: CHALLENGE flags: the device serves another host (no session for this one now)
+CH_BUSY = 1
 ST_ENABLED, ST_ESTOP, ST_FAULT, ST_WATCHDOG, ST_SUPPLY_LOW, ST_BAD_COMMAND, ST_LIMIT = (
     1,
     2,
@@ -48,9 +57,14 @@ _PAYLOAD = {
     # status, late, ignored, t_us, y_m, p_p_pa, p_n_pa, load_n
     SENSOR: struct.Struct("<IIIQdddf"),
     COMMAND: struct.Struct("<Id"),  # flags, u_v
-    HELLO: struct.Struct("<IIQ"),  # the host's sample period (us), the mode, its nonce
-    # the device's sample period (us), its capabilities, the nonce it answers
-    WELCOME: struct.Struct("<IIQ"),
+    # the host's sample period (us), the mode, 0, its nonce, the device's cookie (0: none yet)
+    HELLO: struct.Struct("<IIIQQ"),
+    # flags (CH_BUSY), the device's sample period (us), 0, the nonce answered, the cookie
+    CHALLENGE: struct.Struct("<IIIQQ"),
+    # the device's sample period (us), its capabilities, 0, the nonce and cookie answered
+    WELCOME: struct.Struct("<IIIQQ"),
+    # flags, the job to run, the newest telemetry sample the host has (one past it), 0
+    HEARTBEAT: struct.Struct("<IIII"),
     BYE: struct.Struct("<"),
     JOB_DATA: struct.Struct(f"<III{JOB_WORDS}d"),  # offset, count, 0, the words
     # words, CRC-32, rows, row size, constants, parameters, state size, layout id, flags
@@ -114,6 +128,10 @@ class Link:
     def size(self, kind: int) -> int:
         return HEADER_SIZE + _PAYLOAD[kind].size + (MAC_SIZE if self.key else 0)
 
+    def for_session(self, nonce: int, cookie: int, session: int) -> Link:
+        """The link of one session: keyed with :func:`session_key` (unkeyed stays unkeyed)."""
+        return Link(session_key(self.key, nonce, cookie, session) if self.key else None)
+
     def _mac(self, data: bytes) -> bytes:
         return hmac.new(self.key, data, hashlib.sha256).digest()[:MAC_SIZE]
 
@@ -174,6 +192,16 @@ def as_sensor(f: Frame) -> Sensor:
 
 def as_command(f: Frame) -> Command:
     return Command(f.seq, *f.payload)
+
+
+SESSION_LABEL = b"fatigue-bench/3 session key"
+
+
+def session_key(key: bytes, nonce: int, cookie: int, session: int) -> bytes:
+    """The key of one session: HMAC-SHA256 with the shared key over a label, the host's
+    nonce, the device's cookie and the session id (32 bytes)."""
+    data = SESSION_LABEL + struct.pack("<QQI", nonce, cookie, session)
+    return hmac.new(key, data, hashlib.sha256).digest()
 
 
 def new_session_id() -> int:

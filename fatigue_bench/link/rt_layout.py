@@ -79,3 +79,54 @@ BOX = Layout(
     ],
 )
 B = BOX.index
+
+# --- the host's supervision of a device-executed session (link/sup_loop.py) ----------
+SUP_CFG = Layout(
+    "supervisor_config",
+    1,
+    [
+        Field("session", "the session id the device gave"),
+        Field("timeout_ns", "no frame of the session for this long: the link is lost (ns)"),
+        Field("beat_ns", "the heartbeat's period (ns)"),
+        Field("ask_again_ns", "a missing telemetry frame is asked for again after this long"),
+        Field("pet_timeout_ns", "the run has not looked in for this long: stop the bench (ns)"),
+    ],
+)
+SC = SUP_CFG.index
+
+SUP_BOX = Layout(
+    "supervisor_mailbox",
+    1,
+    [
+        # written by the interpreter
+        Field("quit", "1: return"),
+        Field("run_id", "the job the heartbeat names (0: none, a disable)"),
+        Field("stopping", "1: the heartbeat is the emergency stop from now on"),
+        Field("beat_now", "1: send the heartbeat at once (the loop clears it)"),
+        Field("pet_ns", "when the run last looked in (CLOCK_MONOTONIC, ns)"),
+        Field("cursor", "the next sample the run takes (the slots before it are free)"),
+        # written by the loop
+        Field("top", "one past the newest telemetry sample received"),
+        Field("beats", "heartbeats sent (the counter of the last one)"),
+        Field("last_rx_ns", "when the last frame of the session came (ns)"),
+        Field("lost_ms", "the device has been silent this long (ms; 0: it is not)"),
+        Field("forgotten", "1: a frame the device no longer keeps is missing"),
+        Field("overflow", "1: the run fell further behind than the slots hold"),
+        Field("hung", "1: the run stopped looking in, and the loop stopped the bench"),
+        Field("late", "the device's count of late commands (its overruns)"),
+        Field("ignored", "the device's count of datagrams it did not follow"),
+        Field("status", "the status of the newest sample"),
+        Field("has_y0", "1 once the first telemetry came"),
+        Field("y0", "the first sample's position (m)"),
+        Field("stop_from", "the newest sample known when the emergency stop was first said"),
+        Field("ack_k", "the first sample in the safe state with the stop bit (-1: none yet)"),
+        Field("ready_state", "the last JOB_READY: its state"),
+        Field("ready_detail", "... its detail"),
+        Field("ready_job", "... the job it answers (written last)"),
+        Field("foreign", "datagrams that are not frames of the session"),
+        Field("duplicates", "telemetry frames already received"),
+        Field("reordered", "telemetry frames that came after a later one"),
+        Field("lost", "telemetry frames the device no longer keeps"),
+    ],
+)
+SB = SUP_BOX.index

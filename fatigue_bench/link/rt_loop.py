@@ -38,7 +38,16 @@ from .rt_layout import (
     B,
 )
 from .rt_layout import C as K
-from .wire import now_ns, read_sensor, receive, send, sleep_until, valid, write_command
+from .wire import (
+    SENSOR_BODY,
+    now_ns,
+    read_sensor,
+    receive,
+    send,
+    sleep_until,
+    valid,
+    write_command,
+)
 
 WINDOW = 100  # the frames over which the lost share is judged
 # the loop sleeps until SPIN_NS before the next frame is due, then polls for it (a thread
@@ -159,7 +168,7 @@ def session_loop(fd, key, cfg, box, rows, rest, record, arrivals, st, st_end, c,
                 send(fd, out, m)  # say it, whether anyone hears
                 break
             continue
-        if not valid(buf, got, P.SENSOR, session, key, scratch, md_len):
+        if not valid(buf, got, P.SENSOR, SENSOR_BODY, session, key, scratch, md_len):
             box[B.foreign] += 1
             continue
         read_sensor(buf, meas, head)

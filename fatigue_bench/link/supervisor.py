@@ -1,133 +1,130 @@
-"""The host's supervision of a device-executed session, in its own thread.
+"""The run's side of a device-executed session's supervision.
 
-It reads every datagram of the session: TELEMETRY frames (kept until the run takes them,
-in order), JOB_READY answers. Every :data:`BEAT_S` it sends the heartbeat (the job to
-run, or a disable when there is none, or the emergency stop once one is asked) and asks
-again for the telemetry frames that have not come (RESEND). It notices when the device
-falls silent for longer than the link timeout.
+The heartbeat, the receiving of telemetry and the resends run in compiled code
+(:func:`~fatigue_bench.link.sup_loop.supervise`) in a thread of their own, at real-time
+priority where the system grants it: the host's side of a device session does not wait
+for the interpreter to be scheduled. :class:`Supervisor` starts that thread and reads
+and writes its mailbox for the run: the telemetry in order, the device's answers to a
+job's commit, the counts, and the emergency stop.
 """
 
 from __future__ import annotations
 
 import socket
+import struct
 import threading
 import time
 
 import numpy as np
 
 from . import protocol as P
-from .executor import HISTORY
-from .job import unpack_telemetry
+from . import realtime
+from .job import SAMPLE
+from .rt_layout import SB, SC, SUP_BOX, SUP_CFG
+from .sup_loop import SAMPLES_AT, SLOTS, new_slots, supervise
 
 T = P.TELEMETRY_SAMPLES
 #: how often the heartbeat goes out (the device's heartbeat timeout is 10 times longer)
 BEAT_S = 0.01
 #: a missing telemetry frame is asked for again after this long
 ASK_AGAIN_S = 0.03
+#: the run must look in at least this often, or the loop stops the bench by itself
+PET_TIMEOUT_S = 20.0
 #: JOB_DATA frames sent at once (about 40 kB)
 BURST = 32
+COUNTS = ("lost", "foreign", "duplicates", "reordered")
 
 
 class Supervisor:
     def __init__(self, sock: socket.socket, link: P.Link, session: int, timeout_s: float):
-        self.sock, self.link, self.session, self.timeout_s = sock, link, session, timeout_s
-        sock.settimeout(0.002)
-        self.frames: dict[int, np.ndarray] = {}  # first sample -> samples, not yet taken
-        self.cursor = 0  # the next sample the run takes
-        self.top = 0  # one past the newest sample received
-        self.asked: dict[int, float] = {}
-        self.ready: dict[int, tuple] = {}
-        self.run_id = 0
-        self.stopping = False
-        self.stop_from = 0  # the newest sample known when the stop was sent
-        self.ack_k = -1  # the first sample in the safe state after it, with the stop bit
-        self.late = self.ignored = self.status = 0
-        self.counts = dict(lost=0, foreign=0, duplicates=0, reordered=0)
-        self.last_rx = time.monotonic()
-        self.lost_for_ms = 0.0
-        self.y0: float | None = None
+        self.sock, self.link, self.session = sock, link, session
+        self.key = np.frombuffer(link.key, np.uint8).copy() if link.key else np.zeros(0, np.uint8)
+        self.cfg = np.zeros(SUP_CFG.size)
+        self.cfg[SC.session], self.cfg[SC.timeout_ns] = session, timeout_s * 1e9
+        self.cfg[SC.beat_ns], self.cfg[SC.ask_again_ns] = BEAT_S * 1e9, ASK_AGAIN_S * 1e9
+        self.cfg[SC.pet_timeout_ns] = PET_TIMEOUT_S * 1e9
+        self.box = np.zeros(SUP_BOX.size)
+        self.box[SB.ack_k] = -1.0
+        self.slots, self.slot_k0, self.asked = new_slots()
         self._pushed: np.ndarray | None = None
-        self._lock = threading.Lock()
-        self._quit = False
+        self._counted = dict.fromkeys(COUNTS, 0.0)
+        self.scheduling = ""
+        self._thread: threading.Thread | None = None
 
     # --- the thread --------------------------------------------------------------------
-    def serve(self) -> None:
-        next_beat = 0.0
-        while not self._quit:
-            try:
-                data = self.sock.recv(2048)
-            except (TimeoutError, BlockingIOError, ConnectionRefusedError):
-                data = None
-            now = time.monotonic()
-            if data:
-                self._take_in(data, now)
-            if now >= next_beat:
-                self._beat()
-                self._ask_missing(now)
-                next_beat = now + BEAT_S
-            if not self.lost_for_ms and now - self.last_rx > self.timeout_s:
-                self.lost_for_ms = (now - self.last_rx) * 1e3
+    @staticmethod
+    def warm(key_size: int) -> None:
+        """Load the compiled loop now (or compile it), not once the device sends: it runs
+        once on a socket nobody writes to, told to quit."""
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as quiet:
+            quiet.bind(("127.0.0.1", 0))
+            quiet.connect(quiet.getsockname())
+            quiet.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", 0, 1000))
+            box = np.zeros(SUP_BOX.size)
+            box[SB.quit] = 1.0
+            slots, slot_k0, asked = (a[:1] for a in new_slots())
+            supervise(quiet.fileno(), np.zeros(key_size, np.uint8), np.zeros(SUP_CFG.size),
+                      box, slots, slot_k0, asked)  # fmt: skip
 
-    def _take_in(self, data: bytes, now: float) -> None:
-        try:
-            f = self.link.unpack(data)
-        except P.FrameError:
-            self.counts["foreign"] += 1
-            return
-        if f.session != self.session:
-            self.counts["foreign"] += 1
-        elif f.kind == P.TELEMETRY:
-            self._telemetry(f, data, now)
-        elif f.kind == P.JOB_READY:
-            self.ready[f.seq] = f.payload
-            self.last_rx = now
-        else:
-            self.counts["foreign"] += 1
+    def start(self) -> None:
+        """Start the compiled loop in its own thread (at real-time priority if granted)."""
+        self.sock.settimeout(None)  # blocking: the loop's recv waits SO_RCVTIMEO at most
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", 0, 1000))
+        self.pet()
+        granted = threading.Event()
 
-    def _telemetry(self, f: P.Frame, data: bytes, now: float) -> None:
-        k0 = f.seq
-        if k0 % T or k0 > self.top + HISTORY:
-            self.counts["foreign"] += 1
-            return
-        with self._lock:
-            if k0 < self.cursor or k0 in self.frames:
-                self.counts["duplicates"] += 1
-                return
-            if k0 < self.top:
-                self.counts["reordered"] += 1  # it fills a gap (resent, or overtaken)
-            s = unpack_telemetry(f, data)
-            self.frames[k0] = s
-        self.top = max(self.top, k0 + T)
-        self.late, self.ignored = f.payload[1], f.payload[2]
-        self.status = int(s["status"][-1])
-        self.last_rx = now
-        if self.y0 is None:
-            self.y0 = float(s["y"][0])
-        if self.stopping and self.ack_k < 0:
-            safe = (s["status"] & P.ST_ESTOP) & ~(s["status"] & P.ST_ENABLED)
-            if safe.any():
-                self.ack_k = k0 + int(np.argmax(safe != 0))
+        def serve() -> None:
+            self.scheduling = realtime.realtime_thread(realtime.HOST_PRIORITY)
+            granted.set()
+            supervise(self.sock.fileno(), self.key, self.cfg, self.box, self.slots,
+                      self.slot_k0, self.asked)  # fmt: skip
 
-    def _beat(self) -> None:
-        if self.stopping:
-            flags, seq = P.FL_ESTOP, 0
-        elif self.run_id:
-            flags, seq = P.FL_ENABLE | P.FL_RUN, self.run_id
-        else:
-            flags, seq = 0, 0  # a disable: the safe state, latches reset
-        self.send(self.link.command(self.session, P.Command(seq, flags, 0.0)))
+        self._thread = threading.Thread(target=serve, name="link-supervisor", daemon=True)
+        self._thread.start()
+        granted.wait()
 
-    def _ask_missing(self, now: float) -> None:
-        with self._lock:
-            gaps = [k for k in range(self.cursor, self.top - T, T) if k not in self.frames]
-        if gaps and gaps[0] < self.top - HISTORY:
-            self.counts["lost"] += 1  # forgotten by the device: the run cannot go on
-            self.lost_for_ms = self.lost_for_ms or (now - self.last_rx) * 1e3 or 1.0
-            return
-        for k in gaps[:50]:
-            if now - self.asked.get(k, 0.0) > ASK_AGAIN_S:
-                self.send(self.link.pack(P.RESEND, self.session, k, 1))
-                self.asked[k] = now
+    def quit(self, timeout_s: float = 2.0) -> None:
+        self.box[SB.quit] = 1.0
+        if self._thread is not None:
+            self._thread.join(timeout=timeout_s)
+            self._thread = None
+
+    def pet(self) -> None:
+        """The run is alive: the loop goes on heartbeating."""
+        self.box[SB.pet_ns] = time.monotonic_ns()
+
+    # --- what the loop reports ---------------------------------------------------------
+    @property
+    def late(self) -> int:
+        return int(self.box[SB.late])
+
+    @property
+    def ignored(self) -> int:
+        return int(self.box[SB.ignored])
+
+    @property
+    def status(self) -> int:
+        return int(self.box[SB.status])
+
+    @property
+    def top(self) -> int:
+        return int(self.box[SB.top])
+
+    @property
+    def lost_for_ms(self) -> float:
+        """How long the device has been silent (0: it is not), or 1 when a frame it no
+        longer keeps is missing, or the run fell further behind than the loop holds."""
+        box = self.box
+        if box[SB.lost_ms]:
+            return float(box[SB.lost_ms])
+        return 1.0 if box[SB.forgotten] or box[SB.overflow] else 0.0
+
+    def lost_why(self) -> str:
+        if self.box[SB.overflow]:
+            return f"the run fell more than {SLOTS * T} samples behind the telemetry"
+        if self.box[SB.forgotten]:
+            return "a telemetry frame the device no longer keeps never came"
+        return ""
 
     # --- what the run asks ---------------------------------------------------------------
     def send(self, frame: bytes) -> None:
@@ -142,17 +139,22 @@ class Supervisor:
         for at in range(0, len(frames), BURST):
             for f in frames[at : at + BURST]:
                 self.send(f)
+            self.pet()
             time.sleep(1e-3)
 
     def take(self) -> np.ndarray | None:
         """The samples received in order since the last take (None: none yet)."""
+        self.pet()
         out = [] if self._pushed is None else [self._pushed]
         self._pushed = None
-        with self._lock:
-            while self.cursor in self.frames:
-                out.append(self.frames.pop(self.cursor))
-                self.asked.pop(self.cursor, None)
-                self.cursor += T
+        cursor = int(self.box[SB.cursor])
+        while self.slot_k0[slot := (cursor // T) % SLOTS] == cursor:
+            data = self.slots[slot]
+            count = min(int(data[12:16].view(np.uint32)[0]), T)
+            out.append(np.frombuffer(data.tobytes(), SAMPLE, count, SAMPLES_AT).copy())
+            cursor += T
+            self.box[SB.cursor] = cursor  # first: a copy of the frame now is a duplicate
+            self.slot_k0[slot] = -1
         return np.concatenate(out) if out else None
 
     def push_back(self, samples: np.ndarray) -> None:
@@ -161,13 +163,15 @@ class Supervisor:
 
     def first_position(self, timeout_s: float) -> float | None:
         deadline = time.monotonic() + timeout_s
-        while self.y0 is None and time.monotonic() < deadline and not self.lost_for_ms:
+        while not self.box[SB.has_y0] and time.monotonic() < deadline and not self.lost_for_ms:
+            self.pet()
             time.sleep(0.005)
-        return self.y0
+        return float(self.box[SB.y0]) if self.box[SB.has_y0] else None
 
     def run(self, job_id: int) -> None:
-        self.run_id = job_id
-        self._beat()
+        """The heartbeat names ``job_id`` from now on (said at once)."""
+        self.box[SB.run_id] = job_id
+        self.box[SB.beat_now] = 1.0
 
     def wait_ready(self, job_id: int, commit: bytes, timeout_s: float) -> tuple | None:
         """Commit ``job_id`` (said again every 50 ms); the device's answer, or None."""
@@ -176,8 +180,10 @@ class Supervisor:
             self.send(commit)
             until = min(deadline, time.monotonic() + 0.05)
             while time.monotonic() < until:
-                if job_id in self.ready:
-                    return self.ready.pop(job_id)
+                self.pet()
+                if self.box[SB.ready_job] == job_id:
+                    self.box[SB.ready_job] = 0.0
+                    return int(self.box[SB.ready_state]), int(self.box[SB.ready_detail])
                 time.sleep(0.001)
         return None
 
@@ -185,17 +191,22 @@ class Supervisor:
         """Say the emergency stop until the device's telemetry shows it in its safe state;
         the periods from the newest sample known when it was said to that one (an upper
         bound: the telemetry comes in frames), or -1."""
-        if not self.stopping:
-            self.stop_from, self.stopping = self.top, True
-        self._beat()
+        box = self.box
+        if not box[SB.stopping]:
+            box[SB.stop_from] = box[SB.top]
+            box[SB.stopping] = 1.0
+        box[SB.beat_now] = 1.0
         deadline = time.monotonic() + timeout_s + 2 * T * 1e-3
-        while self.ack_k < 0 and time.monotonic() < deadline and not self.lost_for_ms:
+        while box[SB.ack_k] < 0 and time.monotonic() < deadline and not box[SB.lost_ms]:
+            self.pet()
             time.sleep(0.002)
-        return float(max(self.ack_k - self.stop_from, 0)) if self.ack_k >= 0 else -1.0
+        ack = box[SB.ack_k]
+        return float(max(ack - box[SB.stop_from], 0)) if ack >= 0 else -1.0
 
     def take_counts(self) -> dict:
-        out, self.counts = self.counts, dict(lost=0, foreign=0, duplicates=0, reordered=0)
+        """The counts since the last call."""
+        out = {}
+        for name in COUNTS:
+            now = float(self.box[getattr(SB, name)])
+            out[name], self._counted[name] = now - self._counted[name], now
         return out
-
-    def quit(self) -> None:
-        self._quit = True

@@ -85,6 +85,10 @@ S_STATUS, S_LATE, S_IGNORED, S_T_US, S_Y, S_PP, S_PN, S_LOAD = P.field_offsets(P
 C_FLAGS, C_U = P.field_offsets(P.COMMAND)
 SENSOR_BODY = P.Link().size(P.SENSOR)
 COMMAND_BODY = P.Link().size(P.COMMAND)
+TELEMETRY_BODY = P.Link().size(P.TELEMETRY)
+READY_BODY = P.Link().size(P.JOB_READY)
+HEARTBEAT_BODY = P.Link().size(P.HEARTBEAT)
+RESEND_BODY = P.Link().size(P.RESEND)
 
 
 @njit(cache=True, nogil=True)
@@ -133,10 +137,9 @@ def f64(buf: np.ndarray, at: int) -> float:
 
 
 @njit(cache=True, nogil=True)
-def valid(buf, n, kind, session, key, scratch, md_len) -> bool:
-    """Whether ``buf[:n]`` is a frame of ``kind`` of ``session`` whose MAC holds (``key``
-    empty: an unkeyed link)."""
-    body = SENSOR_BODY if kind == SENSOR else COMMAND_BODY
+def valid(buf, n, kind, body, session, key, scratch, md_len) -> bool:
+    """Whether ``buf[:n]`` is a frame of ``kind`` (``body`` bytes unkeyed) of ``session``
+    whose MAC holds (``key`` empty: an unkeyed link)."""
     if n != body + (MAC_SIZE if key.size else 0) or n < HEADER_SIZE:
         return False
     if buf[0] | (buf[1] << 8) != MAGIC or buf[2] != VERSION or buf[3] != kind:
@@ -169,12 +172,22 @@ def read_sensor(buf: np.ndarray, meas: np.ndarray, head: np.ndarray) -> None:
 @njit(cache=True, nogil=True)
 def write_command(out, session, seq, flags, u_v, key, scratch, md_len) -> int:
     """A command frame in ``out``; its size."""
-    out[0], out[1], out[2], out[3] = MAGIC & 0xFF, MAGIC >> 8, VERSION, COMMAND
-    out[4:8].view(np.uint32)[0] = session
-    out[8:12].view(np.uint32)[0] = seq
+    write_header(out, COMMAND, session, seq)
     out[C_FLAGS : C_FLAGS + 4].view(np.uint32)[0] = flags
     out[C_U : C_U + 8].view(np.float64)[0] = u_v
-    n = COMMAND_BODY
+    return seal(out, COMMAND_BODY, key, scratch, md_len)
+
+
+@njit(cache=True, nogil=True)
+def write_header(out, kind, session, seq) -> None:
+    out[0], out[1], out[2], out[3] = MAGIC & 0xFF, MAGIC >> 8, VERSION, kind
+    out[4:8].view(np.uint32)[0] = session
+    out[8:12].view(np.uint32)[0] = seq
+
+
+@njit(cache=True, nogil=True)
+def seal(out, n, key, scratch, md_len) -> int:
+    """The MAC after ``out[:n]`` on a keyed link; the frame's size."""
     if key.size:
         mac(key, out, n, scratch, md_len)
         out[n : n + MAC_SIZE] = scratch[:MAC_SIZE]

@@ -176,6 +176,9 @@ _NAMES = [f.name for f in fields(BenchParams)]
     P_INVM,  # 1 / M
 ) = range(len(_NAMES) + 6)
 N_PARAMS = P_INVM + 1
+_DERIVED = ("k_flow", "phi_laminar", "laminar_slope", "krt", "inv_1_minus_b", "inv_mass")
+#: the flat model's names in order, with its size (a job carries it: link/job.py)
+MODEL_SIGNATURE = f"bench_params/{N_PARAMS}:" + ",".join(_NAMES + list(_DERIVED))
 assert _NAMES[P_SSTOP] == "stop_area_m2" and _NAMES[P_CMAX] == "c_max_m3_s_pa"
 assert P_KFLOW == len(_NAMES)
 

@@ -13,24 +13,38 @@ class RawClient:
     """A UDP socket that speaks the link's frames to ``port`` on loopback."""
 
     def __init__(self, port: int, key: bytes | None = None, timeout: float = 5.0):
-        self.link = P.Link(key)
+        self.shared = P.Link(key)  # the handshake's
+        self.link = self.shared  # the session's, once one is open
+        self.welcome: P.Frame | None = None
+        self.busy = False
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.settimeout(timeout)
         self.sock.connect(("127.0.0.1", port))
         self.session = 0
 
     def hello(self, period_us: int = 1000, tries: int = 100, mode: int = P.MODE_HOST) -> int:
-        """Open a session; its id (0 when the device did not welcome this client)."""
-        nonce = P.new_nonce()
+        """Open a session (HELLO, CHALLENGE, HELLO with its cookie, WELCOME); its id (0
+        when the device did not welcome this client: ``busy`` says whether it said it
+        serves another host). The session's frames are sealed with its own key."""
+        nonce, cookie = P.new_nonce(), 0
+        self.busy = False
         self.sock.settimeout(0.05)
         try:
             for _ in range(tries):
-                self.sock.send(self.link.pack(P.HELLO, 0, 0, period_us, mode, nonce))
+                self.sock.send(self.shared.pack(P.HELLO, 0, 0, period_us, mode, 0, nonce, cookie))
                 try:
                     while True:
-                        f = self.link.unpack(self.sock.recv(512))
-                        if f.kind == P.WELCOME and f.payload[2] == nonce:
+                        f = self.shared.unpack(self.sock.recv(512))
+                        if f.kind == P.CHALLENGE and f.payload[3] == nonce:
+                            self.busy = bool(f.payload[0] & P.CH_BUSY)
+                            if f.payload[4] and f.payload[4] != cookie:
+                                cookie = f.payload[4]  # answered at once, in this try
+                                self.sock.send(self.shared.pack(P.HELLO, 0, 0, period_us, mode,
+                                                                0, nonce, cookie))  # fmt: skip
+                        if f.kind == P.WELCOME and f.payload[3:] == (nonce, cookie):
                             self.session = f.session
+                            self.link = self.shared.for_session(nonce, cookie, f.session)
+                            self.welcome = f
                             return f.session
                 except (TimeoutError, P.FrameError):
                     continue
@@ -99,17 +113,32 @@ class RawClient:
         return out
 
     def wait_for_a_host(self, stop) -> None:
-        """Until another host holds the device's session (or ``stop`` is set): an unkeyed
-        device serves whoever says HELLO first, so an intruder that means to be refused
-        waits until the device, once seen to welcome it, refuses it."""
-        seen = False
+        """Until another host holds the device's session (the device answers "busy"), or
+        ``stop`` is set: an unkeyed device serves whoever says HELLO first, so an intruder
+        that means to be refused waits until the device refuses it."""
         while not stop.is_set():
-            if self.hello(tries=1 if not seen else 5):
-                seen = True
+            if self.hello(tries=1):
                 self.bye()
                 time.sleep(0.01)
-            elif seen:
+            elif self.busy:
                 return
+
+    def say_hello_and_leave(self, nonce: int, mode: int = P.MODE_HOST) -> None:
+        """An intruder's HELLO (on a non-blocking socket), with a guessed cookie; should
+        the device be free after all (the host not there yet) and welcome it through
+        the challenge, it leaves at once."""
+        self.sock.send(self.shared.pack(P.HELLO, 0, 0, 1000, mode, 0, nonce, nonce ^ 0x5A5A))
+        while True:
+            try:
+                f = self.shared.unpack(self.sock.recv(2048))
+            except (BlockingIOError, P.FrameError):
+                return
+            if f.kind == P.CHALLENGE and f.payload[4]:
+                self.sock.send(self.shared.pack(P.HELLO, 0, 0, 1000, mode, 0, f.payload[3],
+                                                f.payload[4]))  # fmt: skip
+            elif f.kind == P.WELCOME:
+                link = self.shared.for_session(f.payload[3], f.payload[4], f.session)
+                self.sock.send(link.pack(P.BYE, f.session, 0))
 
     def bye(self) -> None:
         self.sock.send(self.link.pack(P.BYE, self.session, 0))
