@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 from typing import Annotated
 
 import typer
@@ -137,13 +138,24 @@ def emulate(
         console.print(warning, highlight=False)
     granted = realtime.realtime_thread(realtime.DEVICE_PRIORITY)
     console.print(f"real time: {granted}, {realtime.lock_memory()}", highlight=False)
+    signal.signal(signal.SIGTERM, _terminated)
     try:
         emu.serve()
     except KeyboardInterrupt:
         console.print(f"stopped; {emu.late} late commands", highlight=False)
         raise typer.Exit(EXIT_ABORTED) from None
+    except _Terminated:
+        console.print(f"stopped (SIGTERM); {emu.late} late commands", highlight=False)
     finally:
         emu.close()
+
+
+class _Terminated(Exception):
+    """SIGTERM: the emulator stops where it is (its bench with it), and says so."""
+
+
+def _terminated(signum, frame) -> None:
+    raise _Terminated
 
 
 def _check_start(prof, start_position_m: float | None) -> None:

@@ -80,6 +80,10 @@ class AgeingSpecimen:
             self.peak = 0.0
 
 
+#: a device with no session open waits this long at most for a datagram
+IDLE_WAIT_S = 0.02
+NOISE_BLOCK = 10_000  # samples of sensor noise drawn at a time
+
 # the command is polled for this long after the sensor frame went out (a process woken
 # by its arrival can take hundreds of us to run on a virtual machine's idle CPU)
 SPIN_S = 3e-4
@@ -141,6 +145,8 @@ class Emulator:
         self.options = options or EmulatorOptions()
         self.bench = BenchParams.from_bench(profile.bench)
         self.sensors = SensorParams.from_profile(profile.bench.sensors)
+        self.sensors_array = self.sensors.to_array()
+        self._noise_block, self._noise = -1, np.zeros((0, N_MEAS))
         self.device = DeviceSession(
             P.Link(key),
             u_max=profile.bench.valve.u_max_v,
@@ -184,43 +190,38 @@ class Emulator:
 
         Long because it is the device's one real-time loop: every period it injects the
         faults asked for, senses, sends, awaits the command and steps the plant, in that
-        order; split up, that timeline would be scattered over functions."""
-        p, s = self.bench.to_array(), self.sensors.to_array()
+        order; split up, that timeline would be scattered over functions. While no
+        session is open it waits for a datagram without spinning (:meth:`_idle`)."""
         o, dev = self.options, self.device
-        x = held_state(
+        self._x = held_state(
             self.bench,
             o.start_m if o.start_m is not None else self.profile.references.position.start_m,
         )
+        self._p, x = self.bench.to_array(), self._x
         dt = self.profile.control.sample_period_s
-        substeps = self.profile.control.substeps
         meas = np.zeros(N_MEAS)
-        block = 10_000
-        seed = self.profile.campaign.seed
         gc.collect()
         gc.freeze()  # what is loaded stays out of the collector's walks: no pauses of ms
         self.sock.settimeout(None)
         data, addr = self.sock.recvfrom(2048)  # the clock starts with the first datagram
         self.sock.setblocking(False)
         self._reply(dev.receive(data, addr, 0), addr)
-        k = 0
-        noise = noise_stream(seed, 10_000_000, block)
-        self.rng = np.random.default_rng(seed + 1)
+        self.rng = np.random.default_rng(self.profile.campaign.seed + 1)
         frozen_y = None
-        specimen = AgeingSpecimen(self.profile, p)
+        self._specimen = AgeingSpecimen(self.profile, self._p)
         self.in_transit: deque[tuple[float, bytes, tuple]] = deque()  # (due, frame, to)
         self.held_back: bytes | None = None  # a frame sent after the next one (reordering)
-        t0 = time.perf_counter()
+        self._t0 = t0 = time.perf_counter()
+        k = 0
         while o.max_samples is None or k < o.max_samples:
             t = k * dt
             if o.disconnect_after_s is not None and t >= o.disconnect_after_s:
                 return
-            supply = 0
-            if o.supply_drop_after_s is not None and t >= o.supply_drop_after_s:
-                p[P_PS] = o.supply_drop_to_pa
-                supply = P.ST_SUPPLY_LOW
-            if k % block == 0 and k:
-                noise = noise_stream(seed, 10_000_000 + k // block, block)
-            measure(x, p, s, noise[k % block], meas)
+            if not dev.open and not self.in_transit:
+                k = self._idle(k)
+                continue
+            supply = self._faults(t)
+            measure(x, self._p, self.sensors_array, self._noise_row(k), meas)
             if o.freeze_position_after_s is not None and t >= o.freeze_position_after_s:
                 frozen_y = meas[M_Y] if frozen_y is None else frozen_y
                 meas[M_Y] = frozen_y
@@ -245,13 +246,53 @@ class Emulator:
             if not dev.executes:
                 self._await_command(k, t0 + (k + 0.8) * dt)
             dev.end_period()
-            advance(x, dev.u, p, dt, substeps)
-            specimen.feel(contact_force(x[X_Y], x[X_V], p))
+            self._step_plant()
             k += 1
             # device-executed, the command is always the period's own (the plant runs in
             # its own time): a late start shows in the sampling jitter, not as lateness
             _wait_until(t0 + k * dt)
         return
+
+    def _faults(self, t: float) -> int:
+        """The supply's fault, from its time on: the status bit it sets."""
+        o = self.options
+        if o.supply_drop_after_s is not None and t >= o.supply_drop_after_s:
+            self._p[P_PS] = o.supply_drop_to_pa
+            return P.ST_SUPPLY_LOW
+        return 0
+
+    def _noise_row(self, k: int) -> np.ndarray:
+        """The sensors' noise of sample ``k`` (a block of draws at a time)."""
+        block = NOISE_BLOCK
+        if k // block != self._noise_block:
+            self._noise_block = k // block
+            self._noise = noise_stream(self.profile.campaign.seed, 10_000_000 + k // block, block)
+        return self._noise[k % block]
+
+    def _step_plant(self) -> None:
+        """One period of the plant under the command applied, and the specimen's ageing."""
+        x, p = self._x, self._p
+        advance(x, self.device.u, p, self.profile.control.sample_period_s,
+                self.profile.control.substeps)  # fmt: skip
+        self._specimen.feel(contact_force(x[X_Y], x[X_V], p))
+
+    def _idle(self, k: int) -> int:
+        """No session: wait for a datagram (at most IDLE_WAIT_S, without spinning), then
+        run the plant for the periods that passed (in its safe state: the carriage coasts
+        to rest); the sample number to go on from. A datagram that came is taken at it."""
+        o, dev, dt = self.options, self.device, self.profile.control.sample_period_s
+        ready, _, _ = select.select([self.sock], [], [], IDLE_WAIT_S)
+        now = int((time.perf_counter() - self._t0) / dt)
+        while k < now and (o.max_samples is None or k < o.max_samples):
+            if o.disconnect_after_s is not None and k * dt >= o.disconnect_after_s:
+                return k
+            self._faults(k * dt)
+            dev.end_period()
+            self._step_plant()
+            k += 1
+        if ready:
+            self._drain(k)
+        return k
 
     def _emit(self, frame: bytes) -> None:
         """Send ``frame`` to the session's host, through the faults asked for."""
