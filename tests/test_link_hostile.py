@@ -218,3 +218,26 @@ def test_a_frame_of_another_session_of_the_same_host_does_not_hold(ctl):
     second.load(a_job(ctl))
     second.send(bytes(beat))
     assert second.period(MEAS) == (0, -1) and second.dev.counters.foreign == 1
+
+
+def test_replays_do_not_hold_a_session_open_for_a_host_that_has_gone(ctl):
+    """Only fresh frames tell that the host is alive: a session whose host is gone ends
+    after ``session_timeout`` periods however much of it is replayed, and the next host
+    is welcomed."""
+    d = running(ctl)
+    d.dev.session_timeout = 300
+    captured = []
+    for k in range(100):
+        if k % 10 == 0:
+            captured.append(d.heartbeat())
+            d.send(captured[-1])
+        d.period(MEAS)
+    ask = d.link.pack(P.RESEND, d.s, 0, 1)
+    for k in range(400):  # the host is gone; its frames come back every period
+        d.send(captured[k % len(captured)])
+        d.send(ask)
+        d.period(MEAS)
+    assert not d.dev.open
+    other = d.shared.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, 0, 77, 0)
+    ch = d.shared.unpack(d.dev.receive(other, ("127.0.0.1", 40002), 500))
+    assert ch.kind == P.CHALLENGE and not ch.payload[0] & P.CH_BUSY

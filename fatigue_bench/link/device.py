@@ -51,6 +51,7 @@ from .executor import Executor, Telemetry
 LATCHED = P.ST_ESTOP | P.ST_WATCHDOG | P.ST_FAULT | P.ST_BAD_COMMAND | P.ST_LIMIT
 #: a cookie is valid in the epoch it was made in and the next one (periods an epoch)
 COOKIE_PERIODS = 1000
+HEADER, CHUNK = struct.Struct("<HBBII"), struct.Struct("<II")
 #: RESENDs a device answers in one period (a replayed flood cannot flood the host)
 RESENDS_PER_PERIOD = 16
 
@@ -136,13 +137,15 @@ class DeviceSession:
 
     def receive(self, data: bytes, addr, k: int) -> bytes | None:
         """Take one datagram during sample ``k``; the reply to send back to ``addr``, if any."""
+        if self.open and addr == self.peer and self._stale_at_sight(data):
+            self.counters.stale += 1  # dropped before its MAC is even checked
+            return None
         if self.open and addr == self.peer:
             try:
                 f = self.slink.unpack(data)
             except P.FrameError:
                 f = None
             if f is not None and f.session == self.session and f.kind != P.HELLO:
-                self._silent = 0
                 return self._in_session(f, k)
         try:
             f = self.link.unpack(data)
@@ -154,7 +157,29 @@ class DeviceSession:
         self.counters.foreign += 1
         return None
 
+    def _stale_at_sight(self, data: bytes) -> bool:
+        """Whether a datagram from the host's address would change nothing even if its MAC
+        held, from its header alone: a heartbeat or a command not newer than the newest
+        taken, a chunk of a job already started, or of the job being assembled that the
+        device already has. A replayed flood costs the device little that way."""
+        if len(data) < P.HEADER_SIZE + 8:
+            return False
+        magic, version, kind, session, seq = HEADER.unpack_from(data)
+        if magic != P.MAGIC or version != P.VERSION or session != self.session:
+            return False
+        if kind == P.COMMAND and self.mode == P.MODE_HOST:
+            return seq < self._newest  # (the newest again is a duplicate, counted as such)
+        if kind == P.HEARTBEAT and self.mode == P.MODE_DEVICE:
+            return seq <= self._newest
+        if kind == P.JOB_DATA:
+            offset, count = CHUNK.unpack_from(data, P.HEADER_SIZE)
+            return self.executor.has(seq, offset, count)
+        return False
+
     def _in_session(self, f: P.Frame, k: int) -> bytes | None:
+        """A frame of the session whose MAC holds; what it asks is done only when it is
+        fresh, and only a fresh frame tells that the host is alive (``_silent``): a
+        replay never holds a session open for a host that has gone."""
         if f.kind == P.BYE:
             self._close()
         elif f.kind == P.COMMAND and self.mode == P.MODE_HOST:
@@ -162,7 +187,9 @@ class DeviceSession:
         elif self.executes and f.kind == P.HEARTBEAT:
             self._heartbeat(f)
         elif self.executes and f.kind == P.JOB_DATA:
-            if not self.executor.data(f.seq, f.payload):
+            if self.executor.data(f.seq, f.payload):
+                self._silent = 0
+            else:
                 self.counters.stale += 1
         elif self.executes and f.kind == P.JOB_COMMIT:
             answer = self.executor.commit(f.seq, f.payload)
@@ -235,7 +262,7 @@ class DeviceSession:
             self.counters.stale += 1  # late: it answers no sample now
             return
         self._newest = c.seq
-        self._got = True
+        self._got, self._silent = True, 0
         if not self._obey_stop(c.flags, c.u_v):
             if self.status & LATCHED:
                 return  # held in the safe state until a disable resets it
@@ -270,7 +297,7 @@ class DeviceSession:
             self.counters.stale += 1  # delayed past its time: the host may be gone
             return
         self._newest = f.seq
-        self._got = True
+        self._got, self._silent = True, 0
         if self._obey_stop(flags if not running else P.FL_ENABLE, 0.0):
             return
         if running and not self.status & LATCHED:

@@ -58,6 +58,16 @@ class Executor:
         self.assembly.add(offset, count, np.asarray(payload[3:]))
         return True
 
+    def has(self, job_id: int, offset: int, count: int) -> bool:
+        """Whether a chunk would add nothing: of a job already started (or older), or
+        words of the job being assembled that it already has."""
+        if job_id <= self.job_id:
+            return True
+        a = self.assembly
+        if a is None or a.job_id != job_id or count > P.JOB_WORDS:
+            return False
+        return offset + count <= a.have.size and bool(a.have[offset : offset + count].all())
+
     def commit(self, job_id: int, payload: tuple) -> tuple[int, int] | None:
         """The JOB_READY payload that answers a commit of ``job_id`` (None: a stale commit,
         of a job older than the one that runs, not answered)."""
