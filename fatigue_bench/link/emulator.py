@@ -4,7 +4,7 @@ It is the clock: every period it samples the plant's sensors, sends the sensor f
 to the session's host, waits up to 0.8 T for the command that answers it, applies it
 (or holds the last one and counts it late), and advances the plant one period. What
 it obeys, and from whom, is :class:`~fatigue_bench.link.device.DeviceSession`'s: one
-host per session, stops whatever their sequence number, the safe state on a bad
+host per session, only fresh frames obeyed, the safe state on a bad
 command or when commands stop. It runs before and between sessions too (the carriage
 coasts in its safe state), from the first datagram it receives.
 """
