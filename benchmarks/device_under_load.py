@@ -47,8 +47,9 @@ def main() -> int:
             for i in range(o.runs):
                 out = Path(tmp) / f"run{i:02d}"
                 t0 = time.monotonic()
-                r = _cli("run", o.profile, "--plant", f"udp://127.0.0.1:{port}?executes=device",
-                         "--cycles", str(o.cycles), "--out", str(out), "--no-report", "--quiet")  # fmt: skip
+                plant = f"udp://127.0.0.1:{port}?executes=device"
+                r = _cli("run", o.profile, "--plant", plant, "--cycles", str(o.cycles),
+                         "--out", str(out), "--no-report", "--quiet")  # fmt: skip
                 stdout, stderr = r.communicate(timeout=1800)
                 loads.append(os.getloadavg()[0])
                 man = json.loads((out / "manifest.json").read_text())
