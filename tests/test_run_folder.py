@@ -323,6 +323,32 @@ def test_a_link_in_the_folder_is_never_written_through(stopped, tmp_path, name):
         assert not any(outside.iterdir())
 
 
+@pytest.mark.parametrize(
+    "name",
+    [
+        "cycles.csv",
+        "journal.bin",
+        "manifest.json",
+        "summary.json",
+        "cycles.parquet",
+        "run.lock",
+    ],  # fmt: skip
+)
+def test_a_hard_link_in_the_folder_is_never_written_through(stopped, tmp_path, name):
+    """The files of an interrupted run replaced by hard links to files outside it: the
+    resume is refused, naming the file, and the outside file is unchanged."""
+    target = stopped / name
+    outside = tmp_path / "outside"
+    outside.write_bytes(target.read_bytes() if target.exists() else b"precious\n")
+    before = outside.read_bytes()
+    target.unlink(missing_ok=True)
+    os.link(outside, target)
+    with pytest.raises(InputError, match="is a hard link") as err:
+        resume_run(stopped, load_checked, lambda _p: SimulatedBench).run()
+    assert name in str(err.value)
+    assert outside.read_bytes() == before
+
+
 def test_without_the_csv_mirror_nothing_is_lost(tmp_path, reference):
     prof = apply_checked(_profile(), {"outputs.csv": False}, "--set")
     path = tmp_path / "run"

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..spec.statistics import STATISTICS
-from .files import atomic_writer, open_append
+from .files import atomic_writer, open_append, truncate
 
 COLUMNS = list(STATISTICS)
 #: how much of the file's end a repair reads
@@ -70,8 +70,7 @@ def repair(path: Path, last_cycle: int, tail: list[np.ndarray], all_rows: Iterat
     if csv_cycle < 0 or behind < 0 or behind > len(tail):
         rewrite(path, all_rows)
         return [*notes, "cycles.csv did not match the journal: rewritten from it"]
-    with open(path, "r+b") as f:
-        f.truncate(keep)
+    truncate(path, keep)
     if behind:
         with open_append(path, binary=False) as f:
             f.writelines(row_text(r) + "\n" for r in tail[len(tail) - behind :])

@@ -3,6 +3,8 @@
 * No file of a run folder is followed through a symbolic link: appends open with
   ``O_NOFOLLOW``, replacements write a fresh temporary file (``O_EXCL``) and rename it
   over the name, which replaces a link instead of writing through it.
+  A file with another name (a hard link) is never written either: it would change the
+  other name's file too.
 * Reads are of regular files only, bounded in size.
 * :class:`FolderLock` is an exclusive ``fcntl`` lock held for a writer's whole life; the
   kernel releases it when the process dies, even by ``kill -9``.
@@ -42,18 +44,49 @@ def _refuse_link(path: Path) -> None:
             "is a symbolic link: a run folder's files are written in the folder itself, "
             "never through a link; remove the link",
         )
+    _refuse_hard_link(path, st)
 
 
-def open_append(path: Path, binary: bool = True):
-    """``path`` opened for appending (created if missing), never through a link."""
-    flags = os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC
+def _refuse_hard_link(path: Path, st: os.stat_result) -> None:
+    """A regular file with another name elsewhere: writing it would write that one too."""
+    if stat.S_ISREG(st.st_mode) and st.st_nlink > 1:
+        raise NotInFolder.single(
+            str(path),
+            f"is a hard link ({st.st_nlink} names share it): a run folder's files are written "
+            "in the folder itself, and writing this one would change the other names too; "
+            "replace it with a copy of its own (cp, then mv over it) or remove the link",
+        )
+
+
+def _open_own(path: Path, flags: int, mode: int = 0o644) -> int:
+    """``os.open`` of a file of the run folder, never through a symbolic or a hard link."""
     try:
-        fd = os.open(path, flags, 0o644)
+        fd = os.open(path, flags | os.O_NOFOLLOW | os.O_CLOEXEC, mode)
     except OSError as exc:
         if exc.errno == errno.ELOOP:
             _refuse_link(path)
         raise
+    try:
+        _refuse_hard_link(path, os.fstat(fd))
+    except BaseException:
+        os.close(fd)
+        raise
+    return fd
+
+
+def open_append(path: Path, binary: bool = True):
+    """``path`` opened for appending (created if missing), never through a link."""
+    fd = _open_own(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT)
     return os.fdopen(fd, "ab" if binary else "a", newline=None if binary else "")
+
+
+def truncate(path: Path, size: int) -> None:
+    """Cut ``path`` to ``size`` bytes, never through a link."""
+    fd = _open_own(path, os.O_WRONLY)
+    try:
+        os.ftruncate(fd, size)
+    finally:
+        os.close(fd)
 
 
 @contextlib.contextmanager
@@ -139,12 +172,9 @@ class FolderLock:
         self._fd: int | None = None
 
     def acquire(self, command: str, since: str) -> None:
-        flags = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC
         try:
-            fd = os.open(self.path, flags, 0o644)
+            fd = _open_own(self.path, os.O_RDWR | os.O_CREAT)
         except OSError as exc:
-            if exc.errno == errno.ELOOP:
-                _refuse_link(self.path)
             raise InputError.single(
                 str(self.path.parent), f"cannot be locked for writing: {exc.strerror}"
             ) from None

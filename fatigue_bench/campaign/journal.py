@@ -35,7 +35,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import csv_mirror
-from .files import atomic_writer, fsync_dir, not_a_link, open_append
+from .files import atomic_writer, fsync_dir, not_a_link, open_append, truncate
 from .journal_records import (
     COLUMNS,
     END_LIMIT_STOP,
@@ -146,8 +146,7 @@ class Journal:
                 f"journal.bin: the record after cycle {last.cycle} {kind}; going back to "
                 f"cycle {last.cycle}: cycles from {last.cycle + 1} on run again"
             )
-            with open(self.path, "r+b") as f:
-                f.truncate(good_bytes)
+            truncate(self.path, good_bytes)
         self._tail = [e.row for e in entries if e.cycle > last_part]
         self._last_record = None
         if self.csv:
