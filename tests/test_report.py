@@ -78,6 +78,32 @@ def test_partial_run_report_says_so(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_report_drawn_while_a_run_writes_the_folder_says_so_and_does_not_outlive_it(
+    tmp_path, capsys
+):
+    """The issue's probe: `report D` while `run --resume D --no-report` goes on. The report
+    says it was drawn in progress; the resumed run, which draws none of its own, removes
+    it at its end instead of leaving "11 of 400 cycles" beside a complete table."""
+    from fatigue_bench.campaign.files import FolderLock
+
+    run = make_run(tmp_path / "run", cycles=6, stop_after=2)
+    lock = FolderLock(run)
+    lock.acquire("fatigue-bench run --resume (a test)", "now")
+    try:
+        md = build_report(run)["summary"].read_text()
+    finally:
+        lock.release()
+    assert "In progress: drawn while process" in md and "a test" in md
+    assert "Interrupted" not in md
+    code, out = run_cli(["run", "--resume", str(run), "--no-report"], capsys)
+    assert code == 0, out
+    assert not (run / "report.html").exists() and not (run / "summary.md").exists()
+    assert "removed report.html and summary.md" in out and "fatigue-bench report" in out
+    page = build_report(run)["report"].read_text()
+    assert "6 of 6 cycles completed" in page and "In progress" not in page
+
+
+@pytest.mark.slow
 def test_comparison_over_three_runs(tmp_path, run_dir, capsys):
     other = make_run(tmp_path / "seed7", cycles=3, seed=7)
     third = make_run(tmp_path / "thr", cycles=3, threshold=0.2268)

@@ -160,6 +160,22 @@ def not_a_link(path: Path) -> None:
     _refuse_link(path)
 
 
+def writer_of(folder: Path, name: str = "run.lock") -> str:
+    """Who writes ``folder`` now, in words ('' when no process holds its lock): a reader
+    (a report, ``watch``) tells a run in progress from one that stopped."""
+    try:
+        fd = os.open(folder / name, os.O_RDONLY | os.O_NOFOLLOW | os.O_CLOEXEC)
+    except OSError:
+        return ""
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return FolderLock._holder(fd)
+    finally:
+        os.close(fd)  # (a lock taken is released with it)
+    return ""
+
+
 class FolderLock:
     """An exclusive lock on a folder, held by one writer (a run, a resume, a sweep).
 

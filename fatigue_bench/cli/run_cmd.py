@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from .app import EXIT_ABORTED, EXIT_FAILED_ACCEPTANCE, EXIT_OK, app
+from .app import EXIT_ABORTED, EXIT_FAILED_ACCEPTANCE, EXIT_OK, app, console
 from .options import JunitOption, PlantOption, SetOption
 
 _STOP = {"flag": False}
@@ -52,6 +52,21 @@ _NoReport = Annotated[
 ]
 
 
+def _drop_stale_report(folder: Path) -> None:
+    """A run that draws no report of its own leaves none of an earlier state behind (one
+    drawn before a resume, or while the run went on): it would say the wrong thing."""
+    stale = [n for n in ("report.html", "summary.md") if (folder / n).is_file()]
+    for name in stale:
+        (folder / name).unlink()
+    if stale:
+        console.print(
+            f"  removed {' and '.join(stale)}, drawn before the run's end (out of date); "
+            f"draw the report with: fatigue-bench report {folder}",
+            highlight=False,
+            soft_wrap=True,
+        )
+
+
 @app.command()
 def run(
     profile: _Profile = None,
@@ -87,6 +102,8 @@ def run(
             signal.signal(s, h)
     if prof.outputs.report and not no_report and outcome.completed:
         draw_report(outcome.folder, interrupted=outcome.status == "interrupted")
+    else:
+        _drop_stale_report(outcome.folder)
     if outcome.status in ("interrupted", "aborted"):
         raise typer.Exit(EXIT_ABORTED)
     raise typer.Exit(EXIT_FAILED_ACCEPTANCE if outcome.status == "failed-acceptance" else EXIT_OK)

@@ -10,7 +10,7 @@ import yaml
 from ..spec.statistics import HEADLINE, STATISTICS
 from . import plots
 from .page import _fmt, _img, _page
-from .run_data import VERDICT, RunData, load_run, writable_dir
+from .run_data import RunData, load_run, writable_dir
 
 #: profile keys that say nothing about a run's physics or test (they never label a run)
 QUIET_KEYS = ("description", "outputs.")
@@ -110,7 +110,7 @@ def build_comparison(run_dirs: list[Path], out_dir: Path) -> dict[str, Path]:
         )
         md.append(f"| {name} | " + " | ".join(mcells) + " |")
     verdicts = "".join(
-        f"<tr><td>{html.escape(lab)}</td><td>{html.escape(VERDICT.get(r.manifest.get('status', 'running'), VERDICT['running'])[1])}</td>"  # noqa: E501
+        f"<tr><td>{html.escape(lab)}</td><td>{html.escape(r.verdict[1])}</td>"  # noqa: E501
         f"<td>{r.summary['completed_cycles']}/{r.summary['planned_cycles']}</td>"
         f"<td>{r.summary['acceptance']['failing_cycles']}</td>"
         f"<td>{html.escape(str(r.manifest.get('profile')))}</td>"

@@ -17,7 +17,7 @@ from . import cycle_plots, plots
 from .comparison import build_comparison
 from .drawing import Job, draw
 from .page import _fmt, _img, _limit_text, _page
-from .run_data import VERDICT, RunData, _u_max, load_run, report_cycles, writable_dir
+from .run_data import RunData, _u_max, load_run, report_cycles, writable_dir
 
 __all__ = ["build_comparison", "build_report", "load_run", "summary_markdown", "writable_dir"]
 
@@ -63,14 +63,16 @@ def _record_html(run: RunData) -> str:
 
 
 def _verdict_html(run: RunData) -> str:
+    cls, text = run.verdict
     status = run.manifest.get("status", "running")
-    cls, text = VERDICT.get(status, VERDICT["running"])
     done, planned = run.summary["completed_cycles"], run.summary["planned_cycles"]
     acc = run.summary["acceptance"]
     detail = f"{done} of {planned} cycles completed"
     end = run.summary.get("end") or {}
     if end.get("how") in ("specimen-failure", "limit-stop"):
         detail += f". The test ended at cycle {end['cycle']}: {html.escape(str(end['reason']))}"
+    elif run.writer:
+        detail += "; this report covers the cycles completed when it was drawn"
     elif done < planned:
         detail += (
             f"; this report covers the completed cycles only. Resume with "
@@ -85,7 +87,7 @@ def _verdict_html(run: RunData) -> str:
         detail += f". {html.escape(run.manifest['reason'])}"
     for note in run.summary.get("notes", []):
         detail += f". {html.escape(note[0].upper() + note[1:])}"
-    if status == "completed" and not acc.get("judged", True):
+    if status == "completed" and not acc.get("judged", True) and not run.writer:
         cls, text = "partial", "Completed: nothing judged (the profile has no acceptance limits)"
     return f"<div class='verdict {cls}'>{text}<small>{detail}.</small></div>"
 
@@ -247,8 +249,12 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
 def summary_markdown(run: RunData) -> str:
     m = run.manifest
     status = m.get("status", "running")
-    text = VERDICT.get(status, VERDICT["running"])[1]
-    if status == "completed" and not run.summary["acceptance"].get("judged", True):
+    text = run.verdict[1]
+    if (
+        status == "completed"
+        and not run.writer
+        and not run.summary["acceptance"].get("judged", True)
+    ):
         text = "Completed: nothing judged (the profile has no acceptance limits)"
     done, planned = run.summary["completed_cycles"], run.summary["planned_cycles"]
     lines = [

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..campaign.files import writer_of
 from ..profile.errors import InputError
 from . import plots
 
@@ -31,6 +32,16 @@ class RunData:
     summary: dict
     table: pd.DataFrame
     profile_text: str
+    writer: str = ""  # the process writing the run as it was read ('': none)
+
+    @property
+    def verdict(self) -> tuple[str, str]:
+        """The run's standing: a CSS class and its words (a run still being written says
+        so, whatever its last summary says)."""
+        if self.writer:
+            return ("partial", f"In progress: drawn while {self.writer} writes the run; draw "
+                    "the report again when it ends")  # fmt: skip
+        return VERDICT.get(self.manifest.get("status", "running"), VERDICT["running"])
 
     @property
     def name(self) -> str:
@@ -75,6 +86,7 @@ def load_run(path: Path) -> RunData:
             json.loads((path / "summary.json").read_text()),
             pd.read_parquet(path / "cycles.parquet"),
             (path / "profile.yaml").read_text(),
+            writer_of(path),
         )
     except (OSError, ValueError) as exc:
         raise InputError.single(str(path), f"cannot be read: {exc}") from None
