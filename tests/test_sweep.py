@@ -120,6 +120,37 @@ def test_resume_skips_completed_variants(tmp_path, capsys):
     assert len(pd.read_parquet(out / "variants.parquet")) == 2
 
 
+def test_a_variant_that_lost_its_summary_is_finished_again_and_an_edited_one_is_named(
+    tmp_path, capsys
+):
+    """The issue's probes: a completed variant whose summary.json was deleted is written
+    again from its journal (by the sweep's resume and by the run's own), and a completed
+    variant whose profile.yaml was edited since it ran is not taken as it stands."""
+    out = tmp_path / "sw"
+    vary = ["--vary", "control.force.bandwidth_hz=20,30,40", "--out", str(out)]
+    code, text = sweep(vary, capsys)
+    assert code == 0, text
+    v = out / "variants"
+    table = pd.read_parquet(out / "variants.parquet").set_index("id")
+    (v / "v0002" / "summary.json").unlink()
+    (v / "v0003" / "summary.json").unlink()
+    prof = v / "v0001" / "profile.yaml"
+    prof.write_text(prof.read_text().replace("bandwidth_hz: 20.0", "bandwidth_hz: 25.0"))
+    code, text = run_cli(["run", "--resume", str(v / "v0003")], capsys)
+    assert code == 0 and (v / "v0003" / "summary.json").is_file(), text
+    code, text = run_cli(["sweep", "--resume", str(out)], capsys)
+    again = pd.read_parquet(out / "variants.parquet").set_index("id")
+    assert (v / "v0002" / "summary.json").is_file()
+    for vid in ("v0002", "v0003"):
+        assert again.loc[vid, "status"] == "completed"
+        assert again.loc[vid, "pos_mae_mm_mean"] == table.loc[vid, "pos_mae_mm_mean"]
+    row = again.loc["v0001"]
+    assert row.status == "invalid" and "control.force.bandwidth_hz: 20.0 -> 25.0" in row.reason
+    assert code == 2 and "v0001: invalid" in text, text
+    man = json.loads((v / "v0002" / "manifest.json").read_text())
+    assert "summary.json missing: written again from the journal" in str(man["sessions"][-1])
+
+
 @pytest.mark.parametrize(
     ("args", "expected"),
     [

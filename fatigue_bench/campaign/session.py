@@ -176,7 +176,9 @@ def new_run(
     return Session(runner, 0)
 
 
-def _refuse_changes(path: Path, manifest: dict, profile: Profile) -> None:
+def refuse_changes(path: Path, manifest: dict, profile: Profile) -> None:
+    """InputError when ``profile`` (a run folder's profile.yaml, read back) is not the one
+    its run was sealed with (another version of the tool, or an edit since)."""
     seal = manifest["seal"]
     if seal.get("tool_version") != __version__:
         raise InputError.single(
@@ -229,9 +231,19 @@ def _same_plant(path: Path, manifest: dict, plant: str | None) -> str:
     return plant
 
 
+#: what a finished run's folder holds besides its journal (written again from it when lost)
+FINISHED_OUTPUTS = ("summary.json", "cycles.parquet")
+
+
+def outputs_missing(path: Path) -> list[str]:
+    """The finished run's outputs that are not in ``path``."""
+    return [name for name in FINISHED_OUTPUTS if not (path / name).is_file()]
+
+
 def _refuse_finished(path: Path, manifest: dict, done: int, ended: bool, planned: int) -> None:
-    """A finished run has nothing to resume (but a run not finished off is finished)."""
-    final = manifest.get("status") in (COMPLETED, FAILED_ACCEPTANCE)
+    """A finished run has nothing to resume (but a run not finished off is finished, and
+    one whose summary or table was lost has them written again from its journal)."""
+    final = manifest.get("status") in (COMPLETED, FAILED_ACCEPTANCE) and not outputs_missing(path)
     if final and ended:
         end = manifest.get("end") or {}
         raise InputError.single(
@@ -255,7 +267,7 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
     manifest = folder.read_manifest()
     plant = _same_plant(path, manifest, plant)
     profile = load(folder.profile_path)
-    _refuse_changes(path, manifest, profile)
+    refuse_changes(path, manifest, profile)
     planned = profile.campaign.cycles if cycles is None else cycles
     check_cycles("--cycles", planned)
     bench = bench_factory_for(plant)(profile)
@@ -287,6 +299,9 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
     manifest["sessions"].append(
         {"started_utc": utc_now(), "from_cycle": done + 1, "plant": plant, "command": command}
     )
+    lost = outputs_missing(path) if manifest.get("status") in (COMPLETED, FAILED_ACCEPTANCE) else []
+    if lost:
+        recovery.notes.append(f"{' and '.join(lost)} missing: written again from the journal")
     if recovery.notes:
         manifest["sessions"][-1]["repairs"] = recovery.notes
     manifest["planned_cycles"] = planned

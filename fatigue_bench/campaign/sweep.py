@@ -31,7 +31,7 @@ from ..spec.statistics import HEADLINE
 from . import workers
 from .files import atomic_writer, write_json_atomic
 from .inputs import apply_checked, load_checked
-from .session import new_run, resume_run
+from .session import new_run, outputs_missing, refuse_changes, resume_run
 from .simulated import SimulatedBench
 from .sweep_values import Dispersion, as_dispersion
 
@@ -137,9 +137,12 @@ def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row:
             "--vary",
         )
         if (folder / "manifest.json").is_file():
-            status = json.loads((folder / "manifest.json").read_text()).get("status")
-            if status in DONE:
-                return _row(folder, row)
+            manifest = json.loads((folder / "manifest.json").read_text())
+            if manifest.get("status") in DONE:
+                # a variant done is taken as it is only if it is still what it ran
+                refuse_changes(folder, manifest, load_checked(folder / "profile.yaml"))
+                if not outputs_missing(folder):
+                    return _row(folder, row)
             session = resume_run(folder, load_checked, lambda _plant: SimulatedBench)
         else:
             session = new_run(prof, SimulatedBench, "simulated", folder)
