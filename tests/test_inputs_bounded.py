@@ -35,21 +35,26 @@ CASES = {
     "merge-key": ("x: &a {p: 1}\ny:\n  <<: *a\n", "merge keys (<<) are not read"),
     "huge-file": (
         "extends: smoke\nname: big\ncampaign:\n  trace_cycles: ["
-        + ",".join(["1"] * 200_000)
+        + ",".join(["1"] * 2_000_000)
         + "]\n",
-        "larger than 256 KiB",
+        "huge-file.yaml:4:262110: field 'campaign.trace_cycles': is larger than 256 KiB",
+    ),
+    "huge-block-list": (
+        "extends: smoke\nname: big\ncampaign:\n  trace_cycles:\n" + "  - 1\n" * 60_000,
+        "field 'campaign.trace_cycles': is larger than 256 KiB",
     ),
     "huge-list": (
         "extends: smoke\nname: big\ncampaign:\n  trace_cycles: ["
         + ",".join(["1"] * 120_000)
         + "]\n",
-        "more than 20000 values",
+        "field 'campaign.trace_cycles': holds more than 20000 values",
     ),
     "long-list": (
         "extends: smoke\nname: big\ncampaign:\n  trace_cycles: ["
         + ",".join(["1"] * 10_001)
         + "]\n",
-        "at most 10000 items",
+        "not 10001. Given: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, "
+        "1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1,... (30003 characters). Valid: list",
     ),
     "extends-etc-passwd": ("extends: /etc/passwd\nname: x\n", "neither a bundled profile"),
     "nan-limit": (GOOD + "acceptance: {force_mae_n: {max: .nan}}\n", "finite number"),

@@ -225,7 +225,7 @@ def _pydantic_problems(exc: ValidationError, marks: Marks, label: str) -> list[P
         else:
             given = err.get("input")
             text = err["msg"].removeprefix("Value error, ")
-            given_s = "" if isinstance(given, dict) else f" Given: {given!r}."
+            given_s = "" if isinstance(given, dict) else f" Given: {_short(repr(given))}."
             msg = f"{text}.{given_s}{_describe_valid(loc)}"
         problems.append(Problem(file, msg, dotted, line, col))
     return problems
@@ -357,3 +357,8 @@ def apply_overrides(
     if physics:
         raise InputError(physics)
     return result
+
+
+def _short(text: str, most: int = 120) -> str:
+    """A value as the error shows it: its start, and how long it is when that is all."""
+    return text if len(text) <= most else f"{text[:most]}... ({len(text)} characters)"

@@ -71,10 +71,53 @@ def read_bytes(path: Path, label: str, limit: int = MAX_FILE_BYTES) -> bytes:
         except OSError as exc:
             raise InputError.single(label, f"cannot be read: {exc.strerror}") from None
     if len(raw) > limit:
-        raise InputError.single(
-            label, f"is larger than {limit // 1024} KiB: not a file of this kind, or far too long"
-        )
+        raise InputError([_oversize(label, raw[:limit], limit)])
     return raw
+
+
+def _oversize(label: str, head: bytes, limit: int) -> Problem:
+    """The problem of a file over ``limit`` bytes: where it crosses the limit, and in which
+    field, when its first ``limit`` bytes read as YAML (a list typed far too long)."""
+    text = head.decode("utf-8", errors="ignore")
+    message = f"is larger than {limit // 1024} KiB: not a file of this kind, or far too long"
+    path = path_at(text) if b"\x00" not in head else ""
+    if not path:
+        return Problem(label, message)
+    line, column = text.count("\n") + 1, len(text) - text.rfind("\n")
+    return Problem(label, f"{message}: the limit falls inside this field; no profile is that "
+                   "long (a list of this length is refused whatever its size)", path, line,
+                   column)  # fmt: skip
+
+
+def path_at(text: str) -> str:
+    """The key path (``campaign.trace_cycles``) of the last value in the YAML ``text``,
+    from its events (the text may stop anywhere: a file cut at a limit); '' at the top."""
+    stack: list[list] = []  # [is_mapping, key or index, expecting a key]
+    last = ""
+
+    def value_done() -> None:
+        if stack and stack[-1][0]:
+            stack[-1][1], stack[-1][2] = None, True
+        elif stack:
+            stack[-1][1] += 1
+
+    try:
+        for ev in yaml.parse(text, Loader=yaml.SafeLoader):
+            if isinstance(ev, (yaml.MappingStartEvent, yaml.SequenceStartEvent)):
+                mapping = isinstance(ev, yaml.MappingStartEvent)
+                stack.append([True, None, True] if mapping else [False, 0, False])
+            elif isinstance(ev, (yaml.MappingEndEvent, yaml.SequenceEndEvent)):
+                stack.pop()
+                value_done()
+            elif isinstance(ev, (yaml.ScalarEvent, yaml.AliasEvent)):
+                if stack and stack[-1][0] and stack[-1][2]:
+                    stack[-1][1], stack[-1][2] = getattr(ev, "value", "*"), False
+                else:
+                    last = ".".join(str(k) for is_map, k, _ in stack if is_map and k is not None)
+                    value_done()
+    except yaml.YAMLError:
+        pass  # the text stops here: the path is where it stopped
+    return last
 
 
 def read_text(path: Path, label: str, limit: int = MAX_FILE_BYTES) -> str:
@@ -223,7 +266,8 @@ def _walk(text: str, label: str) -> tuple[Any, Marks]:
     except _TooLarge as exc:
         line, col = exc.mark.line + 1, exc.mark.column + 1
         message = f"holds more than {MAX_WRITTEN} values: no profile is that large"
-        raise InputError([Problem(label, message, "", line, col)]) from None
+        where = path_at(text[: exc.mark.index])
+        raise InputError([Problem(label, message, where, line, col)]) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         what = exc.problem or "YAML syntax error"
