@@ -53,8 +53,7 @@ CASES = {
         "extends: smoke\nname: big\ncampaign:\n  trace_cycles: ["
         + ",".join(["1"] * 10_001)
         + "]\n",
-        "not 10001. Given: [1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, "
-        "1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1,... (30003 characters). Valid: list",
+        "not 10001. Given: [" + "1, " * 39 + "1,... (30003 characters). Valid: list",
     ),
     "extends-etc-passwd": ("extends: /etc/passwd\nname: x\n", "neither a bundled profile"),
     "nan-limit": (GOOD + "acceptance: {force_mae_n: {max: .nan}}\n", "finite number"),
