@@ -7,6 +7,7 @@ after its host is killed, no replayed HELLO opens a session or locks a host out.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import subprocess
 import sys
@@ -24,6 +25,7 @@ from .support.replayer import TO_DEVICE, TO_HOST, read_log
 
 LINK = str(Path(__file__).parent / "data" / "link-smoke.yaml")
 KEY = "a lab's shared key, 32 bytes long"
+ENV_KEY = {P.KEY_ENV: KEY}
 ROOT = Path(__file__).parent.parent
 
 
@@ -34,15 +36,37 @@ def _emulator(env):
     return proc, int(line.rsplit(":", 1)[1])
 
 
-def _replayer(port: int, log: Path, linger: float):
+def _replayer(port: int, log: Path):
     proc = subprocess.Popen(
         [sys.executable, "-m", "tests.support.replayer", "--to", str(port), "--log", str(log),
-         "--linger", str(linger), "--limit", "900"],  # fmt: skip
+         "--limit", "900"],  # fmt: skip
         cwd=ROOT, stdout=subprocess.PIPE, text=True, env=ENV,
     )  # fmt: skip
     line = proc.stdout.readline()
     assert line.startswith("listening on"), line
     return proc, int(line.rsplit(":", 1)[1])
+
+
+def _stop(proxy: subprocess.Popen) -> None:
+    """End the attack (its log is complete once the attacker has exited)."""
+    proxy.terminate()
+    assert proxy.wait(timeout=120) == 0
+
+
+@contextlib.contextmanager
+def _attacked(tmp_path: Path):
+    """A keyed emulator behind the replaying attacker: ``(plant, proxy, port, log)``, the
+    ``--plant`` that reaches the device through the attacker, the attacker's process, the
+    device's own port and the attacker's log."""
+    emu, port = _emulator(ENV_KEY)
+    log = tmp_path / "wire.log"
+    proxy, via = _replayer(port, log)
+    try:
+        yield f"udp://127.0.0.1:{via}?executes=device", proxy, port, log
+    finally:
+        for p in (proxy, emu):
+            p.kill()
+            p.communicate(timeout=30)
 
 
 def _sessions(records, key: bytes) -> dict[int, P.Link]:
@@ -62,12 +86,8 @@ def _sessions(records, key: bytes) -> dict[int, P.Link]:
 
 
 def test_keyed_device_executed_campaigns_complete_with_everything_replayed(tmp_path):
-    env = {P.KEY_ENV: KEY}
-    emu, port = _emulator(env)
-    log = tmp_path / "wire.log"
-    proxy, via = _replayer(port, log, linger=12.0)
-    try:
-        plant = f"udp://127.0.0.1:{via}?executes=device"
+    env = ENV_KEY
+    with _attacked(tmp_path) as (plant, proxy, port, log):
         for name in ("first", "second"):  # the second session meets the first's replays too
             r = cli("run", LINK, "--plant", plant, "--cycles", "2", "--out",
                     str(tmp_path / name), "--no-report", env=env)  # fmt: skip
@@ -81,11 +101,7 @@ def test_keyed_device_executed_campaigns_complete_with_everything_replayed(tmp_p
         c.bye()
         c.close()
         assert not any(f.status & P.ST_ENABLED for f in frames)
-        assert proxy.wait(timeout=120) == 0
-    finally:
-        for p in (proxy, emu):
-            p.kill()
-            p.communicate(timeout=30)
+        _stop(proxy)
     records = read_log(log)
     replays = [r for r in records if r[1]]
     to_device = sum(r[0] == TO_DEVICE for r in replays)
@@ -103,12 +119,8 @@ def test_replayed_heartbeats_do_not_keep_a_job_running_after_its_host_is_killed(
     """kill -9 of the host in the middle of a cycle while the attacker replays every
     heartbeat it captured: the device stops the job within two heartbeat timeouts of the
     newest sample its host had seen (the heartbeat's freshness, then its watchdog)."""
-    env = {P.KEY_ENV: KEY}
-    emu, port = _emulator(env)
-    log = tmp_path / "wire.log"
-    proxy, via = _replayer(port, log, linger=4.0)
-    try:
-        plant = f"udp://127.0.0.1:{via}?executes=device"
+    env = ENV_KEY
+    with _attacked(tmp_path) as (plant, proxy, _, log):
         host = start("run", LINK, "--plant", plant, "--out", str(tmp_path / "rt"),
                      "--no-report", env=env)  # fmt: skip
         deadline = time.monotonic() + 300
@@ -117,11 +129,8 @@ def test_replayed_heartbeats_do_not_keep_a_job_running_after_its_host_is_killed(
         assert host.poll() is None, host.communicate()  # well into the first cycle
         host.kill()
         host.communicate(timeout=30)
-        assert proxy.wait(timeout=120) == 0
-    finally:
-        for p in (proxy, emu):
-            p.kill()
-            p.communicate(timeout=30)
+        time.sleep(4.0)  # the attacker replays what it captured, the device runs on its own
+        _stop(proxy)
     records = read_log(log)
     links = _sessions(records, KEY.encode())
     assert len(links) == 1

@@ -6,9 +6,9 @@ sees this process's address as the host's and the host sees it as the device's. 
 records every datagram it forwards (FILE) and sends each one again, as it was, at
 random delays: twice within a period or two, and twice within ``--spread`` seconds.
 Replays to the device leave from the host's address, replays to the host from the
-device's, so they forge the source address a receiver trusts. It keeps replaying what
-it captured for ``--linger`` seconds after the host falls silent, then stops by itself;
-it never runs longer than ``--limit`` seconds, and it sends only to loopback.
+device's, so they forge the source address a receiver trusts. It goes on (replaying
+what it captured after the host has gone) until SIGTERM, and never runs longer than
+``--limit`` seconds; it sends only to loopback.
 
 The log is a sequence of records: direction (0 host to device, 1 device to host), 1 if
 a replay, the monotonic time (s, float64), the length (u16), the bytes.
@@ -20,6 +20,7 @@ import argparse
 import heapq
 import random
 import select
+import signal
 import socket
 import struct
 import sys
@@ -47,7 +48,6 @@ def main(argv: list[str]) -> int:
     a.add_argument("--to", type=int, required=True, help="the device's loopback port")
     a.add_argument("--log", required=True)
     a.add_argument("--spread", type=float, default=3.0)
-    a.add_argument("--linger", type=float, default=3.0)
     a.add_argument("--limit", type=float, default=600.0)
     a.add_argument("--seed", type=int, default=1)
     o = a.parse_args(argv)
@@ -62,13 +62,15 @@ def main(argv: list[str]) -> int:
     host = None
     due: list[tuple[float, int, int, bytes]] = []  # (when, order, direction, datagram)
     order = sent = 0
-    start = last_host = flushed = time.monotonic()
+    start = flushed = time.monotonic()
+    stop = {"now": False}
+    signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
     while True:
         now = time.monotonic()
         if now - flushed > 0.1:  # a reader follows the log as it grows
             log.flush()
             flushed = now
-        if now - start > o.limit or (host and now - last_host > o.linger):
+        if now - start > o.limit or stop["now"]:
             break
         wait = max(0.0, min(0.01, due[0][0] - now)) if due else 0.01
         ready, _, _ = select.select([down, up], [], [], wait)
@@ -79,7 +81,7 @@ def main(argv: list[str]) -> int:
                 continue
             now = time.monotonic()
             if sock is down:
-                host, last_host, direction = addr, now, TO_DEVICE
+                host, direction = addr, TO_DEVICE
                 up.sendto(data, device)
             else:
                 if host is None:
