@@ -101,10 +101,36 @@ def test_signal_then_resume_is_identical(reference_run, tmp_path, sig):
 
 def test_a_second_ctrl_c_skips_the_report_and_keeps_the_data(tmp_path):
     """The first Ctrl-C ends the run and draws the report, saying a second one skips it;
-    the second leaves every completed cycle and says how to draw the report later."""
+    the second leaves every completed cycle and says how to draw the report later.
+
+    The second Ctrl-C races the drawing (a few seconds): on a loaded machine this process
+    may see the "drawing" line so late that the report is done before its Ctrl-C lands.
+    That is the right outcome too (checked), and the scenario is tried again, up to three
+    times, until a Ctrl-C lands in the drawing."""
+    for attempt in range(3):
+        out = tmp_path / f"run{attempt}"
+        said, stdout, code = _two_ctrl_c(out)
+        words = "".join("".join(said).split())  # the terminal may wrap the line anywhere
+        assert code == 3, "".join(said) + stdout
+        assert "fatigue-bench run --resume" in stdout, stdout
+        man = json.loads((out / "manifest.json").read_text())
+        assert man["status"] == "interrupted"
+        assert len(pd.read_parquet(out / "cycles.parquet")) == man["completed_cycles"] >= 30
+        if "report: " in stdout:  # drawn before the second Ctrl-C: too late to skip it
+            assert (out / "report.html").exists()
+            continue
+        assert "reportskipped(interrupted);thedataisintact:drawitwith" in words, words + stdout
+        assert f"'fatigue-benchreport{out}'" in words
+        assert not (out / "report.html").exists()
+        return
+    pytest.fail("the second Ctrl-C came after the report was drawn, three times")
+
+
+def _two_ctrl_c(out):
+    """A run stopped by Ctrl-C, and Ctrl-C again once it says it draws the report: what
+    it wrote to stderr (lines), to stdout, and its exit code."""
     import threading
 
-    out = tmp_path / "run"
     proc = start("run", "smoke", "--cycles", "400", "--out", str(out), "--quiet")
     wait_rows(out / "cycles.csv", 30, proc)
     said, drawing = [], threading.Event()
@@ -123,14 +149,7 @@ def test_a_second_ctrl_c_skips_the_report_and_keeps_the_data(tmp_path):
     reader.join(30)
     stdout = proc.stdout.read()
     proc.stdout.close(), proc.stderr.close()
-    assert proc.returncode == 3, "".join(said)
-    words = "".join("".join(said).split())  # the terminal may wrap the line anywhere
-    assert "reportskipped(interrupted);thedataisintact:drawitwith" in words
-    assert f"'fatigue-benchreport{out}'" in words
-    assert "fatigue-bench run --resume" in stdout and not (out / "report.html").exists()
-    man = json.loads((out / "manifest.json").read_text())
-    assert man["status"] == "interrupted"
-    assert len(pd.read_parquet(out / "cycles.parquet")) == man["completed_cycles"] >= 30
+    return said, stdout, proc.returncode
 
 
 def test_kill_9_loses_at_most_the_cycle_in_progress_and_resumes(reference_run, tmp_path):
