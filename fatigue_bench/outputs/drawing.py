@@ -46,6 +46,8 @@ def draw(jobs: dict[str, Job]) -> dict[str, Path]:
     from .plots import _plt
 
     _plt()  # matplotlib imported once, before the fork, not by every worker
+    for stream in (sys.stdout, sys.stderr):  # or each worker says again what waits in them
+        stream.flush()
     with warnings.catch_warnings():
         # Python 3.12+ warns about fork in a process with threads (numpy's, arrow's); the
         # workers only draw with matplotlib and never touch those pools
