@@ -9,6 +9,8 @@ tests/test_link_replay.py.
 
 from __future__ import annotations
 
+import zlib
+
 import numpy as np
 import pytest
 
@@ -241,3 +243,108 @@ def test_replays_do_not_hold_a_session_open_for_a_host_that_has_gone(ctl):
     other = d.shared.pack(P.HELLO, 0, 0, 1000, P.MODE_HOST, 0, 77, 0)
     ch = d.shared.unpack(d.dev.receive(other, ("127.0.0.1", 40002), 500))
     assert ch.kind == P.CHALLENGE and not ch.payload[0] & P.CH_BUSY
+
+
+# --- over the wire, against the running emulator ----------------------------------------
+def test_a_malformed_job_over_the_wire_is_refused_and_the_emulator_lives_on(ctl):
+    """The issue's probes, sent by a keyed host of its own session: a state of 0 words
+    and 127 constants (the total kept), a word that is not a number. The device refuses
+    each (it crashed with SIGSEGV, or applied -10 V), runs nothing, and serves on."""
+    from .support.link_client import RawClient
+    from .test_link_device import start_emulator
+
+    env = {P.KEY_ENV: KEY.decode()}
+    proc, port = start_emulator(env=env)
+    try:
+        c = RawClient(port, key=KEY)
+        assert c.hello(mode=P.MODE_DEVICE)
+        job = a_job(ctl)
+        n_c, st = job.c.size, job.st.size
+        bad = {
+            1: _commit_with(job, state=0, constants=n_c + st),
+            2: _commit_with(job, constants=n_c - 14, rows=51),
+        }
+        for job_id, commit in bad.items():
+            for f in job.frames(c.link, c.session, job_id):
+                c.sock.send(f)
+            c.sock.send(c.link.pack(P.JOB_COMMIT, c.session, job_id, *commit))
+            assert _ready(c, job_id) == (REFUSED, BAD_LAYOUT)
+        w = job.words.copy()
+        w[len(LIMITS) + 2] = np.nan
+        for at in range(0, w.size, P.JOB_WORDS):
+            part = np.zeros(P.JOB_WORDS)
+            part[: min(P.JOB_WORDS, w.size - at)] = w[at : at + P.JOB_WORDS]
+            c.sock.send(c.link.pack(P.JOB_DATA, c.session, 3, at,
+                                    min(P.JOB_WORDS, w.size - at), 0, *part))  # fmt: skip
+        crc_ok = _commit_with(job, crc=zlib.crc32(w.astype("<f8").tobytes()))
+        c.sock.send(c.link.pack(P.JOB_COMMIT, c.session, 3, *crc_ok))
+        assert _ready(c, 3) == (REFUSED, NOT_FINITE)
+        c.sock.send(c.link.pack(P.HEARTBEAT, c.session, 1, P.FL_ENABLE | P.FL_RUN, 1, 0, 0))
+        c.bye()
+        c.close()
+        again = RawClient(port, key=KEY)
+        assert again.hello(), "the emulator did not serve on"
+        frames = [again.sensor() for _ in range(20)]
+        again.bye()
+        again.close()
+        assert proc.poll() is None and not any(f.status & P.ST_ENABLED for f in frames)
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+
+
+def _ready(c, job_id: int) -> tuple[int, int]:
+    """The device's JOB_READY for ``job_id`` (the telemetry around it is passed over)."""
+    c.sock.settimeout(5.0)
+    while True:
+        f = c.link.unpack(c.sock.recv(4096))
+        if f.kind == P.JOB_READY and f.seq == job_id:
+            return f.payload
+
+
+def test_a_second_host_is_told_the_bench_serves_another_and_a_lost_device_run_says_telemetry(
+    ctl, tmp_path
+):
+    """Words: a host refused because the device serves another is told so (it was told
+    its key was wrong), and a device-executed run that loses its device says it heard
+    no telemetry (it said no sensor frame)."""
+    from fatigue_bench.link.host import stop_text
+    from fatigue_bench.link.rt_layout import BOX, STOP_LINK_LOST, B
+
+    from .support.cli import cli
+    from .support.link_client import RawClient
+    from .test_link_device import start_emulator
+
+    import threading
+
+    env = {P.KEY_ENV: KEY.decode()}
+    proc, port = start_emulator(env=env)
+    stop = threading.Event()
+
+    def hold() -> None:  # a host that keeps its session: it answers every frame (disabled)
+        while not stop.is_set():
+            s = holder.latest_sensor()
+            holder.command(s.seq, 0, 0.0)
+
+    try:
+        holder = RawClient(port, key=KEY)
+        assert holder.hello()
+        t = threading.Thread(target=hold, daemon=True)
+        t.start()
+        r = cli("run", LINK, "--plant", f"udp://127.0.0.1:{port}", "--out", str(tmp_path / "rt"),
+                "--no-report", env=env, timeout=300)  # fmt: skip
+        stop.set()
+        t.join(timeout=10)
+        holder.bye()
+        holder.close()
+    finally:
+        proc.kill()
+        proc.communicate(timeout=30)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert f"the bench at 127.0.0.1:{port} serves another host" in r.stderr
+    assert "key" not in r.stderr.split("serves another host")[1]
+    box = np.zeros(BOX.size)
+    box[B.stop], box[B.stop_value] = STOP_LINK_LOST, 205.0
+    assert stop_text(box, ctl.profile.safety, "h:1", heard="telemetry") == (
+        "no telemetry from h:1 for 205 ms"
+    )
