@@ -9,6 +9,7 @@ tests/test_link_replay.py.
 
 from __future__ import annotations
 
+import threading
 import zlib
 
 import numpy as np
@@ -29,9 +30,13 @@ from fatigue_bench.link.job import (
     Job,
     step_layout_id,
 )
+from fatigue_bench.link.host import stop_text
 from fatigue_bench.link.limits import limit_values
+from fatigue_bench.link.rt_layout import BOX, STOP_LINK_LOST, B
 
-from .test_link_device import LINK, MEAS, Device
+from .support.cli import cli
+from .support.link_client import RawClient
+from .test_link_device import LINK, MEAS, Device, start_emulator
 
 KEY = b"a lab's shared key, 32 bytes long"
 
@@ -250,9 +255,6 @@ def test_a_malformed_job_over_the_wire_is_refused_and_the_emulator_lives_on(ctl)
     """The issue's probes, sent by a keyed host of its own session: a state of 0 words
     and 127 constants (the total kept), a word that is not a number. The device refuses
     each (it crashed with SIGSEGV, or applied -10 V), runs nothing, and serves on."""
-    from .support.link_client import RawClient
-    from .test_link_device import start_emulator
-
     env = {P.KEY_ENV: KEY.decode()}
     proc, port = start_emulator(env=env)
     try:
@@ -308,15 +310,6 @@ def test_a_second_host_is_told_the_bench_serves_another_and_a_lost_device_run_sa
     """Words: a host refused because the device serves another is told so (it was told
     its key was wrong), and a device-executed run that loses its device says it heard
     no telemetry (it said no sensor frame)."""
-    from fatigue_bench.link.host import stop_text
-    from fatigue_bench.link.rt_layout import BOX, STOP_LINK_LOST, B
-
-    from .support.cli import cli
-    from .support.link_client import RawClient
-    from .test_link_device import start_emulator
-
-    import threading
-
     env = {P.KEY_ENV: KEY.decode()}
     proc, port = start_emulator(env=env)
     stop = threading.Event()
