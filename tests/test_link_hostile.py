@@ -19,6 +19,7 @@ from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.control.controller import Controller
 from fatigue_bench.link import protocol as P
 from fatigue_bench.link.device import RESENDS_PER_PERIOD
+from fatigue_bench.link.host import stop_text
 from fatigue_bench.link.job import (
     BAD_LAYOUT,
     BAD_SIZES,
@@ -30,7 +31,6 @@ from fatigue_bench.link.job import (
     Job,
     step_layout_id,
 )
-from fatigue_bench.link.host import stop_text
 from fatigue_bench.link.limits import limit_values
 from fatigue_bench.link.rt_layout import BOX, STOP_LINK_LOST, B
 
