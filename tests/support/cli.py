@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -26,14 +27,23 @@ def cli(*args, env: dict | None = None, **kw) -> subprocess.CompletedProcess:
     )
 
 
+def _as_at_a_terminal() -> None:
+    """Ctrl-C (SIGINT) at its default in the child, as in a terminal: a shell that
+    started the tests in the background (``pytest &``, a script run with ``&``) has them
+    ignore it, and the child would inherit that."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(*args, env: dict | None = None) -> subprocess.Popen:
-    """``fatigue-bench ARGS`` in the background, its output captured as text."""
+    """``fatigue-bench ARGS`` in the background, its output captured as text; Ctrl-C
+    reaches it as at a terminal, however the tests were started."""
     return subprocess.Popen(
         [sys.executable, "-m", "fatigue_bench", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         env={**ENV, **(env or {})},
+        preexec_fn=_as_at_a_terminal,
     )
 
 
