@@ -51,7 +51,7 @@ from .executor import Executor, Telemetry
 LATCHED = P.ST_ESTOP | P.ST_WATCHDOG | P.ST_FAULT | P.ST_BAD_COMMAND | P.ST_LIMIT
 #: a cookie is valid in the epoch it was made in and the next one (periods an epoch)
 COOKIE_PERIODS = 1000
-HEADER, CHUNK = struct.Struct("<HBBII"), struct.Struct("<II")
+CHUNK = struct.Struct("<II")  # a JOB_DATA chunk's offset and count, after the header
 #: RESENDs a device answers in one period (a replayed flood cannot flood the host)
 RESENDS_PER_PERIOD = 16
 
@@ -164,7 +164,7 @@ class DeviceSession:
         device already has. A replayed flood costs the device little that way."""
         if len(data) < P.HEADER_SIZE + 8:
             return False
-        magic, version, kind, session, seq = HEADER.unpack_from(data)
+        magic, version, kind, session, seq = P.HEADER.unpack_from(data)
         if magic != P.MAGIC or version != P.VERSION or session != self.session:
             return False
         if kind == P.COMMAND and self.mode == P.MODE_HOST:

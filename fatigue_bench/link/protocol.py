@@ -74,7 +74,7 @@ _PAYLOAD = {
     TELEMETRY: struct.Struct(f"<IIIII{TELEMETRY_SAMPLES * SAMPLE_SIZE}x"),
     RESEND: struct.Struct("<I"),  # the frames to send again, from the one at seq
 }
-HEADER_SIZE = _HEADER.size
+HEADER, HEADER_SIZE = _HEADER, _HEADER.size  # (a device reads a header before the MAC)
 assert HEADER_SIZE == 12
 
 
