@@ -41,7 +41,7 @@ sys.path.insert(0, str(ROOT))
 
 KERNEL = """
 import time, statistics
-import fatigue_bench.campaign.simulated as sim
+import fatigue_bench.sim.simulated as sim
 from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.campaign.loop import CycleLoop
 p = load_checked("brun2000")
@@ -81,9 +81,9 @@ def row(name: str, base: float, today: float, goal: str, met: bool, unit: str = 
 def compare_with_solve_ivp(cycles: int) -> None:
     from fatigue_bench.campaign.inputs import load_checked
     from fatigue_bench.campaign.loop import CycleLoop, measuring
-    from fatigue_bench.campaign.simulated import SimulatedBench
     from fatigue_bench.campaign.statistics import cycle_statistics
     from fatigue_bench.control.controller import Controller
+    from fatigue_bench.sim.simulated import SimulatedBench
     from tests.support.reference_loop import reference_cycle
 
     prof = load_checked("brun2000")

@@ -28,22 +28,24 @@ import pyarrow.parquet as pq
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fatigue_bench.campaign.journal import COLUMNS, HEAD, Journal, JournalLayout, _table  # noqa: E402
-from fatigue_bench.campaign.journal_records import pack  # noqa: E402
+from fatigue_bench.campaign.state import HEAD  # noqa: E402
 from fatigue_bench.control.layout import STATE  # noqa: E402
+from fatigue_bench.store.journal import COLUMNS, Journal, JournalLayout, _table  # noqa: E402
+from fatigue_bench.store.journal_records import pack  # noqa: E402
 
-LAYOUT = JournalLayout(STATE.size, 7)  # the paper's benchmark: controller state, plant state
+LAYOUT = JournalLayout(STATE.size, 7, HEAD)  # the paper's benchmark: controller state, plant state
 
 CHILD = """
 import json, resource, sys, time
 import numpy as np
 sys.path.insert(0, {root!r})
-from fatigue_bench.campaign.journal import COLUMNS, HEAD, Journal, JournalLayout
+from fatigue_bench.campaign.state import HEAD
+from fatigue_bench.store.journal import COLUMNS, Journal, JournalLayout
 folder, n = sys.argv[1], int(sys.argv[2])
 from pathlib import Path
 t0 = time.perf_counter()
 from fatigue_bench.control.layout import STATE
-j = Journal(Path(folder), JournalLayout(STATE.size, 7), csv=False, durable={durable})
+j = Journal(Path(folder), JournalLayout(STATE.size, 7, HEAD), csv=False, durable={durable})
 rec = j.recover()
 t_resume = time.perf_counter() - t0
 assert rec.last.cycle == n, rec.last.cycle

@@ -19,15 +19,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from fatigue_bench.campaign import sweep as sw  # noqa: E402
 from fatigue_bench.campaign.inputs import load_checked as load_profile  # noqa: E402
-from fatigue_bench.campaign.sweep_values import parse_values  # noqa: E402
+from fatigue_bench.sweep import runs as sw  # noqa: E402
+from fatigue_bench.sweep.values import parse_values  # noqa: E402
 
 KERNEL = """
 import time, statistics
 from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.campaign.loop import CycleLoop
-from fatigue_bench.campaign.simulated import SimulatedBench
+from fatigue_bench.sim.simulated import SimulatedBench
 p = load_checked("brun2000")
 b = CycleLoop(p, SimulatedBench(p)); b.run_cycle(1)
 t = []

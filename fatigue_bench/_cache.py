@@ -25,7 +25,7 @@ _aside: subprocess.Popen | None = None
 
 
 #: the sub-packages that hold compiled (numba) code or what it calls
-COMPILED = ("plant", "control", "references", "campaign", "link")
+COMPILED = ("plant", "control", "references", "campaign", "sim", "link", "emulator")
 
 
 def source_hash() -> str:
@@ -52,9 +52,9 @@ def is_warm() -> bool:
 
 def compile_aside() -> None:
     """On an empty compile cache, start compiling the plant's step (with the sensors and
-    the record) in a child process (``python -m fatigue_bench.campaign.precompile``), so
+    the record) in a child process (``python -m fatigue_bench.sim.precompile``), so
     that a first run compiles on two cores (the kernel waits for it:
-    ``campaign/kernel.py:join_aside``). Cheap to call early: it imports neither numba
+    ``sim/kernel.py:join_aside``). Cheap to call early: it imports neither numba
     nor the plant. Not in a worker process (a sweep's workers compile side by side
     already), not on one core, not with numba's JIT disabled. A Ctrl-C leaves the child
     compiling (the run ends its cycle in progress, and needs the step for it); a child
@@ -71,7 +71,7 @@ def compile_aside() -> None:
         return
     try:  # a session of its own: a Ctrl-C at the terminal stops the run, not the compile
         _aside = subprocess.Popen(
-            [sys.executable, "-m", "fatigue_bench.campaign.precompile"],
+            [sys.executable, "-m", "fatigue_bench.sim.precompile"],
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,

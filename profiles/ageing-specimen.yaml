@@ -1,5 +1,5 @@
 # A fatigue test to failure: the paper's cycle on a compliant specimen whose stiffness
-# falls with accumulated damage (Kachanov's law, campaign/damage.py). The test ends
+# falls with accumulated damage (Kachanov's law, plant/specimen.py). The test ends
 # when the measured stiffness is down to half that of cycle 1.
 extends: specimen
 name: ageing-specimen

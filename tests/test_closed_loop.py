@@ -12,9 +12,10 @@ import pandas as pd
 import pytest
 
 from fatigue_bench.campaign.inputs import load_checked as load_profile
-from fatigue_bench.campaign.loop import simulate
-from fatigue_bench.campaign.simulated import SimulatedBench
 from fatigue_bench.references.cycle import build_cycle
+from fatigue_bench.sim.simulated import SimulatedBench
+
+from .support.simulate import simulate
 
 
 @pytest.fixture(scope="module")

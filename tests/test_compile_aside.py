@@ -1,5 +1,5 @@
 """A first run on an empty compile cache compiles the plant's step in a child process while
-it compiles the rest (``campaign/kernel.py``, ``campaign/precompile.py``): the kernel then
+it compiles the rest (``sim/kernel.py``, ``sim/precompile.py``): the kernel then
 loads the step from the cache, the records are the same, and a child that fails or hangs
 costs nothing but the time it would have saved."""
 
@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 import fatigue_bench._cache as cache
-import fatigue_bench.campaign.kernel as kernel
+import fatigue_bench.sim.kernel as kernel
 from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.campaign.loop import CycleLoop
-from fatigue_bench.campaign.simulated import SimulatedBench
 from fatigue_bench.plant.sensors import N_MEAS
+from fatigue_bench.sim.simulated import SimulatedBench
 
 COLD = """
 import json, sys
@@ -31,7 +31,7 @@ class Seen(event.Listener):
 event.register("numba:compile", Seen())
 from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.campaign.loop import CycleLoop
-from fatigue_bench.campaign.simulated import SimulatedBench
+from fatigue_bench.sim.simulated import SimulatedBench
 prof = load_checked("smoke")
 loop = CycleLoop(prof, SimulatedBench(prof))
 loop.run_cycle(1)
@@ -109,5 +109,5 @@ def test_a_child_only_on_an_empty_cache_and_never_in_a_worker(monkeypatch):
     assert started == []  # one core
     monkeypatch.setattr(cache.os, "sched_getaffinity", lambda _pid: {0, 1}, raising=False)
     cache.compile_aside()
-    assert started == [[sys.executable, "-m", "fatigue_bench.campaign.precompile"]]
+    assert started == [[sys.executable, "-m", "fatigue_bench.sim.precompile"]]
     assert cache.take_aside() == 1 and cache.take_aside() is None

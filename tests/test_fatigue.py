@@ -8,13 +8,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fatigue_bench.campaign.damage import (
+from fatigue_bench.campaign.schedule import traced_cycles
+from fatigue_bench.plant.specimen import (
     damage_increment,
     failure_reason,
     next_damage,
     stiffness,
 )
-from fatigue_bench.campaign.schedule import traced_cycles
 
 from .test_profiles import run_cli
 
@@ -123,7 +123,7 @@ def _learning(on: bool):
 
 
 def test_learning_lowers_the_repeatable_errors():
-    from fatigue_bench.campaign.loop import simulate
+    from .support.simulate import simulate
 
     plain, _ = simulate(_learning(False), 8)
     learnt, _ = simulate(_learning(True), 8)

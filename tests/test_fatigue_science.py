@@ -11,10 +11,10 @@ import rainflow
 
 from fatigue_bench.campaign.inputs import apply_checked, load_checked
 from fatigue_bench.campaign.session import new_run, resume_run
-from fatigue_bench.campaign.simulated import SimulatedBench
 from fatigue_bench.campaign.statistics import load_cycle, loop_energy
 from fatigue_bench.fatigue.counting import RainflowCounter, SNCurve
 from fatigue_bench.fatigue.sn_fit import fit_e739, fit_mle
+from fatigue_bench.sim.simulated import SimulatedBench
 
 #: ASTM E1049-85 (2017), Fig. 6: the rainflow example history and its count (X.4)
 ASTM_HISTORY = [-2, 1, -3, 5, -1, 3, -4, 4, -2]
@@ -143,8 +143,8 @@ def test_run_outs_bias_e739_and_the_likelihood_fit_accounts_for_them():
 
 
 def test_lognormal_dispersion_draws_around_its_median_and_bad_ones_are_refused():
-    from fatigue_bench.campaign.sweep_values import Dispersion, as_dispersion, parse_dispersion
     from fatigue_bench.profile.errors import InputError
+    from fatigue_bench.sweep.values import Dispersion, as_dispersion, parse_dispersion
 
     how = parse_dispersion("lognormal(0.3)")
     assert how == Dispersion("lognormal", 0.3) and how.text() == "lognormal(0.3)"
@@ -207,8 +207,8 @@ def test_a_run_out_ends_the_test_at_its_count(tmp_path):
 
 
 def test_an_sn_study_fits_the_table_of_its_specimens(tmp_path):
-    from fatigue_bench.campaign.damage import cycles_to_failure
     from fatigue_bench.outputs.sn_report import fit_table_text, sn_figure, sn_study
+    from fatigue_bench.plant.specimen import cycles_to_failure
 
     s, n, failed = _synthetic(seed=5, per_level=6)
     table = pd.DataFrame({

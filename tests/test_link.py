@@ -413,7 +413,7 @@ def test_a_bench_plug_in_is_found_by_its_entry_point(tmp_path, capsys, monkeypat
     from importlib.metadata import EntryPoint
 
     import fatigue_bench.campaign.backend as backend
-    from fatigue_bench.campaign.simulated import SimulatedBench
+    from fatigue_bench.sim.simulated import SimulatedBench
 
     from .support.fake_bench import FakeBench
     from .test_profiles import run_cli
@@ -473,12 +473,13 @@ def test_a_specimen_that_fails_and_learning_work_over_the_link(tmp_path):
     assert summary["end"]["cycle"] < 6 and "stiffness" in summary["end"]["reason"]
     table = pd.read_parquet(out / "cycles.parquet")
     assert table.stiffness_ratio.iloc[-1] < 0.7 < table.stiffness_ratio.iloc[0]
-    from fatigue_bench.campaign.journal import COLUMNS, HEAD, Journal, JournalLayout
+    from fatigue_bench.campaign.state import HEAD
     from fatigue_bench.control.layout import STATE
+    from fatigue_bench.store.journal import COLUMNS, Journal, JournalLayout
 
     man = json.loads((out / "manifest.json").read_text())
     floats = (man["seal"]["record_bytes"] - 16) // 8 - len(COLUMNS) - HEAD.size  # no bench state
-    journal = Journal(out, JournalLayout(floats, 0), csv=False)
+    journal = Journal(out, JournalLayout(floats, 0, HEAD), csv=False)
     last = journal.recover().last
     journal.close()
     u_ff = last.controller[STATE.size :]

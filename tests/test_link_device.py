@@ -19,8 +19,8 @@ from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.control.controller import Controller
 from fatigue_bench.control.record import REC
 from fatigue_bench.control.step import controller_step
+from fatigue_bench.emulator.device import DeviceSession
 from fatigue_bench.link import protocol as P
-from fatigue_bench.link.device import DeviceSession
 from fatigue_bench.link.job import INCOMPLETE, READY, REFUSED, Job, JobAssembly
 from fatigue_bench.link.limits import limit_values, limits_config
 from fatigue_bench.link.replay import replay

@@ -17,8 +17,8 @@ import pytest
 
 from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.control.controller import Controller
+from fatigue_bench.emulator.device import RESENDS_PER_PERIOD
 from fatigue_bench.link import protocol as P
-from fatigue_bench.link.device import RESENDS_PER_PERIOD
 from fatigue_bench.link.host import stop_text
 from fatigue_bench.link.job import (
     BAD_LAYOUT,

@@ -12,10 +12,10 @@ import math
 import numpy as np
 import pytest
 
+from fatigue_bench.emulator.device import DeviceSession
+from fatigue_bench.emulator.server import bind_warning
 from fatigue_bench.link import protocol as P
 from fatigue_bench.link import wire as W
-from fatigue_bench.link.device import DeviceSession
-from fatigue_bench.link.emulator import bind_warning
 from fatigue_bench.link.host import device_stop
 from fatigue_bench.link.limits import breach
 from fatigue_bench.link.rt_layout import BOX, CFG, B

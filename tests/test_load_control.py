@@ -10,10 +10,11 @@ import pytest
 from scipy.signal import lsim
 
 from fatigue_bench.campaign.inputs import apply_checked, load_checked
-from fatigue_bench.campaign.loop import simulate
 from fatigue_bench.control.load_design import load_gains, load_loop_model, load_loop_poles
 from fatigue_bench.control.record import K
 from fatigue_bench.plant.params import BenchParams
+
+from .support.simulate import simulate
 
 
 def _poly_poles(profile) -> np.ndarray:
@@ -92,7 +93,7 @@ def test_the_pressure_estimate_and_the_true_load_part_under_load_control(landed)
 
 def test_the_worst_of_a_signed_statistic_is_its_largest_magnitude():
     from fatigue_bench.campaign.runner import worse
-    from fatigue_bench.campaign.summary import aggregates
+    from fatigue_bench.store.summary import aggregates
 
     t = pd.DataFrame({"cycle": [1, 2, 3], "static_err_bwd_mm": [-0.02, -0.08, 0.05]})
     a = aggregates(t)["static_err_bwd_mm"]
@@ -103,9 +104,9 @@ def test_the_worst_of_a_signed_statistic_is_its_largest_magnitude():
 
 def test_a_profile_with_no_limits_says_nothing_was_judged(tmp_path, capsys):
     from fatigue_bench.campaign.session import new_run
-    from fatigue_bench.campaign.simulated import SimulatedBench
     from fatigue_bench.cli.run_display import report_outcome
     from fatigue_bench.outputs.report import build_report
+    from fatigue_bench.sim.simulated import SimulatedBench
 
     f = tmp_path / "free.yaml"
     f.write_text("name: free\nbench: {}\nreferences: {}\ncampaign: {cycles: 1}\n")
@@ -141,9 +142,9 @@ def test_a_load_controlled_cycle_matches_a_tight_solve_ivp_loop():
     the statistics of the load and of the position within the tolerances of the paper's
     benchmark."""
     from fatigue_bench.campaign.loop import measuring
-    from fatigue_bench.campaign.simulated import SimulatedBench
     from fatigue_bench.campaign.statistics import cycle_statistics
     from fatigue_bench.control.controller import Controller
+    from fatigue_bench.sim.simulated import SimulatedBench
 
     from .support.reference_loop import reference_cycle
 

@@ -9,8 +9,8 @@ import pytest
 
 from fatigue_bench.campaign.inputs import apply_checked, load_checked
 from fatigue_bench.campaign.session import new_run
-from fatigue_bench.campaign.simulated import SimulatedBench
 from fatigue_bench.outputs.report import build_comparison, build_report
+from fatigue_bench.sim.simulated import SimulatedBench
 
 from .test_profiles import run_cli
 
@@ -84,7 +84,7 @@ def test_a_report_drawn_while_a_run_writes_the_folder_says_so_and_does_not_outli
     """The issue's probe: `report D` while `run --resume D --no-report` goes on. The report
     says it was drawn in progress; the resumed run, which draws none of its own, removes
     it at its end instead of leaving "11 of 400 cycles" beside a complete table."""
-    from fatigue_bench.campaign.files import FolderLock
+    from fatigue_bench.store.files import FolderLock
 
     run = make_run(tmp_path / "run", cycles=6, stop_after=2)
     lock = FolderLock(run)

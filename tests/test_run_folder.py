@@ -16,17 +16,18 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fatigue_bench.campaign import journal as J
-from fatigue_bench.campaign import journal_records as JR
 from fatigue_bench.campaign.inputs import apply_checked, load_checked
 from fatigue_bench.campaign.session import new_run, resume_run
-from fatigue_bench.campaign.simulated import SimulatedBench
+from fatigue_bench.campaign.state import HEAD
 from fatigue_bench.control.layout import STATE
 from fatigue_bench.profile.errors import InputError
+from fatigue_bench.sim.simulated import SimulatedBench
+from fatigue_bench.store import journal as J
+from fatigue_bench.store import journal_records as JR
 
 CYCLES = 25
 #: the smoke profile's journal: the controller's state, the simulated plant's
-LAYOUT = J.JournalLayout(STATE.size, 7)
+LAYOUT = J.JournalLayout(STATE.size, 7, HEAD)
 
 
 @pytest.fixture(autouse=True)

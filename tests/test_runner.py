@@ -206,7 +206,7 @@ def test_an_earlier_run_folder_is_not_overwritten_either(reference_run):
 
 
 def test_default_folders_do_not_collide(tmp_path):
-    from fatigue_bench.campaign.rundir import new_run_dir
+    from fatigue_bench.store.rundir import new_run_dir
 
     first = new_run_dir(tmp_path, "x")
     first.mkdir()
@@ -274,9 +274,10 @@ def test_a_stop_signal_during_the_final_table_write_is_the_runners(tmp_path):
     and lose the final write; the runner's handler must get the signal instead."""
     import threading
 
-    from fatigue_bench.campaign.journal import COLUMNS, HEAD, Journal, JournalLayout
+    from fatigue_bench.campaign.state import HEAD
+    from fatigue_bench.store.journal import COLUMNS, Journal, JournalLayout
 
-    journal = Journal(tmp_path, JournalLayout(1, 0), csv=False)
+    journal = Journal(tmp_path, JournalLayout(1, 0, HEAD), csv=False)
     journal.start(np.zeros(HEAD.size), np.zeros(1), np.zeros(0))
     rows = 20_000
     for n in range(1, rows + 1):

@@ -12,7 +12,7 @@ import pytest
 
 HEAVY = ("numba", "scipy", "pandas", "matplotlib", "dask", "pyarrow")
 COMPILED = ("fatigue_bench.plant.model", "fatigue_bench.plant.integrator",
-            "fatigue_bench.campaign.kernel", "fatigue_bench.control.step")  # fmt: skip
+            "fatigue_bench.sim.kernel", "fatigue_bench.control.step")  # fmt: skip
 
 PROBE = """
 import json, sys

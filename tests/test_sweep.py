@@ -167,8 +167,8 @@ def test_bad_sweep_options_exit_2(args, expected, tmp_path, capsys):
 
 
 def test_dispersion_is_seeded(tmp_path):
-    from fatigue_bench.campaign.sweep import build_variants
     from fatigue_bench.profile import load_profile
+    from fatigue_bench.sweep.runs import build_variants
 
     base = load_profile("smoke")
     a = build_variants(base, {}, {"bench.mass_kg": 0.05}, 4, 1)

@@ -1,1 +1,1 @@
-"""The campaign runner: cycles, per-cycle statistics, run folders."""
+"""The campaign: the runner and its bench contract, the cycle loop, acceptance, sessions."""

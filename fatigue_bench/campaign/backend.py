@@ -4,7 +4,7 @@ The runner owns the campaign: it makes the :class:`~fatigue_bench.control.contro
 measures every cycle from its recorded signals, judges it, detects a specimen's failure,
 applies learning and writes the run folder, the same way for every bench. A backend
 only executes cycles on its bench. The built-in ones are
-:class:`~fatigue_bench.campaign.simulated.SimulatedBench` and
+:class:`~fatigue_bench.sim.simulated.SimulatedBench` and
 :class:`~fatigue_bench.link.host.LinkedBench`. A lab adds its own (an NI-DAQmx card, an
 EtherCAT drive, an FMU co-simulation) as a Python package that declares an entry point
 in the group ``fatigue_bench.plants``::

@@ -14,14 +14,15 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
+from ..plant.specimen import failure_reason
 from ..profile.schema import Profile
+from ..store.files import write_json_atomic
+from ..store.journal import Journal
+from ..store.rundir import RunFolder, utc_now
+from ..store.summary import aggregates_of_file
 from .acceptance import Violation, cycle_violations, verdict
-from .damage import failure_reason
-from .files import write_json_atomic
-from .journal import END_LIMIT_STOP, END_RUNNING, END_RUNOUT, END_SPECIMEN_FAILURE, H, Journal
 from .notes import is_paper_benchmark, load_notes
-from .rundir import RunFolder, utc_now
-from .summary import aggregates_of_file
+from .state import CampaignState, EndCode
 from .test_record import test_record
 
 COMPLETED, FAILED_ACCEPTANCE, INTERRUPTED, ABORTED = (
@@ -30,8 +31,6 @@ COMPLETED, FAILED_ACCEPTANCE, INTERRUPTED, ABORTED = (
     "interrupted",
     "aborted",
 )
-HOW = {END_SPECIMEN_FAILURE: "specimen-failure", END_LIMIT_STOP: "limit-stop",
-       END_RUNOUT: "run-out"}  # fmt: skip
 
 
 @dataclass
@@ -58,7 +57,7 @@ class FinishError(RuntimeError):
     """The run's end could not be written (a full disk): resume to finish it."""
 
 
-def end_of_test(profile: Profile, stats: dict, violations: list[Violation]) -> tuple[float, str]:
+def end_of_test(profile: Profile, stats: dict, violations: list[Violation]) -> tuple[EndCode, str]:
     """Whether a cycle ends the test, and why: a specimen's failure (judged on the
     measured stiffness and load, on any bench), or a limit whose action is stop."""
     s = profile.bench.structure
@@ -71,27 +70,27 @@ def end_of_test(profile: Profile, stats: dict, violations: list[Violation]) -> t
             s.damage.failure_load_ratio,
         )
         if why:
-            return END_SPECIMEN_FAILURE, why
+            return EndCode.SPECIMEN_FAILURE, why
     stops = [v for v in violations if profile.acceptance[v.statistic].action == "stop"]
     if stops:
         v = stops[0]
         return (
-            END_LIMIT_STOP,
+            EndCode.LIMIT_STOP,
             f"{v.statistic} = {v.value:.4g} breaks its limit {v.limit} (action: stop)",
         )
     runout = profile.specimen.runout_cycles
     if runout is not None and stats["cycle"] >= runout:
-        return END_RUNOUT, f"run-out: {int(stats['cycle'])} cycles without failure"
-    return END_RUNNING, ""
+        return EndCode.RUNOUT, f"run-out: {int(stats['cycle'])} cycles without failure"
+    return EndCode.RUNNING, ""
 
 
 def _ending(journal: Journal, profile: Profile, planned: int, done: int, status, reason):
     """How the campaign ended: ``(end, status, reason)`` from the journal's last record."""
     last = journal.last_row()
-    code = float(journal.head[H.end_code])
-    if code != END_RUNNING and last is not None:
+    state = CampaignState.from_array(journal.head)
+    if not state.running and last is not None:
         _, why = end_of_test(profile, last, cycle_violations(last, profile.acceptance))
-        end = {"how": HOW[code], "cycle": int(last["cycle"]), "reason": why}
+        end = {"how": state.end.how, "cycle": int(last["cycle"]), "reason": why}
         if status == COMPLETED:
             reason = f"{why} at cycle {end['cycle']}"
     elif status == COMPLETED and done >= planned:
@@ -108,19 +107,19 @@ def _ending(journal: Journal, profile: Profile, planned: int, done: int, status,
 
 
 def _summary(folder, journal, profile, planned, done, status, end, ver) -> dict:
-    head = journal.head
+    state = CampaignState.from_array(journal.head)
     statistics = aggregates_of_file(folder.parquet_path)
-    worst_value = float(head[H.worst_value])
+    worst_value = state.worst_value
     return {
         "profile": profile.name,
         "status": status,
         "end": end,
         "completed_cycles": done,
         "planned_cycles": planned,
-        "partial": bool(done < planned and float(head[H.end_code]) == END_RUNNING),
+        "partial": bool(done < planned and state.running),
         "worst": {
             "statistic": profile.campaign.worst_statistic,
-            "cycle": int(head[H.worst_cycle]),
+            "cycle": state.worst_cycle,
             "value": worst_value if math.isfinite(worst_value) else None,
         },
         "statistics": statistics,

@@ -4,15 +4,15 @@
 cycle under the controller, the loop measures it from the recorded signals, adds the
 statistics across cycles (the stiffness against the reference cycle's) and those only
 the bench knows, and applies learning. The :class:`~fatigue_bench.campaign.runner.CampaignRunner`
-adds judging, traces and the journal; :func:`simulate` runs it in memory (scripts, tests).
+adds judging, traces and the journal.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 
 from ..control.controller import Controller
 from ..control.record import REC
@@ -20,6 +20,7 @@ from ..fatigue.counting import RainflowCounter, SNCurve
 from ..profile.schema import Profile
 from ..spec.statistics import BY_ORIGIN
 from .backend import BenchBackend
+from .state import LoopState
 from .statistics import Measuring, cycle_statistics, load_signal
 
 
@@ -54,12 +55,11 @@ class CycleLoop:
         self.controller = controller or Controller(profile)
         self.measuring = measuring(profile, bench)
         self.record = np.zeros((self.controller.reference.n, REC.size))
-        #: the stiffness measured in the reference cycle (N/mm), NaN until then
-        self.reference_stiffness = float("nan")
-        #: the rainflow count of the load so far, and Miner's damage of its closed cycles
+        #: the reference stiffness and Miner's damage of the closed rainflow cycles
+        self.state = LoopState()
+        #: the rainflow count of the load so far (its residue is the state's)
         top = profile.safety.max_contact_force_n  # the load a run never goes beyond
         self.rainflow = RainflowCounter(-0.1 * top, top)
-        self.miner_closed = 0.0
         self.sn_curve = sn_curve(profile)
 
     def run_cycle(self, n: int) -> dict:
@@ -72,8 +72,8 @@ class CycleLoop:
         stats["cycle"] = n
         ref_cycle = self.profile.campaign.reference_cycle
         if n == ref_cycle:
-            self.reference_stiffness = stats["stiffness_n_mm"]
-        ref_k = self.reference_stiffness
+            self.state.reference_stiffness = stats["stiffness_n_mm"]
+        ref_k = self.state.reference_stiffness
         ratio = float("nan")
         if n >= ref_cycle and math.isfinite(ref_k) and ref_k > 0:
             ratio = stats["stiffness_n_mm"] / ref_k
@@ -92,22 +92,30 @@ class CycleLoop:
         closed = self.rainflow.add(load)
         if self.sn_curve is None:
             return float("nan")
-        self.miner_closed += self.sn_curve.damage(np.abs(closed[:, 1] - closed[:, 0]))
-        return self.miner_closed + self.sn_curve.damage(self.rainflow.residue_ranges(), 0.5)
+        self.state.miner_closed += self.sn_curve.damage(np.abs(closed[:, 1] - closed[:, 0]))
+        return self.state.miner_closed + self.sn_curve.damage(self.rainflow.residue_ranges(), 0.5)
 
-    def snapshot(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.controller.snapshot(), self.bench.snapshot()
+    def loop_state(self) -> LoopState:
+        """The loop's own state after the last cycle (a copy)."""
+        s = self.state
+        return LoopState(s.reference_stiffness, s.miner_closed, self.rainflow.residue.copy())
 
-    def restore(self, controller: np.ndarray, bench: np.ndarray) -> None:
-        self.controller.restore(controller)
-        self.bench.restore(bench)
+    def restore_state(self, state: LoopState) -> None:
+        self.state = LoopState(state.reference_stiffness, state.miner_closed)
+        self.rainflow.residue = np.asarray(state.residue, float).copy()
+
+    def snapshot(self) -> LoopSnapshot:
+        """Everything a next cycle depends on: the loop's, the controller's, the bench's."""
+        return LoopSnapshot(self.loop_state(), self.controller.snapshot(), self.bench.snapshot())
+
+    def restore(self, snap: LoopSnapshot) -> None:
+        self.restore_state(snap.state)
+        self.controller.restore(snap.controller)
+        self.bench.restore(snap.bench)
 
 
-def simulate(profile: Profile, cycles: int, first: int = 1, loop: CycleLoop | None = None):
-    """Cycles ``first .. first + cycles - 1`` on the simulated bench, in memory: a table
-    of their statistics (and the loop, to go on or to snapshot)."""
-    from .simulated import SimulatedBench
-
-    loop = loop or CycleLoop(profile, SimulatedBench(profile))
-    rows = [loop.run_cycle(n) for n in range(first, first + cycles)]
-    return pd.DataFrame(rows), loop
+@dataclass
+class LoopSnapshot:
+    state: LoopState
+    controller: np.ndarray
+    bench: np.ndarray

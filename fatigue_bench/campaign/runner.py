@@ -18,10 +18,11 @@ import numpy as np
 
 from ..control.controller import Controller
 from ..control.record import REC_NAMES
-from ..fatigue.counting import RESIDUE_MAX
 from ..profile.schema import Profile
 from ..spec.statistics import STATISTICS
-from .acceptance import Violation, cycle_violations
+from ..store.journal import COLUMNS, Journal, JournalLayout
+from ..store.rundir import RunFolder
+from .acceptance import cycle_violations
 from .backend import BenchBackend, BenchStop
 from .finish import (
     ABORTED,
@@ -33,10 +34,9 @@ from .finish import (
     end_of_test,
     finalize,
 )
-from .journal import COLUMNS, END_RUNNING, HEAD, H, Journal, JournalLayout
 from .loop import CycleLoop
-from .rundir import RunFolder
 from .schedule import traced_cycles
+from .state import HEAD, CampaignState
 
 
 @dataclass
@@ -52,7 +52,6 @@ class Progress:
     worst_cycle: int = 0
     failing: int = 0
     last: dict = field(default_factory=dict)
-    new_violations: list[Violation] = field(default_factory=list)
 
 
 def trace_columns(controller: Controller, record: np.ndarray, n: int | None = None) -> dict:
@@ -77,7 +76,7 @@ def trace_columns(controller: Controller, record: np.ndarray, n: int | None = No
 
 
 def journal_layout(controller: Controller, bench: BenchBackend) -> JournalLayout:
-    return JournalLayout(controller.snapshot_size, bench.snapshot_size)
+    return JournalLayout(controller.snapshot_size, bench.snapshot_size, HEAD)
 
 
 def worse(name: str, value: float, than: float) -> bool:
@@ -102,7 +101,7 @@ class CampaignRunner:
         controller: Controller,
         journal: Journal,
         manifest: dict,
-        head: np.ndarray,
+        state: CampaignState,
         next_cycle: int,
         planned: int,
     ):
@@ -111,13 +110,10 @@ class CampaignRunner:
         self.bench = bench
         self.controller = controller
         self.loop = CycleLoop(profile, bench, controller)
-        self.loop.reference_stiffness = float(head[H.reference_stiffness])
-        self.loop.miner_closed = float(head[H.miner_closed])
-        residue = head[HEAD.slice("residue")][: int(head[H.residue_count])]
-        self.loop.rainflow.residue = residue.copy()
+        self.loop.restore_state(state.loop)
         self.journal = journal
         self.manifest = manifest
-        self.head = head.copy()
+        self.state = state
         self.next_cycle = next_cycle
         self.planned = planned
         self.worst_name = profile.campaign.worst_statistic
@@ -128,30 +124,26 @@ class CampaignRunner:
             profile.campaign.trace_every,
         )
 
-    def _cycle(self, n: int) -> tuple[dict, list[Violation], str]:
-        ctl, h = self.controller, self.head
+    def _cycle(self, n: int) -> dict:
+        s = self.state
         stats = self.loop.run_cycle(n)
-        h[H.reference_stiffness] = self.loop.reference_stiffness
-        h[H.miner_closed] = self.loop.miner_closed
-        residue = self.loop.rainflow.residue
-        h[H.residue_count] = residue.size
-        h[HEAD.slice("residue")] = np.pad(residue, (0, RESIDUE_MAX - residue.size))
+        s.loop = self.loop.loop_state()
         violations = cycle_violations(stats, self.profile.acceptance)
-        code, why = end_of_test(self.profile, stats, violations)
-        h[H.end_code] = code
-        h[H.failing_cycles] += bool(violations)
+        s.end, _ = end_of_test(self.profile, stats, violations)
+        s.failing_cycles += bool(violations)
         value = stats[self.worst_name]
-        new_worst = worse(self.worst_name, value, h[H.worst_value])
-        old_worst = int(h[H.worst_cycle])
+        new_worst = worse(self.worst_name, value, s.worst_value)
+        old_worst = s.worst_cycle
         if new_worst:
-            h[H.worst_cycle], h[H.worst_value] = n, value
-        if n in self.scheduled or new_worst or code != END_RUNNING:
-            self.folder.write_trace(n, trace_columns(ctl, self.loop.record))
+            s.worst_cycle, s.worst_value = n, value
+        if n in self.scheduled or new_worst or not s.running:
+            self.folder.write_trace(n, trace_columns(self.controller, self.loop.record))
         row = np.array([stats[c] for c in COLUMNS], dtype=float)
-        self.journal.append(n, row, h, ctl.snapshot(), self.bench.snapshot())
+        snap = self.loop.snapshot()
+        self.journal.append(n, row, s.to_array(), snap.controller, snap.bench)
         if new_worst and old_worst and old_worst not in self.scheduled:
             self.folder.remove_trace(old_worst)
-        return stats, violations, why
+        return stats
 
     # --- the loop -------------------------------------------------------------------
     def run(
@@ -159,35 +151,35 @@ class CampaignRunner:
         should_stop: Callable[[], bool] = lambda: False,
         on_cycle: Callable[[Progress], None] | None = None,
     ) -> RunOutcome:
-        h = self.head
+        s = self.state
         prog = Progress(
             self.next_cycle - 1,
             self.planned,
             self.next_cycle,
             time.perf_counter(),
             self.worst_name,
-            h[H.worst_value],
-            int(h[H.worst_cycle]),
-            int(h[H.failing_cycles]),
+            s.worst_value,
+            s.worst_cycle,
+            s.failing_cycles,
         )
         status, reason = COMPLETED, ""
         try:
-            if self.next_cycle <= self.planned and h[H.end_code] == END_RUNNING:
+            if self.next_cycle <= self.planned and s.running:
                 session = self.manifest["sessions"][-1]
                 session.update(getattr(self.bench, "session_notes", None) or {})
                 homing = self.bench.home(self.controller)
                 if homing:
                     session["homing"] = homing
-            while self.next_cycle <= self.planned and h[H.end_code] == END_RUNNING:
+            while self.next_cycle <= self.planned and s.running:
                 if should_stop():
                     status, reason = INTERRUPTED, "interrupted by a signal (Ctrl-C or SIGTERM)"
                     break
                 n = self.next_cycle
-                stats, violations, _ = self._cycle(n)
+                stats = self._cycle(n)
                 self.next_cycle += 1
-                prog.done, prog.last, prog.new_violations = n, stats, violations
-                prog.worst_value, prog.worst_cycle = h[H.worst_value], int(h[H.worst_cycle])
-                prog.failing = int(h[H.failing_cycles])
+                prog.done, prog.last = n, stats
+                prog.worst_value, prog.worst_cycle = s.worst_value, s.worst_cycle
+                prog.failing = s.failing_cycles
                 if on_cycle is not None:
                     on_cycle(prog)
         except BenchStop as stop:
@@ -211,7 +203,6 @@ __all__ = [
     "ABORTED",
     "COMPLETED",
     "FAILED_ACCEPTANCE",
-    "HEAD",
     "INTERRUPTED",
     "CampaignRunner",
     "Progress",

@@ -19,18 +19,17 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
 from .. import __version__
 from ..control.controller import Controller
 from ..profile.errors import InputError
 from ..profile.loader import dump_profile
 from ..profile.schema import MAX_CYCLES, Profile
+from ..store.journal import Journal
+from ..store.rundir import RunFolder, new_run_dir, utc_now
 from .backend import BenchBackend
 from .finish import COMPLETED, FAILED_ACCEPTANCE, RunOutcome
-from .journal import END_RUNNING, HEAD, H, Journal
-from .rundir import RunFolder, new_run_dir, utc_now
 from .runner import CampaignRunner, Progress, journal_layout
+from .state import CampaignState
 
 DEPENDENCIES = (
     "numpy",
@@ -165,13 +164,12 @@ def new_run(
         "sessions": [{"started_utc": now, "from_cycle": 1, "plant": plant, "command": command}],
         "command": command,
     }
-    head = np.zeros(HEAD.size)
-    head[H.worst_value] = head[H.reference_stiffness] = np.nan
+    state = CampaignState()
     journal = Journal(folder.path, layout, profile.outputs.csv, durable=bench.kind != "simulated")
     folder.write_manifest(manifest)
-    journal.start(head, controller.snapshot(), bench.snapshot())
+    journal.start(state.to_array(), controller.snapshot(), bench.snapshot())
     runner = CampaignRunner(
-        profile, folder, bench, controller, journal, manifest, head, 1, profile.campaign.cycles
+        profile, folder, bench, controller, journal, manifest, state, 1, profile.campaign.cycles
     )
     return Session(runner, 0)
 
@@ -283,7 +281,8 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
         journal = Journal(path, layout, profile.outputs.csv, durable=bench.kind != "simulated")
         recovery = journal.recover()
         last, done = recovery.last, recovery.last.cycle
-        ended = last.head[H.end_code] != END_RUNNING
+        state = CampaignState.from_array(last.head)
+        ended = not state.running
         try:
             _refuse_finished(path, manifest, done, ended, planned)
         except InputError:
@@ -308,6 +307,6 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
     manifest["status"] = "running"
     folder.write_manifest(manifest)
     runner = CampaignRunner(
-        profile, folder, bench, controller, journal, manifest, last.head, done + 1, planned
+        profile, folder, bench, controller, journal, manifest, state, done + 1, planned
     )
     return Session(runner, done, recovery.notes)

@@ -9,7 +9,7 @@ from .app import parse_host_port
 def bench_factory(plant: str):
     """``profile -> bench backend`` for a ``--plant`` value (InputError if it is wrong)."""
     if plant == "simulated":
-        from ..campaign.simulated import SimulatedBench
+        from ..sim.simulated import SimulatedBench
 
         return SimulatedBench
     if plant.startswith("udp://"):

@@ -116,8 +116,8 @@ def emulate(
     from the file named by FATIGUE_BENCH_LINK_KEY_FILE or from FATIGUE_BENCH_LINK_KEY,
     never from the command line; the host needs the same."""
     from ..campaign.inputs import load_checked
+    from ..emulator.server import Emulator, EmulatorOptions
     from ..link import realtime
-    from ..link.emulator import Emulator, EmulatorOptions
 
     prof = load_checked(profile)
     _check_start(prof, start_position_m)
@@ -174,8 +174,8 @@ def _check_start(prof, start_position_m: float | None) -> None:
 def _where_to_serve(listen: str, allow_remote: bool, insecure_no_key: bool) -> tuple:
     """The address, the shared key (None: unkeyed) and a warning to print ('' for none);
     InputError when the address may not be served (docs/hardware-link.md, "Security")."""
+    from ..emulator.server import bind_warning
     from ..link import protocol as P
-    from ..link.emulator import bind_warning
 
     host, port = parse_host_port("--listen", listen, "127.0.0.1:5555", lowest=0)
     try:

@@ -85,7 +85,7 @@ def sweep(
     quiet: _Quiet = False,
 ) -> None:
     """Run a sweep of variants of a profile and compare them."""
-    from ..campaign.sweep_plan import SweepRequest, plan, reopen
+    from ..sweep.plan import SweepRequest, plan, reopen
     from .sweep_flow import run_sweep
 
     command = shlex.join(["fatigue-bench", *sys.argv[1:]])

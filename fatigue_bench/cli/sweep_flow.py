@@ -7,9 +7,9 @@ from pathlib import Path
 
 import typer
 
-from ..campaign import sweep as sw
-from ..campaign.sweep_plan import SweepPlan
 from ..outputs.sweep_report import value_text
+from ..sweep import runs as sw
+from ..sweep.plan import SweepPlan
 from .app import EXIT_ABORTED, console, err_console
 
 

@@ -1,2 +1,1 @@
-"""The real-time link to a bench's I/O controller (docs/hardware-link.md): frames, the
-emulator that serves the simulated bench behind it, and the host side of a campaign."""
+"""The hardware link's host side and its shared format: frames, MAC, jobs, limits."""

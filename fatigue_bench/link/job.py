@@ -31,6 +31,9 @@ READY, INCOMPLETE, REFUSED = 0, 1, 2
 #: why a job is refused (JOB_READY's detail when REFUSED)
 BAD_SIZES, BAD_CRC, BAD_LAYOUT, NO_STATE, NOT_FINITE = 1, 2, 3, 4, 5
 
+#: samples the device keeps for resending (about a minute at 1 kHz)
+HISTORY = 1 << 16
+
 SAMPLE = np.dtype(
     [
         ("status", "<u4"),

@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from . import protocol as P
-from .executor import HISTORY
+from .job import HISTORY
 from .rt_layout import SB, SC
 from .wire import (
     HEADER_SIZE,

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..campaign.files import writer_of
 from ..profile.errors import InputError
+from ..store.files import writer_of
 from . import plots
 
 VERDICT = {

@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..campaign.damage import cycles_to_failure
 from ..fatigue.sn_fit import SNFit, fit_e739, fit_mle
+from ..plant.specimen import cycles_to_failure
 from . import plots
 
 

@@ -132,7 +132,7 @@ def _best_line(table: pd.DataFrame, keys: list[str], metric: str) -> str:
 
 def sweep_sn_study(sweep_dir: Path, table: pd.DataFrame):
     """The S-N study of a sweep's specimens (None: the sweep is not one)."""
-    from ..campaign.sweep import read_spec
+    from ..sweep.runs import read_spec
     from .sn_report import sn_study
 
     return sn_study(table, read_spec(sweep_dir).base)
@@ -150,7 +150,7 @@ def _sn_section(sweep_dir: Path, table: pd.DataFrame, base: dict) -> str:
 
 
 def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], metric: str) -> Path:
-    from ..campaign.sweep import read_spec
+    from ..sweep.runs import read_spec
 
     spec = read_spec(sweep_dir)
     grid = [k for k in spec.vary if k in table] or keys  # not the dispersed

@@ -62,7 +62,7 @@ class EndStops(Section):
 
 
 class Damage(Section):
-    """The specimen's damage law (Kachanov), see ``campaign/damage.py``."""
+    """The specimen's damage law (Kachanov), see ``plant/specimen.py``."""
 
     enabled: bool = _f(False, "Let the specimen's stiffness fall with accumulated damage")
     reference_force_n: float = _f(

@@ -5,8 +5,8 @@ from __future__ import annotations
 import socket
 import time
 
+from fatigue_bench.emulator.device import LATCHED
 from fatigue_bench.link import protocol as P
-from fatigue_bench.link.device import LATCHED
 
 
 class RawClient:

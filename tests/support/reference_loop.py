@@ -17,13 +17,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from fatigue_bench.campaign.simulated import SimulatedBench
 from fatigue_bench.control.controller import Controller
 from fatigue_bench.control.record import REC, K, record_sample, record_truth
 from fatigue_bench.control.step import controller_step
 from fatigue_bench.plant.model import contact_force
 from fatigue_bench.plant.params import X_V, X_Y
 from fatigue_bench.plant.sensors import N_MEAS, measure, noise_stream
+from fatigue_bench.sim.simulated import SimulatedBench
 
 from .reference_plant import _hybrid_segment
 

@@ -3,7 +3,7 @@
 It is the clock: every period it samples the plant's sensors, sends the sensor frame
 to the session's host, waits up to 0.8 T for the command that answers it, applies it
 (or holds the last one and counts it late), and advances the plant one period. What
-it obeys, and from whom, is :class:`~fatigue_bench.link.device.DeviceSession`'s: one
+it obeys, and from whom, is :class:`~fatigue_bench.emulator.device.DeviceSession`'s: one
 host per session, only fresh frames obeyed, the safe state on a bad
 command or when commands stop. It runs before and between sessions too (the carriage
 coasts in its safe state), from the first datagram it receives.
@@ -21,19 +21,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..campaign.damage import next_damage, stiffness
 from ..control.controller import Controller
+from ..link import protocol as P
+from ..link.job import Job
+from ..link.limits import limit_values
 from ..plant.integrator import advance
 from ..plant.model import contact_force
 from ..plant.params import P_KS, P_PS, X_V, X_Y, BenchParams
 from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS, SensorParams, measure, noise_stream
 from ..plant.simulate import held_state
+from ..plant.specimen import next_damage, stiffness
 from ..profile.schema import Profile
-from . import protocol as P
 from .device import DeviceSession
 from .executor import Executor
-from .job import Job
-from .limits import limit_values
 
 
 @dataclass
@@ -57,7 +57,7 @@ class EmulatorOptions:
 class AgeingSpecimen:
     """The emulated specimen's damage law, on the device: each load cycle (a contact, from
     its start to its release) adds the damage of its peak force, and the stiffness falls
-    for the next one (the same law as the simulated bench's, ``campaign/damage.py``)."""
+    for the next one (the same law as the simulated bench's, ``plant/specimen.py``)."""
 
     def __init__(self, profile: Profile, p: np.ndarray):
         s = profile.bench.structure

@@ -13,8 +13,9 @@ import numpy as np
 
 from ..control.layout import R, S
 from ..control.step import controller_step
-from . import protocol as P
-from .job import (
+from ..link import protocol as P
+from ..link.job import (
+    HISTORY,
     INCOMPLETE,
     LIMITS,
     NO_STATE,
@@ -25,10 +26,7 @@ from .job import (
     JobAssembly,
     pack_telemetry,
 )
-from .limits import breach, limits_config
-
-#: samples the device keeps for resending (about a minute at 1 kHz)
-HISTORY = 1 << 16
+from ..link.limits import breach, limits_config
 
 
 class Executor:

@@ -38,14 +38,8 @@ from . import csv_mirror
 from .files import atomic_writer, fsync_dir, not_a_link, open_append, truncate
 from .journal_records import (
     COLUMNS,
-    END_LIMIT_STOP,
-    END_RUNNING,
-    END_RUNOUT,
-    END_SPECIMEN_FAILURE,
-    HEAD,
     PART_BYTES,
     Entry,
-    H,
     JournalDamaged,
     JournalLayout,
     Recovery,
@@ -55,13 +49,7 @@ from .journal_records import (
 
 __all__ = [
     "COLUMNS",
-    "END_LIMIT_STOP",
-    "END_RUNNING",
-    "END_RUNOUT",
-    "END_SPECIMEN_FAILURE",
-    "HEAD",
     "PART_BYTES",
-    "H",
     "Journal",
     "JournalDamaged",
     "JournalLayout",
@@ -86,7 +74,7 @@ class Journal:
         self._tail: list[np.ndarray] = []  # rows since the last part
         self._last_record: bytes | None = None
         #: the head of the last record (what the runner carries across cycles)
-        self.head = np.zeros(HEAD.size)
+        self.head = np.zeros(layout.head.size)
 
     # --- records -------------------------------------------------------------------
     def _read_records(self) -> tuple[list[Entry], int, int]:

@@ -13,37 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..fatigue.counting import RESIDUE_MAX
 from ..profile.errors import InputError
-from ..spec.layout import Field, Layout
+from ..spec.layout import Layout
 from ..spec.statistics import STATISTICS
 
 COLUMNS = list(STATISTICS)
 _MAGIC = b"FBJ1"
 _HEADER = struct.Struct("<4sIII")  # magic, cycle, crc32 of the payload, payload floats
-
-#: what the runner carries across cycles besides the controller and the bench
-HEAD = Layout(
-    "journal_head",
-    2,
-    [
-        Field(
-            "worst_cycle", "the cycle with the worst value of campaign.worst_statistic (0: none)"
-        ),
-        Field("worst_value", "that value (NaN: none yet)"),
-        Field("reference_stiffness", "stiffness measured in the reference cycle (N/mm)"),
-        Field("failing_cycles", "cycles so far that break an acceptance limit"),
-        Field(
-            "end_code",
-            "0 running on; 1 the specimen failed; 2 a limit with action stop; 3 a run-out",
-        ),
-        Field("miner_closed", "Miner's damage of the rainflow cycles closed so far"),
-        Field("residue_count", "turning points in the rainflow residue"),
-        Field("residue", "the rainflow residue's turning points (N), open cycles", RESIDUE_MAX),
-    ],
-)
-H = HEAD.index
-END_RUNNING, END_SPECIMEN_FAILURE, END_LIMIT_STOP, END_RUNOUT = 0.0, 1.0, 2.0, 3.0
 
 PART_BYTES = 4 * 1024 * 1024  # the journal is compacted once about this much is written
 
@@ -58,10 +34,12 @@ class JournalLayout:
 
     controller_floats: int
     bench_floats: int
+    #: what the campaign carries across cycles besides the controller and the bench
+    head: Layout
 
     @property
     def floats(self) -> int:
-        return len(COLUMNS) + HEAD.size + self.controller_floats + self.bench_floats
+        return len(COLUMNS) + self.head.size + self.controller_floats + self.bench_floats
 
     @property
     def record_bytes(self) -> int:
@@ -79,7 +57,7 @@ class JournalLayout:
     def signature(self) -> str:
         cols = ",".join(COLUMNS)
         return (
-            f"journal/v1/row:{len(COLUMNS)}:{zlib.crc32(cols.encode()):08x}/{HEAD.signature}"
+            f"journal/v1/row:{len(COLUMNS)}:{zlib.crc32(cols.encode()):08x}/{self.head.signature}"
             f"/controller:{self.controller_floats}/bench:{self.bench_floats}"
         )
 
@@ -123,6 +101,6 @@ def unpack(layout: JournalLayout, raw: bytes) -> Entry | None:
         return None
     v = np.frombuffer(data, dtype="<f8").astype(float)
     a = len(COLUMNS)
-    b = a + HEAD.size
+    b = a + layout.head.size
     c = b + layout.controller_floats
     return Entry(cycle, v[:a], v[a:b], v[b:c], v[c:])

@@ -24,7 +24,7 @@ from pydantic import (
 from ..profile.errors import InputError, Problem
 from ..profile.loader import _mark_for
 from ..profile.yaml_source import load
-from .sweep_values import parse_dispersion, parse_values
+from .values import parse_dispersion, parse_values
 
 Scalar = StrictBool | StrictInt | StrictFloat | str
 

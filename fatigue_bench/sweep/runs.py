@@ -25,15 +25,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ..campaign.inputs import apply_checked, load_checked
+from ..campaign.session import new_run, outputs_missing, refuse_changes, resume_run
 from ..profile.errors import InputError
 from ..profile.schema import Profile
+from ..sim.simulated import SimulatedBench
 from ..spec.statistics import HEADLINE
+from ..store.files import atomic_writer, write_json_atomic
 from . import workers
-from .files import atomic_writer, write_json_atomic
-from .inputs import apply_checked, load_checked
-from .session import new_run, outputs_missing, refuse_changes, resume_run
-from .simulated import SimulatedBench
-from .sweep_values import Dispersion, as_dispersion
+from .values import Dispersion, as_dispersion
 
 DONE = ("completed", "failed-acceptance")
 INTERRUPTED = "interrupted"

@@ -12,7 +12,7 @@ Layout::
     summary.json      campaign aggregates and the acceptance verdict
     traces/           full time series of chosen cycles (cycle-000001.parquet, ...)
 
-See :mod:`fatigue_bench.campaign.journal` for how the journal survives crashes.
+See :mod:`fatigue_bench.store.journal` for how the journal survives crashes.
 """
 
 from __future__ import annotations

@@ -11,14 +11,14 @@ from __future__ import annotations
 import numpy as np
 
 from .._cache import compile_aside
+from ..campaign.backend import Bench
 from ..control.controller import Controller
 from ..control.record import K
 from ..plant.params import N_STATE, P_KS, BenchParams
 from ..plant.sensors import SensorParams, noise_stream
 from ..plant.simulate import held_state
+from ..plant.specimen import next_damage, stiffness
 from ..profile.schema import Profile
-from .backend import Bench
-from .damage import next_damage, stiffness
 from .kernel import join_aside, run_cycle
 
 

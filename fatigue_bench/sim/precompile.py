@@ -4,11 +4,11 @@ On an empty compile cache a run spends most of its start compiling, one function
 the other on one core. The largest parts do not depend on one another: the plant's step
 (``advance`` and everything it inlines, about 40 % of the compile) with the sensors and
 the record, and the controller's design and step. ``python -m
-fatigue_bench.campaign.precompile`` compiles the first group into the cache for the
+fatigue_bench.sim.precompile`` compiles the first group into the cache for the
 argument types the cycle kernel calls them with; when the kernel is compiled in the
 run's own process, numba finds them in its cache (it looks there before compiling any
 function) instead of compiling them a second time. ``_cache.compile_aside`` starts it,
-:func:`fatigue_bench.campaign.kernel.join_aside` waits for it.
+:func:`fatigue_bench.sim.kernel.join_aside` waits for it.
 """
 
 from __future__ import annotations

@@ -31,7 +31,7 @@ frame.
 
 A HELLO may ask for a **device-executed** session (``MODE_DEVICE``), if the device can
 (``can_execute``: the WELCOME says so). The device then runs the controller step itself
-from jobs its host sends ahead (:mod:`fatigue_bench.link.executor`), checks the job's
+from jobs its host sends ahead (:mod:`fatigue_bench.emulator.executor`), checks the job's
 safety limits every sample, and sends TELEMETRY frames of what it did instead of sensor
 frames.
 """
@@ -45,7 +45,7 @@ import secrets
 import struct
 from dataclasses import dataclass, field
 
-from . import protocol as P
+from ..link import protocol as P
 from .executor import Executor, Telemetry
 
 LATCHED = P.ST_ESTOP | P.ST_WATCHDOG | P.ST_FAULT | P.ST_BAD_COMMAND | P.ST_LIMIT

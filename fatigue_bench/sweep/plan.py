@@ -9,14 +9,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..campaign.inputs import load_checked
 from ..profile.errors import InputError
 from ..spec.statistics import HEADLINE
-from .files import FolderLock, make_empty_folder
-from .inputs import load_checked
-from .rundir import new_run_dir, utc_now
+from ..store.files import FolderLock, make_empty_folder
+from ..store.rundir import new_run_dir, utc_now
+from .runs import SweepSpec, build_variants, read_spec, write_spec
 from .study import Study, load_study
-from .sweep import SweepSpec, build_variants, read_spec, write_spec
-from .sweep_values import parse_dispersion, parse_values
+from .values import parse_dispersion, parse_values
 
 #: the most variants one sweep may have
 MAX_VARIANTS = 100_000

@@ -1,0 +1,1 @@
+"""Sweeps and studies: many independent campaigns planned, run (dask) and resumed."""
