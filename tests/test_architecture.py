@@ -58,3 +58,58 @@ def test_the_main_commands_only_parse_call_and_exit(command):
     body = node.body[1:] if ast.get_docstring(node) else node.body
     lines = body[-1].end_lineno - body[0].lineno + 1
     assert lines < 40, f"{command}: {lines} lines of body"
+
+
+#: the packages' budgets (issue: packages by what they hold)
+MAX_PACKAGE_LINES = 2500
+MAX_CAMPAIGN_LINES = 1600
+#: the files of a run folder: only store/ names them (everyone else reads a RunRecord)
+RUN_FILE_NAMES = ("manifest.json", "summary.json", "cycles.csv", "journal.bin", "cycles.parquet")
+#: the layers below campaign/ (they take small configs, never the whole profile)
+BELOW_CAMPAIGN = ("control", "fatigue", "references", "plant", "store", "spec")
+
+
+def _package_lines(name: str) -> int:
+    return sum(len(p.read_text().splitlines()) for p in (PACKAGE / name).rglob("*.py"))
+
+
+def test_no_package_outgrows_its_room():
+    sizes = {
+        p.name: _package_lines(p.name) for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()
+    }
+    assert sizes["campaign"] <= MAX_CAMPAIGN_LINES, sizes
+    over = {k: v for k, v in sizes.items() if v > MAX_PACKAGE_LINES}
+    assert not over, over
+
+
+def test_only_the_store_names_the_files_of_a_run_folder():
+    named = []
+    for path in _modules():
+        if path.relative_to(PACKAGE).parts[0] == "store":
+            continue
+        text = path.read_text()
+        named += [f"{path.relative_to(PACKAGE)}: {n}" for n in RUN_FILE_NAMES if n in text]
+    assert not named, named
+
+
+def _annotation_names(node: ast.AST) -> set[str]:
+    return {n.id for n in ast.walk(node) if isinstance(n, ast.Name)} | {
+        n.value for n in ast.walk(node) if isinstance(n, ast.Constant) and isinstance(n.value, str)
+    }
+
+
+def test_no_signature_below_the_campaign_takes_a_profile():
+    takes = []
+    for layer in BELOW_CAMPAIGN:
+        for path in sorted((PACKAGE / layer).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                    continue
+                args = node.args
+                for a in [*args.posonlyargs, *args.args, *args.kwonlyargs]:
+                    if a.annotation is not None and any(
+                        "Profile" == n or n.endswith(" Profile") or n.startswith("Profile ")
+                        for n in _annotation_names(a.annotation)
+                    ):
+                        takes.append(f"{path.relative_to(PACKAGE)}:{node.name}({a.arg})")
+    assert not takes, takes

@@ -154,9 +154,11 @@ def test_the_contact_force_is_named_for_what_recorded_it():
     import pandas as pd
 
     from fatigue_bench.outputs.run_data import RunData
+    from fatigue_bench.store.record import Manifest, RunRecord
 
     def label(manifest):
-        return RunData(Path("r"), manifest, {}, pd.DataFrame(), "").contact_label
+        record = RunRecord(Path("r"), Manifest.model_validate(manifest), None, "")
+        return RunData(record, pd.DataFrame()).contact_label
 
     assert label({"plant": "simulated"}) == "true contact force"
     assert label({}) == "true contact force"  # runs from before the manifest said

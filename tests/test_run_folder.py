@@ -381,7 +381,7 @@ def test_a_plug_in_bench_gets_the_same_judging_failure_detection_and_learning(tm
     bench = FakeBench(prof, k0_n_m=2.0e5, loss=0.1)  # 10 % stiffness lost a cycle
     out = new_run(prof, lambda _p: bench, "fake", tmp_path / "run").run()
     # 0.9^(n-1) < 0.5 first at n = 8: measured, not told
-    assert out.summary["end"]["how"] == "specimen-failure" and out.summary["end"]["cycle"] == 8
+    assert out.summary.end.how == "specimen-failure" and out.summary.end.cycle == 8
     table = pd.read_parquet(tmp_path / "run" / "cycles.parquet")
     np.testing.assert_allclose(table.stiffness_n_mm, 200.0 * 0.9 ** np.arange(8), rtol=1e-6)
     assert table.jitter_p50_us.eq(1.0).all() and table.damage.isna().all()  # the bench's own

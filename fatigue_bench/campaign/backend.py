@@ -71,7 +71,7 @@ class BenchBackend(Protocol):
     * ``close()``: put the bench in its safe state and release it (always called).
 
     Optional: ``session_notes``, a dict of what the session was given (a link's real-time
-    scheduling, say), stored with the session in ``manifest.json`` after homing.
+    scheduling, say), stored with the session in the run's manifest after homing.
     """
 
     kind: str

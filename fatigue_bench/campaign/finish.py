@@ -16,8 +16,8 @@ import pyarrow.parquet as pq
 
 from ..plant.specimen import failure_reason
 from ..profile.schema import Profile
-from ..store.files import write_json_atomic
 from ..store.journal import Journal
+from ..store.record import End, Manifest, Summary, Worst
 from ..store.rundir import RunFolder, utc_now
 from ..store.summary import aggregates_of_file
 from .acceptance import Violation, cycle_violations, verdict
@@ -41,7 +41,7 @@ class RunOutcome:
     completed: int
     planned: int
     verdict: dict
-    summary: dict
+    summary: Summary
 
 
 def disk_reason(exc: OSError) -> str:
@@ -106,29 +106,29 @@ def _ending(journal: Journal, profile: Profile, planned: int, done: int, status,
     return end, status, reason
 
 
-def _summary(folder, journal, profile, planned, done, status, end, ver) -> dict:
+def _summary(folder, journal, profile, planned, done, status, end, ver) -> Summary:
     state = CampaignState.from_array(journal.head)
     statistics = aggregates_of_file(folder.parquet_path)
     worst_value = state.worst_value
-    return {
-        "profile": profile.name,
-        "status": status,
-        "end": end,
-        "completed_cycles": done,
-        "planned_cycles": planned,
-        "partial": bool(done < planned and state.running),
-        "worst": {
-            "statistic": profile.campaign.worst_statistic,
-            "cycle": state.worst_cycle,
-            "value": worst_value if math.isfinite(worst_value) else None,
-        },
-        "statistics": statistics,
-        "acceptance": ver,
-        "notes": load_notes(profile, statistics),
-        "paper_benchmark": is_paper_benchmark(profile),
-        "traces": sorted(p.name for p in folder.traces.glob("cycle-*.parquet")),
-        "test_record": test_record(profile, statistics, end, done, status, _cycle_s(profile)),
-    }
+    return Summary(
+        profile=profile.name,
+        status=status,
+        end=End(**end),
+        completed_cycles=done,
+        planned_cycles=planned,
+        partial=bool(done < planned and state.running),
+        worst=Worst(
+            statistic=profile.campaign.worst_statistic,
+            cycle=state.worst_cycle,
+            value=worst_value if math.isfinite(worst_value) else None,
+        ),
+        statistics=statistics,
+        acceptance=ver,
+        notes=load_notes(profile, statistics),
+        paper_benchmark=is_paper_benchmark(profile),
+        traces=folder.trace_names(),
+        test_record=test_record(profile, statistics, end, done, status, _cycle_s(profile)),
+    )
 
 
 def _cycle_s(profile: Profile) -> float:
@@ -142,12 +142,12 @@ def finalize(
     folder: RunFolder,
     journal: Journal,
     profile: Profile,
-    manifest: dict,
+    manifest: Manifest,
     planned: int,
     status: str,
     reason: str,
 ):
-    """Write ``cycles.parquet``, ``summary.json`` and the final manifest; the outcome."""
+    """Write the per-cycle table, the summary and the final manifest; the outcome."""
     try:
         done = journal.write_table(folder.parquet_path)
         columns = ["cycle", *profile.acceptance]
@@ -159,12 +159,12 @@ def finalize(
             fail = f"{ver['failing_cycles']} of {done} cycles fail the acceptance limits"
             reason = f"{reason}; {fail}" if reason else fail
         summary = _summary(folder, journal, profile, planned, done, status, end, ver)
-        write_json_atomic(folder.summary_path, summary)
+        folder.write_summary(summary)
         now = utc_now()
-        manifest.update(status=status, reason=reason, completed_cycles=done, ended_utc=now, end=end,
-                        test_record=summary["test_record"])  # fmt: skip
-        manifest["planned_cycles"] = planned
-        manifest["sessions"][-1].update(ended_utc=now, to_cycle=done, status=status)
+        m = manifest
+        m.status, m.reason, m.completed_cycles, m.ended_utc = status, reason, done, now
+        m.end, m.test_record, m.planned_cycles = summary.end, summary.test_record, planned
+        m.session.ended_utc, m.session.to_cycle, m.session.status = now, done, status
         folder.write_manifest(manifest)
     except OSError as exc:
         raise FinishError(

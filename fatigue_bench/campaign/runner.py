@@ -21,6 +21,7 @@ from ..control.record import REC_NAMES
 from ..profile.schema import Profile
 from ..spec.statistics import STATISTICS
 from ..store.journal import COLUMNS, Journal, JournalLayout
+from ..store.record import Manifest
 from ..store.rundir import RunFolder
 from .acceptance import cycle_violations
 from .backend import BenchBackend, BenchStop
@@ -100,7 +101,7 @@ class CampaignRunner:
         bench: BenchBackend,
         controller: Controller,
         journal: Journal,
-        manifest: dict,
+        manifest: Manifest,
         state: CampaignState,
         next_cycle: int,
         planned: int,
@@ -165,11 +166,12 @@ class CampaignRunner:
         status, reason = COMPLETED, ""
         try:
             if self.next_cycle <= self.planned and s.running:
-                session = self.manifest["sessions"][-1]
-                session.update(getattr(self.bench, "session_notes", None) or {})
+                session = self.manifest.session
+                for key, value in (getattr(self.bench, "session_notes", None) or {}).items():
+                    setattr(session, key, value)
                 homing = self.bench.home(self.controller)
                 if homing:
-                    session["homing"] = homing
+                    session.homing = homing
             while self.next_cycle <= self.planned and s.running:
                 if should_stop():
                     status, reason = INTERRUPTED, "interrupted by a signal (Ctrl-C or SIGTERM)"

@@ -25,6 +25,7 @@ from ..profile.errors import InputError
 from ..profile.loader import dump_profile
 from ..profile.schema import MAX_CYCLES, Profile
 from ..store.journal import Journal
+from ..store.record import Manifest, Seal, SessionEntry
 from ..store.rundir import RunFolder, new_run_dir, utc_now
 from .backend import BenchBackend
 from .finish import COMPLETED, FAILED_ACCEPTANCE, RunOutcome
@@ -138,32 +139,27 @@ def new_run(
     layout = journal_layout(controller, bench)
     now = utc_now()
     folder.write_profile(dump_profile(profile))
-    manifest = {
-        "tool": "fatigue-bench",
-        "version": __version__,
-        "python": sys.version.split()[0],
-        "platform": platform.platform(),
-        "dependencies": _versions(),
-        "profile": profile.name,
-        "seed": profile.campaign.seed,
-        "plant": plant,
-        "seal": {
-            "profile_sha256": profile_hash(profile),
-            "journal": layout.signature,
-            "record_bytes": layout.record_bytes,
-            "part_rows": layout.part_rows,
-            "tool_version": __version__,
-        },
-        "resolved_profile": sealed_profile(profile),
-        "planned_cycles": profile.campaign.cycles,
-        "completed_cycles": 0,
-        "status": "running",
-        "reason": "",
-        "started_utc": now,
-        "ended_utc": None,
-        "sessions": [{"started_utc": now, "from_cycle": 1, "plant": plant, "command": command}],
-        "command": command,
-    }
+    manifest = Manifest(
+        version=__version__,
+        python=sys.version.split()[0],
+        platform=platform.platform(),
+        dependencies=_versions(),
+        profile=profile.name,
+        seed=profile.campaign.seed,
+        plant=plant,
+        seal=Seal(
+            profile_sha256=profile_hash(profile),
+            journal=layout.signature,
+            record_bytes=layout.record_bytes,
+            part_rows=layout.part_rows,
+            tool_version=__version__,
+        ),
+        resolved_profile=sealed_profile(profile),
+        planned_cycles=profile.campaign.cycles,
+        started_utc=now,
+        sessions=[SessionEntry(started_utc=now, from_cycle=1, plant=plant, command=command)],
+        command=command,
+    )
     state = CampaignState()
     journal = Journal(folder.path, layout, profile.outputs.csv, durable=bench.kind != "simulated")
     folder.write_manifest(manifest)
@@ -174,20 +170,20 @@ def new_run(
     return Session(runner, 0)
 
 
-def refuse_changes(path: Path, manifest: dict, profile: Profile) -> None:
+def refuse_changes(path: Path, manifest: Manifest, profile: Profile) -> None:
     """InputError when ``profile`` (a run folder's profile.yaml, read back) is not the one
     its run was sealed with (another version of the tool, or an edit since)."""
-    seal = manifest["seal"]
-    if seal.get("tool_version") != __version__:
+    seal = manifest.seal
+    if seal.tool_version != __version__:
         raise InputError.single(
             str(path),
-            f"was started with fatigue-bench {seal.get('tool_version')}, this is {__version__}: "
+            f"was started with fatigue-bench {seal.tool_version}, this is {__version__}: "
             "a resume goes on with the version that started the run, so that every cycle is "
             "computed the same way; install that version to resume it",
         )
-    if seal.get("profile_sha256") == profile_hash(profile):
+    if seal.profile_sha256 == profile_hash(profile):
         return
-    was, now = manifest.get("resolved_profile", {}), sealed_profile(profile)
+    was, now = manifest.resolved_profile, sealed_profile(profile)
     changed = sorted(k for k in set(was) | set(now) if was.get(k) != now.get(k))
     detail = "; ".join(f"{k}: {was.get(k)!r} -> {now.get(k)!r}" for k in changed[:8])
     raise InputError.single(
@@ -207,7 +203,7 @@ def resume_run(
     command: str = "",
 ) -> Session:
     """Go on with the run in ``path``, or finish it if its cycles are all done."""
-    folder = RunFolder.open(path, command)
+    folder = RunFolder.take(path, command)
     try:
         return _resume(folder, load, bench_factory_for, plant, cycles, command)
     except BaseException:
@@ -215,9 +211,9 @@ def resume_run(
         raise
 
 
-def _same_plant(path: Path, manifest: dict, plant: str | None) -> str:
+def _same_plant(path: Path, manifest: Manifest, plant: str | None) -> str:
     """The plant a resume goes on with: the run's own, or another of the same kind."""
-    ran_on = manifest.get("plant", "simulated")
+    ran_on = manifest.plant
     if plant is None:
         return ran_on
     if plant_kind(plant) != plant_kind(ran_on):
@@ -229,24 +225,23 @@ def _same_plant(path: Path, manifest: dict, plant: str | None) -> str:
     return plant
 
 
-#: what a finished run's folder holds besides its journal (written again from it when lost)
-FINISHED_OUTPUTS = ("summary.json", "cycles.parquet")
+def finished_and_whole(folder: RunFolder, manifest: Manifest) -> bool:
+    """Whether the run has finished and its folder still holds every output of its end
+    (a summary or table lost since is written again from the journal by a resume)."""
+    return manifest.status in (COMPLETED, FAILED_ACCEPTANCE) and not folder.missing_outputs()
 
 
-def outputs_missing(path: Path) -> list[str]:
-    """The finished run's outputs that are not in ``path``."""
-    return [name for name in FINISHED_OUTPUTS if not (path / name).is_file()]
-
-
-def _refuse_finished(path: Path, manifest: dict, done: int, ended: bool, planned: int) -> None:
+def _refuse_finished(folder: RunFolder, manifest: Manifest, done: int, ended: bool,
+                     planned: int) -> None:  # fmt: skip
     """A finished run has nothing to resume (but a run not finished off is finished, and
     one whose summary or table was lost has them written again from its journal)."""
-    final = manifest.get("status") in (COMPLETED, FAILED_ACCEPTANCE) and not outputs_missing(path)
+    path = folder.path
+    final = finished_and_whole(folder, manifest)
     if final and ended:
-        end = manifest.get("end") or {}
+        end = manifest.end
         raise InputError.single(
             str(path),
-            f"ended at cycle {end.get('cycle')} ({end.get('reason')}): nothing to resume",
+            f"ended at cycle {end and end.cycle} ({end and end.reason}): nothing to resume",
         )
     if final and done >= planned:
         raise InputError.single(
@@ -262,7 +257,7 @@ def _refuse_finished(path: Path, manifest: dict, done: int, ended: bool, planned
 
 def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
     path = folder.path
-    manifest = folder.read_manifest()
+    manifest = folder.read_manifest(sealed=True)
     plant = _same_plant(path, manifest, plant)
     profile = load(folder.profile_path)
     refuse_changes(path, manifest, profile)
@@ -272,10 +267,10 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
     try:
         controller = Controller(profile)
         layout = journal_layout(controller, bench)
-        if layout.signature != manifest["seal"].get("journal"):
+        if layout.signature != manifest.seal.journal:
             raise InputError.single(
                 str(path),
-                f"was written with another journal layout ({manifest['seal'].get('journal')}, "
+                f"was written with another journal layout ({manifest.seal.journal}, "
                 f"this version writes {layout.signature}): it cannot be resumed by this version",
             )
         journal = Journal(path, layout, profile.outputs.csv, durable=bench.kind != "simulated")
@@ -284,7 +279,7 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
         state = CampaignState.from_array(last.head)
         ended = not state.running
         try:
-            _refuse_finished(path, manifest, done, ended, planned)
+            _refuse_finished(folder, manifest, done, ended, planned)
         except InputError:
             journal.close()
             raise
@@ -295,16 +290,16 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
     except BaseException:
         bench.close()
         raise
-    manifest["sessions"].append(
-        {"started_utc": utc_now(), "from_cycle": done + 1, "plant": plant, "command": command}
+    manifest.sessions.append(
+        SessionEntry(started_utc=utc_now(), from_cycle=done + 1, plant=plant, command=command)
     )
-    lost = outputs_missing(path) if manifest.get("status") in (COMPLETED, FAILED_ACCEPTANCE) else []
+    lost = folder.missing_outputs() if manifest.status in (COMPLETED, FAILED_ACCEPTANCE) else []
     if lost:
         recovery.notes.append(f"{' and '.join(lost)} missing: written again from the journal")
     if recovery.notes:
-        manifest["sessions"][-1]["repairs"] = recovery.notes
-    manifest["planned_cycles"] = planned
-    manifest["status"] = "running"
+        manifest.session.repairs = recovery.notes
+    manifest.planned_cycles = planned
+    manifest.status = "running"
     folder.write_manifest(manifest)
     runner = CampaignRunner(
         profile, folder, bench, controller, journal, manifest, state, done + 1, planned

@@ -59,15 +59,12 @@ def plot(
     ] = None,
 ) -> None:
     """Draw one cycle's tracking, errors and control signal into one PNG."""
-    import pandas as pd
-
     from ..outputs.cycle_plots import cycle_overview
-    from ..outputs.run_data import _u_max, load_run, traced_in, writable_dir
+    from ..outputs.run_data import _u_max, load_run, writable_dir
 
     run = load_run(run_dir)
-    trace_path = run_dir / "traces" / f"cycle-{cycle:06d}.parquet"
-    if not trace_path.is_file():
-        kept = sorted(traced_in(run_dir))
+    kept = run.record.traced_cycles()
+    if cycle not in kept:
         raise InputError.single(
             "--cycle",
             f"cycle {cycle} has no stored trace in {run_dir}; "
@@ -78,5 +75,5 @@ def plot(
     if path.suffix.lower() != ".png":
         raise InputError.single(str(path), "must be a .png file")
     writable_dir(path.parent)
-    cycle_overview(pd.read_parquet(trace_path), cycle, path, _u_max(run), run.contact_label)
+    cycle_overview(run.record.trace(cycle), cycle, path, _u_max(run), run.contact_label)
     console.print(f"wrote {path}", highlight=False, soft_wrap=True)

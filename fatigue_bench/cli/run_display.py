@@ -20,6 +20,7 @@ from ..campaign.session import Session
 from ..outputs.watch import rate_text
 from ..profile.schema import Profile
 from ..spec.statistics import HEADLINE, PAPER, STATISTICS
+from ..store.rundir import RunFolder
 from .app import console, err_console
 
 
@@ -98,7 +99,7 @@ def _headline(o: RunOutcome, judged: bool) -> str:
 
 
 def _table(o: RunOutcome, paper: bool, prof: Profile) -> Table:
-    stats = o.summary["statistics"]
+    stats = o.summary.statistics
     t = Table(
         title="Per-cycle statistics over the campaign",
         title_justify="left",
@@ -168,23 +169,23 @@ def report_outcome(o: RunOutcome, prof: Profile, quiet: bool) -> None:
     )
     if o.reason:
         console.print(f"  {o.reason}", highlight=False)
-    s = o.summary["statistics"]
+    s = o.summary.statistics
     link = _link_line(s)
     if link:
         console.print(link, highlight=False)
-    end = o.summary.get("end", {})
-    if end.get("how") in ("specimen-failure", "limit-stop"):
-        console.print(f"  the test ended at cycle {end['cycle']}: {end['reason']}", highlight=False)
-    for note in o.summary.get("notes", []):
+    end = o.summary.end
+    if end is not None and end.how in ("specimen-failure", "limit-stop"):
+        console.print(f"  the test ended at cycle {end.cycle}: {end.reason}", highlight=False)
+    for note in o.summary.notes:
         console.print(f"  {note}", highlight=False)
     if not quiet and o.completed:
-        console.print(_table(o, o.summary.get("paper_benchmark", False), prof))
+        console.print(_table(o, o.summary.paper_benchmark, prof))
     if o.status == FAILED_ACCEPTANCE:
         lst = o.verdict["failing_cycle_list"]
         more = "" if len(lst) >= o.verdict["failing_cycles"] else " ..."
         console.print(
             f"  failing cycles: {', '.join(map(str, lst[:20]))}{more} "
-            f"(all in {o.folder / 'summary.json'})",
+            f"(all in {RunFolder(o.folder).summary_path})",
             highlight=False,
         )
     if o.status in (INTERRUPTED, ABORTED):

@@ -27,10 +27,11 @@ def watch(run_dir: _RunDir, interval: _Interval = 1.0, once: _Once = False) -> N
     from rich.live import Live
 
     from ..outputs.watch import read_state, render
+    from ..store.record import is_run_folder
 
-    if not (run_dir / "manifest.json").is_file():
+    if not is_run_folder(run_dir):
         raise InputError.single(
-            str(run_dir), "is not a run folder (no manifest.json): give the --out of a run"
+            str(run_dir), "is not a run folder (no manifest): give the --out of a run"
         )
     state = read_state(run_dir)
     if once or not state.running:

@@ -5,8 +5,6 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
-import yaml
-
 from ..spec.statistics import HEADLINE, STATISTICS
 from . import plots
 from .page import _fmt, _img, _page
@@ -29,11 +27,8 @@ def differences(runs: list[RunData]) -> dict[str, list[object]]:
     """The settings that differ between the runs (profile keys, the plant), in order."""
     flats = []
     for r in runs:
-        try:
-            flat = _flat(yaml.safe_load(r.profile_text) or {})
-        except yaml.YAMLError:
-            flat = {}
-        flat["plant"] = r.manifest.get("plant", "simulated")
+        flat = _flat(r.record.profile)
+        flat["plant"] = r.manifest.plant
         flats.append(flat)
     keys = list(dict.fromkeys(k for f in flats for k in f))
     return {
@@ -101,7 +96,7 @@ def build_comparison(run_dirs: list[Path], out_dir: Path) -> dict[str, Path]:
     for name in HEADLINE:
         cells, mcells = [], []
         for r in runs:
-            s = r.summary["statistics"].get(name, {})
+            s = r.summary.statistics.get(name, {})
             val = f"{_fmt(s.get('mean'))} / {_fmt(s.get('max'))}" if s.get("count") else ""
             cells.append(f"<td>{val}</td>")
             mcells.append(val)
@@ -111,9 +106,9 @@ def build_comparison(run_dirs: list[Path], out_dir: Path) -> dict[str, Path]:
         md.append(f"| {name} | " + " | ".join(mcells) + " |")
     verdicts = "".join(
         f"<tr><td>{html.escape(lab)}</td><td>{html.escape(r.verdict[1])}</td>"  # noqa: E501
-        f"<td>{r.summary['completed_cycles']}/{r.summary['planned_cycles']}</td>"
-        f"<td>{r.summary['acceptance']['failing_cycles']}</td>"
-        f"<td>{html.escape(str(r.manifest.get('profile')))}</td>"
+        f"<td>{r.summary.completed_cycles}/{r.summary.planned_cycles}</td>"
+        f"<td>{r.summary.acceptance['failing_cycles']}</td>"
+        f"<td>{html.escape(str(r.manifest.profile))}</td>"
         f"<td>{html.escape(str(r.path))}</td></tr>"
         for lab, r in zip(labels, runs, strict=True)
     )

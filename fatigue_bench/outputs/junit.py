@@ -4,12 +4,12 @@ one for the run itself (an aborted or interrupted run is an error)."""
 
 from __future__ import annotations
 
-import json
 import xml.etree.ElementTree as ET
 from datetime import datetime
 from pathlib import Path
 
 from ..profile.schema import limit_text
+from ..store.rundir import RunFolder
 
 #: how many failing cycles a failure message lists
 LISTED = 20
@@ -31,7 +31,7 @@ def _seconds(started: str, ended: str) -> str:
 
 def junit_xml(summary: dict, run_dir: Path, reason: str = "", started: str = "",
               ended: str = "") -> ET.ElementTree:  # fmt: skip
-    """The JUnit document of a run's ``summary.json`` (``reason``: why it stopped;
+    """The JUnit document of a run's summary (``reason``: why it stopped;
     ``started``/``ended``: the manifest's UTC stamps, for the suite's time)."""
     acc = summary.get("acceptance") or {}
     limits = acc.get("limits") or {}
@@ -82,10 +82,10 @@ def junit_xml(summary: dict, run_dir: Path, reason: str = "", started: str = "",
 
 def write_junit(run_dir: Path, path: Path) -> Path:
     """Write the JUnit XML of the run in ``run_dir`` to ``path``."""
-    summary = json.loads((run_dir / "summary.json").read_text())
-    manifest = json.loads((run_dir / "manifest.json").read_text())
+    run = RunFolder.open(run_dir).read(finished=True)
+    m = run.manifest
     path.parent.mkdir(parents=True, exist_ok=True)
-    tree = junit_xml(summary, run_dir, manifest.get("reason", ""),
-                     manifest.get("started_utc", ""), manifest.get("ended_utc", ""))  # fmt: skip
+    tree = junit_xml(run.summary.dump(), run_dir, m.reason, m.started_utc or "",
+                     m.ended_utc or "")  # fmt: skip
     tree.write(path, encoding="utf-8", xml_declaration=True)
     return path

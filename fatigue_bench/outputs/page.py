@@ -36,7 +36,7 @@ def _fmt(v) -> str:
 
 
 def _limit_text(lim: dict | None, ge: str = "&ge;", le: str = "&le;") -> str:
-    """A limit of ``summary.json`` ({"min": .., "max": ..}) as the report prints it."""
+    """A limit of the run's summary ({"min": .., "max": ..}) as the report prints it."""
     return limit_text(lim.get("min"), lim.get("max"), ge, le) if lim else ""
 
 

@@ -10,8 +10,6 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
-import pandas as pd
-
 from ..spec.statistics import HEADLINE, PAPER, STATISTICS
 from . import cycle_plots, plots
 from .comparison import build_comparison
@@ -23,8 +21,8 @@ __all__ = ["build_comparison", "build_report", "load_run", "summary_markdown", "
 
 
 def summary_rows(run: RunData) -> list[dict]:
-    stats = run.summary["statistics"]
-    acc = run.summary["acceptance"]["limits"]
+    stats = run.summary.statistics
+    acc = run.summary.acceptance["limits"]
     rows = []
     for name in HEADLINE:
         s = stats.get(name, {})
@@ -40,7 +38,7 @@ def summary_rows(run: RunData) -> list[dict]:
                 "worst_cycle": s.get("cycle_of_worst", s["cycle_of_max"]),
                 "limit": acc.get(name),
                 "failing": acc.get(name, {}).get("failing_cycles"),
-                "paper": PAPER.get(name, "") if run.summary.get("paper_benchmark") else None,
+                "paper": PAPER.get(name, "") if run.summary.paper_benchmark else None,
                 "definition": STATISTICS[name].definition,
             }
         )
@@ -51,7 +49,7 @@ def _record_html(run: RunData) -> str:
     """The test record (the standards' fields), the report's opening."""
     from ..campaign.test_record import LABELS, field_text
 
-    record = run.summary.get("test_record")
+    record = run.summary.test_record
     if not record:
         return ""
     rows = "".join(
@@ -64,13 +62,13 @@ def _record_html(run: RunData) -> str:
 
 def _verdict_html(run: RunData) -> str:
     cls, text = run.verdict
-    status = run.manifest.get("status", "running")
-    done, planned = run.summary["completed_cycles"], run.summary["planned_cycles"]
-    acc = run.summary["acceptance"]
+    status = run.manifest.status
+    done, planned = run.summary.completed_cycles, run.summary.planned_cycles
+    acc = run.summary.acceptance
     detail = f"{done} of {planned} cycles completed"
-    end = run.summary.get("end") or {}
-    if end.get("how") in ("specimen-failure", "limit-stop"):
-        detail += f". The test ended at cycle {end['cycle']}: {html.escape(str(end['reason']))}"
+    end = run.summary.end
+    if end and end.how in ("specimen-failure", "limit-stop"):
+        detail += f". The test ended at cycle {end.cycle}: {html.escape(str(end.reason))}"
     elif run.writer:
         detail += "; this report covers the cycles completed when it was drawn"
     elif done < planned:
@@ -83,9 +81,9 @@ def _verdict_html(run: RunData) -> str:
             f"{k} ({v['failing_cycles']})" for k, v in acc["limits"].items() if v["failing_cycles"]
         )
         detail += f". {acc['failing_cycles']} cycles fail: {html.escape(failing)}"
-    if run.manifest.get("reason") and status not in ("completed", "failed-acceptance"):
-        detail += f". {html.escape(run.manifest['reason'])}"
-    for note in run.summary.get("notes", []):
+    if run.manifest.reason and status not in ("completed", "failed-acceptance"):
+        detail += f". {html.escape(run.manifest.reason)}"
+    for note in run.summary.notes:
         detail += f". {html.escape(note[0].upper() + note[1:])}"
     if status == "completed" and not acc.get("judged", True) and not run.writer:
         cls, text = "partial", "Completed: nothing judged (the profile has no acceptance limits)"
@@ -93,7 +91,7 @@ def _verdict_html(run: RunData) -> str:
 
 
 def _summary_table(run: RunData) -> str:
-    paper = bool(run.summary.get("paper_benchmark"))
+    paper = bool(run.summary.paper_benchmark)
     # what the verdict rests on first (limit, worst, failing): on a phone they are on screen
     head = (
         "<tr><th>statistic</th><th>limit</th><th>worst</th><th>failing</th>"
@@ -139,12 +137,12 @@ PROVENANCE = (
 
 
 def _cycle_sections(run: RunData, cycle_figs: dict[int, dict[str, Path]]) -> list[str]:
-    worst = int(run.summary.get("worst", {}).get("cycle") or 0)
+    worst = run.summary.worst.cycle if run.summary.worst else 0
     parts = []
     for c, f in cycle_figs.items():
         roles = (
             ("first", c == 1),
-            ("last", c == run.summary["completed_cycles"]),
+            ("last", c == run.summary.completed_cycles),
             ("worst", c == worst),
         )
         role = " and ".join(r for r, ok in roles if ok) or "requested"
@@ -198,16 +196,15 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
                  plots.campaign_jobs(run.table, run.limits, fig_dir).items()}  # fmt: skip
     cycles = report_cycles(run)
     for c in cycles:
-        trace = pd.read_parquet(run.path / "traces" / f"cycle-{c:06d}.parquet")
+        trace = run.record.trace(c)
         drawn = cycle_plots.cycle_jobs(trace, c, fig_dir, _u_max(run), run.contact_label)
         jobs |= {f"cycle-{c}-{k}": job for k, job in drawn.items()}
-    resolved = run.manifest.get("resolved_profile") or {}
+    resolved = run.manifest.resolved_profile
     if (
         len(run.table) and resolved.get("bench.structure.kind") == "specimen"
     ):  # a rigid wall has no loop
-        traces = {int(p.stem.split("-")[1]): pd.read_parquet(p, columns=["y_meas_m",
-                                                                       "contact_force_n"])
-                  for p in sorted((run.path / "traces").glob("cycle-*.parquet"))}  # fmt: skip
+        traces = {c: run.record.trace(c, ["y_meas_m", "contact_force_n"])
+                  for c in run.record.traced_cycles()}  # fmt: skip
         if traces:
             from .fatigue_plots import hysteresis_figure
 
@@ -217,7 +214,7 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
     figs = {k.removeprefix("campaign-"): v for k, v in drawn.items() if k.startswith("campaign-")}
     kinds = cycle_plots.CYCLE_FIGURES
     cycle_figs = {c: {k: drawn[f"cycle-{c}-{k}"] for k in kinds} for c in cycles}
-    title = f"fatigue-bench report: {run.manifest.get('profile', run.name)}"
+    title = f"fatigue-bench report: {run.manifest.profile}"
     parts = [
         f"<h1>{html.escape(title)}</h1>",
         _record_html(run),
@@ -231,7 +228,7 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
         "<h2>The campaign</h2>",
         *_campaign_figures(figs),
         *_cycle_sections(run, cycle_figs),
-        _provenance(run.manifest),
+        _provenance(run.manifest.dump()),
         "<h2>Resolved profile</h2><pre>" + html.escape(run.profile_text) + "</pre>",
     ]
     report = out_dir / "report.html"
@@ -247,35 +244,31 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
 
 
 def summary_markdown(run: RunData) -> str:
-    m = run.manifest
-    status = m.get("status", "running")
+    m = run.manifest.dump()
+    status = run.manifest.status
     text = run.verdict[1]
-    if (
-        status == "completed"
-        and not run.writer
-        and not run.summary["acceptance"].get("judged", True)
-    ):
+    if status == "completed" and not run.writer and not run.summary.acceptance.get("judged", True):
         text = "Completed: nothing judged (the profile has no acceptance limits)"
-    done, planned = run.summary["completed_cycles"], run.summary["planned_cycles"]
+    done, planned = run.summary.completed_cycles, run.summary.planned_cycles
     lines = [
         f"## fatigue-bench: {m.get('profile', run.name)} - {text}",
         "",
         f"{done}/{planned} cycles, seed {m.get('seed')}, fatigue-bench "
         f"{m.get('version')}, {m.get('started_utc')} to {m.get('ended_utc')}.",
     ]
-    end = run.summary.get("end") or {}
-    if end.get("how") in ("specimen-failure", "limit-stop"):
-        lines.append(f"The test ended at cycle {end['cycle']}: {end['reason']}.")
+    end = run.summary.end
+    if end and end.how in ("specimen-failure", "limit-stop"):
+        lines.append(f"The test ended at cycle {end.cycle}: {end.reason}.")
     elif done < planned:
         lines.append(f"Partial run: resume with `fatigue-bench run --resume {run.path}`.")
-    acc = run.summary["acceptance"]
+    acc = run.summary.acceptance
     if acc["failing_cycles"]:
         lines.append(
             f"{acc['failing_cycles']} cycles fail the acceptance limits (first: "
             f"{', '.join(map(str, acc['failing_cycle_list'][:10]))})."
         )
-    lines += [f"{note[0].upper()}{note[1:]}." for note in run.summary.get("notes", [])]
-    paper = bool(run.summary.get("paper_benchmark"))
+    lines += [f"{note[0].upper()}{note[1:]}." for note in run.summary.notes]
+    paper = bool(run.summary.paper_benchmark)
     lines += [
         "",
         "| statistic | mean | worst (cycle) | limit | failing |" + (" paper |" if paper else ""),
@@ -296,7 +289,7 @@ def _record_markdown(run: RunData) -> list[str]:
     wants the verdict first)."""
     from ..campaign.test_record import LABELS, field_text
 
-    record = run.summary.get("test_record")
+    record = run.summary.test_record
     if not record:
         return []
     rows = [f"| {LABELS[k]} | {field_text(v).replace('|', '/')} |"

@@ -6,14 +6,14 @@ without re-running, and a partial or interrupted run gets a report that says so.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 
 from ..profile.errors import InputError
-from ..store.files import writer_of
+from ..store.record import Manifest, RunRecord, Summary
+from ..store.rundir import RunFolder
 from . import plots
 
 VERDICT = {
@@ -27,12 +27,31 @@ VERDICT = {
 
 @dataclass
 class RunData:
-    path: Path
-    manifest: dict
-    summary: dict
+    """A finished run as the reports read it: its record and its per-cycle table."""
+
+    record: RunRecord
     table: pd.DataFrame
-    profile_text: str
-    writer: str = ""  # the process writing the run as it was read ('': none)
+
+    @property
+    def path(self) -> Path:
+        return self.record.path
+
+    @property
+    def manifest(self) -> Manifest:
+        return self.record.manifest
+
+    @property
+    def summary(self) -> Summary:
+        return self.record.summary
+
+    @property
+    def profile_text(self) -> str:
+        return self.record.profile_text
+
+    @property
+    def writer(self) -> str:
+        """The process writing the run as it was read ('': none)."""
+        return self.record.writer
 
     @property
     def verdict(self) -> tuple[str, str]:
@@ -41,7 +60,7 @@ class RunData:
         if self.writer:
             return ("partial", f"In progress: drawn while {self.writer} writes the run; draw "
                     "the report again when it ends")  # fmt: skip
-        return VERDICT.get(self.manifest.get("status", "running"), VERDICT["running"])
+        return VERDICT.get(self.manifest.status, VERDICT["running"])
 
     @property
     def name(self) -> str:
@@ -50,7 +69,7 @@ class RunData:
     @property
     def contact_label(self) -> str:
         """What the traces' contact force is: the simulation's truth or a bench's load cell."""
-        plant = self.manifest.get("plant", "simulated")
+        plant = self.manifest.plant
         if plant == "simulated":
             return plots.TRUE_CONTACT
         return "load cell" if plant.startswith("udp://") else "contact force (from the plant)"
@@ -59,59 +78,25 @@ class RunData:
     def limits(self) -> dict[str, dict]:
         return {
             k: {"min": v["min"], "max": v["max"]}
-            for k, v in self.summary["acceptance"]["limits"].items()
+            for k, v in self.summary.acceptance["limits"].items()
         }
 
 
 def load_run(path: Path) -> RunData:
-    """Read a run folder (raises :class:`InputError` if it is not one)."""
-    need = ["manifest.json", "summary.json", "cycles.parquet", "profile.yaml"]
-    missing = [n for n in need if not (path / n).is_file()]
-    if (path / "sweep.json").is_file():
-        raise InputError.single(
-            str(path),
-            f"is a sweep folder, not a run: 'fatigue-bench sweep' wrote its report, "
-            f"{path / 'report.html'}; each variant's run folder is under {path / 'variants'}",
-        )
-    if not path.is_dir() or missing:
-        raise InputError.single(
-            str(path),
-            "is not a run folder written by 'fatigue-bench run'"
-            + (f" ({', '.join(missing)} missing)" if path.is_dir() else ""),
-        )
+    """Read a finished run folder (raises :class:`InputError` if it is not one)."""
+    record = RunFolder.open(path).read(finished=True)
     try:
-        return RunData(
-            path,
-            json.loads((path / "manifest.json").read_text()),
-            json.loads((path / "summary.json").read_text()),
-            pd.read_parquet(path / "cycles.parquet"),
-            (path / "profile.yaml").read_text(),
-            writer_of(path),
-        )
+        return RunData(record, record.table())
     except (OSError, ValueError) as exc:
         raise InputError.single(str(path), f"cannot be read: {exc}") from None
 
 
-def traced_in(run_dir: Path) -> set[int]:
-    """Cycles with a complete stored trace (not the partial trace of a cycle cut short)."""
-    return {
-        int(p.stem[6:])
-        for p in (run_dir / "traces").glob("cycle-*.parquet")
-        if p.stem[6:].isdigit()
-    }
-
-
 def report_cycles(run: RunData) -> list[int]:
     """Cycles whose figures the report shows: first, last, worst, and listed ones."""
-    traced = traced_in(run.path)
-    done = run.summary["completed_cycles"]
-    want = [1, done, int(run.summary.get("worst", {}).get("cycle") or 0)]
-    try:
-        import yaml
-
-        want += list(yaml.safe_load(run.profile_text)["campaign"].get("trace_cycles", []))
-    except Exception:  # noqa: BLE001  (the profile is for display only here)
-        pass
+    traced = set(run.record.traced_cycles())
+    done = run.summary.completed_cycles
+    want = [1, done, run.summary.worst.cycle if run.summary.worst else 0]
+    want += list((run.record.profile.get("campaign") or {}).get("trace_cycles") or [])
     out = []
     for c in want:
         if c in traced and c not in out:
@@ -120,9 +105,7 @@ def report_cycles(run: RunData) -> list[int]:
 
 
 def _u_max(run: RunData) -> float:
-    import yaml
-
-    return float(yaml.safe_load(run.profile_text)["bench"]["valve"]["u_max_v"])
+    return float(run.record.profile["bench"]["valve"]["u_max_v"])
 
 
 def writable_dir(path: Path) -> Path:

@@ -10,6 +10,7 @@ import pandas as pd
 
 from ..profile.loader import unit_of
 from ..spec.statistics import STATISTICS
+from ..store.rundir import RunFolder
 from . import plots
 from .page import _img, _page, wrappable
 
@@ -38,14 +39,9 @@ def _unit(col: str) -> str:
 def variant_limits(sweep_dir: Path) -> dict[str, dict]:
     """The acceptance limits of the sweep's variants (those of its first variant's
     resolved profile: a sweep varies settings, not limits, unless it says so)."""
-    import yaml
-
-    for profile in sorted((sweep_dir / "variants").glob("*/profile.yaml"))[:1]:
-        try:
-            acc = (yaml.safe_load(profile.read_text()) or {}).get("acceptance") or {}
-        except (OSError, yaml.YAMLError):
-            return {}
-        return {k: {"min": v.get("min"), "max": v.get("max")} for k, v in acc.items()}
+    for variant in sorted(p for p in (sweep_dir / "variants").glob("*") if p.is_dir())[:1]:
+        limits = RunFolder.open(variant).read_limits()
+        return {k: {"min": v.min, "max": v.max} for k, v in limits.items()}
     return {}
 
 

@@ -1,7 +1,7 @@
 """What ``fatigue-bench watch`` shows of a run in progress, read from its folder alone.
 
-:func:`read_state` reads the manifest and the cycle journal (``cycles.csv``, one row per
-finished cycle), never writing anything and never locking: the run goes on undisturbed,
+:func:`read_state` reads the run's record (the manifest and the rows of the cycles finished
+so far), never writing anything and never locking: the run goes on undisturbed,
 from any terminal or machine that sees the folder. :func:`render` draws it: progress,
 cycles/s and the time left, the verdict so far and the latest breaches, small trends of
 the key statistics (the load on the specimen first), and the link's timing on a bench run.
@@ -10,7 +10,6 @@ the key statistics (the load on the specimen first), and the link's timing on a 
 from __future__ import annotations
 
 import calendar
-import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -18,14 +17,16 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
 from ..campaign.acceptance import breaks
+from ..profile.errors import InputError
 from ..profile.schema import Limit
 from ..spec.statistics import STATISTICS
+from ..store.record import Manifest
+from ..store.rundir import RunFolder
 
 #: the trends shown, in this order, when the run has them (the load on the specimen first)
 TRENDS = ("load_mae_n", "contact_peak_n", "force_peak_n", "pos_mae_mm", "force_mae_n",
@@ -59,21 +60,6 @@ class WatchState:
         return self.status == "running"
 
 
-def _json(path: Path) -> dict | None:
-    try:
-        return json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError):  # being rewritten this instant: next time
-        return None
-
-
-def _limits(folder: Path) -> dict[str, Limit]:
-    try:
-        acc = (yaml.safe_load((folder / "profile.yaml").read_text()) or {}).get("acceptance")
-    except (OSError, yaml.YAMLError):
-        return {}
-    return {k: Limit(**{b: v.get(b) for b in ("min", "max")}) for k, v in (acc or {}).items()}
-
-
 def _utc(stamp) -> float:
     try:
         return float(calendar.timegm(time.strptime(stamp, "%Y-%m-%dT%H:%M:%SZ")))
@@ -81,28 +67,31 @@ def _utc(stamp) -> float:
         return math.nan
 
 
-def _session(manifest: dict) -> tuple[float, float, int]:
+def _session(manifest: Manifest) -> tuple[float, float, int]:
     """When this session started and ended (epoch seconds; NaN: not yet), its first cycle."""
-    session = (manifest.get("sessions") or [{}])[-1]
-    start = _utc(session.get("started_utc") or manifest.get("started_utc"))
-    return start, _utc(session.get("ended_utc")), int(session.get("from_cycle", 1))
+    if not manifest.sessions:
+        return _utc(manifest.started_utc), math.nan, 1
+    session = manifest.session
+    start = _utc(session.started_utc or manifest.started_utc)
+    return start, _utc(session.ended_utc), session.from_cycle
 
 
 def read_state(folder: Path, before: WatchState | None = None) -> WatchState:
     """The run in ``folder`` as its files say now (``before``: what to keep of a file
     caught being rewritten)."""
-    manifest = _json(folder / "manifest.json")
-    if manifest is None:
+    try:
+        run = RunFolder.open(folder).read()
+    except InputError:  # a file caught being replaced this instant: next time
         if before is not None:
             return before
-        raise FileNotFoundError(folder / "manifest.json")
-    s = WatchState(folder, manifest.get("profile", folder.name), manifest.get("status", ""),
-                   manifest.get("reason", ""), int(manifest.get("planned_cycles", 0)))  # fmt: skip
-    s.limits = before.limits if before is not None else _limits(folder)
-    try:
-        s.table = pd.read_csv(folder / "cycles.csv")
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError):
-        s.table = before.table if before is not None else pd.DataFrame()
+        raise
+    manifest = run.manifest
+    s = WatchState(folder, manifest.profile, manifest.status, manifest.reason,
+                   manifest.planned_cycles)  # fmt: skip
+    s.limits = before.limits if before is not None else run.limits
+    s.table = run.table()
+    if not len(s.table) and before is not None:
+        s.table = before.table
     s.done = int(s.table["cycle"].max()) if len(s.table) else 0
     t0, t1, first = _session(manifest)
     if s.done >= first and math.isfinite(t0):

@@ -281,7 +281,9 @@ class Outputs(Section):
     def _printable(cls, v: str) -> str:
         return printable(v)
 
-    csv: bool = _f(True, "Also write cycles.csv beside cycles.parquet")
+    csv: bool = _f(
+        True, "Also keep a CSV text mirror of the per-cycle table, appended cycle by cycle"
+    )
     report: bool = _f(True, "Write plots and the HTML report at the end of a run")
 
 

@@ -1,6 +1,6 @@
 """The per-cycle statistics: names, units, definitions and where each comes from.
 
-This catalogue is the schema of ``cycles.parquet`` (one row per cycle, these columns in
+This catalogue is the schema of a run's per-cycle table (one row per cycle, these columns in
 this order); acceptance limits in a profile may name any of them. ``origin`` says who
 fills a column, exactly once per cycle:
 

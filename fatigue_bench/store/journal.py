@@ -46,6 +46,7 @@ from .journal_records import (
     pack,
     unpack,
 )
+from .record import JOURNAL, MIRROR, PARTS
 
 __all__ = [
     "COLUMNS",
@@ -66,9 +67,9 @@ class Journal:
         self.csv = csv
         #: sync parts and compactions to the disk (a real bench: its cycles cannot be rerun)
         self.durable = durable
-        self.path = folder / "journal.bin"
-        self.parts = folder / "cycles.parts"
-        self.csv_path = folder / "cycles.csv"
+        self.path = folder / JOURNAL
+        self.parts = folder / PARTS
+        self.csv_path = folder / MIRROR
         self._file = None
         self._csv = None
         self._tail: list[np.ndarray] = []  # rows since the last part

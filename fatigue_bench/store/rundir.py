@@ -17,7 +17,6 @@ See :mod:`fatigue_bench.store.journal` for how the journal survives crashes.
 
 from __future__ import annotations
 
-import json
 import re
 from datetime import UTC, datetime
 from pathlib import Path
@@ -27,6 +26,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ..profile.errors import InputError
+from . import record as R
 from .files import (
     FolderLock,
     atomic_writer,
@@ -35,6 +35,7 @@ from .files import (
     read_regular,
     write_atomic,
     write_json_atomic,
+    writer_of,
 )
 
 # pyarrow's long operations install a SIGINT/SIGTERM handler of their own and raise
@@ -46,13 +47,13 @@ pa.enable_signal_handlers(False)
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
 #: what a run folder holds (none of it may be a link out of the folder)
 RUN_FILES = (
-    "manifest.json",
-    "profile.yaml",
-    "journal.bin",
-    "cycles.csv",
-    "cycles.parts",
-    "cycles.parquet",
-    "summary.json",
+    R.MANIFEST,
+    R.PROFILE,
+    R.JOURNAL,
+    R.MIRROR,
+    R.PARTS,
+    R.TABLE,
+    R.SUMMARY,
     "summary.md",
     "report.html",
     "figures",
@@ -86,12 +87,12 @@ class RunFolder:
 
     def __init__(self, path: Path):
         self.path = path
-        self.manifest_path = path / "manifest.json"
-        self.profile_path = path / "profile.yaml"
-        self.summary_path = path / "summary.json"
-        self.parquet_path = path / "cycles.parquet"
-        self.csv_path = path / "cycles.csv"
-        self.traces = path / "traces"
+        self.manifest_path = path / R.MANIFEST
+        self.profile_path = path / R.PROFILE
+        self.summary_path = path / R.SUMMARY
+        self.parquet_path = path / R.TABLE
+        self.csv_path = path / R.MIRROR
+        self.traces = path / R.TRACES
         self.lock = FolderLock(path)
 
     @classmethod
@@ -101,7 +102,7 @@ class RunFolder:
         if path.is_dir() and folder.lock.path.exists():
             folder.lock.acquire(command, utc_now())  # refuses while another writer holds it
             folder.lock.release()
-        resumable = (path / "manifest.json").is_file()
+        resumable = R.is_run_folder(path)
         hint = "choose another --out" + (
             f", or continue that run with --resume {path}" if resumable else ""
         )
@@ -115,7 +116,41 @@ class RunFolder:
         return folder
 
     @classmethod
-    def open(cls, path: Path, command: str = "") -> RunFolder:
+    def open(cls, path: Path) -> RunFolder:
+        """An existing run folder, to read (:meth:`read`): nothing is locked or written."""
+        return cls(path)
+
+    def read(self, finished: bool = False) -> R.RunRecord:
+        """The folder's :class:`~fatigue_bench.store.record.RunRecord` (``finished``: refuse a
+        run that has not written its end), or an :class:`InputError` saying what it is not."""
+        path = self.path
+        if R.is_sweep_folder(path):
+            raise InputError.single(
+                str(path),
+                f"is a sweep folder, not a run: 'fatigue-bench sweep' wrote its report, "
+                f"{path / 'report.html'}; each variant's run folder is under {path / 'variants'}",
+            )
+        need = [R.MANIFEST, R.PROFILE, *(R.FINISHED_OUTPUTS if finished else ())]
+        missing = [n for n in need if not (path / n).is_file()]
+        if not path.is_dir() or missing:
+            raise InputError.single(
+                str(path),
+                "is not a run folder written by 'fatigue-bench run'"
+                + (f" ({', '.join(missing)} missing)" if path.is_dir() else ""),
+            )
+        try:
+            summary = R.read_summary(self.summary_path)
+            text = read_regular(self.profile_path).decode()
+        except (OSError, ValueError) as exc:
+            raise InputError.single(str(path), f"cannot be read: {exc}") from None
+        return R.RunRecord(path, self.read_manifest(), summary, text, writer_of(path))
+
+    def missing_outputs(self) -> list[str]:
+        """What a finished run lacks of its outputs (lost since: written again on resume)."""
+        return [n for n in R.FINISHED_OUTPUTS if not (self.path / n).is_file()]
+
+    @classmethod
+    def take(cls, path: Path, command: str = "") -> RunFolder:
         """An existing run folder, locked for resuming (refused while another writer has it)."""
         folder = cls(path)
         for need in (folder.manifest_path, folder.profile_path):
@@ -130,7 +165,7 @@ class RunFolder:
             for name in RUN_FILES:
                 not_a_link(path / name)  # nothing of the folder is written through a link
             folder.traces.mkdir(exist_ok=True)
-            folder.read_manifest()  # refuses a damaged one
+            folder.read_manifest(sealed=True)  # refuses a damaged one
         except BaseException:
             folder.lock.release()
             raise
@@ -140,28 +175,37 @@ class RunFolder:
         self.lock.release()
 
     # --- metadata ----------------------------------------------------------------
-    def read_manifest(self) -> dict:
+    def read_manifest(self, sealed: bool = False) -> R.Manifest:
         try:
-            data = json.loads(read_regular(self.manifest_path))
-            if not isinstance(data, dict) or "seal" not in data:
-                raise ValueError("not the manifest of a run of this version of fatigue-bench")
-            return data
-        except (OSError, ValueError) as exc:  # JSONDecodeError is a ValueError
+            raw = read_regular(self.manifest_path)
+        except (OSError, ValueError) as exc:
             raise InputError.single(
                 str(self.manifest_path),
                 f"is damaged or from an older fatigue-bench and cannot be read ({exc}); the "
                 "run folder cannot be resumed: start a new run (its completed cycles stay in "
                 "cycles.csv)",
             ) from None
+        return R.parse_manifest(raw, self.manifest_path, sealed)
 
-    def write_manifest(self, data: dict) -> None:
-        write_json_atomic(self.manifest_path, data)
+    def write_manifest(self, manifest: R.Manifest) -> None:
+        write_json_atomic(self.manifest_path, manifest.dump())
+
+    def write_summary(self, summary: R.Summary) -> None:
+        write_json_atomic(self.summary_path, summary.dump())
+
+    def read_limits(self) -> dict:
+        """The acceptance limits of the folder's stored profile ({} without one)."""
+        try:
+            text = read_regular(self.profile_path).decode()
+        except (OSError, ValueError):
+            return {}
+        return R.limits_of(R.profile_of(text))
+
+    def trace_names(self) -> list[str]:
+        return sorted(p.name for p in self.traces.glob("cycle-*.parquet"))
 
     def write_profile(self, text: str) -> None:
         write_atomic(self.profile_path, text.encode())
-
-    def read_profile_text(self) -> str:
-        return read_regular(self.profile_path).decode()
 
     # --- traces ------------------------------------------------------------------
     def trace_path(self, cycle: int) -> Path:

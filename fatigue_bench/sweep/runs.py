@@ -26,12 +26,13 @@ import numpy as np
 import pandas as pd
 
 from ..campaign.inputs import apply_checked, load_checked
-from ..campaign.session import new_run, outputs_missing, refuse_changes, resume_run
+from ..campaign.session import finished_and_whole, new_run, refuse_changes, resume_run
 from ..profile.errors import InputError
 from ..profile.schema import Profile
 from ..sim.simulated import SimulatedBench
 from ..spec.statistics import HEADLINE
 from ..store.files import atomic_writer, write_json_atomic
+from ..store.rundir import RunFolder
 from . import workers
 from .values import Dispersion, as_dispersion
 
@@ -136,12 +137,13 @@ def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row:
             },
             "--vary",
         )
-        if (folder / "manifest.json").is_file():
-            manifest = json.loads((folder / "manifest.json").read_text())
-            if manifest.get("status") in DONE:
+        run = RunFolder.open(folder)
+        if run.manifest_path.is_file():
+            manifest = run.read_manifest(sealed=True)
+            if manifest.status in DONE:
                 # a variant done is taken as it is only if it is still what it ran
-                refuse_changes(folder, manifest, load_checked(folder / "profile.yaml"))
-                if not outputs_missing(folder):
+                refuse_changes(folder, manifest, load_checked(run.profile_path))
+                if finished_and_whole(run, manifest):
                     return _row(folder, row)
             session = resume_run(folder, load_checked, lambda _plant: SimulatedBench)
         else:
@@ -164,24 +166,24 @@ FATIGUE_COLUMNS = ("load_amplitude_n", "load_mean_n", "load_r_ratio", "loop_ener
 
 
 def _row(folder: Path, row: dict) -> dict:
-    summary = json.loads((folder / "summary.json").read_text())
-    manifest = json.loads((folder / "manifest.json").read_text())
+    run = RunFolder.open(folder).read(finished=True)
+    summary, manifest = run.summary, run.manifest
     row.update(
-        status=manifest["status"],
-        reason=manifest.get("reason", ""),
-        completed_cycles=summary["completed_cycles"],
-        failing_cycles=summary["acceptance"]["failing_cycles"],
+        status=manifest.status,
+        reason=manifest.reason,
+        completed_cycles=summary.completed_cycles,
+        failing_cycles=summary.acceptance["failing_cycles"],
     )
     for name in HEADLINE:
-        s = summary["statistics"].get(name, {})
+        s = summary.statistics.get(name, {})
         row[f"{name}_mean"] = s.get("mean")
         row[f"{name}_max"] = s.get("max")
     # what an S-N study needs of each specimen: how its test ended, when, at what load
-    end = summary.get("end") or {}
-    row["end"], row["end_cycle"] = end.get("how"), end.get("cycle")
+    end = summary.end
+    row["end"], row["end_cycle"] = (end.how, end.cycle) if end else (None, None)
     for name in FATIGUE_COLUMNS:
-        row[f"{name}_mean"] = summary["statistics"].get(name, {}).get("mean")
-    area = (manifest.get("resolved_profile") or {}).get("specimen.area_mm2")
+        row[f"{name}_mean"] = summary.statistics.get(name, {}).get("mean")
+    area = run.resolved.get("specimen.area_mm2")
     amp = row["load_amplitude_n_mean"]
     row["stress_amplitude_mpa_mean"] = amp / area if area and amp is not None else None
     return row
