@@ -41,7 +41,10 @@ sys.path.insert(0, str(ROOT))
 
 KERNEL = """
 import time, statistics
-import fatigue_bench.sim.simulated as sim
+try:
+    import fatigue_bench.sim.simulated as sim
+except ImportError:  # a tree from before sim/ (the baseline)
+    import fatigue_bench.campaign.simulated as sim
 from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.campaign.loop import CycleLoop
 p = load_checked("brun2000")
@@ -79,16 +82,16 @@ def row(name: str, base: float, today: float, goal: str, met: bool, unit: str = 
 
 
 def compare_with_solve_ivp(cycles: int) -> None:
+    from fatigue_bench.campaign import assembly
     from fatigue_bench.campaign.inputs import load_checked
-    from fatigue_bench.campaign.loop import CycleLoop, measuring
-    from fatigue_bench.campaign.statistics import cycle_statistics
-    from fatigue_bench.control.controller import Controller
+    from fatigue_bench.campaign.loop import CycleLoop
+    from fatigue_bench.measure.statistics import cycle_statistics
     from fatigue_bench.sim.simulated import SimulatedBench
     from tests.support.reference_loop import reference_cycle
 
     prof = load_checked("brun2000")
     ours = CycleLoop(prof, SimulatedBench(prof))
-    theirs, theirs_ctl = SimulatedBench(prof), Controller(prof)
+    theirs, theirs_ctl = SimulatedBench(prof), assembly.controller(prof)
     keys = ("pos_mae_mm", "static_err_fwd_mm", "force_mae_n", "force_max_err_n",
             "load_mae_n", "impact_speed_mm_s", "contact_peak_n")  # fmt: skip
     print(f"\n6. The same closed loop with solve_ivp (Radau, rtol 1e-8) between samples, "
@@ -101,7 +104,9 @@ def compare_with_solve_ivp(cycles: int) -> None:
         t0 = time.perf_counter()
         rec = reference_cycle(theirs, theirs_ctl, n, method="Radau")
         t_ivp = time.perf_counter() - t0
-        b = cycle_statistics(rec, theirs_ctl.reference, measuring(prof, theirs))
+        b = cycle_statistics(
+            rec, theirs_ctl.reference, assembly.measuring(prof, theirs.knows_truth)
+        )
         print(f"{n:5d} {t_ours:8.4f} {t_ivp:7.1f} {t_ivp / t_ours:5.0f}x  "
               + "  ".join(f"{a[k]:.3f}/{b[k]:.3f}" for k in keys))  # fmt: skip
 

@@ -13,7 +13,7 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from fatigue_bench.campaign.inputs import apply_checked, load_checked  # noqa: E402
-from fatigue_bench.campaign.loop import simulate  # noqa: E402
+from tests.support.simulate import simulate  # noqa: E402
 
 STATS = ["pos_mae_mm", "pos_max_err_mm", "force_mae_n", "force_max_err_n", "load_mae_n", "u_max_v"]
 

@@ -66,7 +66,7 @@ MAX_CAMPAIGN_LINES = 1600
 #: the files of a run folder: only store/ names them (everyone else reads a RunRecord)
 RUN_FILE_NAMES = ("manifest.json", "summary.json", "cycles.csv", "journal.bin", "cycles.parquet")
 #: the layers below campaign/ (they take small configs, never the whole profile)
-BELOW_CAMPAIGN = ("control", "fatigue", "references", "plant", "store", "spec")
+BELOW_CAMPAIGN = ("measure", "control", "fatigue", "references", "plant", "store", "spec")
 
 
 def _package_lines(name: str) -> int:

@@ -8,6 +8,7 @@ import math
 import pandas as pd
 import pytest
 
+from fatigue_bench.campaign import assembly
 from fatigue_bench.campaign.inputs import load_checked as load_profile
 
 from .test_profiles import run_cli
@@ -53,7 +54,7 @@ def test_design_names_the_force_at_the_switch(threshold):
     profile = apply_overrides(
         load_profile("brun2000"), {"references.switch.threshold_m": threshold}
     )
-    sw = switch_report(profile, BenchParams.from_bench(profile.bench))
+    sw = switch_report(assembly.cycle_config(profile), BenchParams.from_bench(profile.bench))
     m, fc, fv = 17.0, 25.0, 70.0
     j = 5.8**2 / 0.48
     tau = (6 * (0.227 - threshold) / j) ** (1 / 3)

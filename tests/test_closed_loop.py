@@ -11,8 +11,8 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
+from fatigue_bench.campaign import assembly
 from fatigue_bench.campaign.inputs import load_checked as load_profile
-from fatigue_bench.references.cycle import build_cycle
 from fatigue_bench.sim.simulated import SimulatedBench
 
 from .support.simulate import simulate
@@ -49,7 +49,7 @@ def test_command_never_saturates_and_switches_are_smooth(first20):
 def test_switch_instants_are_those_of_the_reference(first20):
     assert first20.t_switch_force_s.nunique() == 1
     profile = load_profile("brun2000")
-    ref = build_cycle(profile)
+    ref = assembly.cycle_reference(profile)
     thr, dt = profile.references.switch.threshold_m, ref.dt
     # to force control at the first sample where y_d reaches the threshold going forward
     k = round(first20.t_switch_force_s.iloc[0] / dt)
@@ -97,17 +97,16 @@ def test_kernel_matches_a_tight_solve_ivp_loop_on_a_whole_cycle():
     """The first cycle of the paper's benchmark, the kernel against LSODA with located
     stiction events between the same samples (same controller, sensors and noise): every
     statistic, the true contact force and the impact included."""
-    from fatigue_bench.campaign.loop import measuring
-    from fatigue_bench.campaign.statistics import cycle_statistics
-    from fatigue_bench.control.controller import Controller
+    from fatigue_bench.campaign.assembly import measuring
+    from fatigue_bench.measure.statistics import cycle_statistics
 
     from .support.reference_loop import reference_cycle
 
     prof = load_profile("brun2000")
     ours = simulate(prof, 1)[0].iloc[0]
-    bench, controller = SimulatedBench(prof), Controller(prof)
+    bench, controller = SimulatedBench(prof), assembly.controller(prof)
     rec = reference_cycle(bench, controller, 1)
-    theirs = cycle_statistics(rec, controller.reference, measuring(prof, bench))
+    theirs = cycle_statistics(rec, controller.reference, measuring(prof, bench.knows_truth))
     tol = {
         "pos_mae_mm": 0.01,
         "pos_max_err_mm": 0.05,

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from fatigue_bench.campaign import assembly
 from fatigue_bench.campaign.inputs import load_checked as load_profile
 from fatigue_bench.control.design import design_controller
 from fatigue_bench.control.layout import MODE_FORCE, MODE_POSITION, REF, R, S
@@ -21,8 +22,8 @@ from fatigue_bench.plant.params import BenchParams
 def setup():
     prof = load_profile("brun2000")
     bp = BenchParams.from_bench(prof.bench)
-    d = design_controller(prof, bp)
-    return prof, bp, d, controller_constants(prof, bp, d)
+    d = design_controller(assembly.control_config(prof), bp)
+    return prof, bp, d, controller_constants(assembly.control_config(prof), bp, d)
 
 
 def test_position_error_dynamics_on_the_linear_model(setup):
@@ -96,7 +97,9 @@ def _contact_constants(prof_name="brun2000"):
     sw = prof.references.switch.model_copy(update={"strategy": "contact"})
     prof = prof.model_copy(update={"references": prof.references.model_copy(update={"switch": sw})})
     bp = BenchParams.from_bench(prof.bench)
-    return prof, controller_constants(prof, bp, design_controller(prof, bp))
+    return prof, controller_constants(
+        assembly.control_config(prof), bp, design_controller(assembly.control_config(prof), bp)
+    )
 
 
 def test_contact_strategy_switches_on_sensed_contact_only():

@@ -11,9 +11,9 @@ import rainflow
 
 from fatigue_bench.campaign.inputs import apply_checked, load_checked
 from fatigue_bench.campaign.session import new_run, resume_run
-from fatigue_bench.campaign.statistics import load_cycle, loop_energy
 from fatigue_bench.fatigue.counting import RainflowCounter, SNCurve
 from fatigue_bench.fatigue.sn_fit import fit_e739, fit_mle
+from fatigue_bench.measure.statistics import load_cycle, loop_energy
 from fatigue_bench.sim.simulated import SimulatedBench
 
 #: ASTM E1049-85 (2017), Fig. 6: the rainflow example history and its count (X.4)

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from fatigue_bench.campaign import assembly
 from fatigue_bench.link import protocol as P
 
 from .support.cli import ENV, cli, start, wait_rows
@@ -312,13 +313,12 @@ def test_forged_sensor_frames_sent_to_the_host_are_never_recorded():
     """An intruder that even knows the session id sends sensor frames at the host's port,
     from another port, throughout a cycle: not one is measured."""
     from fatigue_bench.campaign.inputs import load_checked
-    from fatigue_bench.control.controller import Controller
     from fatigue_bench.control.record import REC
     from fatigue_bench.link.host import LinkedBench
 
     proc, port = start_emulator()
     prof = load_checked(LINK)
-    ctl = Controller(prof)
+    ctl = assembly.controller(prof)
     bench = LinkedBench(prof, "127.0.0.1", port)
     stop = threading.Event()
     try:

@@ -15,8 +15,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from fatigue_bench.campaign import assembly
 from fatigue_bench.campaign.inputs import load_checked
-from fatigue_bench.control.controller import Controller
 from fatigue_bench.control.record import REC
 from fatigue_bench.control.step import controller_step
 from fatigue_bench.emulator.device import DeviceSession
@@ -35,7 +35,7 @@ HOST, INTRUDER = ("127.0.0.1", 40000), ("127.0.0.1", 40001)
 
 @pytest.fixture(scope="module")
 def ctl():
-    return Controller(load_checked(LINK))
+    return assembly.controller(load_checked(LINK))
 
 
 def a_job(ctl, rows=None, take_state=True):

@@ -15,8 +15,8 @@ import zlib
 import numpy as np
 import pytest
 
+from fatigue_bench.campaign import assembly
 from fatigue_bench.campaign.inputs import load_checked
-from fatigue_bench.control.controller import Controller
 from fatigue_bench.emulator.device import RESENDS_PER_PERIOD
 from fatigue_bench.link import protocol as P
 from fatigue_bench.link.host import stop_text
@@ -43,7 +43,7 @@ KEY = b"a lab's shared key, 32 bytes long"
 
 @pytest.fixture(scope="module")
 def ctl():
-    return Controller(load_checked(LINK))
+    return assembly.controller(load_checked(LINK))
 
 
 def a_job(ctl, n=50):

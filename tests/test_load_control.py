@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 from scipy.signal import lsim
 
+from fatigue_bench.campaign import assembly
 from fatigue_bench.campaign.inputs import apply_checked, load_checked
 from fatigue_bench.control.load_design import load_gains, load_loop_model, load_loop_poles
 from fatigue_bench.control.record import K
@@ -23,7 +24,7 @@ def _poly_poles(profile) -> np.ndarray:
     the pneumatic force to the deflection, load = (c_s s + k_s) x, the PI and damping."""
     bp = BenchParams.from_bench(profile.bench)
     lam = 2 * math.pi * profile.control.force.bandwidth_hz
-    g = load_gains(profile, bp)
+    g = load_gains(assembly.control_config(profile), bp)
     m, ks, cs = bp.mass_kg, bp.structure_stiffness_n_m, bp.structure_damping_n_s_m
     c = bp.viscous_n_s_m + cs
     P = np.polynomial.Polynomial
@@ -40,7 +41,7 @@ def _poly_poles(profile) -> np.ndarray:
 def test_the_load_loop_poles_on_the_linear_model(name):
     prof = load_checked(name)
     bp = BenchParams.from_bench(prof.bench)
-    poles = np.sort_complex(load_loop_poles(prof, bp))
+    poles = np.sort_complex(load_loop_poles(assembly.control_config(prof), bp))
     np.testing.assert_allclose(poles, _poly_poles(prof), rtol=1e-6)  # two derivations agree
     assert np.all(poles.real < 0)  # the bundled designs are stable on the model
     damping = -poles.real / np.abs(poles)
@@ -52,7 +53,7 @@ def test_the_load_loop_poles_on_the_linear_model(name):
 
 def test_the_load_follows_the_reference_with_no_steady_error_on_the_model():
     prof = load_checked("specimen")
-    a, b = load_loop_model(prof, BenchParams.from_bench(prof.bench))
+    a, b = load_loop_model(assembly.control_config(prof), BenchParams.from_bench(prof.bench))
     ks, cs = prof.bench.structure.stiffness_n_m, prof.bench.structure.damping_n_s_m
     c_out = np.array([0.0, ks, cs, 0.0])
     t = np.linspace(0, 2.0, 4001)
@@ -141,20 +142,19 @@ def test_a_load_controlled_cycle_matches_a_tight_solve_ivp_loop():
     located stiction events between the same samples (same controller, sensors, noise):
     the statistics of the load and of the position within the tolerances of the paper's
     benchmark."""
-    from fatigue_bench.campaign.loop import measuring
-    from fatigue_bench.campaign.statistics import cycle_statistics
-    from fatigue_bench.control.controller import Controller
+    from fatigue_bench.campaign.assembly import measuring
+    from fatigue_bench.measure.statistics import cycle_statistics
     from fatigue_bench.sim.simulated import SimulatedBench
 
     from .support.reference_loop import reference_cycle
 
     prof = load_checked("specimen")
     ours = simulate(prof, 1)[0].iloc[0]
-    bench, controller = SimulatedBench(prof), Controller(prof)
+    bench, controller = SimulatedBench(prof), assembly.controller(prof)
     # at rtol 1e-8 the reference itself drifts 27 nm from a tighter one within 0.8 s, and
     # the creep on a 10 um encoder turns such a drift into another landing
     rec = reference_cycle(bench, controller, 1, rtol=1e-10)
-    theirs = cycle_statistics(rec, controller.reference, measuring(prof, bench))
+    theirs = cycle_statistics(rec, controller.reference, measuring(prof, bench.knows_truth))
     tol = {
         "pos_mae_mm": 0.01,
         "pos_max_err_mm": 0.05,

@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from fatigue_bench.campaign import assembly
 from fatigue_bench.campaign.inputs import load_checked as load_profile
 from fatigue_bench.plant.linear import force_of
 from fatigue_bench.plant.params import BenchParams
@@ -67,7 +68,7 @@ def test_force_profile_shape():
 
 def test_cycle_schedule_and_switching_logic():
     prof = load_profile("brun2000")
-    ref = build_cycle(prof)
+    ref = assembly.cycle_reference(prof)
     thr = prof.references.switch.threshold_m
     k1, k2 = ref.k_switch_force, ref.k_switch_position
     assert ref.duration_s == pytest.approx(5.39, abs=0.01)
@@ -90,7 +91,7 @@ def test_force_reference_trajectory_satisfies_the_model():
     bp = BenchParams.from_bench(prof.bench)
     from fatigue_bench.control.force_reference import force_state_reference
 
-    ref = build_cycle(prof, bp)
+    ref = build_cycle(assembly.cycle_config(prof), bp)
     fsr = force_state_reference(bp, ref)
     sl = slice(ref.k_switch_force, ref.k_force_end + 1)
     est = force_of(bp, fsr.p_pd[sl], fsr.p_nd[sl])

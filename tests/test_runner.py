@@ -12,6 +12,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
+from fatigue_bench.campaign import assembly
 from fatigue_bench.control.record import REC_NAMES
 from fatigue_bench.spec.statistics import STATISTICS
 
@@ -71,9 +72,8 @@ def test_outputs_match_their_schema(reference_run):
         assert col in trace
     # one row per control period of the cycle, which the resolved profile defines
     from fatigue_bench.campaign.inputs import load_checked
-    from fatigue_bench.references.cycle import build_cycle
 
-    ref = build_cycle(load_checked(run / "profile.yaml"))
+    ref = assembly.cycle_reference(load_checked(run / "profile.yaml"))
     assert len(trace) == ref.n > 5000
     assert trace["t_s"].to_numpy() == pytest.approx(ref.dt * np.arange(ref.n))
     # the resolved profile is itself a loadable profile
@@ -261,12 +261,11 @@ def test_set_overrides_a_key_for_the_run(tmp_path):
     assert resolved["campaign"]["seed"] == 7
     # the switch happens where the set threshold says, earlier than the profile's
     from fatigue_bench.campaign.inputs import load_checked as load_profile
-    from fatigue_bench.references.cycle import build_cycle
 
     t = pd.read_parquet(out / "cycles.parquet").t_switch_force_s.iloc[0]
-    ref = build_cycle(load_profile(out / "profile.yaml"))
+    ref = assembly.cycle_reference(load_profile(out / "profile.yaml"))
     assert t == pytest.approx(ref.k_switch_force * ref.dt, abs=1e-9)
-    assert t < build_cycle(load_profile("smoke")).k_switch_force * ref.dt
+    assert t < assembly.cycle_reference(load_profile("smoke")).k_switch_force * ref.dt
 
 
 def test_a_stop_signal_during_the_final_table_write_is_the_runners(tmp_path):

@@ -132,9 +132,9 @@ def _summary(folder, journal, profile, planned, done, status, end, ver) -> Summa
 
 
 def _cycle_s(profile: Profile) -> float:
-    from ..references.cycle import build_cycle
+    from .assembly import cycle_reference
 
-    ref = build_cycle(profile)
+    ref = cycle_reference(profile)
     return ref.n * ref.dt
 
 

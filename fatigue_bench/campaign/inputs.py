@@ -8,13 +8,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..control.checks import check_control
-from ..plant.checks import check_plant
 from ..profile.loader import apply_overrides, load_profile
 from ..profile.schema import Profile
-from ..references.checks import check_references
-
-CHECKS = (check_plant, check_references, check_control)
+from .assembly import CHECKS
 
 
 def load_checked(spec: str | Path) -> Profile:

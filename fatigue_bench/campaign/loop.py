@@ -16,34 +16,13 @@ import numpy as np
 
 from ..control.controller import Controller
 from ..control.record import REC
-from ..fatigue.counting import RainflowCounter, SNCurve
+from ..fatigue.counting import RainflowCounter
+from ..measure.statistics import cycle_statistics, load_signal
 from ..profile.schema import Profile
 from ..spec.statistics import BY_ORIGIN
+from . import assembly
 from .backend import BenchBackend
 from .state import LoopState
-from .statistics import Measuring, cycle_statistics, load_signal
-
-
-def measuring(profile: Profile, bench: BenchBackend) -> Measuring:
-    sens = profile.bench.sensors
-    return Measuring(
-        u_max=profile.bench.valve.u_max_v,
-        plateau_n=profile.references.force.plateau_n,
-        resolution_m=sens.position_resolution_m,
-        load_cell=sens.load_cell,
-        truth=bench.knows_truth,
-        load_floor_n=max(5.0 * sens.load_cell_noise_n, 1.0),
-    )
-
-
-def sn_curve(profile: Profile) -> SNCurve | None:
-    """The profile's S-N curve in loads (N): a stress curve is scaled by the area."""
-    spec = profile.specimen.sn_curve
-    if spec is None:
-        return None
-    area = profile.specimen.area_mm2
-    scale = area if area is not None else 1.0  # MPa x mm^2 = N
-    return SNCurve(spec.amplitude * scale, spec.cycles, spec.exponent)
 
 
 class CycleLoop:
@@ -52,15 +31,15 @@ class CycleLoop:
     def __init__(self, profile: Profile, bench: BenchBackend, controller: Controller | None = None):
         self.profile = profile
         self.bench = bench
-        self.controller = controller or Controller(profile)
-        self.measuring = measuring(profile, bench)
+        self.controller = controller or assembly.controller(profile)
+        self.measuring = assembly.measuring(profile, bench.knows_truth)
         self.record = np.zeros((self.controller.reference.n, REC.size))
         #: the reference stiffness and Miner's damage of the closed rainflow cycles
         self.state = LoopState()
         #: the rainflow count of the load so far (its residue is the state's)
         top = profile.safety.max_contact_force_n  # the load a run never goes beyond
         self.rainflow = RainflowCounter(-0.1 * top, top)
-        self.sn_curve = sn_curve(profile)
+        self.sn_curve = assembly.sn_curve(profile)
 
     def run_cycle(self, n: int) -> dict:
         """Cycle ``n`` on the bench; its statistics, every column filled once (the record

@@ -20,13 +20,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import __version__
-from ..control.controller import Controller
 from ..profile.errors import InputError
 from ..profile.loader import dump_profile
 from ..profile.schema import MAX_CYCLES, Profile
 from ..store.journal import Journal
 from ..store.record import Manifest, Seal, SessionEntry
 from ..store.rundir import RunFolder, new_run_dir, utc_now
+from . import assembly
 from .backend import BenchBackend
 from .finish import COMPLETED, FAILED_ACCEPTANCE, RunOutcome
 from .runner import CampaignRunner, Progress, journal_layout
@@ -127,7 +127,7 @@ def new_run(
     """A new campaign of ``profile``: the bench is reached first, then the folder is made."""
     bench = bench_factory(profile)  # first: a simulated one may start compiling aside
     try:
-        controller = Controller(profile)
+        controller = assembly.controller(profile)
         bench.connect(controller)  # BenchUnavailable: nothing has been written
         target = (
             out if out is not None else new_run_dir(Path(profile.outputs.directory), profile.name)
@@ -265,7 +265,7 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
     check_cycles("--cycles", planned)
     bench = bench_factory_for(plant)(profile)
     try:
-        controller = Controller(profile)
+        controller = assembly.controller(profile)
         layout = journal_layout(controller, bench)
         if layout.signature != manifest.seal.journal:
             raise InputError.single(

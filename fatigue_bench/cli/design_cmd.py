@@ -19,10 +19,14 @@ def design(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
 ) -> None:
     """Print the linearised model (paper Eq. 2-5, 11-12) and the controller gains."""
+    from ..campaign import assembly
     from ..campaign.inputs import load_checked
     from ..control.design_report import design_report
 
-    rep = design_report(load_checked(profile))
+    prof = load_checked(profile)
+    rep = design_report(
+        assembly.control_config(prof), assembly.bench_card(prof), assembly.sensors(prof)
+    )
     if as_json:
         typer.echo(json.dumps(rep, indent=2))
         return

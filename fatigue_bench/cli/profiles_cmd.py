@@ -20,9 +20,9 @@ def validate(
     settings: SetOption = None,
 ) -> None:
     """Check profiles (schema and physics, with any --set keys); print a summary of each."""
+    from ..campaign.assembly import profile_notes
     from ..campaign.inputs import load_for_run
     from ..references.motion import DoubleS
-    from ..references.notes import profile_notes
 
     failed = 0
     sets = parse_settings(settings)

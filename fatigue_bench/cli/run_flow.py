@@ -43,7 +43,7 @@ def open_session(
         err_console.print(f"[yellow]note[/]: {escape(note)}", highlight=False, markup=True)
     prof = session.runner.profile
     if resume is None:
-        from ..references.notes import profile_notes
+        from ..campaign.assembly import profile_notes
 
         for note in profile_notes(prof):
             err_console.print(f"[yellow]note[/]: {escape(note)}", highlight=False, markup=True)

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from ..profile.schema import Profile
+from .config import ControlConfig
 from .strategy_table import STRATEGIES
 
 
-def check_control(profile: Profile) -> list[tuple[str, str]]:
+def check_control(cfg: ControlConfig) -> list[tuple[str, str]]:
     out: list[tuple[str, str]] = []
-    name = profile.references.switch.strategy
+    name = cfg.cycle.switch.strategy
     if name not in STRATEGIES:
         out.append(
             (
@@ -17,8 +17,8 @@ def check_control(profile: Profile) -> list[tuple[str, str]]:
                 + "; ".join(f"{k} ({v.doc})" for k, v in STRATEGIES.items()),
             )
         )
-    load_cell = profile.bench.sensors.load_cell
-    if profile.control.force.feedback == "load-cell" and not load_cell:
+    load_cell = cfg.load_cell
+    if cfg.law.force.feedback == "load-cell" and not load_cell:
         out.append(
             (
                 "control.force.feedback",
@@ -26,7 +26,7 @@ def check_control(profile: Profile) -> list[tuple[str, str]]:
                 "control.force.feedback: pressures",
             )
         )
-    if name == "soft-landing" and profile.control.force.feedback != "load-cell":
+    if name == "soft-landing" and cfg.law.force.feedback != "load-cell":
         out.append(
             (
                 "references.switch.strategy",
@@ -34,7 +34,7 @@ def check_control(profile: Profile) -> list[tuple[str, str]]:
                 "load loop follows: set control.force.feedback: load-cell",
             )
         )
-    c = profile.control
+    c = cfg.law
     if c.sample_period_s > 0.02:
         out.append(
             (

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..plant.params import BenchParams
-from ..profile.schema import Profile
 from ..references.cycle import CycleReference, build_cycle
+from .config import ControlConfig
 from .design import ControllerDesign, design_controller
 from .force_reference import ForceStateReference, force_state_reference
 from .layout import STATE, R
@@ -22,22 +22,23 @@ from .step import new_state
 
 
 class Controller:
-    """The hybrid controller of ``profile``, designed on the nominal bench ``bench``."""
+    """The hybrid controller of ``config``, designed on the nominal bench ``bench`` (the
+    bench the profile states: the controller knows the bench only by its card)."""
 
-    def __init__(self, profile: Profile, bench: BenchParams | None = None):
-        self.profile = profile
-        self.bench = bench or BenchParams.from_bench(profile.bench)
-        self.reference: CycleReference = build_cycle(profile, self.bench)
+    def __init__(self, config: ControlConfig, bench: BenchParams):
+        self.config = config
+        self.bench = bench
+        self.reference: CycleReference = build_cycle(config.cycle, self.bench)
         self.force_reference: ForceStateReference = force_state_reference(
             self.bench, self.reference
         )
-        self.design: ControllerDesign = design_controller(profile, self.bench)
+        self.design: ControllerDesign = design_controller(config, self.bench)
         #: the constants, the reference rows and the nominal model the step reads
-        self.c = controller_constants(profile, self.bench, self.design)
+        self.c = controller_constants(config, self.bench, self.design)
         self.refs = reference_rows(self.reference, self.force_reference, self.design)
         self.p_nom = self.bench.to_array()
         self.st = new_state()
-        self.learns = profile.control.learning.enabled
+        self.learns = config.law.learning.enabled
 
     # --- what carries over from cycle to cycle ----------------------------------
     @property
@@ -59,7 +60,7 @@ class Controller:
         """After a cycle: move a share of its feedback into the feed-forward (learning)."""
         if not self.learns:
             return
-        lc = self.profile.control.learning
+        lc = self.config.law.learning
         self.refs[:, R.u_ff] = learn(
             self.refs[:, R.u_ff],
             record[:, u_feedback],

@@ -23,7 +23,7 @@ from scipy.linalg import expm
 
 from ..plant.linear import PositionModel, force_point, position_model
 from ..plant.params import BenchParams
-from ..profile.schema import Profile
+from .config import ControlConfig
 
 
 @dataclass(frozen=True)
@@ -39,8 +39,8 @@ class PositionGains:
         return np.roots([1.0, self.k_a, self.k_v, self.k_y])
 
 
-def position_gains(profile: Profile, bp: BenchParams) -> PositionGains:
-    c = profile.control.position
+def position_gains(cfg: ControlConfig, bp: BenchParams) -> PositionGains:
+    c = cfg.law.position
     w = 2 * math.pi * c.bandwidth_hz
     if c.polynomial == "triple":  # (s + w)^3
         coeffs = (3 * w, 3 * w**2, w**3)
@@ -63,10 +63,10 @@ class ForceGains:
         return np.interp(f, self.force_n, self.k_p), np.interp(f, self.force_n, self.k_n)
 
 
-def force_gains(profile: Profile, bp: BenchParams, points: int = 21) -> ForceGains:
-    lam = 2 * math.pi * profile.control.force.bandwidth_hz
+def force_gains(cfg: ControlConfig, bp: BenchParams, points: int = 21) -> ForceGains:
+    lam = 2 * math.pi * cfg.law.force.bandwidth_hz
     base = bp.stop_area_m2 * bp.atmospheric_pressure_pa
-    forces = base + np.linspace(0.0, profile.references.force.plateau_n, points)
+    forces = base + np.linspace(0.0, cfg.cycle.force.plateau_n, points)
     kf = np.empty(points)
     for i, f in enumerate(forces):
         pt = force_point(bp, float(f))
@@ -96,7 +96,7 @@ def _acker(a: np.ndarray, b: np.ndarray, poles: np.ndarray) -> np.ndarray:
     return e_n @ np.linalg.solve(ctrb, phi)
 
 
-def observer_design(profile: Profile, bp: BenchParams) -> ObserverDesign:
+def observer_design(cfg: ControlConfig, bp: BenchParams) -> ObserverDesign:
     """Discrete current estimator of ``[y, v, d, dd/dt]`` from the encoder.
 
     The unknown force ``d`` (dry friction, contact, model error) is modelled as
@@ -104,7 +104,7 @@ def observer_design(profile: Profile, bp: BenchParams) -> ObserverDesign:
     force reference ramps) leaves no bias in the velocity estimate. The
     pneumatic force from the filtered pressures is the known input.
     """
-    dt = profile.control.sample_period_s
+    dt = cfg.law.sample_period_s
     m, fv = bp.mass_kg, bp.viscous_n_s_m
     a = np.array(
         [
@@ -120,12 +120,12 @@ def observer_design(profile: Profile, bp: BenchParams) -> ObserverDesign:
     big[:4, 4] = b * dt
     e = expm(big)
     a_d, b_d = e[:4, :4], e[:4, 4]
-    z = math.exp(-2 * math.pi * profile.control.observer.bandwidth_hz * dt)
+    z = math.exp(-2 * math.pi * cfg.law.observer.bandwidth_hz * dt)
     poles = np.full(4, z)
     c = np.array([1.0, 0.0, 0.0, 0.0])
     # current estimator: error dynamics A_d - L C A_d
     l_vec = _acker(a_d.T, (c @ a_d), poles)
-    g = 1.0 - math.exp(-2 * math.pi * profile.control.observer.pressure_filter_hz * dt)
+    g = 1.0 - math.exp(-2 * math.pi * cfg.law.observer.pressure_filter_hz * dt)
     return ObserverDesign(a_d, b_d, l_vec, poles, g)
 
 
@@ -137,11 +137,11 @@ class TransferDesign:
     a_d: np.ndarray  # (3, 3) its exact discretisation over one control period
 
 
-def transfer_design(profile: Profile) -> TransferDesign:
-    w = 2 * math.pi * profile.control.position.transfer_bandwidth_hz
+def transfer_design(cfg: ControlConfig) -> TransferDesign:
+    w = 2 * math.pi * cfg.law.position.transfer_bandwidth_hz
     k = np.array([w**3, 3 * w**2, 3 * w])
     a = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-k[0], -k[1], -k[2]]])
-    return TransferDesign(k, expm(a * profile.control.sample_period_s))
+    return TransferDesign(k, expm(a * cfg.law.sample_period_s))
 
 
 @dataclass(frozen=True)
@@ -152,11 +152,10 @@ class ControllerDesign:
     transfer: TransferDesign
 
 
-def design_controller(profile: Profile, bp: BenchParams | None = None) -> ControllerDesign:
-    bp = bp or BenchParams.from_bench(profile.bench)
+def design_controller(cfg: ControlConfig, bp: BenchParams) -> ControllerDesign:
     return ControllerDesign(
-        position_gains(profile, bp),
-        force_gains(profile, bp),
-        observer_design(profile, bp),
-        transfer_design(profile),
+        position_gains(cfg, bp),
+        force_gains(cfg, bp),
+        observer_design(cfg, bp),
+        transfer_design(cfg),
     )

@@ -7,16 +7,16 @@ import numpy as np
 from ..plant.linear import force_point, position_model
 from ..plant.params import BenchParams
 from ..plant.sensors import SensorParams
-from ..profile.schema import Profile
 from ..references.switching import switch_report
+from .config import ControlConfig
 from .design import design_controller
 from .load_design import load_gains, load_loop_poles
 
 
-def load_loop_report(profile: Profile, bp: BenchParams) -> dict:
+def load_loop_report(cfg: ControlConfig, bp: BenchParams) -> dict:
     """How the force loop closes (on the pressures, or the load cell around them) and how
     the load phase relates to the contact, with the load loop's poles on the linear model."""
-    f, sw = profile.control.force, profile.references.switch
+    f, sw = cfg.law.force, cfg.cycle.switch
     rep = {
         "feedback": f.feedback,
         "strategy": sw.strategy,
@@ -27,8 +27,8 @@ def load_loop_report(profile: Profile, bp: BenchParams) -> dict:
         ),
     }
     if f.feedback == "load-cell":
-        g = load_gains(profile, bp)
-        poles = load_loop_poles(profile, bp)
+        g = load_gains(cfg, bp)
+        poles = load_loop_poles(cfg, bp)
         rep.update(
             k_i_per_s=g.k_i,
             k_p=g.k_p,
@@ -39,17 +39,17 @@ def load_loop_report(profile: Profile, bp: BenchParams) -> dict:
     return rep
 
 
-def design_report(profile: Profile) -> dict:
-    bp = BenchParams.from_bench(profile.bench)
-    y0 = profile.control.position.design_position_m
+def design_report(cfg: ControlConfig, bp: BenchParams, sensors: SensorParams) -> dict:
+    """The design on the bench card ``bp`` (what ``fatigue-bench design`` prints)."""
+    y0 = cfg.law.position.design_position_m
     model = position_model(bp, y0, 0.0)
-    plateau = profile.references.force.plateau_n
+    plateau = cfg.cycle.force.plateau_n
     base = bp.stop_area_m2 * bp.atmospheric_pressure_pa
     points = [force_point(bp, f).__dict__ for f in base + np.linspace(0.0, plateau, 5)]
     rep = {"design_position_m": y0}
     rep.update(model.to_dict())
     rep["force_points"] = points
-    d = design_controller(profile, bp)
+    d = design_controller(cfg, bp)
     pg, fg, ob = d.position, d.force, d.observer
     gains = {
         "K_v1 = -omega_ol^2/b (Eq. 13)": (-(model.omega_ol_rad_s**2) / model.b_m_s3_v, "V s/m"),
@@ -76,8 +76,8 @@ def design_report(profile: Profile) -> dict:
         "k_p_v_pa": fg.k_p.tolist(),
         "k_n_v_pa": fg.k_n.tolist(),
     }
-    rep["switch"] = switch_report(profile, bp)
-    rep["load_loop"] = load_loop_report(profile, bp)
+    rep["switch"] = switch_report(cfg.cycle, bp)
+    rep["load_loop"] = load_loop_report(cfg, bp)
     rep["bench"] = bp.to_dict()
-    rep["sensors"] = SensorParams.from_profile(profile.bench.sensors).__dict__
+    rep["sensors"] = sensors.__dict__
     return rep

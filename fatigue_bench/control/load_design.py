@@ -18,7 +18,7 @@ import numpy as np
 
 from ..plant.linear import force_point
 from ..plant.params import BenchParams
-from ..profile.schema import Profile
+from .config import ControlConfig
 from .layout import FORCE_TABLE
 
 #: time constant of the handover at a turn of the load reference (s)
@@ -37,13 +37,13 @@ class ForceTable:
     inv_b_f: np.ndarray  # V s/N
 
 
-def force_table(profile: Profile, bp: BenchParams) -> ForceTable:
+def force_table(cfg: ControlConfig, bp: BenchParams) -> ForceTable:
     """The inner loop along the force, from below the baseline (a ramp down with friction
     compensated asks for less than it) to beyond the plateau (a ramp up asks for more)."""
-    lam = 2 * math.pi * profile.control.force.bandwidth_hz
+    lam = 2 * math.pi * cfg.law.force.bandwidth_hz
     base = bp.stop_area_m2 * bp.atmospheric_pressure_pa
     margin = 2.0 * bp.static_n + 20.0
-    top = base + profile.references.force.plateau_n
+    top = base + cfg.cycle.force.plateau_n
     forces = np.linspace(base - margin, top + margin, FORCE_TABLE)
     u, kf, inv_bf = (np.empty(FORCE_TABLE) for _ in range(3))
     for i, f in enumerate(forces):
@@ -64,26 +64,26 @@ class LoadGains:
     damping_n_s_m: float
 
 
-def load_gains(profile: Profile, bp: BenchParams) -> LoadGains:
+def load_gains(cfg: ControlConfig, bp: BenchParams) -> LoadGains:
     """``K_i`` at the load bandwidth, a proportional part that damps the carriage on the
     structure, the integral bounded by twice the static friction."""
-    f = profile.control.force
+    f = cfg.law.force
     return LoadGains(
         k_i=2 * math.pi * f.load_bandwidth_hz,
         k_p=f.load_proportional,
-        i_max_n=2.0 * bp.static_n + 0.1 * profile.references.force.plateau_n,
-        fdot0_n_s=0.05 * profile.references.force.plateau_n / profile.references.force.ramp_up_s,
+        i_max_n=2.0 * bp.static_n + 0.1 * cfg.cycle.force.plateau_n,
+        fdot0_n_s=0.05 * cfg.cycle.force.plateau_n / cfg.cycle.force.ramp_up_s,
         damping_n_s_m=f.load_damping_n_s_m,
     )
 
 
-def load_loop_model(profile: Profile, bp: BenchParams) -> tuple[np.ndarray, np.ndarray]:
+def load_loop_model(cfg: ControlConfig, bp: BenchParams) -> tuple[np.ndarray, np.ndarray]:
     """``(A, B)`` of the linear load loop, state ``[F_eq7, y - y_s, v, I]``, input ``F_d``:
     the inner loop first order at ``lambda``, the carriage on the structure (mass, viscous
     friction, the structure's stiffness and damping), the outer PI on the load
     ``F_load = k_s (y - y_s) + c_s v``."""
-    lam = 2 * math.pi * profile.control.force.bandwidth_hz
-    g = load_gains(profile, bp)
+    lam = 2 * math.pi * cfg.law.force.bandwidth_hz
+    g = load_gains(cfg, bp)
     m, fv = bp.mass_kg, bp.viscous_n_s_m
     ks, cs = bp.structure_stiffness_n_m, bp.structure_damping_n_s_m
     # F_cmd = F_d + k_p (F_d - F_load) + I, F_load = ks x + cs v
@@ -101,7 +101,7 @@ def load_loop_model(profile: Profile, bp: BenchParams) -> tuple[np.ndarray, np.n
     return a, b
 
 
-def load_loop_poles(profile: Profile, bp: BenchParams) -> np.ndarray:
+def load_loop_poles(cfg: ControlConfig, bp: BenchParams) -> np.ndarray:
     """Every closed-loop pole of the linear load loop (rad/s)."""
-    a, _ = load_loop_model(profile, bp)
+    a, _ = load_loop_model(cfg, bp)
     return np.linalg.eigvals(a)

@@ -6,9 +6,10 @@ import math
 
 import numpy as np
 
+from ..plant.model import pneumatic_offset
 from ..plant.params import BenchParams
-from ..profile.schema import Profile
 from ..references.cycle import CycleReference
+from .config import ControlConfig
 from .design import ControllerDesign
 from .force_reference import ForceStateReference
 from .layout import CONST, LAW_LOAD_CELL, LAW_PRESSURES, REF, C, R
@@ -16,13 +17,13 @@ from .load_design import FRICTION_LEAD_S, HANDOVER_S, force_table, load_gains
 from .strategy_table import strategy_code
 
 
-def controller_constants(profile: Profile, bp: BenchParams, d: ControllerDesign) -> np.ndarray:
+def controller_constants(cfg: ControlConfig, bp: BenchParams, d: ControllerDesign) -> np.ndarray:
     """``c : ndarray, shape (CONST.size,)`` for :func:`~fatigue_bench.control.step.controller_step`.
 
     Raises ValueError for a switching strategy the controller does not know."""
     c = np.zeros(CONST.size)
     m = d.position.model
-    dt = profile.control.sample_period_s
+    dt = cfg.law.sample_period_s
     c[C.dt] = dt
     c[C.w2] = m.omega_ol_rad_s**2
     c[C.two_zw] = 2 * m.zeta_ol * m.omega_ol_rad_s
@@ -30,17 +31,17 @@ def controller_constants(profile: Profile, bp: BenchParams, d: ControllerDesign)
     c[C.k_y], c[C.k_v], c[C.k_a] = d.position.k_y, d.position.k_v, d.position.k_a
     c[C.mass], c[C.f_v] = bp.mass_kg, bp.viscous_n_s_m
     c[C.s_p], c[C.s_n] = bp.area_p_m2, bp.area_n_m2
-    c[C.f_pn0] = bp.pneumatic_offset_n
+    c[C.f_pn0] = pneumatic_offset.py_func(bp.to_array())
     c[C.f_eq7] = bp.eq7_offset_n
     c[C.u_max] = bp.u_max_v
-    c[C.decay] = math.exp(-dt / profile.control.bumpless_s)
-    sw = profile.references.switch
+    c[C.decay] = math.exp(-dt / cfg.law.bumpless_s)
+    sw = cfg.cycle.switch
     c[C.strategy] = strategy_code(sw.strategy)
     c[C.v_app] = sw.approach_speed_m_s
     c[C.f_detect] = sw.contact_detect_n
     c[C.app_lead] = sw.approach_lead_m
-    c[C.n_app] = round(profile.references.force.wait_s / dt)
-    c[C.load_cell] = 1.0 if profile.bench.sensors.load_cell else 0.0
+    c[C.n_app] = round(cfg.cycle.force.wait_s / dt)
+    c[C.load_cell] = 1.0 if cfg.load_cell else 0.0
     c[C.fs_nominal] = bp.static_n
     c[CONST.slice("obs_a")] = d.observer.a_d.ravel()
     c[CONST.slice("obs_b")] = d.observer.b_d
@@ -48,25 +49,25 @@ def controller_constants(profile: Profile, bp: BenchParams, d: ControllerDesign)
     c[C.k_pf] = d.observer.pressure_gain
     c[CONST.slice("tr_a")] = d.transfer.a_d.ravel()
     c[CONST.slice("tr_k")] = d.transfer.gains
-    _load_constants(c, profile, bp)
+    _load_constants(c, cfg, bp)
     return c
 
 
-def _load_constants(c: np.ndarray, profile: Profile, bp: BenchParams) -> None:
+def _load_constants(c: np.ndarray, cfg: ControlConfig, bp: BenchParams) -> None:
     """The load loop's gains and tables, and the load phase's timing."""
-    f = profile.control.force
+    f = cfg.law.force
     c[C.law] = LAW_LOAD_CELL if f.feedback == "load-cell" else LAW_PRESSURES
-    g = load_gains(profile, bp)
+    g = load_gains(cfg, bp)
     c[C.l_ki], c[C.l_kp], c[C.l_imax] = g.k_i, g.k_p, g.i_max_n
     c[C.l_fc], c[C.l_fs], c[C.l_vs] = bp.coulomb_n, bp.static_n, bp.stribeck_velocity_m_s
     c[C.l_ks], c[C.l_damp], c[C.l_fdot0] = bp.structure_stiffness_n_m, g.damping_n_s_m, g.fdot0_n_s
-    c[C.l_decay] = math.exp(-profile.control.sample_period_s / HANDOVER_S)
-    c[C.l_lead] = round(FRICTION_LEAD_S / profile.control.sample_period_s)
-    t = force_table(profile, bp)
+    c[C.l_decay] = math.exp(-cfg.law.sample_period_s / HANDOVER_S)
+    c[C.l_lead] = round(FRICTION_LEAD_S / cfg.law.sample_period_s)
+    t = force_table(cfg, bp)
     c[C.ft_f0], c[C.ft_df] = t.f0, t.df
     c[CONST.slice("ft_u")], c[CONST.slice("ft_kf")] = t.u_v, t.k_f
     c[CONST.slice("ft_inv_bf")] = t.inv_b_f
-    frc, dt = profile.references.force, profile.control.sample_period_s
+    frc, dt = cfg.cycle.force, cfg.law.sample_period_s
     c[C.pf_base] = bp.stop_area_m2 * bp.atmospheric_pressure_pa
     c[C.pf_plateau] = frc.plateau_n
     c[C.pf_up] = max(1, round(frc.ramp_up_s / dt))

@@ -118,9 +118,6 @@ class Telemetry:
         self.ring = np.zeros(HISTORY, SAMPLE)
         self.k = 0  # samples so far in this session
 
-    def reset(self) -> None:
-        self.k = 0
-
     def add(self, status: int, job: int, row: int, t_us: int, meas, u: float) -> bool:
         """Keep one sample; whether a frame's worth is complete."""
         s = self.ring[self.k % HISTORY]

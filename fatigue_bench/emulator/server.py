@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..control.controller import Controller
+from ..campaign import assembly
 from ..link import protocol as P
 from ..link.job import Job
 from ..link.limits import limit_values
@@ -178,7 +178,7 @@ class Emulator:
         )
         contact_force(x[X_Y], x[X_V], self.bench.to_array())
         # the controller step a device-executed session runs, on the profile's own job
-        ctl = Controller(self.profile)
+        ctl = assembly.controller(self.profile)
         ex = Executor()
         ex.pending = (1, Job(limit_values(self.profile.safety), ctl.c, ctl.p_nom, ctl.st,
                              ctl.refs[:2], True))  # fmt: skip

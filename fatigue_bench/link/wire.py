@@ -20,10 +20,6 @@ from numba import njit, types
 from . import protocol as P
 
 
-class LinkUnsupported(RuntimeError):
-    """This machine lacks what the compiled link needs (a C library's function)."""
-
-
 def _libcrypto() -> str | None:
     """Where OpenSSL's libcrypto is: the system's, or the one Python's hashlib loaded."""
     name = ctypes.util.find_library("crypto")

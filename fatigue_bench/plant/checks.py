@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-from ..profile.schema import Profile
+from ..profile.bench_schema import Bench
+from ..profile.schema import Control, ForceReference
 from .params import BenchParams
 
 #: RK4's stability limit on the imaginary axis is 2.83; keep a margin for accuracy.
@@ -24,10 +25,10 @@ def fastest_mode_rad_s(bp: BenchParams) -> tuple[float, str]:
     return math.sqrt(k_air / bp.mass_kg), "the carriage on its air springs at a stroke end"
 
 
-def check_plant(profile: Profile) -> list[tuple[str, str]]:
-    """``[(field path, reason), ...]`` for what the bench cannot do; empty when it can."""
+def check_plant(b: Bench, force: ForceReference, c: Control) -> list[tuple[str, str]]:
+    """``[(field path, reason), ...]`` for what the bench cannot do (push the force
+    plateau, be stepped at the control period); empty when it can."""
     out: list[tuple[str, str]] = []
-    b = profile.bench
     bp = BenchParams.from_bench(b)
     half = b.stroke_m / 2
     ys = b.structure.position_m
@@ -38,7 +39,6 @@ def check_plant(profile: Profile) -> list[tuple[str, str]]:
                 f"the structure at {ys} m is outside the stroke (-{half}, +{half}) m",
             )
         )
-    force = profile.references.force
     f_max = bp.area_p_m2 * (bp.supply_pressure_pa - bp.atmospheric_pressure_pa)
     if force.plateau_n >= f_max:
         out.append(
@@ -49,7 +49,6 @@ def check_plant(profile: Profile) -> list[tuple[str, str]]:
             )
         )
     omega, mode = fastest_mode_rad_s(bp)
-    c = profile.control
     h = c.sample_period_s / c.substeps
     if h * omega > RK4_MAX_H_OMEGA:
         need = math.ceil(c.sample_period_s * omega / RK4_MAX_H_OMEGA)

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .flow import chamber_flow, chamber_flow_du
-from .model import eq7_force
+from .model import eq7_force, volumes
 from .params import BenchParams
 
 
@@ -43,6 +43,11 @@ def flow_partials(bp: BenchParams, u: float, pc: float) -> tuple[float, float]:
     return -dq_dp, g
 
 
+def chamber_volumes(bp: BenchParams, y_m: float) -> tuple[float, float]:
+    """The chamber volumes at ``y_m`` (m3), as the plant computes them (``model.volumes``)."""
+    return volumes.py_func(y_m, bp.to_array())
+
+
 @dataclass(frozen=True)
 class PositionModel:
     """Eq. 2-5 at position ``y_m`` around the zero-flow pressures of command ``u_v``."""
@@ -65,9 +70,8 @@ class PositionModel:
 
     def state_space(self, bp: BenchParams) -> tuple[np.ndarray, np.ndarray]:
         """``(A, B)`` of Eq. 2 for the state ``[dp_P, dp_N, dv, dy]``."""
-        vp, vn, k, krt, m = (
-            bp.volume_p(self.y_m),
-            bp.volume_n(self.y_m),
+        vp, vn = chamber_volumes(bp, self.y_m)
+        k, krt, m = (
             bp.polytropic_index,
             bp.krt,
             bp.mass_kg,
@@ -93,7 +97,7 @@ def position_model(bp: BenchParams, y_m: float = 0.0, u_v: float = 0.0) -> Posit
     pn = zero_flow_pressure(bp, -u_v)
     cpp, gup = flow_partials(bp, u_v, pp)
     cpn, gun = flow_partials(bp, -u_v, pn)
-    vp, vn = bp.volume_p(y_m), bp.volume_n(y_m)
+    vp, vn = chamber_volumes(bp, y_m)
     krt, k, m = bp.krt, bp.polytropic_index, bp.mass_kg
     tau_p = vp / (krt * cpp)
     tau_n = vn / (krt * cpn)
@@ -143,7 +147,7 @@ def force_point(bp: BenchParams, force_n: float, y_m: float | None = None) -> Fo
     pp, pn = zero_flow_pressure(bp, u), zero_flow_pressure(bp, -u)
     cpp, gup = flow_partials(bp, u, pp)
     cpn, gun = flow_partials(bp, -u, pn)
-    vp, vn, krt = bp.volume_p(y), bp.volume_n(y), bp.krt
+    (vp, vn), krt = chamber_volumes(bp, y), bp.krt
     return ForcePoint(
         force_n,
         u,

@@ -100,7 +100,13 @@ def eq7_pressure_p(force: float, pn: float, s_p: float, s_n: float, offset: floa
 @njit(cache=True, forceinline=True)
 def pneumatic_force(pp: float, pn: float, p) -> float:
     """Net pneumatic force on the piston (N, towards +y), atmosphere on the rod side."""
-    return eq7_force(pp, pn, p[P_SP], p[P_SN], (p[P_SP] - p[P_SN]) * p[P_PATM])
+    return eq7_force(pp, pn, p[P_SP], p[P_SN], pneumatic_offset(p))
+
+
+@njit(cache=True, forceinline=True)
+def pneumatic_offset(p) -> float:
+    """``(S_P - S_N) p_atm``: the atmosphere's push on the rod side (N)."""
+    return (p[P_SP] - p[P_SN]) * p[P_PATM]
 
 
 @njit(cache=True, forceinline=True)

@@ -95,20 +95,9 @@ class BenchParams:
         return self.polytropic_index * self.gas_constant_j_kg_k * self.temperature_k
 
     @property
-    def pneumatic_offset_n(self) -> float:
-        """``(S_P - S_N) p_atm``: the atmosphere's push on the rod side (N)."""
-        return (self.area_p_m2 - self.area_n_m2) * self.atmospheric_pressure_pa
-
-    @property
     def eq7_offset_n(self) -> float:
         """``(S_P - S_N - S_stop) p_atm``: the offset of the paper's Eq. 7 (N)."""
         return (self.area_p_m2 - self.area_n_m2 - self.stop_area_m2) * self.atmospheric_pressure_pa
-
-    def volume_p(self, y: float) -> float:
-        return self.dead_volume_p_m3 + self.area_p_m2 * (self.stroke_m / 2 + y)
-
-    def volume_n(self, y: float) -> float:
-        return self.dead_volume_n_m3 + self.area_n_m2 * (self.stroke_m / 2 - y)
 
     def with_(self, **changes) -> BenchParams:
         return replace(self, **changes)

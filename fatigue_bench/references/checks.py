@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
-from ..profile.schema import Profile
+from ..plant.params import BenchParams
+from ..profile.bench_schema import Bench
+from .config import CycleConfig
 from .motion import min_distance_for_velocity, reachable_velocity
 
 
-def check_references(profile: Profile) -> list[tuple[str, str]]:
-    """``[(field path, reason), ...]`` for references that cannot be run; empty when fine."""
+def check_references(cfg: CycleConfig, b: Bench) -> list[tuple[str, str]]:
+    """``[(field path, reason), ...]`` for references that cannot be run on bench ``b``;
+    empty when fine."""
     out: list[tuple[str, str]] = []
-    b = profile.bench
     half = b.stroke_m / 2
-    pos = profile.references.position
-    sw = profile.references.switch
+    pos = cfg.position
+    sw = cfg.switch
     ys = b.structure.position_m
     for key in ("start_m", "end_m"):
         val = getattr(pos, key)
@@ -57,24 +59,21 @@ def check_references(profile: Profile) -> list[tuple[str, str]]:
                 "references.switch.threshold_m",
                 f"{sw.threshold_m} m is outside the move: the desired position never crosses it; "
                 f"valid: start_m < threshold_m <= end_m ({pos.start_m} .. {pos.end_m})"
-                + _suggested_threshold(profile),
+                + _suggested_threshold(cfg, b),
             )
         )
     return out
 
 
-def _suggested_threshold(profile: Profile) -> str:
+def _suggested_threshold(cfg: CycleConfig, b: Bench) -> str:
     """What ``fatigue-bench design`` would pick for this move: where following the
     reference takes no pneumatic force on the forward move ('' when it has none)."""
-    from ..plant.params import BenchParams
     from .switching import switch_report
 
-    pos = profile.references.position
-    refs = profile.references
-    switch = refs.switch.model_copy(update={"threshold_m": pos.end_m})
-    trial = profile.model_copy(update={"references": refs.model_copy(update={"switch": switch})})
+    pos = cfg.position
+    trial = cfg.with_switch(threshold_m=pos.end_m)
     try:
-        y = switch_report(trial, BenchParams.from_bench(profile.bench))["force_neutral_threshold_m"]
+        y = switch_report(trial, BenchParams.from_bench(b))["force_neutral_threshold_m"]
     except (ValueError, IndexError, ZeroDivisionError):
         return ""
     if not pos.start_m < y <= pos.end_m:

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..plant.params import BenchParams
-from ..profile.schema import Profile
+from .config import CycleConfig
 from .motion import DoubleS
 
 
@@ -77,12 +77,12 @@ def _motion(fwd: DoubleS, bwd: DoubleS, t: np.ndarray, t0_fwd: float, t0_bwd: fl
     return tuple(np.where(back, b, f) for f, b in zip(forward, backward, strict=True))
 
 
-def build_cycle(profile: Profile, bp: BenchParams | None = None) -> CycleReference:
-    """Sample the references of one cycle of ``profile`` at its control period."""
-    bp = bp or BenchParams.from_bench(profile.bench)
-    dt = profile.control.sample_period_s
-    pos, frc = profile.references.position, profile.references.force
-    thr = profile.references.switch.threshold_m
+def build_cycle(cfg: CycleConfig, bp: BenchParams) -> CycleReference:
+    """Sample the references of one cycle at its control period (``bp``: the bench's card,
+    for the force baseline)."""
+    dt = cfg.dt
+    pos, frc = cfg.position, cfg.force
+    thr = cfg.switch.threshold_m
     fwd = DoubleS(pos.start_m, pos.end_m, pos.v_max_m_s, pos.a_max_m_s2, pos.j_max_m_s3)
     bwd = DoubleS(pos.end_m, pos.start_m, pos.v_max_m_s, pos.a_max_m_s2, pos.j_max_m_s3)
     t_move = fwd.duration_s

@@ -4,9 +4,8 @@ unit."""
 
 from __future__ import annotations
 
-from ..profile.schema import Profile
+from .config import CycleConfig
 from .motion import DoubleS
-from .switching import switch_warning
 
 #: a single rest, wait, ramp or hold longer than this is worth a word (s)
 LONG_S = 60.0
@@ -18,9 +17,10 @@ def _days(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h" if seconds < 86400 else f"{seconds / 86400:.1f} days"
 
 
-def duration_notes(profile: Profile) -> list[str]:
-    """A note for each phase of the cycle longer than LONG_S (durations are seconds)."""
-    pos, frc = profile.references.position, profile.references.force
+def duration_notes(cfg: CycleConfig, cycles: int) -> list[str]:
+    """A note for each phase of the cycle longer than LONG_S (durations are seconds), for
+    a campaign of ``cycles`` cycles."""
+    pos, frc = cfg.position, cfg.force
     phases = {
         "references.position.rest_before_s": pos.rest_before_s,
         "references.position.rest_after_s": pos.rest_after_s,
@@ -35,16 +35,10 @@ def duration_notes(profile: Profile) -> list[str]:
     move = DoubleS(pos.start_m, pos.end_m, pos.v_max_m_s, pos.a_max_m_s2, pos.j_max_m_s3)
     force = frc.wait_s + frc.ramp_up_s + frc.hold_s + frc.ramp_down_s
     cycle = pos.rest_before_s + 2 * move.duration_s + force + pos.rest_after_s
-    campaign = cycle * profile.campaign.cycles
+    campaign = cycle * cycles
     return [
         f"{key} = {value:g} s: durations are in seconds, so a cycle lasts about "
-        f"{cycle:.0f} s and {profile.campaign.cycles} cycles take {_days(campaign)} of bench "
+        f"{cycle:.0f} s and {cycles} cycles take {_days(campaign)} of bench "
         f"time (did you mean {value / 1000:g} s?)"
         for key, value in long.items()
     ]
-
-
-def profile_notes(profile: Profile) -> list[str]:
-    """Everything worth a word about a profile that passed its checks."""
-    switch = switch_warning(profile)
-    return ([switch] if switch else []) + duration_notes(profile)

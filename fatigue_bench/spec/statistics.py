@@ -4,7 +4,7 @@ This catalogue is the schema of a run's per-cycle table (one row per cycle, thes
 this order); acceptance limits in a profile may name any of them. ``origin`` says who
 fills a column, exactly once per cycle:
 
-* ``record``: computed from the cycle's recorded signals (campaign/statistics.py);
+* ``record``: computed from the cycle's recorded signals (measure/statistics.py);
 * ``runner``: computed by the campaign runner across cycles (the reference cycle);
 * ``bench``: what only the bench backend knows (the simulated specimen's damage, the
   real-time link's timing); NaN where a backend does not know it.

@@ -1,0 +1,105 @@
+"""The one place a profile becomes the small configs each layer takes.
+
+Below the campaign no function takes a :class:`~fatigue_bench.profile.schema.Profile`:
+the plant takes its card (:class:`BenchParams`, :class:`SensorParams`), the references a
+:class:`CycleConfig`, the controller a :class:`ControlConfig`, the measurement its
+:class:`Measuring`, the counting an :class:`SNCurve`. They are built here, so a renamed
+profile field changes this module and the schema, nothing else.
+"""
+
+from __future__ import annotations
+
+from ..control.checks import check_control
+from ..control.config import ControlConfig
+from ..control.controller import Controller
+from ..fatigue.counting import SNCurve
+from ..measure.statistics import Measuring
+from ..plant.checks import check_plant
+from ..plant.params import BenchParams
+from ..plant.sensors import SensorParams
+from ..profile.schema import Profile
+from ..references.checks import check_references
+from ..references.config import CycleConfig
+from ..references.cycle import CycleReference, build_cycle
+from ..references.notes import duration_notes
+from ..references.switching import switch_warning
+
+
+def bench_card(profile: Profile) -> BenchParams:
+    """The bench the profile states: what the controller is designed on."""
+    return BenchParams.from_bench(profile.bench)
+
+
+def sensors(profile: Profile) -> SensorParams:
+    return SensorParams.from_profile(profile.bench.sensors)
+
+
+def cycle_config(profile: Profile) -> CycleConfig:
+    r = profile.references
+    return CycleConfig(r.position, r.force, r.switch, profile.control.sample_period_s)
+
+
+def control_config(profile: Profile) -> ControlConfig:
+    return ControlConfig(profile.control, cycle_config(profile), profile.bench.sensors.load_cell)
+
+
+def controller(profile: Profile, bench: BenchParams | None = None) -> Controller:
+    """The profile's controller, designed on ``bench`` (default: the profile's card)."""
+    return Controller(control_config(profile), bench or bench_card(profile))
+
+
+def cycle_reference(profile: Profile) -> CycleReference:
+    return build_cycle(cycle_config(profile), bench_card(profile))
+
+
+def measuring(profile: Profile, knows_truth: bool) -> Measuring:
+    """How a cycle is measured: the valve's range, the plateau, the sensors' resolution,
+    and whether the bench knows the true contact force (a simulation does)."""
+    sens = profile.bench.sensors
+    return Measuring(
+        u_max=profile.bench.valve.u_max_v,
+        plateau_n=profile.references.force.plateau_n,
+        resolution_m=sens.position_resolution_m,
+        load_cell=sens.load_cell,
+        truth=knows_truth,
+        load_floor_n=max(5.0 * sens.load_cell_noise_n, 1.0),
+    )
+
+
+def sn_curve(profile: Profile) -> SNCurve | None:
+    """The profile's S-N curve in loads (N): a stress curve is scaled by the area."""
+    spec = profile.specimen.sn_curve
+    if spec is None:
+        return None
+    area = profile.specimen.area_mm2
+    scale = area if area is not None else 1.0  # MPa x mm^2 = N
+    return SNCurve(spec.amplitude * scale, spec.cycles, spec.exponent)
+
+
+# --- what each layer says it cannot run, and what is worth a word ---------------------
+def plant_problems(profile: Profile) -> list[tuple[str, str]]:
+    return check_plant(profile.bench, profile.references.force, profile.control)
+
+
+def reference_problems(profile: Profile) -> list[tuple[str, str]]:
+    return check_references(cycle_config(profile), profile.bench)
+
+
+def control_problems(profile: Profile) -> list[tuple[str, str]]:
+    return check_control(control_config(profile))
+
+
+CHECKS = (plant_problems, reference_problems, control_problems)
+
+
+def profile_notes(profile: Profile) -> list[str]:
+    """Everything worth a word about a profile that passed its checks: a switch that will
+    break the force limit, a duration typed in the wrong unit."""
+    cfg = cycle_config(profile)
+    switch = switch_warning(
+        cfg,
+        bench_card(profile),
+        profile.bench.sensors.pressure_noise_pa,
+        profile.acceptance.get("force_max_err_n"),
+    )
+    return ([switch] if switch else []) + duration_notes(cfg, profile.campaign.cycles)
