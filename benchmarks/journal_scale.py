@@ -28,6 +28,9 @@ import pyarrow.parquet as pq
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import fatigue_bench  # noqa: E402
+
+fatigue_bench.configure_cache()  # numba's cache of this tree, before numba loads
 from fatigue_bench.campaign.state import HEAD  # noqa: E402
 from fatigue_bench.control.layout import STATE  # noqa: E402
 from fatigue_bench.store.journal import COLUMNS, Journal, JournalLayout, _table  # noqa: E402
@@ -36,15 +39,15 @@ from fatigue_bench.store.journal_records import pack  # noqa: E402
 LAYOUT = JournalLayout(STATE.size, 7, HEAD)  # the paper's benchmark: controller state, plant state
 
 CHILD = """
-import json, resource, sys, time
-import numpy as np
+import json, resource, sys, time  # noqa: E402
+import numpy as np  # noqa: E402
 sys.path.insert(0, {root!r})
-from fatigue_bench.campaign.state import HEAD
-from fatigue_bench.store.journal import COLUMNS, Journal, JournalLayout
+from fatigue_bench.campaign.state import HEAD  # noqa: E402
+from fatigue_bench.store.journal import COLUMNS, Journal, JournalLayout  # noqa: E402
 folder, n = sys.argv[1], int(sys.argv[2])
-from pathlib import Path
+from pathlib import Path  # noqa: E402
 t0 = time.perf_counter()
-from fatigue_bench.control.layout import STATE
+from fatigue_bench.control.layout import STATE  # noqa: E402
 j = Journal(Path(folder), JournalLayout(STATE.size, 7, HEAD), csv=False, durable={durable})
 rec = j.recover()
 t_resume = time.perf_counter() - t0

@@ -12,6 +12,9 @@ from pathlib import Path
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import fatigue_bench  # noqa: E402
+
+fatigue_bench.configure_cache()  # numba's cache of this tree, before numba loads
 from fatigue_bench.campaign.inputs import apply_checked, load_checked  # noqa: E402
 from tests.support.simulate import simulate  # noqa: E402
 

@@ -10,6 +10,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import fatigue_bench  # noqa: E402
+
+fatigue_bench.configure_cache()  # numba's cache of this tree, before numba loads
 from fatigue_bench.campaign.inputs import load_checked as load_profile  # noqa: E402
 from fatigue_bench.plant.params import BenchParams  # noqa: E402
 from fatigue_bench.plant.sensors import SensorParams  # noqa: E402

@@ -19,15 +19,18 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import fatigue_bench  # noqa: E402
+
+fatigue_bench.configure_cache()  # numba's cache of this tree, before numba loads
 from fatigue_bench.campaign.inputs import load_checked as load_profile  # noqa: E402
 from fatigue_bench.sweep import runs as sw  # noqa: E402
 from fatigue_bench.sweep.values import parse_values  # noqa: E402
 
 KERNEL = """
-import time, statistics
-from fatigue_bench.campaign.inputs import load_checked
-from fatigue_bench.campaign.loop import CycleLoop
-from fatigue_bench.sim.simulated import SimulatedBench
+import time, statistics  # noqa: E402
+from fatigue_bench.campaign.inputs import load_checked  # noqa: E402
+from fatigue_bench.campaign.loop import CycleLoop  # noqa: E402
+from fatigue_bench.sim.simulated import SimulatedBench  # noqa: E402
 p = load_checked("brun2000")
 b = CycleLoop(p, SimulatedBench(p)); b.run_cycle(1)
 t = []

@@ -4,9 +4,7 @@ Hybrid position/force control after Brun, Thomasset and Scavarda, on a
 simulated bench or a real one.
 """
 
-from ._cache import configure as _configure_cache
-
-_configure_cache()  # before numba is imported anywhere in the package
+from ._cache import configure as configure_cache  # noqa: F401  (the public way to set it)
 
 
 def __getattr__(name: str):

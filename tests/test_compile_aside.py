@@ -13,7 +13,8 @@ import sys
 import numpy as np
 import pytest
 
-import fatigue_bench._cache as cache
+import fatigue_bench.children as children
+import fatigue_bench.sim.aside as aside
 import fatigue_bench.sim.kernel as kernel
 from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.campaign.loop import CycleLoop
@@ -33,7 +34,9 @@ from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.campaign.loop import CycleLoop
 from fatigue_bench.sim.simulated import SimulatedBench
 prof = load_checked("smoke")
-loop = CycleLoop(prof, SimulatedBench(prof))
+bench = SimulatedBench(prof)
+bench.warm_up()  # the runner's first step: the plant's step compiles aside
+loop = CycleLoop(prof, bench)
 loop.run_cycle(1)
 np.save(sys.argv[1], loop.record)
 print(json.dumps(compiled))
@@ -75,11 +78,11 @@ def test_a_cold_compile_takes_the_plant_step_from_the_child(tmp_path):
 def test_a_child_that_fails_or_hangs_costs_nothing(monkeypatch):
     args = _args()
     failed = subprocess.Popen([sys.executable, "-c", "raise SystemExit(3)"])
-    monkeypatch.setattr(cache, "_aside", failed)
+    monkeypatch.setitem(aside._ASIDE, "child", failed)
     kernel.join_aside(*_controller_arrays(args))
-    assert failed.returncode == 3 and cache._aside is None
+    assert failed.returncode == 3 and aside._ASIDE["child"] is None
     hung = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
-    monkeypatch.setattr(cache, "_aside", hung)
+    monkeypatch.setitem(aside._ASIDE, "child", hung)
     monkeypatch.setattr(kernel, "ASIDE_TIMEOUT_S", 0.2)
     kernel.join_aside(*_controller_arrays(args))
     assert hung.poll() is not None  # killed, and waited for
@@ -93,21 +96,37 @@ def test_a_child_only_on_an_empty_cache_and_never_in_a_worker(monkeypatch):
     import atexit
 
     monkeypatch.setattr(atexit, "register", lambda *a: None)
-    monkeypatch.setattr(cache, "_aside", None)
-    monkeypatch.setattr(cache, "is_warm", lambda: True)
-    cache.compile_aside()
+    monkeypatch.setitem(aside._ASIDE, "child", None)
+    monkeypatch.setattr(aside, "is_warm", lambda: True)
+    aside.compile_aside()
     assert started == []
-    monkeypatch.setattr(cache, "is_warm", lambda: False)
+    monkeypatch.setattr(aside, "is_warm", lambda: False)
     import multiprocessing
 
     monkeypatch.setattr(multiprocessing, "parent_process", lambda: object())
-    cache.compile_aside()
+    aside.compile_aside()
     assert started == []  # a sweep's worker
     monkeypatch.setattr(multiprocessing, "parent_process", lambda: None)
-    monkeypatch.setattr(cache.os, "sched_getaffinity", lambda _pid: {0}, raising=False)
-    cache.compile_aside()
+    monkeypatch.setattr(children.os, "sched_getaffinity", lambda _pid: {0}, raising=False)
+    aside.compile_aside()
     assert started == []  # one core
-    monkeypatch.setattr(cache.os, "sched_getaffinity", lambda _pid: {0, 1}, raising=False)
-    cache.compile_aside()
+    monkeypatch.setattr(children.os, "sched_getaffinity", lambda _pid: {0, 1}, raising=False)
+    aside.compile_aside()
     assert started == [[sys.executable, "-m", "fatigue_bench.sim.precompile"]]
-    assert cache.take_aside() == 1 and cache.take_aside() is None
+    assert aside.take_aside() == 1 and aside.take_aside() is None
+
+
+def test_the_package_sets_nothing_of_the_process_on_import():
+    """Importing fatigue_bench leaves numba's cache (and everything else of the process)
+    alone: a notebook's or a plug-in's numba code keeps its own; the command line and an
+    explicit ``configure_cache()`` set it."""
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    probe = (
+        "import os, fatigue_bench; a = os.environ.get('NUMBA_CACHE_DIR');"
+        "fatigue_bench.configure_cache(); print(a, os.environ['NUMBA_CACHE_DIR'])"
+    )
+    r = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True,
+                       timeout=60)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    before, after = r.stdout.split()
+    assert before == "None" and "fatigue-bench" in after and "numba-" in after

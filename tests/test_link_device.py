@@ -40,7 +40,7 @@ def ctl():
 
 def a_job(ctl, rows=None, take_state=True):
     rows = ctl.refs[:50] if rows is None else rows
-    return Job(limit_values(ctl.profile.safety), ctl.c, ctl.p_nom, ctl.st, rows, take_state)
+    return Job(limit_values(load_checked(LINK).safety), ctl.c, ctl.p_nom, ctl.st, rows, take_state)
 
 
 def test_a_job_is_assembled_from_its_chunks_in_any_order_and_checked(ctl):
@@ -167,7 +167,7 @@ def test_the_hosts_replay_finds_a_device_that_does_not_run_the_shared_step(ctl):
     u_dev, st = np.zeros(n), ctl.st.copy()
     for k in range(n):
         u_dev[k] = controller_step(st, meas[k].copy(), ctl.refs[k], ctl.c, ctl.p_nom)
-    cfg = limits_config(limit_values(ctl.profile.safety))
+    cfg = limits_config(limit_values(load_checked(LINK).safety))
     rec = np.zeros((n, REC.size))
     rows, row = ctl.refs[:n], np.arange(n)
 

@@ -32,7 +32,7 @@ from fatigue_bench.link.job import (
     step_layout_id,
 )
 from fatigue_bench.link.limits import limit_values
-from fatigue_bench.link.rt_layout import BOX, STOP_LINK_LOST, B
+from fatigue_bench.link.rt_layout import BOX, LB, STOP_LINK_LOST
 
 from .support.cli import cli
 from .support.link_client import RawClient
@@ -47,7 +47,8 @@ def ctl():
 
 
 def a_job(ctl, n=50):
-    return Job(limit_values(ctl.profile.safety), ctl.c, ctl.p_nom, ctl.st, ctl.refs[:n], True)
+    limits = limit_values(load_checked(LINK).safety)
+    return Job(limits, ctl.c, ctl.p_nom, ctl.st, ctl.refs[:n], True)
 
 
 def running(ctl, heartbeat=100):
@@ -337,7 +338,7 @@ def test_a_second_host_is_told_the_bench_serves_another_and_a_lost_device_run_sa
     assert f"the bench at 127.0.0.1:{port} serves another host" in r.stderr
     assert "key" not in r.stderr.split("serves another host")[1]
     box = np.zeros(BOX.size)
-    box[B.stop], box[B.stop_value] = STOP_LINK_LOST, 205.0
-    assert stop_text(box, ctl.profile.safety, "h:1", heard="telemetry") == (
+    box[LB.stop], box[LB.stop_value] = STOP_LINK_LOST, 205.0
+    assert stop_text(box, load_checked(LINK).safety, "h:1", heard="telemetry") == (
         "no telemetry from h:1 for 205 ms"
     )

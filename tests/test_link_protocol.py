@@ -18,8 +18,7 @@ from fatigue_bench.link import protocol as P
 from fatigue_bench.link import wire as W
 from fatigue_bench.link.host import device_stop
 from fatigue_bench.link.limits import breach
-from fatigue_bench.link.rt_layout import BOX, CFG, B
-from fatigue_bench.link.rt_layout import C as K
+from fatigue_bench.link.rt_layout import BOX, CFG, LB, LC
 from fatigue_bench.link.rt_loop import _advance_window, _classify
 
 HOST, INTRUDER = ("127.0.0.1", 40000), ("127.0.0.1", 40001)
@@ -300,7 +299,7 @@ def test_a_keyed_device_follows_only_frames_with_the_key():
 # --- the host's filter ----------------------------------------------------------------
 def _host_view():
     cfg, box = np.zeros(CFG.size), np.zeros(BOX.size)
-    cfg[K.period_ns], cfg[K.jump_slack] = 1e6, 10
+    cfg[LC.period_ns], cfg[LC.jump_slack] = 1e6, 10
     return cfg, box, np.zeros(100, np.uint8)
 
 
@@ -313,26 +312,26 @@ def test_the_host_counts_duplicates_and_reordered_frames_and_answers_neither():
         _advance_window(win, expected, seq)
         expected = seq + 1
     assert win.sum() == 1  # 102 missing
-    box[B.lost] = 1
+    box[LB.lost] = 1
     assert _classify(102, expected, t, t, win, cfg, box, True, 100) == -1
-    assert box[B.reordered] == 1 and box[B.lost] == 0 and win.sum() == 0
+    assert box[LB.reordered] == 1 and box[LB.lost] == 0 and win.sum() == 0
     assert _classify(101, expected, t, t, win, cfg, box, True, 100) == -1
     assert _classify(102, expected, t, t, win, cfg, box, True, 100) == -1
-    assert box[B.duplicates] == 2
+    assert box[LB.duplicates] == 2
 
 
 def test_the_host_takes_no_frame_that_runs_further_ahead_than_the_clock_allows():
     cfg, box, win = _host_view()
     # 5 ms after the last frame: 5 periods and the slack may have passed, not 10^6
     assert _classify(1_000_000, 10, 5e6, 0.0, win, cfg, box, True, 0) == -1
-    assert box[B.foreign] == 1
+    assert box[LB.foreign] == 1
     assert _classify(14, 10, 5e6, 0.0, win, cfg, box, True, 0) == 4
 
 
 def test_the_safety_limits_on_the_sensed_signals():
     cfg = np.zeros(CFG.size)
-    cfg[K.position_min], cfg[K.position_max] = -0.245, 0.245
-    cfg[K.max_pressure], cfg[K.max_load], cfg[K.max_following] = 7.5e5, 1500.0, 0.06
+    cfg[LC.position_min], cfg[LC.position_max] = -0.245, 0.245
+    cfg[LC.max_pressure], cfg[LC.max_load], cfg[LC.max_following] = 7.5e5, 1500.0, 0.06
     ok = np.array([0.0, 4e5, 4e5, 100.0])
     assert breach(cfg, ok, 0.0, True) == (0, 0.0)
     for meas, code in (

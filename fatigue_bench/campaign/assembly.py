@@ -9,20 +9,24 @@ profile field changes this module and the schema, nothing else.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ..control.checks import check_control
 from ..control.config import ControlConfig
-from ..control.controller import Controller
-from ..fatigue.counting import SNCurve
-from ..measure.statistics import Measuring
 from ..plant.checks import check_plant
 from ..plant.params import BenchParams
-from ..plant.sensors import SensorParams
 from ..profile.schema import Profile
 from ..references.checks import check_references
 from ..references.config import CycleConfig
 from ..references.cycle import CycleReference, build_cycle
 from ..references.notes import duration_notes
 from ..references.switching import switch_warning
+
+if TYPE_CHECKING:  # (compiled code: loaded when a run needs it, never by validate or show)
+    from ..control.controller import Controller
+    from ..fatigue.counting import SNCurve
+    from ..measure.statistics import Measuring
+    from ..plant.sensors import SensorParams
 
 
 def bench_card(profile: Profile) -> BenchParams:
@@ -31,6 +35,8 @@ def bench_card(profile: Profile) -> BenchParams:
 
 
 def sensors(profile: Profile) -> SensorParams:
+    from ..plant.sensors import SensorParams
+
     return SensorParams.from_profile(profile.bench.sensors)
 
 
@@ -45,6 +51,8 @@ def control_config(profile: Profile) -> ControlConfig:
 
 def controller(profile: Profile, bench: BenchParams | None = None) -> Controller:
     """The profile's controller, designed on ``bench`` (default: the profile's card)."""
+    from ..control.controller import Controller
+
     return Controller(control_config(profile), bench or bench_card(profile))
 
 
@@ -55,6 +63,8 @@ def cycle_reference(profile: Profile) -> CycleReference:
 def measuring(profile: Profile, knows_truth: bool) -> Measuring:
     """How a cycle is measured: the valve's range, the plateau, the sensors' resolution,
     and whether the bench knows the true contact force (a simulation does)."""
+    from ..measure.statistics import Measuring
+
     sens = profile.bench.sensors
     return Measuring(
         u_max=profile.bench.valve.u_max_v,
@@ -68,6 +78,8 @@ def measuring(profile: Profile, knows_truth: bool) -> Measuring:
 
 def sn_curve(profile: Profile) -> SNCurve | None:
     """The profile's S-N curve in loads (N): a stress curve is scaled by the area."""
+    from ..fatigue.counting import SNCurve
+
     spec = profile.specimen.sn_curve
     if spec is None:
         return None

@@ -54,6 +54,9 @@ class BenchBackend(Protocol):
     * ``kind``: ``simulated``, ``udp`` or a plug-in's name (a run resumes on the same kind).
     * ``knows_truth``: True when the record's true-signal columns are filled (a simulation);
       a real bench leaves them NaN and the runner measures on the sensed signals.
+    * ``warm_up()``: start what the first cycle will need, as soon as the bench is made and
+      before the controller is designed (the simulated bench compiles its plant's step on
+      another core on an empty compile cache).
     * ``connect(controller)``: reach the bench before anything is written (and keep it
       under ``controller`` from then on); raise :class:`BenchUnavailable` when nothing
       answers.
@@ -77,6 +80,8 @@ class BenchBackend(Protocol):
     kind: str
     knows_truth: bool
 
+    def warm_up(self) -> None: ...
+
     def connect(self, controller: Controller) -> None: ...
 
     def home(self, controller: Controller) -> dict | None: ...
@@ -94,11 +99,14 @@ class BenchBackend(Protocol):
 
 
 class Bench:
-    """Defaults for the optional parts of :class:`BenchBackend`: nothing to connect, home,
-    carry over or close."""
+    """Defaults for the optional parts of :class:`BenchBackend`: nothing to warm up,
+    connect, home, carry over or close."""
 
     kind = "plug-in"
     knows_truth = False
+
+    def warm_up(self) -> None:
+        return None
 
     def connect(self, controller: Controller) -> None:
         return None

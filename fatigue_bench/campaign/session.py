@@ -125,8 +125,9 @@ def new_run(
     command: str = "",
 ) -> Session:
     """A new campaign of ``profile``: the bench is reached first, then the folder is made."""
-    bench = bench_factory(profile)  # first: a simulated one may start compiling aside
+    bench = bench_factory(profile)
     try:
+        bench.warm_up()  # first: a simulated bench may compile aside meanwhile
         controller = assembly.controller(profile)
         bench.connect(controller)  # BenchUnavailable: nothing has been written
         target = (
@@ -265,6 +266,7 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
     check_cycles("--cycles", planned)
     bench = bench_factory_for(plant)(profile)
     try:
+        bench.warm_up()
         controller = assembly.controller(profile)
         layout = journal_layout(controller, bench)
         if layout.signature != manifest.seal.journal:

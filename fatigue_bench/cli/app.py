@@ -118,6 +118,9 @@ def _reflowed(doc: str) -> str:
 def main(argv: list[str] | None = None) -> None:
     """Console entry point. Every mistake of the user's, in the command line (click's
     usage errors) or in the files it names, prints in one style, exit code 2."""
+    from .._cache import configure
+
+    configure()  # numba's cache of this source tree, before numba is imported
     _register()
     try:
         code = app(args=argv, standalone_mode=False)

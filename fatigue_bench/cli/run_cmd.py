@@ -82,7 +82,7 @@ def run(
 ) -> None:
     """Run a fatigue campaign (on the simulated bench unless --plant) and judge every cycle."""
     if plant in (None, "simulated"):  # on an empty compile cache: before the imports
-        from .._cache import compile_aside
+        from ..sim.aside import compile_aside
 
         compile_aside()
     from .run_flow import draw_report, open_session, run_session, write_junit_for

@@ -22,35 +22,36 @@ REC = Layout(
     "recorded_signals",
     1,
     [
-        Field("y_m", "truth: carriage position (m)"),
-        Field("v_m_s", "truth: carriage velocity (m/s)"),
-        Field("p_p_pa", "truth: chamber P pressure (Pa)"),
-        Field("p_n_pa", "truth: chamber N pressure (Pa)"),
-        Field("contact_force_n", "truth: force between carriage and structure (N)"),
-        Field("y_meas_m", "sensed: encoder position (m)"),
-        Field("p_p_meas_pa", "sensed: chamber P pressure (Pa)"),
-        Field("p_n_meas_pa", "sensed: chamber N pressure (Pa)"),
-        Field("load_meas_n", "sensed: load cell (N; NaN without one)"),
-        Field("u_v", "controller: the command sent to the valves (V)"),
-        Field("mode", "controller: the acting law (0 position, 1 force)"),
-        Field("force_est_n", "controller: Eq. 7 force from the sensed pressures (N)"),
-        Field("v_est_m_s", "controller: velocity estimate (m/s)"),
-        Field("unknown_force_est_n", "controller: unknown-force estimate (N)"),
-        Field("spool_v", "truth: valve spool opening (V)"),
-        Field("u_law_v", "controller: the acting law's command (V)"),
-        Field("u_offset_v", "controller: bumpless-transfer offset (V)"),
+        Field("y_m", "carriage position (m)", kind="truth"),
+        Field("v_m_s", "carriage velocity (m/s)", kind="truth"),
+        Field("p_p_pa", "chamber P pressure (Pa)", kind="truth"),
+        Field("p_n_pa", "chamber N pressure (Pa)", kind="truth"),
+        Field("contact_force_n", "force between carriage and structure (N)", kind="truth"),
+        Field("y_meas_m", "encoder position (m)", kind="sensed"),
+        Field("p_p_meas_pa", "chamber P pressure (Pa)", kind="sensed"),
+        Field("p_n_meas_pa", "chamber N pressure (Pa)", kind="sensed"),
+        Field("load_meas_n", "load cell (N; NaN without one)", kind="sensed"),
+        Field("u_v", "the command sent to the valves (V)", kind="controller"),
+        Field("mode", "the acting law (0 position, 1 force)", kind="controller"),
+        Field("force_est_n", "Eq. 7 force from the sensed pressures (N)", kind="controller"),
+        Field("v_est_m_s", "velocity estimate (m/s)", kind="controller"),
+        Field("unknown_force_est_n", "unknown-force estimate (N)", kind="controller"),
+        Field("spool_v", "valve spool opening (V)", kind="truth"),
+        Field("u_law_v", "the acting law's command (V)", kind="controller"),
+        Field("u_offset_v", "bumpless-transfer offset (V)", kind="controller"),
         Field(
             "contact_peak_in_period_n",
-            "truth: largest contact force until the next sample (N; impacts ring fast)",
+            "largest contact force until the next sample (N; impacts ring fast)",
+            kind="truth",
         ),
-        Field("u_feedback_v", "controller: feedback part of the acting law's command (V)"),
-        Field("f_ref_n", "controller: the force reference it tracked (N)"),
+        Field("u_feedback_v", "feedback part of the acting law's command (V)", kind="controller"),
+        Field("f_ref_n", "the force reference it tracked (N)", kind="controller"),
     ],
 )
 K = REC.index
 REC_NAMES = REC.names()
 #: the columns only a simulation knows
-TRUTH = tuple(f.name for f in REC.fields if f.doc.startswith("truth:"))
+TRUTH = tuple(f.name for f in REC.fields if f.kind == "truth")
 
 
 @njit(cache=True, forceinline=True)

@@ -52,7 +52,7 @@ class DeviceExecutedBench(LinkedBench):
     def connect(self, controller: Controller) -> None:
         self._controller = controller
         self.cfg = limits_config(limit_values(self.profile.safety))
-        self.cfg[L.C.period_ns] = controller.reference.dt * 1e9
+        self.cfg[L.LC.period_ns] = controller.reference.dt * 1e9
         self.box = np.zeros(L.BOX.size)
         self.st = controller.st.copy()
         self.rest = controller.refs[0].copy()
@@ -163,10 +163,10 @@ class DeviceExecutedBench(LinkedBench):
         then raise why. ``local``: the device went to its safe state by itself, in the
         very sample (the stop said then only latches it)."""
         box = self.box
-        box[L.B.stop], box[L.B.stop_k], box[L.B.stop_value] = code, k, value
-        box[L.B.stop_status] = value if code in (L.STOP_DEVICE, L.STOP_NOT_ARMED) else 0
+        box[L.LB.stop], box[L.LB.stop_k], box[L.LB.stop_value] = code, k, value
+        box[L.LB.stop_status] = value if code in (L.STOP_DEVICE, L.STOP_NOT_ARMED) else 0
         ack = self.sup.emergency_stop(ACK_FRAMES * self._dt)
-        box[L.B.stop_ack] = 0.0 if local else ack
+        box[L.LB.stop_ack] = 0.0 if local else ack
         kind = LinkLost if code == L.STOP_LINK_LOST else SafetyStop
         at = "" if what == BETWEEN else f"sample {k}: "
         why = stop_text(box, self.profile.safety, self._where(), heard="telemetry")
@@ -183,7 +183,7 @@ class DeviceExecutedBench(LinkedBench):
 
     @property
     def _dt(self) -> float:
-        return self.cfg[L.C.period_ns] / 1e9
+        return self.cfg[L.LC.period_ns] / 1e9
 
     # --- the contract ----------------------------------------------------------------
     def _first_position(self) -> float:
@@ -197,7 +197,7 @@ class DeviceExecutedBench(LinkedBench):
         n = self._run_job(controller.refs, f"at cycle {cycle}, ", record)
         controller.st[:] = self.st_end
         period = np.diff(self._times[:n]) % 2**32  # the device's own sampling
-        jitter = np.abs(period * 1e3 - self.cfg[L.C.period_ns]) / 1e3
+        jitter = np.abs(period * 1e3 - self.cfg[L.LC.period_ns]) / 1e3
         jitter = jitter if jitter.size else np.full(1, np.nan)
         counts = self.sup.take_counts()
         return {

@@ -100,7 +100,7 @@ def device_stop(status: int) -> str:
 def stop_text(box: np.ndarray, safety, host: str, heard: str = "sensor frame") -> str:
     """Why the loop stopped, in words, from its mailbox (``heard``: what the host takes
     from the device, for a lost link)."""
-    code, value, status = int(box[L.B.stop]), box[L.B.stop_value], int(box[L.B.stop_status])
+    code, value, status = int(box[L.LB.stop]), box[L.LB.stop_value], int(box[L.LB.stop_status])
     s = safety
     texts = {
         L.STOP_POSITION: f"position {value * 1e3:.1f} mm outside the window "
@@ -119,7 +119,7 @@ def stop_text(box: np.ndarray, safety, host: str, heard: str = "sensor frame") -
     }
     why = texts.get(code, f"the link's loop stopped (code {code})")
     if code != L.STOP_LINK_LOST:
-        ack = box[L.B.stop_ack]
+        ack = box[L.LB.stop_ack]
         why += (
             f"; the device acknowledged the emergency stop {ack:.0f} period(s) later"
             if ack >= 0
@@ -167,7 +167,7 @@ class LinkedBench(Bench):
             self.session = self._handshake()
         except OSError as exc:
             raise BenchUnavailable(self._unavailable(f"({exc.strerror or exc})")) from None
-        self.cfg[L.C.session] = self.session
+        self.cfg[L.LC.session] = self.session
         # the loop blocks in recv() for at most a quarter of the link timeout at a time
         wait_us = max(1000, int(self.timeout_s * 1e6 / 4))
         self.sock.settimeout(None)
@@ -193,7 +193,7 @@ class LinkedBench(Bench):
         cap = max(controller.reference.n, longest)
         s = prof.safety
         self.cfg = np.zeros(L.CFG.size)
-        c = L.C
+        c = L.LC
         self.cfg[c.period_ns] = dt * 1e9
         self.cfg[c.timeout_ns] = self.timeout_s * 1e9
         self.cfg[c.position_min], self.cfg[c.position_max] = s.position_min_m, s.position_max_m
@@ -203,7 +203,7 @@ class LinkedBench(Bench):
         self.cfg[c.arm_frames], self.cfg[c.ack_frames] = ARM_FRAMES, ACK_FRAMES
         self.cfg[c.jump_slack] = JUMP_SLACK
         self.box = np.zeros(L.BOX.size)
-        self.box[L.B.mode] = L.IDLE
+        self.box[L.LB.mode] = L.IDLE
         self.rows = np.zeros((cap, REF.size))
         self.rest = controller.refs[0].copy()
         self.record = np.zeros((cap, REC.size))
@@ -225,7 +225,7 @@ class LinkedBench(Bench):
             quiet.connect(quiet.getsockname())
             quiet.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", 0, 1000))
             cfg, box = self.cfg.copy(), self.box.copy()
-            cfg[L.C.timeout_ns] = 0.0
+            cfg[L.LC.timeout_ns] = 0.0
             ctl = self._controller
             session_loop(quiet.fileno(), self.key, cfg, box, self.rows[:1], self.rest.copy(),
                          self.record[:1].copy(), self.arrivals[:1].copy(), self.st.copy(),
@@ -307,24 +307,24 @@ class LinkedBench(Bench):
         n = len(rows)
         self.rows[:n] = rows
         self._job += 1
-        self.box[L.B.job_n] = n
-        self.box[L.B.mode] = L.REST
-        self.box[L.B.job] = self._job  # last: the loop starts on the next frame
-        while self.box[L.B.done_job] < self._job and not self.box[L.B.stopped]:
+        self.box[L.LB.job_n] = n
+        self.box[L.LB.mode] = L.REST
+        self.box[L.LB.job] = self._job  # last: the loop starts on the next frame
+        while self.box[L.LB.done_job] < self._job and not self.box[L.LB.stopped]:
             time.sleep(0.002)
         if record is not None:
-            done = n if not self.box[L.B.stop] else max(int(self.box[L.B.stop_k]), 0)
+            done = n if not self.box[L.LB.stop] else max(int(self.box[L.LB.stop_k]), 0)
             record[:done] = self.record[:done]
         self._raise_if_stopped(what)
         return n
 
     def _raise_if_stopped(self, where: str) -> None:
         box = self.box
-        if not box[L.B.stop]:
+        if not box[L.LB.stop]:
             return
-        self._thread.join(timeout=(ACK_FRAMES + 50) * self.cfg[L.C.period_ns] / 1e9 + 1.0)
-        kind = LinkLost if box[L.B.stop] == L.STOP_LINK_LOST else SafetyStop
-        k = int(box[L.B.stop_k])
+        self._thread.join(timeout=(ACK_FRAMES + 50) * self.cfg[L.LC.period_ns] / 1e9 + 1.0)
+        kind = LinkLost if box[L.LB.stop] == L.STOP_LINK_LOST else SafetyStop
+        k = int(box[L.LB.stop_k])
         at = f"sample {k}: " if k >= 0 and where != "between cycles: " else ""
         raise kind(
             f"{where}{at}{stop_text(box, self.profile.safety, self._where())}",
@@ -349,9 +349,9 @@ class LinkedBench(Bench):
     def _first_position(self) -> float:
         """Where the carriage is: the first sensor frame of the session says."""
         deadline = time.monotonic() + CONNECT_TIMEOUT_S
-        while not self.box[L.B.frames] and time.monotonic() < deadline:
+        while not self.box[L.LB.frames] and time.monotonic() < deadline:
             time.sleep(0.002)
-        return float(self.box[L.B.y])
+        return float(self.box[L.LB.y])
 
     def run_cycle(self, cycle: int, controller: Controller, record: np.ndarray) -> dict:
         n = self._run_job(controller.refs, f"at cycle {cycle}, ", record)
@@ -359,19 +359,19 @@ class LinkedBench(Bench):
         box = self.box
         got = self.arrivals[:n]
         both = (got[1:] > 0) & (got[:-1] > 0)
-        jitter = np.abs(np.diff(got)[both] - self.cfg[L.C.period_ns]) / 1e3
+        jitter = np.abs(np.diff(got)[both] - self.cfg[L.LC.period_ns]) / 1e3
         if jitter.size == 0:
             jitter = np.full(1, np.nan)
         return {
             "jitter_p50_us": float(np.percentile(jitter, 50)),
             "jitter_p99_us": float(np.percentile(jitter, 99)),
             "jitter_max_us": float(jitter.max()),
-            "lost_frames": float(box[L.B.lost]),
-            "late_commands": float(box[L.B.late_end] - box[L.B.late_start]),
-            "foreign_frames": float(box[L.B.foreign]),
-            "duplicate_frames": float(box[L.B.duplicates]),
-            "reordered_frames": float(box[L.B.reordered]),
-            "ignored_by_device": float(box[L.B.ignored_end] - box[L.B.ignored_start]),
+            "lost_frames": float(box[L.LB.lost]),
+            "late_commands": float(box[L.LB.late_end] - box[L.LB.late_start]),
+            "foreign_frames": float(box[L.LB.foreign]),
+            "duplicate_frames": float(box[L.LB.duplicates]),
+            "reordered_frames": float(box[L.LB.reordered]),
+            "ignored_by_device": float(box[L.LB.ignored_end] - box[L.LB.ignored_start]),
         }
 
     # --- the end -------------------------------------------------------------------
@@ -381,8 +381,8 @@ class LinkedBench(Bench):
         if self.sock.fileno() < 0:
             return
         if self._thread is not None:
-            self.box[L.B.mode] = L.QUIT
-            self._thread.join(timeout=(ACK_FRAMES + 50) * self.cfg[L.C.period_ns] / 1e9 + 2.0)
+            self.box[L.LB.mode] = L.QUIT
+            self._thread.join(timeout=(ACK_FRAMES + 50) * self.cfg[L.LC.period_ns] / 1e9 + 2.0)
         if self.session:
             try:
                 for _ in range(3):  # UDP: say it more than once

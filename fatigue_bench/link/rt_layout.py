@@ -28,7 +28,7 @@ CFG = Layout(
         Field("jump_slack", "sample numbers a frame may run ahead of the elapsed time"),
     ],
 )
-C = CFG.index
+LC = CFG.index
 
 # what the interpreter asks for between jobs
 IDLE, REST, QUIT = 0.0, 1.0, 2.0
@@ -78,7 +78,7 @@ BOX = Layout(
         Field("ignored_end", "... at the end"),
     ],
 )
-B = BOX.index
+LB = BOX.index
 
 # --- the host's supervision of a device-executed session (link/sup_loop.py) ----------
 SUP_CFG = Layout(

@@ -28,6 +28,8 @@ from ..control.step import controller_step
 from . import protocol as P
 from .limits import breach
 from .rt_layout import (
+    LB,
+    LC,
     QUIT,
     REST,
     STOP_ASKED,
@@ -35,9 +37,7 @@ from .rt_layout import (
     STOP_LINK_LOST,
     STOP_LOST,
     STOP_NOT_ARMED,
-    B,
 )
-from .rt_layout import C as K
 from .wire import (
     SENSOR_BODY,
     now_ns,
@@ -63,24 +63,24 @@ STOP_BITS = P.ST_ESTOP | P.ST_WATCHDOG | P.ST_FAULT | P.ST_SUPPLY_LOW
 
 @njit(cache=True, nogil=True)
 def _stop(box, code: int, k: int, value: float, status: int) -> None:
-    box[B.stop], box[B.stop_k], box[B.stop_value], box[B.stop_status] = code, k, value, status
-    box[B.stop_ack] = -1.0  # until the device acknowledges it
+    box[LB.stop], box[LB.stop_k], box[LB.stop_value], box[LB.stop_status] = code, k, value, status
+    box[LB.stop_ack] = -1.0  # until the device acknowledges it
 
 
 @njit(cache=True, nogil=True)
 def _start_job(box, head) -> None:
-    for f in (B.foreign, B.duplicates, B.reordered, B.lost):
+    for f in (LB.foreign, LB.duplicates, LB.reordered, LB.lost):
         box[f] = 0.0
-    box[B.late_start], box[B.ignored_start] = head[2], head[3]
-    box[B.job_k] = 0.0
+    box[LB.late_start], box[LB.ignored_start] = head[2], head[3]
+    box[LB.job_k] = 0.0
 
 
 @njit(cache=True, nogil=True)
 def _finish_job(box, head, rows, n, rest, st, st_end) -> None:
     st_end[:] = st
     rest[:] = rows[n - 1]
-    box[B.late_end], box[B.ignored_end] = head[2], head[3]
-    box[B.done_job] = box[B.job]
+    box[LB.late_end], box[LB.ignored_end] = head[2], head[3]
+    box[LB.done_job] = box[LB.job]
 
 
 @njit(cache=True, nogil=True)
@@ -92,15 +92,15 @@ def _classify(seq, expected, t, last_t, win, cfg, box, in_job, job_start) -> int
     if seq < expected:
         if expected - seq <= WINDOW and win[seq % WINDOW] == 1:
             win[seq % WINDOW] = 0  # it came after all, too late to be answered
-            box[B.reordered] += 1
+            box[LB.reordered] += 1
             if in_job and seq >= job_start:
-                box[B.lost] -= 1
+                box[LB.lost] -= 1
         else:
-            box[B.duplicates] += 1
+            box[LB.duplicates] += 1
         return -1
     gap = seq - expected
-    if gap > (t - last_t) / cfg[K.period_ns] + cfg[K.jump_slack]:
-        box[B.foreign] += 1  # further ahead than the time elapsed allows
+    if gap > (t - last_t) / cfg[LC.period_ns] + cfg[LC.jump_slack]:
+        box[LB.foreign] += 1  # further ahead than the time elapsed allows
         return -1
     return gap
 
@@ -147,19 +147,19 @@ def session_loop(fd, key, cfg, box, rows, rest, record, arrivals, st, st_end, c,
     scratch, md_len, ts = np.zeros(64, np.uint8), np.zeros(1, np.uint32), np.zeros(2, np.int64)
     head, meas, held = np.zeros(4, np.int64), np.zeros(4), np.zeros(4)
     win = np.zeros(WINDOW, np.uint8)
-    session = np.uint32(cfg[K.session])
+    session = np.uint32(cfg[LC.session])
     expected, last_t = -1, now_ns(ts)
     in_job, k, n, job_start = False, 0, 0, 0
     enabling, armed = 0, False
     stopping, stop_seq = False, 0
     base = 0.0  # when the device sends sample 0, on this clock (ns): from the arrivals
     while True:
-        due = base + (expected * cfg[K.period_ns]) if expected >= 0 else 0.0
+        due = base + (expected * cfg[LC.period_ns]) if expected >= 0 else 0.0
         got = next_frame(fd, buf, ts, due)
         t = now_ns(ts)
         if got < 0:  # the socket's timeout: nothing came
-            quit_now = box[B.mode] == QUIT and not stopping
-            if t - last_t > cfg[K.timeout_ns] or quit_now:
+            quit_now = box[LB.mode] == QUIT and not stopping
+            if t - last_t > cfg[LC.timeout_ns] or quit_now:
                 if not stopping:
                     code = STOP_ASKED if quit_now else STOP_LINK_LOST
                     _stop(box, code, k if in_job else -1, (t - last_t) / 1e6, 0)
@@ -169,7 +169,7 @@ def session_loop(fd, key, cfg, box, rows, rest, record, arrivals, st, st_end, c,
                 break
             continue
         if not valid(buf, got, P.SENSOR, SENSOR_BODY, session, key, scratch, md_len):
-            box[B.foreign] += 1
+            box[LB.foreign] += 1
             continue
         read_sensor(buf, meas, head)
         seq = head[0]
@@ -177,17 +177,17 @@ def session_loop(fd, key, cfg, box, rows, rest, record, arrivals, st, st_end, c,
         if gap < 0:
             continue
         lost_now = _advance_window(win, expected, seq)
-        sent_at = t - seq * cfg[K.period_ns]
+        sent_at = t - seq * cfg[LC.period_ns]
         base = sent_at if expected < 0 else min(base + DRIFT_NS, sent_at)
         expected, last_t = seq + 1, t
-        box[B.frames] += 1
-        box[B.seq], box[B.y], box[B.status] = seq, meas[0], head[1]
+        box[LB.frames] += 1
+        box[LB.seq], box[LB.y], box[LB.status] = seq, meas[0], head[1]
         if stopping:  # repeat the stop until the device says it is in its safe state
             if head[1] & P.ST_ESTOP and not head[1] & P.ST_ENABLED:
-                box[B.stop_ack] = seq - stop_seq
+                box[LB.stop_ack] = seq - stop_seq
                 break
-            if seq - stop_seq > cfg[K.ack_frames]:
-                box[B.stop_ack] = -1.0
+            if seq - stop_seq > cfg[LC.ack_frames]:
+                box[LB.stop_ack] = -1.0
                 break
             send(fd, out, write_command(out, session, seq, P.FL_ESTOP, 0.0, key, scratch, md_len))
             continue
@@ -199,21 +199,21 @@ def session_loop(fd, key, cfg, box, rows, rest, record, arrivals, st, st_end, c,
                 u = controller_step(st, held, rows[k], c, p_nom)
                 record_sample(record[k], held, u, st, c)
                 arrivals[k] = 0
-                box[B.lost] += 1
+                box[LB.lost] += 1
                 k += 1
             if k == n:
                 _finish_job(box, head, rows, n, rest, st, st_end)
                 in_job = False
-        if box[B.mode] == QUIT:
+        if box[LB.mode] == QUIT:
             _stop(box, STOP_ASKED, k if in_job else -1, 0.0, head[1])
             in_job = False
             stopping, stop_seq = True, seq
             send(fd, out, write_command(out, session, seq, P.FL_ESTOP, 0.0, key, scratch, md_len))
             continue
-        if not in_job and box[B.job] > box[B.done_job]:
-            in_job, k, n, job_start = True, 0, int(box[B.job_n]), seq
+        if not in_job and box[LB.job] > box[LB.done_job]:
+            in_job, k, n, job_start = True, 0, int(box[LB.job_n]), seq
             _start_job(box, head)
-        if not in_job and box[B.mode] != REST:  # idle: the device waits in its safe state
+        if not in_job and box[LB.mode] != REST:  # idle: the device waits in its safe state
             send(fd, out, write_command(out, session, seq, 0, 0.0, key, scratch, md_len))
             enabling, armed = 0, False
             held[:] = meas
@@ -231,16 +231,16 @@ def session_loop(fd, key, cfg, box, rows, rest, record, arrivals, st, st_end, c,
         code, value = 0, 0.0
         if armed and head[1] & STOP_BITS:
             code, value = STOP_DEVICE, float(head[1])
-        elif not armed and enabling > cfg[K.arm_frames]:
+        elif not armed and enabling > cfg[LC.arm_frames]:
             code, value = STOP_NOT_ARMED, float(head[1])
         if code == 0:
             code, value = breach(cfg, meas, row[R.y_d], st[S.mode] < 0.5)
-        if code == 0 and lost_now > cfg[K.max_lost_fraction] * WINDOW:
+        if code == 0 and lost_now > cfg[LC.max_lost_fraction] * WINDOW:
             code, value = STOP_LOST, lost_now / WINDOW
         if code:
             _stop(box, code, k if in_job else -1, value, head[1])
             if in_job:
-                box[B.done_job] = box[B.job]
+                box[LB.done_job] = box[LB.job]
                 in_job = False
             stopping, stop_seq = True, seq
             send(fd, out, write_command(out, session, seq, P.FL_ESTOP, 0.0, key, scratch, md_len))
@@ -249,8 +249,8 @@ def session_loop(fd, key, cfg, box, rows, rest, record, arrivals, st, st_end, c,
         held[:] = meas
         if in_job:
             k += 1
-            box[B.job_k] = k
+            box[LB.job_k] = k
             if k == n:
                 _finish_job(box, head, rows, n, rest, st, st_end)
                 in_job = False
-    box[B.stopped] = 1.0
+    box[LB.stopped] = 1.0

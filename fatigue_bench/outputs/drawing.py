@@ -10,12 +10,11 @@ them, so an interrupted report leaves no process behind.
 
 from __future__ import annotations
 
-import os
-import signal
 import sys
-import warnings
 from collections.abc import Callable
 from pathlib import Path
+
+from .. import children
 
 Job = tuple[Callable[..., Path], tuple]
 
@@ -25,15 +24,7 @@ MIN_PARALLEL_JOBS = 3
 
 def workers() -> int:
     """How many processes draw: the cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return 1
-
-
-def _worker_signals() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    return children.cores()
 
 
 def draw(jobs: dict[str, Job]) -> dict[str, Path]:
@@ -41,17 +32,9 @@ def draw(jobs: dict[str, Job]) -> dict[str, Path]:
     n = min(workers(), len(jobs))
     if n < 2 or len(jobs) < MIN_PARALLEL_JOBS or not sys.platform.startswith("linux"):
         return {key: func(*args) for key, (func, args) in jobs.items()}
-    import multiprocessing
-
     from .plots import _plt
 
     _plt()  # matplotlib imported once, before the fork, not by every worker
-    for stream in (sys.stdout, sys.stderr):  # or each worker says again what waits in them
-        stream.flush()
-    with warnings.catch_warnings():
-        # Python 3.12+ warns about fork in a process with threads (numpy's, arrow's); the
-        # workers only draw with matplotlib and never touch those pools
-        warnings.filterwarnings("ignore", message=".*fork.*", category=DeprecationWarning)
-        with multiprocessing.get_context("fork").Pool(n, initializer=_worker_signals) as pool:
-            pending = {key: pool.apply_async(func, args) for key, (func, args) in jobs.items()}
-            return {key: result.get() for key, result in pending.items()}
+    with children.forked_pool(n) as pool:
+        pending = {key: pool.apply_async(func, args) for key, (func, args) in jobs.items()}
+        return {key: result.get() for key, result in pending.items()}

@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass, fields, replace
 import numpy as np
 
 from ..profile.schema import Bench
+from ..spec.layout import Field, Layout
 
 RHO0 = 1.185  # kg/m3, ISO 6358 reference density
 T0 = 293.15  # K, ISO 6358 reference temperature
@@ -122,55 +123,78 @@ class BenchParams:
         return np.array(base + derived, dtype=np.float64)
 
 
-# index constants into BenchParams.to_array(), generated from the field order
-_NAMES = [f.name for f in fields(BenchParams)]
-(
-    P_L,
-    P_M,
-    P_SP,
-    P_SN,
-    P_V0P,
-    P_V0N,
-    P_PS,
-    P_PATM,
-    P_K,
-    P_R,
-    P_T,
-    P_CMAX,
-    P_B,
-    P_CLIN,
-    P_CLOUT,
-    P_XLAM,
-    P_UMAX,
-    P_VDYN,
-    P_VW,
-    P_VZ,
-    P_FV,
-    P_FC,
-    P_FS,
-    P_VS,
-    P_VSTICK,
-    P_KSTOP,
-    P_CSTOP,
-    P_YS,
-    P_KS,
-    P_CS,
-    P_SSTOP,
-    # derived constants appended by to_array()
-    P_KFLOW,  # rho0 sqrt(T0 / T)
-    P_PHIL,  # normalised flow at the laminar ratio
-    P_LSLOPE,  # phi_l / (1 - laminar_ratio)
-    P_KRT,  # k r T
-    P_INV1B,  # 1 / (1 - b)
-    P_INVM,  # 1 / M
-) = range(len(_NAMES) + 6)
-N_PARAMS = P_INVM + 1
-_DERIVED = ("k_flow", "phi_laminar", "laminar_slope", "krt", "inv_1_minus_b", "inv_mass")
-#: the flat model's names in order, with its size (a job carries it: link/job.py)
-MODEL_SIGNATURE = f"bench_params/{N_PARAMS}:" + ",".join(_NAMES + list(_DERIVED))
-assert _NAMES[P_SSTOP] == "stop_area_m2" and _NAMES[P_CMAX] == "c_max_m3_s_pa"
-assert P_KFLOW == len(_NAMES)
+_DERIVED = (
+    ("k_flow", "rho0 sqrt(T0 / T), ISO 6358's density correction"),
+    ("phi_laminar", "the normalised flow at the laminar ratio"),
+    ("laminar_slope", "phi_laminar / (1 - laminar_ratio)"),
+    ("krt", "k r T (J/kg)"),
+    ("inv_1_minus_b", "1 / (1 - b)"),
+    ("inv_mass", "1 / M (1/kg)"),
+)
 
-#: state layout of the plant: pressures (Pa), velocity (m/s), position (m), spool (V, V/s)
-X_PP, X_PN, X_V, X_Y, X_XV, X_XVD = range(6)
-N_STATE = 6
+#: the flat model the compiled code reads: every BenchParams field in order, then the
+#: derived constants :meth:`BenchParams.to_array` appends
+PARAMS = Layout(
+    "bench_params",
+    1,
+    [Field(f.name, f"BenchParams.{f.name}") for f in fields(BenchParams)]
+    + [Field(name, doc) for name, doc in _DERIVED],
+)
+_P = PARAMS.index
+P_L = _P.stroke_m
+P_M = _P.mass_kg
+P_SP = _P.area_p_m2
+P_SN = _P.area_n_m2
+P_V0P = _P.dead_volume_p_m3
+P_V0N = _P.dead_volume_n_m3
+P_PS = _P.supply_pressure_pa
+P_PATM = _P.atmospheric_pressure_pa
+P_K = _P.polytropic_index
+P_R = _P.gas_constant_j_kg_k
+P_T = _P.temperature_k
+P_CMAX = _P.c_max_m3_s_pa
+P_B = _P.critical_ratio
+P_CLIN = _P.c_leak_in_m3_s_pa
+P_CLOUT = _P.c_leak_out_m3_s_pa
+P_XLAM = _P.laminar_ratio
+P_UMAX = _P.u_max_v
+P_VDYN = _P.valve_dynamics
+P_VW = _P.valve_omega_rad_s
+P_VZ = _P.valve_damping
+P_FV = _P.viscous_n_s_m
+P_FC = _P.coulomb_n
+P_FS = _P.static_n
+P_VS = _P.stribeck_velocity_m_s
+P_VSTICK = _P.stick_velocity_m_s
+P_KSTOP = _P.stop_stiffness_n_m
+P_CSTOP = _P.stop_damping_n_s_m
+P_YS = _P.structure_position_m
+P_KS = _P.structure_stiffness_n_m
+P_CS = _P.structure_damping_n_s_m
+P_SSTOP = _P.stop_area_m2
+P_KFLOW = _P.k_flow
+P_PHIL = _P.phi_laminar
+P_LSLOPE = _P.laminar_slope
+P_KRT = _P.krt
+P_INV1B = _P.inv_1_minus_b
+P_INVM = _P.inv_mass
+N_PARAMS = PARAMS.size
+#: the flat model's names in order, with its size (a job carries it: link/job.py)
+MODEL_SIGNATURE = f"bench_params/{N_PARAMS}:" + ",".join(PARAMS.names())
+
+#: the plant's state: pressures (Pa), velocity (m/s), position (m), spool (V, V/s)
+PLANT_STATE = Layout(
+    "plant_state",
+    1,
+    [
+        Field("p_p", "chamber P's pressure (Pa)"),
+        Field("p_n", "chamber N's pressure (Pa)"),
+        Field("v", "the carriage's velocity (m/s)"),
+        Field("y", "the carriage's position (m)"),
+        Field("x_v", "the spool's position, in volts of command"),
+        Field("x_v_dot", "the spool's velocity (V/s)"),
+    ],
+)
+_X = PLANT_STATE.index
+X_PP, X_PN, X_V, X_Y, X_XV, X_XVD = _X.p_p, _X.p_n, _X.v, _X.y, _X.x_v, _X.x_v_dot
+N_STATE = PLANT_STATE.size

@@ -12,13 +12,37 @@ import numpy as np
 from numba import njit
 
 from ..profile.schema import Sensors
+from ..spec.layout import Field, Layout
 from .model import contact_force
 from .params import X_PN, X_PP, X_V, X_Y
 
-# layout of the sensor parameter array and of a measurement
-SENS_RES, SENS_SIG_Y, SENS_SIG_P, SENS_SIG_F, SENS_LOAD = range(5)
-M_Y, M_PP, M_PN, M_F = range(4)
-N_MEAS = 4
+#: the sensors' parameters as the compiled code reads them (SensorParams.to_array)
+SENSOR_PARAMS = Layout(
+    "sensor_params",
+    1,
+    [
+        Field("resolution", "the encoder's step (m)"),
+        Field("sigma_y", "the position noise's standard deviation (m)"),
+        Field("sigma_p", "the pressure transducers' noise (Pa)"),
+        Field("sigma_f", "the load cell's noise (N)"),
+        Field("load_cell", "1.0 with a load cell, else 0.0"),
+    ],
+)
+_S = SENSOR_PARAMS.index
+SENS_RES, SENS_SIG_Y, SENS_SIG_P, SENS_SIG_F, SENS_LOAD = _S
+#: one measurement: what a real bench's sensors give the controller
+MEASUREMENT = Layout(
+    "measurement",
+    1,
+    [
+        Field("y", "the encoder's position (m)"),
+        Field("p_p", "chamber P's pressure (Pa)"),
+        Field("p_n", "chamber N's pressure (Pa)"),
+        Field("load", "the load cell's force (N), NaN without one"),
+    ],
+)
+M_Y, M_PP, M_PN, M_F = MEASUREMENT.index
+N_MEAS = MEASUREMENT.size
 
 
 @dataclass(frozen=True)

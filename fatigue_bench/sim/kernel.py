@@ -14,11 +14,12 @@ import numba
 import numpy as np
 from numba import njit
 
-from .._cache import stop_child, take_aside
+from .. import children
 from ..control.record import K, record_sample, record_truth
 from ..control.step import controller_step
 from ..plant.integrator import advance
 from ..plant.sensors import N_MEAS, measure
+from .aside import take_aside
 
 #: how long the run waits for the plant's step compiled aside before compiling it itself (s)
 ASIDE_TIMEOUT_S = 120.0
@@ -53,7 +54,7 @@ def run_cycle(x, st, p, s, c, p_nom, refs, noise, dt, substeps, rec) -> None:
 
 def join_aside(st, c, p_nom, refs) -> None:
     """Before the kernel's first call, when the plant's step compiles aside
-    (``_cache.compile_aside``, ``precompile.py``): compile the controller's step for the
+    (``aside.compile_aside``, ``precompile.py``): compile the controller's step for the
     controller's arrays here meanwhile, then wait for the child, whose functions the
     kernel's own compile then loads from the cache. A child that fails or hangs costs
     only the time it would have saved: the kernel compiles what the cache lacks."""
@@ -67,4 +68,4 @@ def join_aside(st, c, p_nom, refs) -> None:
     except subprocess.TimeoutExpired:
         pass
     finally:
-        stop_child(child)
+        children.stop(child)

@@ -7,7 +7,7 @@ the record, and the controller's design and step. ``python -m
 fatigue_bench.sim.precompile`` compiles the first group into the cache for the
 argument types the cycle kernel calls them with; when the kernel is compiled in the
 run's own process, numba finds them in its cache (it looks there before compiling any
-function) instead of compiling them a second time. ``_cache.compile_aside`` starts it,
+function) instead of compiling them a second time. ``aside.compile_aside`` starts it,
 :func:`fatigue_bench.sim.kernel.join_aside` waits for it.
 """
 

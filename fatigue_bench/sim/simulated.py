@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._cache import compile_aside
 from ..campaign.backend import Bench
 from ..control.controller import Controller
 from ..control.record import K
@@ -19,6 +18,7 @@ from ..plant.sensors import SensorParams, noise_stream
 from ..plant.simulate import held_state
 from ..plant.specimen import next_damage, stiffness
 from ..profile.schema import Profile
+from .aside import compile_aside
 from .kernel import join_aside, run_cycle
 
 
@@ -38,7 +38,11 @@ class SimulatedBench(Bench):
         self.damage = 0.0  # of the specimen (stays 0 unless its damage law is enabled)
         s = profile.bench.structure
         self.ages = s.kind == "specimen" and s.damage.enabled
-        compile_aside()  # on an empty compile cache: the plant's step, on another core
+
+    def warm_up(self) -> None:
+        """On an empty compile cache: the plant's step compiled on another core meanwhile
+        (the first cycle waits for it)."""
+        compile_aside()
 
     # --- what carries over ---------------------------------------------------------
     @property

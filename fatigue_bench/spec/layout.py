@@ -25,6 +25,9 @@ class Field:
     name: str
     doc: str
     size: int = 1
+    #: what the field is, where a layout groups its fields (the record: truth, sensed,
+    #: controller)
+    kind: str = ""
 
 
 class Layout:

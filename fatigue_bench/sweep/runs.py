@@ -10,12 +10,8 @@ and the others go on; a resumed sweep skips the variants already completed.
 
 from __future__ import annotations
 
-import contextlib
 import itertools
 import json
-import multiprocessing
-import os
-import signal
 import sys
 import traceback
 from collections.abc import Callable
@@ -25,6 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from .. import children
 from ..campaign.inputs import apply_checked, load_checked
 from ..campaign.session import finished_and_whole, new_run, refuse_changes, resume_run
 from ..profile.errors import InputError
@@ -33,7 +30,6 @@ from ..sim.simulated import SimulatedBench
 from ..spec.statistics import HEADLINE
 from ..store.files import atomic_writer, write_json_atomic
 from ..store.rundir import RunFolder
-from . import workers
 from .values import Dispersion, as_dispersion
 
 DONE = ("completed", "failed-acceptance")
@@ -118,10 +114,10 @@ def run_variant(sweep_dir: str, spec_base: dict, cycles: int, variant: dict) -> 
         "completed_cycles": 0,
         "failing_cycles": None,
     }
-    if workers.stop_requested():
+    if children.stop_requested():
         row.update(status=INTERRUPTED, reason="not started: the sweep was interrupted")
         return row
-    with workers.variant_running():
+    with children.variant_running():
         return _run_variant(folder, spec_base, cycles, variant, row)
 
 
@@ -148,7 +144,7 @@ def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row:
             session = resume_run(folder, load_checked, lambda _plant: SimulatedBench)
         else:
             session = new_run(prof, SimulatedBench, "simulated", folder)
-        session.run(workers.stop_requested)
+        session.run(children.stop_requested)
         return _row(folder, row)
     except InputError as exc:
         row.update(status="invalid", reason=str(exc).replace("\n", " "))
@@ -202,32 +198,20 @@ def _local(args: list[tuple], n_workers: int, notify: Callable[[dict], None]) ->
         if key in keys:
             notify(result)
 
-    def forward(signum, frame):
-        workers.request_stop()
-        for child in multiprocessing.active_children():
-            if child.pid is not None:
-                with contextlib.suppress(ProcessLookupError):
-                    os.kill(child.pid, signal.SIGTERM)
-
     # one variant a chunk: each is a long task (dask batches 6 by default); on Linux the
     # workers fork from this process, so they start with the package already imported
     context = "fork" if sys.platform.startswith("linux") else "spawn"
-    old = {s: signal.signal(s, forward) for s in workers.STOP_SIGNALS}
-    try:
-        with dask.config.set({"multiprocessing.context": context}), Callback(posttask=posttask):
-            return list(
-                dask.compute(
-                    *tasks,
-                    scheduler="processes",
-                    num_workers=n_workers,
-                    chunksize=1,
-                    initializer=workers.start_worker,
-                )
+    config = dask.config.set({"multiprocessing.context": context})
+    with children.forwarding_stops(), config, Callback(posttask=posttask):
+        return list(
+            dask.compute(
+                *tasks,
+                scheduler="processes",
+                num_workers=n_workers,
+                chunksize=1,
+                initializer=children.start_worker,
             )
-    finally:
-        workers.clear_stop()
-        for s, h in old.items():
-            signal.signal(s, h)
+        )
 
 
 def _cluster(args: list[tuple], scheduler: str, notify: Callable[[dict], None]) -> list[dict]:
@@ -241,25 +225,19 @@ def _cluster(args: list[tuple], scheduler: str, notify: Callable[[dict], None]) 
         raise InputError.single(
             "--scheduler",
             f"no dask scheduler answers at {scheduler} ({exc}); start one with "
-            "'dask scheduler' and workers with 'dask worker ADDRESS'",
+            "'dask scheduler' and workers with "
+            "'dask worker ADDRESS --preload fatigue_bench._cache'",
         ) from None
 
-    def to_interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    old = signal.signal(signal.SIGTERM, to_interrupt)
-    try:
-        with client:
-            futures = client.map(lambda a: run_variant(*a), args, pure=False)
-            try:
-                for future in as_completed(futures):
-                    notify(future.result())
-            except KeyboardInterrupt:
-                client.cancel(futures)
-                raise
-            return client.gather(futures)
-    finally:
-        signal.signal(signal.SIGTERM, old)
+    with children.sigterm_as_interrupt(), client:
+        futures = client.map(lambda a: run_variant(*a), args, pure=False)
+        try:
+            for future in as_completed(futures):
+                notify(future.result())
+        except KeyboardInterrupt:
+            client.cancel(futures)
+            raise
+        return client.gather(futures)
 
 
 def execute(
