@@ -36,7 +36,10 @@ from fatigue_bench.control.layout import STATE  # noqa: E402
 from fatigue_bench.store.journal import COLUMNS, Journal, JournalLayout, _table  # noqa: E402
 from fatigue_bench.store.journal_records import pack  # noqa: E402
 
-LAYOUT = JournalLayout(STATE.size, 7, HEAD)  # the paper's benchmark: controller state, plant state
+# the paper's benchmark: the controller's state; damage, a contact's peak, the plant's state
+LAYOUT = JournalLayout(STATE.size, 8, HEAD)
+    STATE.size, 8, HEAD
+)  # the paper's benchmark: controller state; damage, peak, plant state
 
 CHILD = """
 import json, resource, sys, time  # noqa: E402
@@ -48,11 +51,11 @@ folder, n = sys.argv[1], int(sys.argv[2])
 from pathlib import Path  # noqa: E402
 t0 = time.perf_counter()
 from fatigue_bench.control.layout import STATE  # noqa: E402
-j = Journal(Path(folder), JournalLayout(STATE.size, 7, HEAD), csv=False, durable={durable})
+j = Journal(Path(folder), JournalLayout(STATE.size, 8, HEAD), csv=False, durable={durable})
 rec = j.recover()
 t_resume = time.perf_counter() - t0
 assert rec.last.cycle == n, rec.last.cycle
-row = np.ones(len(COLUMNS)); head = np.zeros(HEAD.size); c = np.zeros(STATE.size); b = np.zeros(7)
+row = np.ones(len(COLUMNS)); head = np.zeros(HEAD.size); c = np.zeros(STATE.size); b = np.zeros(8)
 times = []
 for k in range(n + 1, n + 3001):
     row[0] = k
@@ -88,7 +91,7 @@ def build(folder: Path, n: int) -> float:
         )
     row = np.ones(len(COLUMNS))
     row[0] = n
-    record = pack(LAYOUT, n, row, np.zeros(HEAD.size), np.zeros(STATE.size), np.zeros(7))
+    record = pack(LAYOUT, n, row, np.zeros(HEAD.size), np.zeros(STATE.size), np.zeros(8))
     (folder / "journal.bin").write_bytes(record)
     return time.perf_counter() - t0
 

@@ -113,3 +113,113 @@ def test_no_signature_below_the_campaign_takes_a_profile():
                     ):
                         takes.append(f"{path.relative_to(PACKAGE)}:{node.name}({a.arg})")
     assert not takes, takes
+
+
+def _homes() -> list[tuple[str, str]]:
+    """``(module path, name)`` of every home the architecture's equation table names."""
+    import re
+
+    text = (ROOT / "docs" / "architecture.md").read_text()
+    table = text[text.index("## One home for each equation") :]
+    out = []
+    for line in table.splitlines():
+        if not line.startswith("| ") or line.startswith(("| equation", "|---")):
+            continue
+        home = re.sub(r"\([^)]*\)", "", line.split("|")[2])
+        module = None
+        for item in re.findall(r"`([^`]+)`", home):
+            if ".py:" in item:
+                module, _, item = item.partition(":")
+            assert module is not None, line
+            out.append((module, item))
+    return out
+
+
+def _defined(tree: ast.Module, name: str) -> bool:
+    cls, _, method = name.partition(".")
+    for node in tree.body:
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and node.name == cls:
+            if not method:
+                return True
+            return any(isinstance(n, ast.FunctionDef) and n.name == method for n in node.body)
+    return False
+
+
+def test_every_equation_has_the_one_home_the_architecture_names():
+    homes = _homes()
+    assert len(homes) >= 20
+    top = {}
+    for path in _modules():
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, ast.FunctionDef):
+                top.setdefault(node.name, []).append(str(path.relative_to(PACKAGE)))
+    for module, name in homes:
+        tree = ast.parse((PACKAGE / module).read_text())
+        assert _defined(tree, name), f"{module}:{name} is named a home but is not there"
+        if "." not in name and name in top:
+            assert top[name] == [module], f"{name} is defined in {top[name]}: one home"
+
+
+LAB_STATS = """
+import numpy as np
+from fatigue_bench.spec.statistics import per_cycle
+
+
+@per_cycle("pressure_ratio_max", "-", "Largest measured p_P / p_N of the cycle")
+def pressure_ratio_max(signals, ref, m):
+    return float(np.max(signals["p_p_meas_pa"] / signals["p_n_meas_pa"]))
+"""
+LAB_RIG = '''
+from fatigue_bench.sim.simulated import SimulatedBench
+
+
+class Rig(SimulatedBench):
+    """A lab's bench (here the simulated plant under the lab's name)."""
+
+    kind = "mylab"
+
+    def __init__(self, profile, argument):
+        super().__init__(profile)
+        self.argument = argument
+'''
+LAB_ENTRY_POINTS = """[fatigue_bench.statistics]
+pressure_ratio_max = mylab_ext.stats:pressure_ratio_max
+
+[fatigue_bench.plants]
+mylab = mylab_ext.rig:Rig
+"""
+
+
+def test_a_statistic_and_a_bench_are_each_one_module_and_one_entry_point(tmp_path):
+    """The worked examples of docs/architecture.md, installed as a lab's package would be:
+    the new statistic is a column of every run, judged like the others; the new bench runs
+    a campaign, journalled under its own name."""
+    from .support.cli import cli
+
+    pkg = tmp_path / "site" / "mylab_ext"
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "stats.py").write_text(LAB_STATS)
+    (pkg / "rig.py").write_text(LAB_RIG)
+    info = tmp_path / "site" / "mylab_ext-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: mylab-ext\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(LAB_ENTRY_POINTS)
+    env = {"PYTHONPATH": str(tmp_path / "site")}
+    profile = tmp_path / "lab.yaml"
+    profile.write_text("extends: smoke\nacceptance:\n  pressure_ratio_max: {max: 1000}\n")
+    r = cli("validate", str(profile), env=env)
+    assert r.returncode == 0, r.stdout + r.stderr
+    out = tmp_path / "run"
+    r = cli("run", str(profile), "--cycles", "3", "--plant", "mylab:rig-3", "--no-report",
+            "--quiet", "--out", str(out), env=env)  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
+    from fatigue_bench.store.rundir import RunFolder
+
+    run = RunFolder.open(out).read(finished=True)
+    assert run.manifest.plant == "mylab:rig-3"
+    ratio = run.table()["pressure_ratio_max"]
+    assert len(ratio) == 3 and (ratio > 1.0).all() and ratio.notna().all()
+    assert run.summary.acceptance["limits"]["pressure_ratio_max"]["judged_cycles"] == 3
+    r = cli("validate", str(profile))  # without the package: an unknown statistic
+    assert r.returncode == 2 and "pressure_ratio_max" in r.stdout + r.stderr

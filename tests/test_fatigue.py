@@ -148,3 +148,29 @@ def test_learning_rule_moves_the_feedback_into_the_feed_forward():
     np.testing.assert_allclose(u_ff, 0.2, atol=1e-9)  # a constant passes the low-pass
     noisy = np.random.default_rng(0).standard_normal(1000)
     assert np.std(learn(np.zeros(1000), noisy, mode, 1.0, 10, 1e-3)) < 0.25  # noise kept out
+
+
+def test_both_benches_age_the_specimen_by_the_same_contacts():
+    """The simulated bench feels a cycle's record at once, the emulator sample by sample:
+    the same load cycles (one per contact, its peak), the same damage, whatever the batch
+    boundaries cut (a contact open at a cycle's end carries its peak over)."""
+    from fatigue_bench.plant.specimen import AgeingSpecimen, next_damage
+
+    rng = np.random.default_rng(7)
+    f = np.zeros(3000)
+    for start in rng.integers(0, 2900, 25):
+        f[start : start + rng.integers(1, 60)] = rng.uniform(10, 300)
+    law = (2.0e5, 250.0, 600.0, 5.0)
+    batch, sample = AgeingSpecimen(True, *law), AgeingSpecimen(True, *law)
+    cuts = np.sort(rng.integers(0, f.size, 12))
+    for part in np.split(f, cuts):
+        batch.feel(part)
+    for x in f:
+        sample.feel_one(x)
+    assert batch.damage == sample.damage > 0 and batch.peak == sample.peak
+    # one contact, one load cycle at its peak
+    one = AgeingSpecimen(True, *law)
+    one.feel(np.r_[0.0, 100.0, 250.0, 120.0, 0.0, 0.0])
+    assert one.damage == next_damage(250.0, 0.0, 250.0, 600.0, 5.0)
+    off = AgeingSpecimen(False, *law)
+    assert not off.feel(f) and off.damage == 0.0 and off.stiffness_n_m == 2.0e5

@@ -15,6 +15,7 @@ from ..control.checks import check_control
 from ..control.config import ControlConfig
 from ..plant.checks import check_plant
 from ..plant.params import BenchParams
+from ..plant.specimen import AgeingSpecimen
 from ..profile.schema import Profile
 from ..references.checks import check_references
 from ..references.config import CycleConfig
@@ -38,6 +39,15 @@ def sensors(profile: Profile) -> SensorParams:
     from ..plant.sensors import SensorParams
 
     return SensorParams.from_profile(profile.bench.sensors)
+
+
+def specimen(profile: Profile) -> AgeingSpecimen:
+    """The structure as it ages under load (a rigid one, or the law off: never)."""
+    s = profile.bench.structure
+    d = s.damage
+    on = s.kind == "specimen" and d.enabled
+    return AgeingSpecimen(on, s.stiffness_n_m, d.reference_force_n, d.reference_cycles,
+                          d.exponent)  # fmt: skip
 
 
 def cycle_config(profile: Profile) -> CycleConfig:

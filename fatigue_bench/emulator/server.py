@@ -30,7 +30,6 @@ from ..plant.model import contact_force
 from ..plant.params import P_KS, P_PS, X_V, X_Y, BenchParams
 from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS, SensorParams, measure, noise_stream
 from ..plant.simulate import held_state
-from ..plant.specimen import next_damage, stiffness
 from ..profile.schema import Profile
 from .device import DeviceSession
 from .executor import Executor
@@ -52,32 +51,6 @@ class EmulatorOptions:
     supply_drop_to_pa: float = 3.0e5  # ... to this
     disconnect_after_s: float | None = None  # the device stops answering
     start_m: float | None = None  # where the carriage waits (default: the cycle's start)
-
-
-class AgeingSpecimen:
-    """The emulated specimen's damage law, on the device: each load cycle (a contact, from
-    its start to its release) adds the damage of its peak force, and the stiffness falls
-    for the next one (the same law as the simulated bench's, ``plant/specimen.py``)."""
-
-    def __init__(self, profile: Profile, p: np.ndarray):
-        s = profile.bench.structure
-        self.on = s.kind == "specimen" and s.damage.enabled
-        self.law, self.k0, self.p = s.damage, s.stiffness_n_m, p
-        self.damage, self.peak = 0.0, 0.0
-
-    def feel(self, force_n: float) -> None:
-        if not self.on:
-            return
-        if force_n > 0.0:
-            self.peak = max(self.peak, force_n)
-            return
-        if self.peak > 0.0:  # the contact has ended: one load cycle
-            d = self.law
-            self.damage = next_damage(
-                self.peak, self.damage, d.reference_force_n, d.reference_cycles, d.exponent
-            )
-            self.p[P_KS] = stiffness(self.k0, self.damage)
-            self.peak = 0.0
 
 
 #: a device with no session open waits this long at most for a datagram
@@ -208,7 +181,7 @@ class Emulator:
         self._reply(dev.receive(data, addr, 0), addr)
         self.rng = np.random.default_rng(self.profile.campaign.seed + 1)
         frozen_y = None
-        self._specimen = AgeingSpecimen(self.profile, self._p)
+        self._specimen = assembly.specimen(self.profile)
         self.in_transit: deque[tuple[float, bytes, tuple]] = deque()  # (due, frame, to)
         self.held_back: bytes | None = None  # a frame sent after the next one (reordering)
         self._t0 = t0 = time.perf_counter()
@@ -274,7 +247,8 @@ class Emulator:
         x, p = self._x, self._p
         advance(x, self.device.u, p, self.profile.control.sample_period_s,
                 self.profile.control.substeps)  # fmt: skip
-        self._specimen.feel(contact_force(x[X_Y], x[X_V], p))
+        if self._specimen.feel_one(contact_force(x[X_Y], x[X_V], p)):
+            p[P_KS] = self._specimen.stiffness_n_m
 
     def _idle(self, k: int) -> int:
         """No session: wait for a datagram (at most IDLE_WAIT_S, without spinning), then

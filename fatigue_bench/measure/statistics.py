@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..control.record import K
+from ..control.record import REC_NAMES, K
 from ..references.cycle import CycleReference
+from ..spec.statistics import COMPUTED
 
 STATIC_WINDOW_S = 0.1
 IMPACT_WINDOW_S = 0.2
@@ -187,4 +188,14 @@ def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict
         "track_du_max_v": track_du,
         "t_switch_force_s": k_sw_force * dt if k_sw_force > 0 else nan,
         "t_switch_position_s": k_sw_pos * dt if k_sw_pos > 0 else nan,
+        **_declared(rec, ref, m),
     }
+
+
+def _declared(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict:
+    """The statistics declared with ``spec.statistics.per_cycle``, each given the record's
+    columns by name (a plug-in needs nothing of the record's layout)."""
+    if not COMPUTED:
+        return {}
+    columns = {name: rec[:, i] for i, name in enumerate(REC_NAMES)}
+    return {name: float(f(columns, ref, m)) for name, f in COMPUTED.items()}

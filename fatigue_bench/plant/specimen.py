@@ -16,6 +16,8 @@ as damage grows, so damage accelerates. The specimen's stiffness is
 
 from __future__ import annotations
 
+import numpy as np
+
 
 def damage_increment(
     peak_force_n: float,
@@ -82,3 +84,67 @@ def cycles_to_failure(
     m = exponent
     share = (1.0 - (1.0 - failure_damage) ** (m + 1.0)) / (m + 1.0)
     return reference_cycles * (reference_force_n / peak_force_n) ** m * share
+
+
+class AgeingSpecimen:
+    """The specimen as both benches age it: each load cycle (a contact, from its start to
+    its release) adds the damage of its peak contact force, and the stiffness falls for
+    what follows. The simulated bench feels a cycle's record at once (:meth:`feel`), the
+    emulator each period (:meth:`feel_one`): the same contacts, the same damage.
+
+    ``on`` False (a rigid structure, or the damage law off): nothing ever changes."""
+
+    def __init__(self, on: bool, k0_n_m: float, reference_force_n: float,
+                 reference_cycles: float, exponent: float):  # fmt: skip
+        self.on, self.k0 = on, k0_n_m
+        self.law = (reference_force_n, reference_cycles, exponent)
+        self.damage = 0.0
+        self.peak = 0.0  # of the contact in progress (0: none)
+
+    @property
+    def stiffness_n_m(self) -> float:
+        return stiffness(self.k0, self.damage) if self.on else self.k0
+
+    def _released(self) -> None:
+        self.damage = next_damage(self.peak, self.damage, *self.law)
+        self.peak = 0.0
+
+    def feel_one(self, force_n: float) -> bool:
+        """One sample of the contact force; whether a load cycle ended (the damage grew)."""
+        if not self.on:
+            return False
+        if force_n > 0.0:
+            self.peak = max(self.peak, force_n)
+            return False
+        if self.peak > 0.0:
+            self._released()
+            return True
+        return False
+
+    def feel(self, forces_n) -> bool:
+        """The contact force of consecutive samples (what :meth:`feel_one` does to each of
+        them); whether a load cycle ended."""
+        if not self.on:
+            return False
+        f = np.asarray(forces_n, dtype=float)
+        on = f > 0.0
+        ended, i, n = False, 0, f.size
+        while i < n:
+            if on[i]:
+                off = np.flatnonzero(~on[i:])
+                j = i + int(off[0]) if off.size else n
+                self.peak = max(self.peak, float(f[i:j].max()))
+            else:
+                if self.peak > 0.0:
+                    self._released()
+                    ended = True
+                more = np.flatnonzero(on[i:])
+                j = i + int(more[0]) if more.size else n
+            i = j
+        return ended
+
+    def snapshot(self) -> list[float]:
+        return [self.damage, self.peak]
+
+    def restore(self, damage: float, peak: float) -> None:
+        self.damage, self.peak = float(damage), float(peak)

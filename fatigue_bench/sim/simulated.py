@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..campaign import assembly
 from ..campaign.backend import Bench
 from ..control.controller import Controller
 from ..control.record import K
 from ..plant.params import N_STATE, P_KS, BenchParams
 from ..plant.sensors import SensorParams, noise_stream
 from ..plant.simulate import held_state
-from ..plant.specimen import next_damage, stiffness
 from ..profile.schema import Profile
 from .aside import compile_aside
 from .kernel import join_aside, run_cycle
@@ -35,9 +35,8 @@ class SimulatedBench(Bench):
         self._p = self.bench.to_array()
         self._s = self.sensors.to_array()
         self.x = held_state(self.bench, profile.references.position.start_m)
-        self.damage = 0.0  # of the specimen (stays 0 unless its damage law is enabled)
-        s = profile.bench.structure
-        self.ages = s.kind == "specimen" and s.damage.enabled
+        #: the specimen's damage (stays 0 unless its damage law is enabled)
+        self.specimen = assembly.specimen(profile)
 
     def warm_up(self) -> None:
         """On an empty compile cache: the plant's step compiled on another core meanwhile
@@ -47,32 +46,21 @@ class SimulatedBench(Bench):
     # --- what carries over ---------------------------------------------------------
     @property
     def snapshot_size(self) -> int:
-        return 1 + N_STATE
+        return 2 + N_STATE
 
     def snapshot(self) -> np.ndarray:
-        """``[damage, x...]``."""
-        return np.concatenate([[self.damage], self.x])
+        """``[damage, peak of a contact in progress, x...]``."""
+        return np.concatenate([self.specimen.snapshot(), self.x])
 
     def restore(self, snap: np.ndarray) -> None:
         snap = np.asarray(snap, dtype=float)
-        self._set_damage(float(snap[0]))
-        self.x = snap[1 : 1 + N_STATE].copy()
+        self.specimen.restore(snap[0], snap[1])
+        self._p[P_KS] = self.specimen.stiffness_n_m
+        self.x = snap[2 : 2 + N_STATE].copy()
 
-    def _set_damage(self, damage: float) -> None:
-        self.damage = damage
-        if self.ages:
-            self._p[P_KS] = stiffness(self.bench.structure_stiffness_n_m, damage)
-
-    def _age(self, rec: np.ndarray) -> None:
-        """Accumulate the cycle's damage into the specimen (its stiffness for the next cycle)."""
-        if not self.ages:
-            return
-        d = self.profile.bench.structure.damage
-        force_phase = rec[:, K.mode] > 0.5
-        peak = float(rec[force_phase, K.contact_force_n].max()) if force_phase.any() else 0.0
-        self._set_damage(
-            next_damage(peak, self.damage, d.reference_force_n, d.reference_cycles, d.exponent)
-        )
+    @property
+    def damage(self) -> float:
+        return self.specimen.damage
 
     # --- a cycle -----------------------------------------------------------------
     def run_cycle(self, cycle: int, controller: Controller, record: np.ndarray) -> dict:
@@ -94,5 +82,6 @@ class SimulatedBench(Bench):
         # a first compile: the plant's step compiled aside (kernel.py)
         join_aside(controller.st, controller.c, controller.p_nom, controller.refs)
         run_cycle(*args)
-        self._age(record)
+        if self.specimen.feel(record[:, K.contact_force_n]):  # its stiffness for what follows
+            self._p[P_KS] = self.specimen.stiffness_n_m
         return {"damage": self.damage}

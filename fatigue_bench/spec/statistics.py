@@ -11,11 +11,21 @@ fills a column, exactly once per cycle:
 
 ``signed`` marks a statistic whose sign matters (a static error): its worst cycle is the
 one of largest magnitude, and its extreme is reported with its sign.
+
+A new ``record`` statistic is one catalogue entry and one function:
+:func:`per_cycle` declares both at once, in the package or in a lab's own (an entry
+point in the group ``fatigue_bench.statistics`` names the function; its column comes
+after the built-in ones). The function takes the cycle's recorded signals by name
+(``control/record.py``: ``p_p_meas_pa``, ``load_meas_n``, ...), its reference and the
+measuring settings (``measure/statistics.py``) and returns a float.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
+
+GROUP = "fatigue_bench.statistics"
 
 
 class Statistic(NamedTuple):
@@ -148,6 +158,33 @@ STATISTICS: dict[str, Statistic] = {
         "s", "Instant of the force -> position switch within the cycle"
     ),
 }
+
+#: the record statistics declared with :func:`per_cycle`, by name: their functions
+COMPUTED: dict[str, Callable[..., float]] = {}
+
+
+def per_cycle(name: str, unit: str, definition: str, signed: bool = False):
+    """Declare a record statistic and the function that computes it (a decorator)."""
+
+    def declare(function: Callable[..., float]) -> Callable[..., float]:
+        if name in STATISTICS and COMPUTED.get(name) is not function:
+            raise ValueError(f"a per-cycle statistic named {name!r} exists already")
+        STATISTICS[name] = Statistic(unit, definition, "record", signed)
+        COMPUTED[name] = function
+        return function
+
+    return declare
+
+
+def _plugins() -> None:
+    """The statistics of installed plug-ins: loading each entry point declares it."""
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group=GROUP):
+        ep.load()
+
+
+_plugins()
 
 #: the columns each origin fills
 BY_ORIGIN: dict[str, tuple[str, ...]] = {
