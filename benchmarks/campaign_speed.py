@@ -45,11 +45,11 @@ try:
     import fatigue_bench.sim.simulated as sim
 except ImportError:  # a tree from before sim/ (the baseline)
     import fatigue_bench.campaign.simulated as sim
-import fatigue_bench  # noqa: E402
+import fatigue_bench
 
 fatigue_bench.configure_cache()  # numba's cache of this tree, before numba loads
-from fatigue_bench.campaign.inputs import load_checked  # noqa: E402
-from fatigue_bench.campaign.loop import CycleLoop  # noqa: E402
+from fatigue_bench.campaign.inputs import load_checked
+from fatigue_bench.campaign.loop import CycleLoop
 p = load_checked("brun2000")
 loop = CycleLoop(p, sim.SimulatedBench(p)); loop.run_cycle(1)
 spent, kernel = [], sim.run_cycle

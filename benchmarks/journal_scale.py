@@ -38,19 +38,17 @@ from fatigue_bench.store.journal_records import pack  # noqa: E402
 
 # the paper's benchmark: the controller's state; damage, a contact's peak, the plant's state
 LAYOUT = JournalLayout(STATE.size, 8, HEAD)
-    STATE.size, 8, HEAD
-)  # the paper's benchmark: controller state; damage, peak, plant state
 
 CHILD = """
-import json, resource, sys, time  # noqa: E402
-import numpy as np  # noqa: E402
+import json, resource, sys, time
+import numpy as np
 sys.path.insert(0, {root!r})
-from fatigue_bench.campaign.state import HEAD  # noqa: E402
-from fatigue_bench.store.journal import COLUMNS, Journal, JournalLayout  # noqa: E402
+from fatigue_bench.campaign.state import HEAD
+from fatigue_bench.store.journal import COLUMNS, Journal, JournalLayout
 folder, n = sys.argv[1], int(sys.argv[2])
-from pathlib import Path  # noqa: E402
+from pathlib import Path
 t0 = time.perf_counter()
-from fatigue_bench.control.layout import STATE  # noqa: E402
+from fatigue_bench.control.layout import STATE
 j = Journal(Path(folder), JournalLayout(STATE.size, 8, HEAD), csv=False, durable={durable})
 rec = j.recover()
 t_resume = time.perf_counter() - t0

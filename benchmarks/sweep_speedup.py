@@ -27,10 +27,10 @@ from fatigue_bench.sweep import runs as sw  # noqa: E402
 from fatigue_bench.sweep.values import parse_values  # noqa: E402
 
 KERNEL = """
-import time, statistics  # noqa: E402
-from fatigue_bench.campaign.inputs import load_checked  # noqa: E402
-from fatigue_bench.campaign.loop import CycleLoop  # noqa: E402
-from fatigue_bench.sim.simulated import SimulatedBench  # noqa: E402
+import time, statistics
+from fatigue_bench.campaign.inputs import load_checked
+from fatigue_bench.campaign.loop import CycleLoop
+from fatigue_bench.sim.simulated import SimulatedBench
 p = load_checked("brun2000")
 b = CycleLoop(p, SimulatedBench(p)); b.run_cycle(1)
 t = []
