@@ -10,7 +10,13 @@ import pytest
 from fatigue_bench.campaign.inputs import load_checked as load_profile
 from fatigue_bench.plant.flow import chamber_flow
 from fatigue_bench.plant.integrator import advance
-from fatigue_bench.plant.linear import force_of, force_point, position_model, zero_flow_pressure
+from fatigue_bench.plant.linear import (
+    chamber_volumes,
+    force_of,
+    force_point,
+    position_model,
+    zero_flow_pressure,
+)
 from fatigue_bench.plant.model import applied_force, contact_force, derivatives
 from fatigue_bench.plant.params import X_PN, X_PP, X_V, X_XV, X_Y, BenchParams
 from fatigue_bench.plant.simulate import rest_state
@@ -63,13 +69,30 @@ def test_default_bench_linear_model_matches_card(bp):
     assert m.omega_ol_rad_s >= m.omega_cyl_rad_s
 
 
+def state_space(lin, bp) -> tuple[np.ndarray, np.ndarray]:
+    """``(A, B)`` of Eq. 2 for the state ``[dp_P, dp_N, dv, dy]``, from the position model
+    ``lin`` (its fields are what the test checks against a numerical Jacobian)."""
+    vp, vn = chamber_volumes(bp, lin.y_m)
+    k, krt, m = bp.polytropic_index, bp.krt, bp.mass_kg
+    a = np.array(
+        [
+            [-1 / lin.tau_p_s, 0.0, -k * lin.p_p_eq_pa * bp.area_p_m2 / vp, 0.0],
+            [0.0, -1 / lin.tau_n_s, k * lin.p_n_eq_pa * bp.area_n_m2 / vn, 0.0],
+            [bp.area_p_m2 / m, -bp.area_n_m2 / m, -bp.viscous_n_s_m / m, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+        ]
+    )
+    b = np.array([krt / vp * lin.g_u_p, -krt / vn * lin.g_u_n, 0.0, 0.0])
+    return a, b
+
+
 def test_linear_model_matches_numerical_jacobian(bp):
     # Eq. 2 neglects dry friction and the valve dynamics
     lin = bp.with_(coulomb_n=0.0, static_n=0.0, valve_dynamics=0.0)
     p = lin.to_array()
     for y in (-0.15, 0.0, 0.1):
         m = position_model(lin, y)
-        a, b = m.state_space(lin)
+        a, b = state_space(m, lin)
         x0 = rest_state(lin, y)
         x0[X_Y] = y
         f0 = np.zeros(6)

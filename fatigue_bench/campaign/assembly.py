@@ -25,7 +25,7 @@ from ..references.switching import switch_warning
 
 if TYPE_CHECKING:  # (compiled code: loaded when a run needs it, never by validate or show)
     from ..control.controller import Controller
-    from ..fatigue.counting import SNCurve
+    from ..fatigue.counting import RainflowCounter, SNCurve
     from ..measure.statistics import Measuring
     from ..plant.sensors import SensorParams
 
@@ -84,6 +84,17 @@ def measuring(profile: Profile, knows_truth: bool) -> Measuring:
         truth=knows_truth,
         load_floor_n=max(5.0 * sens.load_cell_noise_n, 1.0),
     )
+
+
+def rainflow_counter(profile: Profile) -> RainflowCounter:
+    """The count of the load history. Its classes must span every load a run can see: a
+    real bench stops beyond the safety's largest contact force, and a simulated one is
+    judged against it, so the range is that force (and a tenth of it below zero, for a
+    specimen pulled back at release)."""
+    from ..fatigue.counting import RainflowCounter
+
+    top = profile.safety.max_contact_force_n
+    return RainflowCounter(-0.1 * top, top)
 
 
 def sn_curve(profile: Profile) -> SNCurve | None:

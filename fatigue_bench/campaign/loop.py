@@ -16,7 +16,6 @@ import numpy as np
 
 from ..control.controller import Controller
 from ..control.record import REC
-from ..fatigue.counting import RainflowCounter
 from ..measure.statistics import cycle_statistics, load_signal
 from ..profile.schema import Profile
 from ..spec.statistics import BY_ORIGIN
@@ -37,8 +36,7 @@ class CycleLoop:
         #: the reference stiffness and Miner's damage of the closed rainflow cycles
         self.state = LoopState()
         #: the rainflow count of the load so far (its residue is the state's)
-        top = profile.safety.max_contact_force_n  # the load a run never goes beyond
-        self.rainflow = RainflowCounter(-0.1 * top, top)
+        self.rainflow = assembly.rainflow_counter(profile)
         self.sn_curve = assembly.sn_curve(profile)
 
     def run_cycle(self, n: int) -> dict:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
-import numpy as np
 from scipy.optimize import brentq
 
 from .flow import chamber_flow, chamber_flow_du
@@ -67,25 +66,6 @@ class PositionModel:
     omega_ol_rad_s: float
     zeta_ol: float
     b_m_s3_v: float
-
-    def state_space(self, bp: BenchParams) -> tuple[np.ndarray, np.ndarray]:
-        """``(A, B)`` of Eq. 2 for the state ``[dp_P, dp_N, dv, dy]``."""
-        vp, vn = chamber_volumes(bp, self.y_m)
-        k, krt, m = (
-            bp.polytropic_index,
-            bp.krt,
-            bp.mass_kg,
-        )
-        a = np.array(
-            [
-                [-1 / self.tau_p_s, 0.0, -k * self.p_p_eq_pa * bp.area_p_m2 / vp, 0.0],
-                [0.0, -1 / self.tau_n_s, k * self.p_n_eq_pa * bp.area_n_m2 / vn, 0.0],
-                [bp.area_p_m2 / m, -bp.area_n_m2 / m, -bp.viscous_n_s_m / m, 0.0],
-                [0.0, 0.0, 1.0, 0.0],
-            ]
-        )
-        b = np.array([krt / vp * self.g_u_p, -krt / vn * self.g_u_n, 0.0, 0.0])
-        return a, b
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)
