@@ -190,6 +190,7 @@ mylab = mylab_ext.rig:Rig
 """
 
 
+@pytest.mark.slow
 def test_a_statistic_and_a_bench_are_each_one_module_and_one_entry_point(tmp_path):
     """The worked examples of docs/architecture.md, installed as a lab's package would be:
     the new statistic is a column of every run, judged like the others; the new bench runs

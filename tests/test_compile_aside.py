@@ -116,6 +116,7 @@ def test_a_child_only_on_an_empty_cache_and_never_in_a_worker(monkeypatch):
     assert aside.take_aside() == 1 and aside.take_aside() is None
 
 
+@pytest.mark.slow
 def test_the_package_sets_nothing_of_the_process_on_import():
     """Importing fatigue_bench leaves numba's cache (and everything else of the process)
     alone: a notebook's or a plug-in's numba code keeps its own; the command line and an

@@ -172,5 +172,9 @@ def test_both_benches_age_the_specimen_by_the_same_contacts():
     one = AgeingSpecimen(True, *law)
     one.feel(np.r_[0.0, 100.0, 250.0, 120.0, 0.0, 0.0])
     assert one.damage == next_damage(250.0, 0.0, 250.0, 600.0, 5.0)
+    # a graze at release (below the omission level) is not a load cycle
+    assert not one.feel(np.r_[0.0, 0.008, 0.0]) and one.damage == next_damage(
+        250.0, 0.0, 250.0, 600.0, 5.0
+    )
     off = AgeingSpecimen(False, *law)
     assert not off.feel(f) and off.damage == 0.0 and off.stiffness_n_m == 2.0e5

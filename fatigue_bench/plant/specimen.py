@@ -86,11 +86,19 @@ def cycles_to_failure(
     return reference_cycles * (reference_force_n / peak_force_n) ** m * share
 
 
+#: a touch below this share of the reference force is not a load cycle
+OMISSION = 1e-3
+
+
 class AgeingSpecimen:
     """The specimen as both benches age it: each load cycle (a contact, from its start to
     its release) adds the damage of its peak contact force, and the stiffness falls for
     what follows. The simulated bench feels a cycle's record at once (:meth:`feel`), the
     emulator each period (:meth:`feel_one`): the same contacts, the same damage.
+
+    A touch whose peak stays below :data:`OMISSION` of the reference force is not a load
+    cycle (the omission level of fatigue counting: the carriage grazing the specimen as it
+    releases, a few mN, whose damage is below 1e-12 of a load cycle's).
 
     ``on`` False (a rigid structure, or the damage law off): nothing ever changes."""
 
@@ -105,9 +113,13 @@ class AgeingSpecimen:
     def stiffness_n_m(self) -> float:
         return stiffness(self.k0, self.damage) if self.on else self.k0
 
-    def _released(self) -> None:
-        self.damage = next_damage(self.peak, self.damage, *self.law)
-        self.peak = 0.0
+    def _released(self) -> bool:
+        """The contact in progress has ended: whether it was a load cycle."""
+        peak, self.peak = self.peak, 0.0
+        if peak < OMISSION * self.law[0]:
+            return False
+        self.damage = next_damage(peak, self.damage, *self.law)
+        return True
 
     def feel_one(self, force_n: float) -> bool:
         """One sample of the contact force; whether a load cycle ended (the damage grew)."""
@@ -117,8 +129,7 @@ class AgeingSpecimen:
             self.peak = max(self.peak, force_n)
             return False
         if self.peak > 0.0:
-            self._released()
-            return True
+            return self._released()
         return False
 
     def feel(self, forces_n) -> bool:
@@ -136,8 +147,7 @@ class AgeingSpecimen:
                 self.peak = max(self.peak, float(f[i:j].max()))
             else:
                 if self.peak > 0.0:
-                    self._released()
-                    ended = True
+                    ended |= self._released()
                 more = np.flatnonzero(on[i:])
                 j = i + int(more[0]) if more.size else n
             i = j
