@@ -60,7 +60,7 @@ def _controller_arrays(args):
 
 
 @pytest.mark.slow
-def test_a_cold_compile_takes_the_plant_step_from_the_child(tmp_path):
+def test_a_cold_compile_takes_the_plant_step_from_the_child(tmp_path, monkeypatch):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
     r = subprocess.run([sys.executable, "-c", COLD, str(tmp_path / "cold.npy")], env=env,
                        capture_output=True, text=True, timeout=600)  # fmt: skip
@@ -69,6 +69,10 @@ def test_a_cold_compile_takes_the_plant_step_from_the_child(tmp_path):
     # the kernel and the controller's step compiled here, the plant's step not: loaded
     assert "run_cycle" in compiled and "controller_step" in compiled
     assert "advance" not in compiled and "_locate" not in compiled
+    import fatigue_bench._cache as cache
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    assert cache.is_warm()  # what a second run sees: no child started then
     prof = load_checked("smoke")
     loop = CycleLoop(prof, SimulatedBench(prof))  # this process: the warm cache
     loop.run_cycle(1)
