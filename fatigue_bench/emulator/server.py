@@ -25,12 +25,9 @@ from ..campaign import assembly
 from ..link import protocol as P
 from ..link.job import Job
 from ..link.limits import limit_values
-from ..plant.integrator import advance
-from ..plant.model import contact_force
-from ..plant.params import P_KS, P_PS, X_V, X_Y, BenchParams
-from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS, SensorParams, measure, noise_stream
-from ..plant.simulate import held_state
+from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS
 from ..profile.schema import Profile
+from ..sim.served import ServedPlant
 from .device import DeviceSession
 from .executor import Executor
 
@@ -55,7 +52,6 @@ class EmulatorOptions:
 
 #: a device with no session open waits this long at most for a datagram
 IDLE_WAIT_S = 0.02
-NOISE_BLOCK = 10_000  # samples of sensor noise drawn at a time
 
 # the command is polled for this long after the sensor frame went out (a process woken
 # by its arrival can take hundreds of us to run on a virtual machine's idle CPU)
@@ -116,10 +112,10 @@ class Emulator:
     ):
         self.profile = profile
         self.options = options or EmulatorOptions()
-        self.bench = BenchParams.from_bench(profile.bench)
-        self.sensors = SensorParams.from_profile(profile.bench.sensors)
-        self.sensors_array = self.sensors.to_array()
-        self._noise_block, self._noise = -1, np.zeros((0, N_MEAS))
+        start = self.options.start_m
+        self.plant = ServedPlant(
+            profile, start if start is not None else profile.references.position.start_m
+        )
         self.device = DeviceSession(
             P.Link(key),
             u_max=profile.bench.valve.u_max_v,
@@ -137,19 +133,8 @@ class Emulator:
         return self.device.late
 
     def _warm(self) -> None:
-        """Load the compiled plant now, not when the first sample is due."""
-        x = held_state(self.bench, 0.0)
-        measure(
-            x, self.bench.to_array(), self.sensors.to_array(), np.zeros(N_MEAS), np.zeros(N_MEAS)
-        )
-        advance(
-            x,
-            0.0,
-            self.bench.to_array(),
-            self.profile.control.sample_period_s,
-            self.profile.control.substeps,
-        )
-        contact_force(x[X_Y], x[X_V], self.bench.to_array())
+        """Load the compiled plant and step now, not when the first sample is due."""
+        self.plant.warm()
         # the controller step a device-executed session runs, on the profile's own job
         ctl = assembly.controller(self.profile)
         ex = Executor()
@@ -166,11 +151,6 @@ class Emulator:
         order; split up, that timeline would be scattered over functions. While no
         session is open it waits for a datagram without spinning (:meth:`_idle`)."""
         o, dev = self.options, self.device
-        self._x = held_state(
-            self.bench,
-            o.start_m if o.start_m is not None else self.profile.references.position.start_m,
-        )
-        self._p, x = self.bench.to_array(), self._x
         dt = self.profile.control.sample_period_s
         meas = np.zeros(N_MEAS)
         gc.collect()
@@ -181,7 +161,6 @@ class Emulator:
         self._reply(dev.receive(data, addr, 0), addr)
         self.rng = np.random.default_rng(self.profile.campaign.seed + 1)
         frozen_y = None
-        self._specimen = assembly.specimen(self.profile)
         self.in_transit: deque[tuple[float, bytes, tuple]] = deque()  # (due, frame, to)
         self.held_back: bytes | None = None  # a frame sent after the next one (reordering)
         self._t0 = t0 = time.perf_counter()
@@ -194,7 +173,7 @@ class Emulator:
                 k = self._idle(k)
                 continue
             supply = self._faults(t)
-            measure(x, self._p, self.sensors_array, self._noise_row(k), meas)
+            self.plant.sense(k, meas)
             if o.freeze_position_after_s is not None and t >= o.freeze_position_after_s:
                 frozen_y = meas[M_Y] if frozen_y is None else frozen_y
                 meas[M_Y] = frozen_y
@@ -230,25 +209,13 @@ class Emulator:
         """The supply's fault, from its time on: the status bit it sets."""
         o = self.options
         if o.supply_drop_after_s is not None and t >= o.supply_drop_after_s:
-            self._p[P_PS] = o.supply_drop_to_pa
+            self.plant.drop_supply(o.supply_drop_to_pa)
             return P.ST_SUPPLY_LOW
         return 0
 
-    def _noise_row(self, k: int) -> np.ndarray:
-        """The sensors' noise of sample ``k`` (a block of draws at a time)."""
-        block = NOISE_BLOCK
-        if k // block != self._noise_block:
-            self._noise_block = k // block
-            self._noise = noise_stream(self.profile.campaign.seed, 10_000_000 + k // block, block)
-        return self._noise[k % block]
-
     def _step_plant(self) -> None:
-        """One period of the plant under the command applied, and the specimen's ageing."""
-        x, p = self._x, self._p
-        advance(x, self.device.u, p, self.profile.control.sample_period_s,
-                self.profile.control.substeps)  # fmt: skip
-        if self._specimen.feel_one(contact_force(x[X_Y], x[X_V], p)):
-            p[P_KS] = self._specimen.stiffness_n_m
+        """One period of the plant under the command applied."""
+        self.plant.step(self.device.u)
 
     def _idle(self, k: int) -> int:
         """No session: wait for a datagram (at most IDLE_WAIT_S, without spinning), then
