@@ -16,6 +16,7 @@ from ..control.config import ControlConfig
 from ..plant.checks import check_plant
 from ..plant.params import BenchParams
 from ..plant.specimen import AgeingSpecimen
+from ..profile.checks import check_plant_card
 from ..profile.schema import Profile
 from ..references.checks import check_references
 from ..references.config import CycleConfig
@@ -31,19 +32,33 @@ if TYPE_CHECKING:  # (compiled code: loaded when a run needs it, never by valida
 
 
 def bench_card(profile: Profile) -> BenchParams:
-    """The bench the profile states: what the controller is designed on."""
+    """The bench the profile states (``bench:``): what the controller is designed on."""
     return BenchParams.from_bench(profile.bench)
 
 
+def plant_card(profile: Profile) -> BenchParams:
+    """The bench as it is (``plant:`` over ``bench:``): what a simulation or the emulator
+    runs. The controller never sees it."""
+    return BenchParams.from_bench(profile.true_bench())
+
+
 def sensors(profile: Profile) -> SensorParams:
+    """The sensors as the card states them (what a design may count on)."""
     from ..plant.sensors import SensorParams
 
     return SensorParams.from_profile(profile.bench.sensors)
 
 
+def plant_sensors(profile: Profile) -> SensorParams:
+    """The sensors as they are: their resolution and noise on the plant that runs."""
+    from ..plant.sensors import SensorParams
+
+    return SensorParams.from_profile(profile.true_bench().sensors)
+
+
 def specimen(profile: Profile) -> AgeingSpecimen:
-    """The structure as it ages under load (a rigid one, or the law off: never)."""
-    s = profile.bench.structure
+    """The structure as it is, ageing under load (a rigid one, or the law off: never)."""
+    s = profile.true_bench().structure
     d = s.damage
     on = s.kind == "specimen" and d.enabled
     return AgeingSpecimen(on, s.stiffness_n_m, d.reference_force_n, d.reference_cycles,
@@ -111,7 +126,17 @@ def sn_curve(profile: Profile) -> SNCurve | None:
 
 # --- what each layer says it cannot run, and what is worth a word ---------------------
 def plant_problems(profile: Profile) -> list[tuple[str, str]]:
-    return check_plant(profile.bench, profile.references.force, profile.control)
+    """What the card cannot do, and what the plant cannot (where it differs; its RK4 step,
+    say, is the simulation's)."""
+    out = check_plant(profile.bench, profile.references.force, profile.control)
+    if profile.plant is not None and not check_plant_card(profile):  # (else: said there)
+        plant = check_plant(profile.true_bench(), profile.references.force, profile.control)
+        out += [(_as_plant(path), why) for path, why in plant if (path, why) not in out]
+    return out
+
+
+def _as_plant(path: str) -> str:
+    return "plant" + path.removeprefix("bench") if path.startswith("bench.") else path
 
 
 def reference_problems(profile: Profile) -> list[tuple[str, str]]:
@@ -135,4 +160,13 @@ def profile_notes(profile: Profile) -> list[str]:
         profile.bench.sensors.pressure_noise_pa,
         profile.acceptance.get("force_max_err_n"),
     )
-    return ([switch] if switch else []) + duration_notes(cfg, profile.campaign.cycles)
+    differs = profile.plant_differences()
+    plant = (
+        [
+            f"the plant differs from the card in {', '.join(differs)}: a simulation or the "
+            "emulator runs the plant, the controller is designed on the card (bench:)"
+        ]
+        if differs
+        else []
+    )
+    return ([switch] if switch else []) + plant + duration_notes(cfg, profile.campaign.cycles)

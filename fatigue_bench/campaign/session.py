@@ -21,7 +21,8 @@ from pathlib import Path
 
 from .. import __version__
 from ..profile.errors import InputError
-from ..profile.loader import dump_profile
+from ..profile.fields import flatten
+from ..profile.loader import dump_profile, plain
 from ..profile.schema import MAX_CYCLES, Profile
 from ..store.journal import Journal
 from ..store.record import Manifest, Seal, SessionEntry
@@ -60,20 +61,9 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _flat(data: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in data.items():
-        key = f"{prefix}{k}"
-        if isinstance(v, dict) and v:
-            out.update(_flat(v, key + "."))
-        else:
-            out[key] = v
-    return out
-
-
 def sealed_profile(profile: Profile) -> dict:
     """The resolved profile as plain data, without what a resume may change."""
-    flat = _flat(profile.model_dump(mode="json"))
+    flat = flatten(plain(profile))
     return {k: v for k, v in flat.items() if k not in RESUMABLE_CHANGES}
 
 
@@ -160,6 +150,7 @@ def new_run(
         started_utc=now,
         sessions=[SessionEntry(started_utc=now, from_cycle=1, plant=plant, command=command)],
         command=command,
+        plant_differs={k: list(v) for k, v in profile.plant_differences().items()},
     )
     state = CampaignState()
     journal = Journal(folder.path, layout, profile.outputs.csv, durable=bench.kind != "simulated")

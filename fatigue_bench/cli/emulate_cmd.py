@@ -161,8 +161,9 @@ def _terminated(signum, frame) -> None:
 def _check_start(prof, start_position_m: float | None) -> None:
     if start_position_m is None:
         return
-    low = -prof.bench.stroke_m / 2
-    high = min(prof.bench.stroke_m / 2, prof.bench.structure.position_m)
+    plant = prof.true_bench()  # the emulator runs the plant
+    low = -plant.stroke_m / 2
+    high = min(plant.stroke_m / 2, plant.structure.position_m)
     if not low < start_position_m < high:
         raise InputError.single(
             "--start-position-m",

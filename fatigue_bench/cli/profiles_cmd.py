@@ -63,7 +63,14 @@ def show(
     from ..campaign.inputs import load_for_run
     from ..profile.loader import dump_profile
 
-    typer.echo(dump_profile(load_for_run(profile, parse_settings(settings))), nl=False)
+    prof = load_for_run(profile, parse_settings(settings))
+    typer.echo(dump_profile(prof), nl=False)
+    differs = prof.plant_differences()
+    if differs:
+        typer.echo("# the plant the simulation and the emulator run differs from the card")
+        typer.echo("# (bench:, what the controller is designed on) in:")
+        for key, (card, plant) in differs.items():
+            typer.echo(f"#   {key}: {card!r} on the card, {plant!r} in the plant")
 
 
 @app.command("profiles")

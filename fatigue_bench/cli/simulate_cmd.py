@@ -40,12 +40,13 @@ def simulate(
         )
     prof = load_checked(profile)
     y0 = prof.references.position.start_m if y0_m is None else y0_m
-    half = prof.bench.stroke_m / 2
+    plant = prof.true_bench()
+    half = plant.stroke_m / 2
     if not -half <= y0 <= half:
         raise InputError.single(
             "--y0-m", f"{y0} m is outside the stroke; valid: -{half} .. +{half} m"
         )
-    t_in, u_in = read_voltage_csv(input_csv, prof.bench.valve.u_max_v)
+    t_in, u_in = read_voltage_csv(input_csv, plant.valve.u_max_v)
     if t_in[-1] > LONG_INPUT_S:  # a column of milliseconds, say
         console.print(
             f"note: {input_csv} runs to t = {t_in[-1]:g} s ({t_in[-1] / 60:.0f} min of bench "
@@ -56,8 +57,8 @@ def simulate(
     dt = prof.control.sample_period_s
     u = hold_input(t_in, u_in, dt)
     df = simulate_open_loop(
-        BenchParams.from_bench(prof.bench),
-        SensorParams.from_profile(prof.bench.sensors),
+        BenchParams.from_bench(plant),
+        SensorParams.from_profile(plant.sensors),
         u,
         dt,
         prof.control.substeps,

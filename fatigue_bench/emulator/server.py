@@ -118,7 +118,7 @@ class Emulator:
         )
         self.device = DeviceSession(
             P.Link(key),
-            u_max=profile.bench.valve.u_max_v,
+            u_max=self.plant.bench.u_max_v,
             period_us=round(profile.control.sample_period_s * 1e6),
             watchdog_periods=self.options.watchdog_periods,
             heartbeat_periods=self.options.heartbeat_periods,

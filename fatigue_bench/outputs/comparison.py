@@ -5,6 +5,7 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
+from ..profile.fields import flatten
 from ..spec.statistics import HEADLINE, STATISTICS
 from . import plots
 from .page import _fmt, _img, _page
@@ -14,20 +15,11 @@ from .run_data import RunData, load_run, writable_dir
 QUIET_KEYS = ("description", "outputs.")
 
 
-def _flat(data, prefix: str = "") -> dict[str, object]:
-    if not isinstance(data, dict):
-        return {prefix: data}
-    out = {}
-    for k, v in data.items():
-        out.update(_flat(v, f"{prefix}{k}."))
-    return {k.rstrip("."): v for k, v in out.items()}
-
-
 def differences(runs: list[RunData]) -> dict[str, list[object]]:
     """The settings that differ between the runs (profile keys, the plant), in order."""
     flats = []
     for r in runs:
-        flat = _flat(r.record.profile)
+        flat = flatten(r.record.profile)
         flat["plant"] = r.manifest.plant
         flats.append(flat)
     keys = list(dict.fromkeys(k for f in flats for k in f))

@@ -50,6 +50,12 @@ def _rows(model: type[BaseModel], prefix: str):
             yield f"| **`{key}`** | section | | | {(ann.__doc__ or '').strip().splitlines()[0]} |"
             yield from _rows(ann, key + ".")
             continue
+        if key == "plant":  # bench:'s keys again, any subset of them
+            yield (
+                f"| **`{key}`** | section, optional | not stated | the keys of `bench` | "
+                f"{info.description} |"
+            )
+            continue
         default = "required" if info.is_required() else f"`{info.default!r}`"
         kind = CHOICES[key] if key in CHOICES else _type_name(ann)
         if isinstance(info.default, float):

@@ -169,6 +169,34 @@ def _provenance(m: dict) -> str:
     return f"<h2>Provenance</h2><dl>{items}</dl>"
 
 
+def _change(card, plant) -> str:
+    """The plant's value against the card's, as a relative change where both are numbers."""
+    numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (card, plant))
+    return f"{(plant - card) / card:+.1%}" if numbers and card else ""
+
+
+def plant_rows(run: RunData) -> list[tuple[str, str, str, str]]:
+    """``(bench key, card, plant, change)`` where the plant run differs from the card."""
+    return [
+        (k, _fmt(c), _fmt(p), _change(c, p)) for k, (c, p) in run.manifest.plant_differs.items()
+    ]
+
+
+def _plant_html(run: RunData) -> str:
+    rows = plant_rows(run)
+    if not rows:
+        return ""
+    body = "".join(
+        "<tr>" + "".join(f"<td>{html.escape(v)}</td>" for v in row) + "</tr>" for row in rows
+    )
+    return (
+        "<h2>The plant apart from the card</h2><p>The profile's <code>plant:</code> is the "
+        "bench the simulation (or the emulator) ran; the controller was designed on the card "
+        "(<code>bench:</code>) and saw only the sensors.</p><table><tr><th>bench key</th>"
+        f"<th>card</th><th>plant</th><th>change</th></tr>{body}</table>"
+    )
+
+
 def _campaign_figures(figs: dict) -> list[str]:
     if not figs:
         return ["<p>No cycle was completed: there is nothing to plot.</p>"]
@@ -219,6 +247,7 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
         f"<h1>{html.escape(title)}</h1>",
         _record_html(run),
         _verdict_html(run),
+        _plant_html(run),
         "<h2>Summary against the acceptance limits and the paper</h2>",
         _summary_table(run),
         "<p>Per-cycle statistics over the campaign; the paper's column is what Brun, "
@@ -268,6 +297,13 @@ def summary_markdown(run: RunData) -> str:
             f"{', '.join(map(str, acc['failing_cycle_list'][:10]))})."
         )
     lines += [f"{note[0].upper()}{note[1:]}." for note in run.summary.notes]
+    plant = plant_rows(run)
+    if plant:
+        lines.append(
+            "The plant run differs from the card the controller was designed on: "
+            + "; ".join(f"{k} {c} -> {p}" + (f" ({ch})" if ch else "") for k, c, p, ch in plant)
+            + "."
+        )
     paper = bool(run.summary.paper_benchmark)
     lines += [
         "",

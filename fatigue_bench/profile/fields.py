@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import copy
 import re
+from typing import Optional
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, create_model
 
 
 class Section(BaseModel):
@@ -27,3 +29,44 @@ def printable(v: str) -> str:
 
 def _f(default, description: str, **limits):
     return Field(default, description=description, **limits)
+
+
+def deep_merge(base: dict, over: dict) -> dict:
+    """``over`` on top of ``base``, mapping by mapping; a key set to ``null`` in ``over`` is
+    taken out (a setting goes back to its default; an inherited acceptance limit is gone)."""
+    out = dict(base)
+    for k, v in over.items():
+        if v is None:
+            out.pop(k, None)
+        elif isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = deep_merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+def partial(model: type[Section], name: str) -> type[Section]:
+    """``model`` with every key optional (``None``: not stated), sections included, each
+    key keeping its type, bounds and description: a subset of ``model``'s keys to lay
+    over a full one. Checks across keys are the full model's, on the result."""
+    fields = {}
+    for key, info in model.model_fields.items():
+        ann = info.annotation
+        if isinstance(ann, type) and issubclass(ann, Section):
+            ann = partial(ann, f"{name}{ann.__name__}")
+        field = copy.copy(info)
+        field.default, field.annotation = None, Optional[ann]  # noqa: UP045
+        fields[key] = (Optional[ann], field)  # noqa: UP045
+    return create_model(name, __base__=Section, __doc__=model.__doc__, **fields)
+
+
+def flatten(data: dict, prefix: str = "") -> dict:
+    """Nested mappings as one, keyed by dotted paths (an empty mapping stays a value)."""
+    out = {}
+    for k, v in data.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and v:
+            out.update(flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out

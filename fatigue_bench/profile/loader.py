@@ -14,6 +14,7 @@ from ..spec.statistics import STATISTICS
 from . import yaml_source
 from .checks import check_campaign
 from .errors import InputError, Problem
+from .fields import deep_merge
 from .schema import REQUIRED_ROOT_SECTIONS, Limit, Profile
 from .yaml_source import Key, Marks
 
@@ -47,20 +48,6 @@ def locate(spec: str, relative_to: Path | None = None) -> Path:
 def _suggest(word: str, options) -> str:
     close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
     return f" Did you mean '{close[0]}'?" if close else ""
-
-
-def _deep_merge(base: dict, over: dict) -> dict:
-    """``over`` on top of ``base``, mapping by mapping; a key set to ``null`` in ``over`` is
-    taken out (a setting goes back to its default; an inherited acceptance limit is gone)."""
-    out = dict(base)
-    for k, v in over.items():
-        if v is None:
-            out.pop(k, None)
-        elif isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = _deep_merge(out[k], v)
-        else:
-            out[k] = v
-    return out
 
 
 def _parent(spec, path: Path, label: str, chain: tuple[Path, ...], line: int, col: int) -> Path:
@@ -126,7 +113,7 @@ def _read_chain(path: Path, label: str, chain: tuple[Path, ...]) -> tuple[dict, 
         raise
     merged_marks = dict(parent_marks)
     merged_marks.update(marks)
-    return _deep_merge(parent_data, data), merged_marks
+    return deep_merge(parent_data, data), merged_marks
 
 
 def _mark_for(marks: Marks, loc: Key, default_file: str) -> tuple[str, int, int]:
@@ -144,6 +131,8 @@ def _model_at(loc: Key) -> type[BaseModel] | None:
             return None
         if part == "acceptance":  # statistic name -> a Limit
             return Limit if len(loc) > depth + 1 else None
+        if depth == 0 and part == "plant":  # the keys of bench:, described as there
+            part = "bench"
         info = model.model_fields.get(part)
         if info is None:
             return None
@@ -310,8 +299,21 @@ def _sorted(problems: list[Problem], label: str) -> list[Problem]:
 
 
 def dump_profile(profile: Profile) -> str:
-    """The fully resolved profile as YAML (every default filled in)."""
-    return yaml.safe_dump(profile.model_dump(mode="json"), sort_keys=False, width=100)
+    """The fully resolved profile as YAML (every default filled in; of ``plant:``, the
+    keys it states)."""
+    return yaml.safe_dump(plain(profile), sort_keys=False, width=100)
+
+
+def plain(profile: Profile) -> dict:
+    """The profile as plain data that validates back to it: ``plant:`` as stated, or
+    left out."""
+    data = profile.model_dump(mode="json", exclude={"plant"})
+    if profile.plant is None:
+        return data
+    stated = profile.plant.model_dump(mode="json", exclude_none=True)
+    keys = list(data)
+    at = keys.index("bench") + 1
+    return {k: data[k] for k in keys[:at]} | {"plant": stated} | {k: data[k] for k in keys[at:]}
 
 
 def apply_overrides(
@@ -323,28 +325,21 @@ def apply_overrides(
     Raises :class:`InputError` naming the key, with "did you mean" for a key that
     does not exist.
     """
-    data = profile.model_dump(mode="json")
+    data = plain(profile)
+    bench = {"plant": data["bench"]}  # what a plant.* key may name: a key of bench:
     problems = []
     for key, value in overrides.items():
-        node, parts = data, key.split(".")
-        for depth, part in enumerate(parts):
-            if not isinstance(node, dict) or part not in node:
-                options = list(node) if isinstance(node, dict) else []
-                where = ".".join(parts[:depth]) or "the top level"
-                problems.append(
-                    Problem(
-                        label,
-                        f"'{part}' is not a key of {where}."
-                        f"{_suggest(part, options)} Valid keys there: "
-                        f"{', '.join(options)}.",
-                        key,
-                    )
-                )
-                break
-            if depth == len(parts) - 1:
-                node[part] = value
-            else:
-                node = node[part]
+        parts = key.split(".")
+        problem = _missing_key(bench if parts[0] == "plant" else data, parts, key, label)
+        if problem is not None:
+            problems.append(problem)
+            continue
+        node = data
+        for part in parts[:-1]:
+            if node.get(part) is None:  # plant: or a section of it, not stated so far
+                node[part] = {}
+            node = node[part]
+        node[parts[-1]] = value
     if problems:
         raise InputError(problems)
     try:
@@ -357,6 +352,23 @@ def apply_overrides(
     if physics:
         raise InputError(physics)
     return result
+
+
+def _missing_key(data: dict, parts: list[str], key: str, label: str) -> Problem | None:
+    """The problem of a dotted key that ``data`` does not have, with "did you mean"."""
+    node = data
+    for depth, part in enumerate(parts):
+        if not isinstance(node, dict) or part not in node:
+            options = list(node) if isinstance(node, dict) else []
+            where = ".".join(parts[:depth]) or "the top level"
+            return Problem(
+                label,
+                f"'{part}' is not a key of {where}.{_suggest(part, options)} Valid keys there: "
+                f"{', '.join(options)}.",
+                key,
+            )
+        node = node[part]
+    return None
 
 
 def _short(text: str, most: int = 120) -> str:

@@ -15,8 +15,11 @@ from pydantic import Field, field_validator, model_validator
 
 from ..spec.statistics import STATISTICS
 from .bench_schema import Bench, Damage, EndStops, Friction, Sensors, Structure, Valve
-from .fields import NAME, Section, _f, printable
+from .fields import NAME, Section, _f, deep_merge, flatten, partial, printable
 from .specimen_schema import SNCurveSpec, Specimen
+
+#: the bench a simulation or the emulator really runs, where it differs from ``bench:``
+PlantBench = partial(Bench, "Plant")
 
 StatisticName = Literal[tuple(k for k in STATISTICS if k != "cycle")]  # type: ignore[valid-type]
 
@@ -293,6 +296,12 @@ class Profile(Section):
     name: str = _f(..., "Short name of the profile (used in run folder names)", min_length=1)
     description: str = _f("", "One line saying what the profile is for", max_length=300)
     bench: Bench = Bench()
+    plant: PlantBench | None = _f(  # type: ignore[valid-type]
+        None,
+        "The bench the simulation and the emulator really run, where it differs from "
+        "bench: (any subset of its keys). The controller, its design and its observers see "
+        "only bench:, as on a real bench known from its card",
+    )
     specimen: Specimen = Specimen()
     references: References = References()
     control: Control = Control()
@@ -316,6 +325,22 @@ class Profile(Section):
 
     safety: Safety = Safety()
     outputs: Outputs = Outputs()
+
+    def true_bench(self) -> Bench:
+        """The bench as it is: ``bench:`` with ``plant:`` laid over it (``bench:`` when the
+        profile states no plant of its own)."""
+        if self.plant is None:
+            return self.bench
+        stated = self.plant.model_dump(exclude_none=True)
+        return Bench.model_validate(deep_merge(self.bench.model_dump(), stated))
+
+    def plant_differences(self) -> dict[str, tuple]:
+        """``{key under bench: (the card's value, the plant's)}`` where they differ."""
+        if self.plant is None:
+            return {}
+        card = flatten(self.bench.model_dump(mode="json"))
+        plant = flatten(self.true_bench().model_dump(mode="json"))
+        return {k: (card[k], plant[k]) for k in card if card[k] != plant[k]}
 
 
 #: Top-level sections a profile without ``extends`` must state (they may be ``{}``).

@@ -26,9 +26,9 @@ NOISE_STREAM = 10_000_000
 
 class ServedPlant:
     def __init__(self, profile: Profile, start_m: float):
-        self.bench = assembly.bench_card(profile)
+        self.bench = assembly.plant_card(profile)
         self.p = self.bench.to_array()
-        self.s = assembly.sensors(profile).to_array()
+        self.s = assembly.plant_sensors(profile).to_array()
         self.x = held_state(self.bench, start_m)
         self.dt, self.substeps = profile.control.sample_period_s, profile.control.substeps
         self.seed = profile.campaign.seed

@@ -14,8 +14,8 @@ from ..campaign import assembly
 from ..campaign.backend import Bench
 from ..control.controller import Controller
 from ..control.record import K
-from ..plant.params import N_STATE, P_KS, BenchParams
-from ..plant.sensors import SensorParams, noise_stream
+from ..plant.params import N_STATE, P_KS
+from ..plant.sensors import noise_stream
 from ..plant.simulate import held_state
 from ..profile.schema import Profile
 from .aside import compile_aside
@@ -30,8 +30,8 @@ class SimulatedBench(Bench):
 
     def __init__(self, profile: Profile):
         self.profile = profile
-        self.bench = BenchParams.from_bench(profile.bench)
-        self.sensors = SensorParams.from_profile(profile.bench.sensors)
+        self.bench = assembly.plant_card(profile)
+        self.sensors = assembly.plant_sensors(profile)
         self._p = self.bench.to_array()
         self._s = self.sensors.to_array()
         self.x = held_state(self.bench, profile.references.position.start_m)

@@ -95,6 +95,8 @@ class Manifest(_Model):
     command: str = ""
     end: End | None = None
     test_record: dict[str, Any] | None = None
+    #: where the profile's plant differs from its card: ``{bench key: [card, plant]}``
+    plant_differs: dict[str, list] = {}
 
     @property
     def session(self) -> SessionEntry:
@@ -104,8 +106,8 @@ class Manifest(_Model):
     def dump(self) -> dict:
         data = self.model_dump(mode="json")
         data["sessions"] = [s.model_dump(mode="json", exclude_none=True) for s in self.sessions]
-        for key in ("end", "test_record"):
-            if data[key] is None:
+        for key in ("end", "test_record", "plant_differs"):
+            if not data[key]:
                 del data[key]
         return data
 

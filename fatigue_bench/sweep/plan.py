@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ..campaign.inputs import load_checked
 from ..profile.errors import InputError
+from ..profile.loader import plain
 from ..spec.statistics import HEADLINE
 from ..store.files import FolderLock, make_empty_folder
 from ..store.rundir import new_run_dir, utc_now
@@ -93,7 +94,7 @@ def plan(req: SweepRequest, command: str = "") -> SweepPlan:
     make_empty_folder(folder, "sweep folder", f"continue it with --resume {folder}")
     lock = _lock(folder, command)
     spec = SweepSpec(
-        base.model_dump(mode="json"),
+        plain(base),
         ncyc,
         variants,
         {k: list(v) for k, v in grid.items()},

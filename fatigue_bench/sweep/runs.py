@@ -25,6 +25,7 @@ from .. import children
 from ..campaign.inputs import apply_checked, load_checked
 from ..campaign.session import finished_and_whole, new_run, refuse_changes, resume_run
 from ..profile.errors import InputError
+from ..profile.loader import plain
 from ..profile.schema import Profile
 from ..sim.simulated import SimulatedBench
 from ..spec.statistics import HEADLINE
@@ -52,7 +53,8 @@ def build_variants(
     label: str = "--vary",
 ) -> list[dict]:
     """The grid of ``vary`` crossed with ``samples`` random dispersions (seeded)."""
-    data = base.model_dump(mode="json")
+    # a plant.* key's nominal is the plant's value: stated, or the bench card's
+    data = {**plain(base), "plant": base.true_bench().model_dump(mode="json")}
     # every key must exist (one error lists all the wrong ones, with "did you mean")
     apply_checked(
         base,
