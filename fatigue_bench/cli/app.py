@@ -98,6 +98,7 @@ def _register() -> None:
     from . import (  # noqa: F401  (the commands register themselves)
         design_cmd,
         emulate_cmd,
+        identify_cmd,
         profiles_cmd,
         report_cmd,
         run_cmd,
