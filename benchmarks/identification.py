@@ -1,0 +1,186 @@
+"""Identification on seeded plants the card does not know (issue 28's goals).
+
+Each plant is the default card with, drawn uniformly: +-20 % on the mass, the viscous,
+Coulomb and static friction, the valve's conductance, both leaks and both dead volumes;
++-50 % on the specimen's stiffness; +-2 mm on the structure's position (a static friction
+drawn below the Coulomb friction is raised to it: the model needs F_s >= F_c). The
+``specimen`` profile is identified on each (its compliant structure has a stiffness the
+encoder sees). Printed: each goal beside the measured figure, and the baseline of the same
+run, the card's own error (what a design without identification starts from).
+
+Usage: ``python benchmarks/identification.py [--plants N] [--seed S] [--profile P]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import fatigue_bench  # noqa: E402
+
+fatigue_bench.configure_cache()
+
+RELATIVE = {  # key: half-width of the uniform spread (share of the card's value)
+    "mass_kg": 0.2,
+    "friction.viscous_n_s_m": 0.2,
+    "friction.coulomb_n": 0.2,
+    "friction.static_n": 0.2,
+    "valve.c_max_m3_s_pa": 0.2,
+    "valve.c_leak_in_m3_s_pa": 0.2,
+    "valve.c_leak_out_m3_s_pa": 0.2,
+    "dead_volume_p_m3": 0.2,
+    "dead_volume_n_m3": 0.2,
+    "structure.stiffness_n_m": 0.5,
+}
+POSITION_SPREAD_M = 0.002
+#: the goals: (bench key, largest error, "rel" or "abs" in the key's unit)
+GOALS = (
+    ("mass_kg", 0.05, "rel"),
+    ("friction.viscous_n_s_m", 0.05, "rel"),
+    ("valve.c_max_m3_s_pa", 0.05, "rel"),
+    ("structure.stiffness_n_m", 0.05, "rel"),
+    ("friction.coulomb_n", 0.10, "rel"),
+    ("structure.position_m", 0.0005, "abs"),
+)
+COVERAGE_GOAL = 0.90
+DURATION_GOAL_S = 120.0
+
+
+def draw_plants(profile, n: int, seed: int) -> list[dict]:
+    from fatigue_bench.profile.fields import flatten
+
+    card = flatten(profile.bench.model_dump(mode="json"))
+    rng = np.random.default_rng(seed)
+    plants = []
+    for _ in range(n):
+        plant = {k: card[k] * (1 + w * rng.uniform(-1, 1)) for k, w in RELATIVE.items()}
+        plant["friction.static_n"] = max(plant["friction.static_n"], plant["friction.coulomb_n"])
+        plant["structure.position_m"] = card["structure.position_m"] + rng.uniform(
+            -POSITION_SPREAD_M, POSITION_SPREAD_M
+        )
+        plants.append(plant)
+    return plants
+
+
+def identify_one(args) -> dict:
+    profile_spec, plant = args
+    from fatigue_bench.campaign import assembly
+    from fatigue_bench.control.record import K
+    from fatigue_bench.identify.run import identify
+    from fatigue_bench.profile.loader import apply_overrides, load_profile
+    from fatigue_bench.sim.simulated import SimulatedBench
+
+    base = load_profile(profile_spec, assembly.CHECKS)
+    prof = apply_overrides(base, {f"plant.{k}": v for k, v in plant.items()}, "bench",
+                           assembly.CHECKS)  # fmt: skip
+    t0 = time.perf_counter()
+    found = identify(prof, SimulatedBench)
+    rec = found.record
+    return {
+        "wall_s": time.perf_counter() - t0,
+        "duration_s": found.experiment.duration_s,
+        "converged": found.fit.converged,
+        "y_min": float(np.nanmin(rec[:, K.y_meas_m])),
+        "y_max": float(np.nanmax(rec[:, K.y_meas_m])),
+        "load_max": float(np.nanmax(rec[:, K.load_meas_n])),
+        "safe": (
+            prof.safety.position_min_m,
+            prof.safety.position_max_m,
+            prof.safety.max_contact_force_n,
+        ),  # fmt: skip
+        "estimates": {
+            e.parameter.key: (e.estimate, e.low, e.high, e.identifiable, e.prior)
+            for e in found.fit.estimates
+        },  # fmt: skip
+        "truth": plant,
+        "validation": found.validation["errors"],
+    }
+
+
+def _error(key: str, value: float, truth: float, kind: str) -> float:
+    return abs(value - truth) / abs(truth) if kind == "rel" else abs(value - truth)
+
+
+def report(results: list[dict]) -> None:
+    print(f"\n{'goal':32s} {'limit':>9s} {'worst':>9s} {'median':>9s} {'card worst':>11s} "
+          f"{'in 95 % CI':>10s}  verdict")  # fmt: skip
+    covered = total = 0
+    for key, limit, kind in GOALS:
+        errs, card_errs, inside, ident = [], [], 0, 0
+        for r in results:
+            est, low, high, ok, prior = r["estimates"][key]
+            truth = r["truth"][key]
+            card_errs.append(_error(key, prior, truth, kind))
+            if not ok:
+                continue
+            ident += 1
+            errs.append(_error(key, est, truth, kind))
+            inside += low <= truth <= high
+        covered, total = covered + inside, total + ident
+        scale, unit = (100, "%") if kind == "rel" else (1e3, "mm")
+        worst = max(errs) if errs else float("nan")
+        held = ident == len(results) and worst <= limit
+        print(
+            f"{key:32s} {limit * scale:8.3g}{unit:1s} {worst * scale:8.3g}{unit:1s} "
+            f"{np.median(errs) * scale:8.3g}{unit:1s} {max(card_errs) * scale:10.3g}{unit:1s} "
+            f"{inside:4d}/{ident:<4d}  {'held' if held else 'MISSED'}"
+            + ("" if ident == len(results) else f" ({len(results) - ident} not identified)")
+        )
+    share = covered / total if total else float("nan")
+    print(
+        f"{'truth inside the 95 % interval':32s} {COVERAGE_GOAL * 100:8.3g}% {share * 100:8.3g}%"
+        f"{'':31s}{'held' if share >= COVERAGE_GOAL else 'MISSED'}  ({covered}/{total})"
+    )
+    longest = max(r["duration_s"] for r in results)
+    safe = all(lo < r["y_min"] and r["y_max"] < hi and r["load_max"] < fmax
+               for r in results for lo, hi, fmax in [r["safe"]])  # fmt: skip
+    print(
+        f"{'experiment (bench time)':32s} {DURATION_GOAL_S:8.3g}s {longest:8.3g}s"
+        f"{'':31s}{'held' if longest <= DURATION_GOAL_S else 'MISSED'}"
+    )
+    print(
+        f"{'inside stroke and safety limits':32s} {'':9s} {str(safe):>9s}"
+        f"{'':31s}{'held' if safe else 'MISSED'}"
+    )
+    for name in ("identified", "card"):
+        pos = np.median([r["validation"][name]["position_mm"] for r in results])
+        prs = np.median([r["validation"][name]["pressure_kpa"] for r in results])
+        print(
+            f"held-out moves, {name:10s} model: position {pos:.3g} mm, pressures {prs:.3g} "
+            "kPa RMS (median over the plants)"
+        )
+    print(f"wall time per identification: median {np.median([r['wall_s'] for r in results]):.1f} s")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--plants", type=int, default=10)
+    ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--profile", default="specimen")
+    args = ap.parse_args()
+    from fatigue_bench.campaign import assembly
+    from fatigue_bench.profile.loader import load_profile
+
+    plants = draw_plants(load_profile(args.profile, assembly.CHECKS), args.plants, args.seed)
+    with mp.get_context("spawn").Pool(2) as pool:
+        results = pool.map(identify_one, [(args.profile, p) for p in plants])
+    for i, r in enumerate(results):
+        worst = max(abs(r["estimates"][k][0] - r["truth"][k]) / abs(r["truth"][k])
+                    for k, _, kind in GOALS if kind == "rel")  # fmt: skip
+        print(
+            f"plant {i:2d}: converged {r['converged']}, worst goal error {worst:.2%}, "
+            f"{r['duration_s']:.0f} s of bench time"
+        )
+    report(results)
+
+
+if __name__ == "__main__":
+    main()
