@@ -158,3 +158,20 @@ def test_an_identification_the_bench_stops_ends_in_exit_3_and_keeps_what_was_mea
     record = pd.read_parquet(out / "experiment.parquet")
     assert 0 < len(record) and record["y_meas_m"].notna().all()
     assert not (out / "bench.yaml").exists()
+
+
+def test_run_identify_designs_on_what_was_found(tmp_path):
+    import yaml
+
+    out = tmp_path / "run"
+    r = cli("run", "specimen", "--identify", "--set", "plant.mass_kg=19.5", "--cycles", "1",
+            "--out", str(out), "--no-report")  # fmt: skip
+    assert r.returncode in (0, 1), r.stdout + r.stderr
+    assert (tmp_path / "run-identify" / "bench.yaml").exists()
+    assert "designing on the card identified in" in r.stdout
+    ran = yaml.safe_load((out / "profile.yaml").read_text())
+    assert ran["bench"]["mass_kg"] == pytest.approx(19.5, rel=0.05)
+    assert ran["bench"]["mass_kg"] != 19.5  # an estimate, not the truth copied over
+    assert ran["plant"]["mass_kg"] == 19.5
+    r = cli("run", "--resume", str(out), "--identify")
+    assert r.returncode == 2 and "--identify" in r.stderr

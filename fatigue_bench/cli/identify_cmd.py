@@ -30,23 +30,37 @@ def identify(
     (a profile that extends PROFILE with the card found: run it to design on it) and
     report.html. Exit 3 when the bench stopped the experiment, 1 when the fit did not
     converge (no bench.yaml then)."""
+    from ..campaign.inputs import load_for_run
+    from ..store.rundir import new_run_dir
+
+    prof = load_for_run(profile, parse_settings(settings))
+    folder = out or new_run_dir(Path(prof.outputs.directory), f"identify-{prof.name}")
+    found, paths = identify_into(prof, profile, plant or "simulated", folder)
+    if "bench" not in paths:
+        raise typer.Exit(EXIT_FAILED_ACCEPTANCE)
+    console.print(
+        f"card: {paths['bench']} (fatigue-bench run {paths['bench']} designs on it)",
+        highlight=False,
+    )
+
+
+def identify_into(prof, spec: str, plant: str, folder: Path):
+    """Identify ``prof``'s bench on ``plant`` into ``folder`` (made here), print what was
+    found: ``(identification, paths written)``. Exit 3 when the bench stopped it."""
     from ..campaign.backend import BenchUnavailable
-    from ..campaign.inputs import load_checked, load_for_run
+    from ..campaign.inputs import load_checked
     from ..identify.experiment import build_experiment
     from ..identify.run import IdentificationStopped, identify_on, write
     from ..outputs.identify_report import write_report
     from ..store.files import make_empty_folder
-    from ..store.rundir import new_run_dir
     from .benches import bench_factory
 
-    prof = load_for_run(profile, parse_settings(settings))
     build_experiment(prof)  # refused here, before anything moves, if it would not be safe
-    factory = bench_factory(plant or "simulated")
-    folder = out or new_run_dir(Path(prof.outputs.directory), f"identify-{prof.name}")
+    factory = bench_factory(plant)
     make_empty_folder(folder, "identification folder", "give another --out")
-    console.print(f"identifying {prof.name} on the {plant or 'simulated'} bench into {folder}")
+    console.print(f"identifying {prof.name} on the {plant} bench into {folder}")
     try:
-        found = identify_on(prof, factory, plant or "simulated", folder)
+        found = identify_on(prof, factory, plant, folder)
     except BenchUnavailable as exc:
         err_console.print(f"error: {exc}", highlight=False)
         raise typer.Exit(EXIT_ABORTED) from None
@@ -57,17 +71,13 @@ def identify(
             highlight=False,
         )
         raise typer.Exit(EXIT_ABORTED) from None
-    paths = write(found, profile, load_checked(profile), folder)
+    paths = write(found, spec, load_checked(spec), folder)
     report = write_report(found, folder)
     _print(found)
     console.print(f"report: {report}", highlight=False)
     if "bench" not in paths:
         err_console.print(f"the fit did not converge ({found.fit.message}): no bench.yaml")
-        raise typer.Exit(EXIT_FAILED_ACCEPTANCE)
-    console.print(
-        f"card: {paths['bench']} (fatigue-bench run {paths['bench']} designs on it)",
-        highlight=False,
-    )
+    return found, paths
 
 
 def _print(found) -> None:

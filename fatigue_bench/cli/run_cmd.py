@@ -39,6 +39,14 @@ _Resume = Annotated[
         help="Continue the run in this folder from its last completed cycle (or finish it).",
     ),
 ]
+_Identify = Annotated[
+    bool,
+    typer.Option(
+        "--identify",
+        help="Identify the bench first (fatigue-bench identify, into a folder beside the "
+        "run's) and design the controller on what was found.",
+    ),
+]
 _Quiet = Annotated[
     bool, typer.Option("--quiet", help="No progress display; print the verdict only.")
 ]
@@ -79,6 +87,7 @@ def run(
     no_report: _NoReport = False,
     settings: SetOption = None,
     junit: JunitOption = None,
+    identify: _Identify = False,
 ) -> None:
     """Run a fatigue campaign (on the simulated bench unless --plant) and judge every cycle."""
     if plant in (None, "simulated"):  # on an empty compile cache: before the imports
@@ -88,7 +97,9 @@ def run(
     from .run_flow import draw_report, open_session, run_session, write_junit_for
 
     command = shlex.join(["fatigue-bench", *sys.argv[1:]])
-    session, prof = open_session(profile, cycles, out, seed, resume, plant, settings, command)
+    session, prof = open_session(
+        profile, cycles, out, seed, resume, plant, settings, command, identify
+    )
     old = {
         s: signal.signal(s, lambda *_: _STOP.update(flag=True))
         for s in (signal.SIGINT, signal.SIGTERM)

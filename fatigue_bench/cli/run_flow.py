@@ -19,21 +19,23 @@ from .run_display import report_outcome, run_with_display
 
 
 def open_session(
-    profile, cycles, out, seed, resume, plant, settings, command
+    profile, cycles, out, seed, resume, plant, settings, command, identify=False
 ) -> tuple[Session, Profile]:
     import typer
 
     try:
         if resume is not None:
-            if profile is not None or seed is not None or out is not None or settings:
+            if profile is not None or seed is not None or out is not None or settings or identify:
                 raise InputError.single(
                     "--resume",
                     "takes the run's own profile.yaml, seed and folder: give no PROFILE, "
-                    "--seed, --set or --out with it",
+                    "--seed, --set, --identify or --out with it",
                 )
             session = resume_run(resume, load_checked, bench_factory, plant, cycles, command)
         else:
             prof = load_for_run(profile or "brun2000", parse_settings(settings), cycles, seed)
+            if identify:
+                prof = _identified(prof, profile or "brun2000", plant or "simulated", out)
             factory = bench_factory(plant or "simulated")
             session = new_run(prof, factory, plant or "simulated", out, command)
     except BenchUnavailable as exc:
@@ -48,6 +50,27 @@ def open_session(
         for note in profile_notes(prof):
             err_console.print(f"[yellow]note[/]: {escape(note)}", highlight=False, markup=True)
     return session, prof
+
+
+def _identified(prof: Profile, spec: str, plant: str, out: Path | None) -> Profile:
+    """``run --identify``: the bench identified first (beside the run's folder), the
+    controller designed on what was found."""
+    import typer
+
+    from ..store.rundir import new_run_dir
+    from .identify_cmd import identify_into
+
+    parent = Path(prof.outputs.directory)
+    folder = (
+        out.with_name(out.name + "-identify")
+        if out
+        else new_run_dir(parent, f"identify-{prof.name}")
+    )
+    found, paths = identify_into(prof, spec, plant, folder)
+    if "bench" not in paths:
+        raise typer.Exit(EXIT_ABORTED)
+    console.print(f"designing on the card identified in {folder}", highlight=False)
+    return found.designed_on()
 
 
 def run_session(session: Session, prof: Profile, quiet: bool, should_stop):
