@@ -30,7 +30,8 @@ _Disperse = Annotated[
     list[str] | None,
     typer.Option(
         "--disperse",
-        help="KEY=+-X%: draw KEY uniformly within X % of its value; KEY=lognormal(S): "
+        help="KEY=+-X%: draw KEY uniformly within X % of its value; KEY=+-X: within X "
+        "of it, in its own unit (+-0.002 on a position in m); KEY=lognormal(S): "
         "ln(KEY) normal with standard deviation S, the value as median.",
     ),
 ]

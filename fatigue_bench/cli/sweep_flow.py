@@ -54,9 +54,26 @@ def run_sweep(p: SweepPlan, scheduler: str, workers: int, quiet: bool) -> int:
         )
     elif verdict.ran:
         console.print("  no variant passes its acceptance limits", highlight=False)
+    print_arms(table)
     print_sn_fits(folder, table)
     p.lock.release()
     return verdict.exit_code
+
+
+def print_arms(table) -> None:
+    """Each profile and design of the sweep: the share of its plants that pass."""
+    from ..outputs.sweep_report import arm_summary, arm_text
+
+    for a in arm_summary(table):
+        stats = "; ".join(f"{c} median {m:.3g}, p95 {p:.3g}" for c, (m, p, _) in a["stats"].items()
+                          if c != "failing_cycles")  # fmt: skip
+        apart = a["variants"] - a["ran"]
+        console.print(
+            f"  {arm_text(a)}: {a['passed']} of {a['ran']} pass ({a['share']:.0%})"
+            + (f", {apart} could not run" if apart else "")
+            + (f"; {stats}" if stats else ""),
+            highlight=False,
+        )
 
 
 def report_sweep(folder: Path) -> None:

@@ -52,12 +52,30 @@ class Identification:
         return {e.parameter.key: float(f"{e.estimate:.6g}")
                 for e in self.fit.estimates if e.identifiable}  # fmt: skip
 
+    def geometry_follows(self) -> dict[str, float]:
+        """The test's geometry moved with the structure found: a profile places the end of
+        its move and its switching threshold against the card's structure (brun2000: 0.4
+        mm short of it); where the structure was found elsewhere, both move by as much, so
+        that the carriage meets the structure found as the profile meant it to meet the
+        card's. Nothing moves where the structure's position was not identified."""
+        found = self.identified.get("structure.position_m")
+        if found is None:
+            return {}
+        prof = self.profile
+        shift = found - prof.bench.structure.position_m
+        return {
+            "references.position.end_m": round(prof.references.position.end_m + shift, 7),
+            "references.switch.threshold_m": round(prof.references.switch.threshold_m + shift, 7),
+        }
+
     def designed_on(self) -> Profile:
-        """The profile with its card replaced by what was identified. A simulated bench
+        """The profile with its card replaced by what was identified, its geometry moved
+        with the structure found (:meth:`geometry_follows`). A simulated bench
         stays the bench the experiment met: where the card changes, ``plant:`` keeps the
         plant's value (a key ``plant:`` does not state would follow the card)."""
         prof = self.profile
         over = {f"bench.{k}": v for k, v in self.identified.items()}
+        over |= self.geometry_follows()
         if self.plant == "simulated":
             true = flatten(prof.true_bench().model_dump(mode="json"))
             over |= {f"plant.{k}": true[k] for k in self.identified}
@@ -159,7 +177,7 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x))))
 
 
-def to_json(found: Identification, spec: str) -> dict:
+def to_json(found: Identification, spec: str | None) -> dict:
     ex = found.experiment
     return {
         "tool": "fatigue-bench identify",
@@ -234,14 +252,15 @@ def _write_record(ex: Experiment, record: np.ndarray, out: Path) -> Path:
     return path
 
 
-def write(found: Identification, spec: str, base: Profile, out: Path) -> dict[str, Path]:
-    """Write what an identification leaves; ``bench.yaml`` only when the fit converged."""
+def write(found: Identification, spec: str | None, base: Profile, out: Path) -> dict[str, Path]:
+    """Write what an identification leaves; ``bench.yaml`` (extending ``spec``) only when
+    the fit converged and there is a profile file or name to extend."""
     from ..store.files import write_atomic, write_json_atomic
 
     paths = {"json": out / "identification.json"}
     write_json_atomic(paths["json"], to_json(found, spec))
     paths["record"] = _write_record(found.experiment, found.record, out)
-    if found.fit.converged:
+    if found.fit.converged and spec:
         paths["bench"] = out / "bench.yaml"
         write_atomic(paths["bench"], bench_yaml(found, _extends(spec), base).encode())
     return paths

@@ -63,8 +63,9 @@ def sn_study(table: pd.DataFrame, base: dict) -> SNStudy | None:
     if base.get("bench", {}).get("structure", {}).get("kind") == "specimen":
         ended.append("completed")  # stopped at the planned count, short of a run-out: censored
     rows = table[table["end"].isin(ended)]
-    if rows.empty:
-        return None
+    ageing = base.get("bench", {}).get("structure", {}).get("damage", {}).get("enabled")
+    if rows.empty or not (ageing or (rows["end"] == "specimen-failure").any()):
+        return None  # specimens that cannot fail, none failed: a study of something else
     stress = bool(rows["stress_amplitude_mpa_mean"].notna().all())
     col = "stress_amplitude_mpa_mean" if stress else "load_amplitude_n_mean"
     amplitude = rows[col].to_numpy(float)

@@ -126,6 +126,77 @@ def _best_line(table: pd.DataFrame, keys: list[str], metric: str) -> str:
     return f"<p><b>Best passing variant, smallest {m}:</b> {b[metric]:.4g} at {at} ({b['id']}).</p>"
 
 
+#: what a robustness summary shows of each arm (a profile, a design): the distribution
+ARM_STATS = ("pos_mae_mm_max", "force_max_err_n_max", "load_mae_n_max", "force_peak_n_max",
+             "u_sat_frac_max", "failing_cycles")  # fmt: skip
+
+
+def arm_summary(table: pd.DataFrame) -> list[dict]:
+    """Per arm of a sweep (each profile and design varied), over its variants: how many,
+    how many ran, how many pass their limits (the share of those that ran), how many could
+    not run and why, and the median, 95th percentile and largest of each statistic."""
+    from ..sweep.runs import ARMS
+
+    arms = [k for k in ARMS if k in table]
+    if not arms:
+        return []
+    out = []
+    for label, g in table.groupby(arms, sort=False):
+        ran = g[g["status"].isin(["completed", "failed-acceptance"])]
+        passed = int((ran["status"] == "completed").sum())
+        reasons = g[~g.index.isin(ran.index)]["reason"].astype(str).str.slice(0, 160)
+        stats = {}
+        for col in ARM_STATS:
+            if col in ran and ran[col].notna().any():
+                v = ran[col].dropna().to_numpy(dtype=float)
+                stats[col] = (float(np.median(v)), float(np.percentile(v, 95)), float(v.max()))
+        out.append({
+            "arm": dict(zip(arms, np.atleast_1d(label), strict=False)),
+            "variants": len(g),
+            "ran": len(ran),
+            "passed": passed,
+            "share": passed / len(ran) if len(ran) else float("nan"),
+            "not_run": reasons.value_counts().to_dict(),
+            "stats": stats,
+        })  # fmt: skip
+    return out
+
+
+def arm_text(a: dict) -> str:
+    return ", ".join(f"{k} {v}" for k, v in a["arm"].items())
+
+
+def _arms_section(table: pd.DataFrame) -> str:
+    summary = arm_summary(table)
+    if not summary:
+        return ""
+    cols = [c for c in ARM_STATS if any(c in a["stats"] for a in summary)]
+    head = "".join(f"<th>{wrappable(c)}<br>median / p95 / max</th>" for c in cols)
+    rows = []
+    for a in summary:
+        cells = "".join(
+            "<td>"
+            + (" / ".join(f"{x:.3g}" for x in a["stats"][c]) if c in a["stats"] else "")
+            + "</td>"
+            for c in cols
+        )
+        rows.append(
+            f"<tr><td>{html.escape(arm_text(a))}</td><td>{a['passed']} of {a['ran']} "
+            f"({a['share']:.0%})</td><td>{a['variants'] - a['ran']}</td>{cells}</tr>"
+        )
+    why = "".join(
+        f"<li>{html.escape(arm_text(a))}: {n} x {html.escape(r)}</li>"
+        for a in summary for r, n in a["not_run"].items()
+    )  # fmt: skip
+    return (
+        "<h2>Each profile and design over the drawn plants</h2><p>The share of the variants "
+        "that ran and met every acceptance limit; those that could not run are counted apart "
+        "with their reason.</p><div class='scroll'><table><tr><th>arm</th><th>pass</th>"
+        f"<th>not run</th>{head}</tr>{''.join(rows)}</table></div>"
+        + (f"<ul>{why}</ul>" if why else "")
+    )
+
+
 def sweep_sn_study(sweep_dir: Path, table: pd.DataFrame):
     """The S-N study of a sweep's specimens (None: the sweep is not one)."""
     from ..sweep.runs import read_spec
@@ -146,10 +217,12 @@ def _sn_section(sweep_dir: Path, table: pd.DataFrame, base: dict) -> str:
 
 
 def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], metric: str) -> Path:
-    from ..sweep.runs import read_spec
+    from ..sweep.runs import ARMS, read_spec
 
     spec = read_spec(sweep_dir)
-    grid = [k for k in spec.vary if k in table] or keys  # not the dispersed
+    grid = [k for k in spec.vary if k in table and k not in ARMS] or [
+        k for k in keys if k not in ARMS
+    ]  # not the dispersed, nor the arms (a summary of their own)
     limits = variant_limits(sweep_dir)
     figs = [
         sweep_figure(table, k, metric, sweep_dir / "figures" / f"sweep-{k}.png", limits, grid)
@@ -187,6 +260,7 @@ def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], me
     best = _best_line(table, keys, metric)
     body = (
         f"<h1>fatigue-bench sweep: {len(table)} variants</h1>{best}"
+        + _arms_section(table)
         + _sn_section(sweep_dir, table, spec.base)
         + (f"<h2>Variants that did not run</h2><ul>{notes}</ul>" if notes else "")
         + "<h2>All variants</h2><div class='scroll'><table><tr>"

@@ -44,6 +44,13 @@ def _base_value(data: dict, key: str):
     return node
 
 
+#: what a sweep may vary besides a profile's keys: the profile itself (a bundled name or
+#: a file), and what the controller is designed on (the card, or the card the variant's
+#: bench identifies first). Varied, they pair: every profile and design meets the same
+#: drawn plants.
+ARMS = {"profile": None, "design": ("card", "identified")}
+
+
 def build_variants(
     base: Profile,
     vary: dict[str, list],
@@ -53,29 +60,63 @@ def build_variants(
     label: str = "--vary",
 ) -> list[dict]:
     """The grid of ``vary`` crossed with ``samples`` random dispersions (seeded)."""
-    # a plant.* key's nominal is the plant's value: stated, or the bench card's
-    data = {**plain(base), "plant": base.true_bench().model_dump(mode="json")}
-    # every key must exist (one error lists all the wrong ones, with "did you mean")
-    apply_checked(
-        base,
-        {k: _base_value(data, k) if _has(data, k) else None for k in [*vary, *disperse]},
-        label,
-    )
+    arms = {k: v for k, v in vary.items() if k in ARMS}
+    vary = {k: v for k, v in vary.items() if k not in ARMS}
+    bases = _arm_profiles(base, arms, label)
+    for prof in bases.values():
+        data = _lookup(prof)
+        # every key must exist (one error lists all the wrong ones, with "did you mean")
+        apply_checked(
+            prof,
+            {k: _base_value(data, k) if _has(data, k) else None for k in [*vary, *disperse]},
+            label,
+        )
     grid = (
         [dict(zip(vary, combo, strict=True)) for combo in itertools.product(*vary.values())]
         if vary
+        else [{}]
+    )
+    arm_points = (
+        [dict(zip(arms, combo, strict=True)) for combo in itertools.product(*arms.values())]
+        if arms
         else [{}]
     )
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, 8])))
     variants = []
     for point in grid:
         for _ in range(samples if disperse else 1):
-            params = dict(point)
-            for key, how in disperse.items():
-                nominal = params.get(key, _base_value(data, key))
-                params[key] = as_dispersion(how).draw(nominal, rng)
-            variants.append({"id": f"v{len(variants) + 1:04d}", "params": params})
+            drawn = {key: as_dispersion(how).variate(rng) for key, how in disperse.items()}
+            for arm in arm_points:
+                data = _lookup(bases[arm.get("profile")])
+                params = {**arm, **point}
+                for key, z in drawn.items():
+                    nominal = point.get(key, _base_value(data, key))
+                    params[key] = as_dispersion(disperse[key]).apply(nominal, z)
+                variants.append({"id": f"v{len(variants) + 1:04d}", "params": params})
     return variants
+
+
+def _lookup(prof: Profile) -> dict:
+    """A profile's keys as a sweep names them (a plant.* key's nominal is the plant's
+    value: stated, or the card's)."""
+    return {**plain(prof), "plant": prof.true_bench().model_dump(mode="json")}
+
+
+def _arm_profiles(base: Profile, arms: dict[str, list], label: str) -> dict:
+    """``{profile spec or None: profile}`` of the sweep's arms, their values checked."""
+    for value in arms.get("design", []):
+        if value not in ARMS["design"]:
+            raise InputError.single(
+                label, f"design '{value}' is not one of {', '.join(ARMS['design'])}"
+            )
+    out = {None: base}
+    for spec in arms.get("profile", []):
+        out[spec] = load_checked(str(spec))
+    return out
+
+
+def without_arms(params: dict) -> dict:
+    return {k: v for k, v in params.items() if k not in ARMS}
 
 
 def _has(data: dict, key: str) -> bool:
@@ -125,11 +166,13 @@ def run_variant(sweep_dir: str, spec_base: dict, cycles: int, variant: dict) -> 
 
 def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row: dict) -> dict:
     try:
-        base = Profile.model_validate(spec_base)
+        params = variant["params"]
+        spec = params.get("profile")
+        base = load_checked(str(spec)) if spec else Profile.model_validate(spec_base)
         prof = apply_checked(
             base,
             {
-                **variant["params"],
+                **without_arms(params),
                 "campaign.cycles": cycles,
                 "name": f"{base.name}-{variant['id']}",
             },
@@ -145,6 +188,8 @@ def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row:
                     return _row(folder, row)
             session = resume_run(folder, load_checked, lambda _plant: SimulatedBench)
         else:
+            if params.get("design") == "identified":
+                prof = _identified(prof, folder)
             session = new_run(prof, SimulatedBench, "simulated", folder)
         session.run(children.stop_requested)
         return _row(folder, row)
@@ -157,6 +202,20 @@ def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row:
             trace=traceback.format_exc(limit=3),
         )
     return row
+
+
+def _identified(prof: Profile, folder: Path) -> Profile:
+    """The variant's bench identified first (into ``<variant>-identify/``), the controller
+    designed on what was found."""
+    from ..identify.run import identify, write
+
+    found = identify(prof, SimulatedBench)
+    out = folder.with_name(folder.name + "-identify")
+    out.mkdir(parents=True, exist_ok=True)
+    write(found, None, prof, out)
+    if not found.fit.converged:
+        raise InputError.single("identify", f"the fit did not converge: {found.fit.message}")
+    return found.designed_on()
 
 
 #: the per-cycle fatigue quantities a variant's row carries (their means over its cycles)

@@ -1,8 +1,9 @@
 """A study file: a sweep written down once (``fatigue-bench sweep --study FILE``).
 
 Keys: ``profile`` (a file or bundled name), ``cycles``, ``vary`` (dotted profile key:
-a list, ``"V1,V2,..."`` or ``"START:STOP:STEP"``), ``disperse`` (dotted key:
-``"+-X%"`` or ``"lognormal(S)"``), ``samples``, ``metric``, ``seed``. A wrong one is
+a list, ``"V1,V2,..."`` or ``"START:STOP:STEP"``; besides the profile's keys, ``profile``
+and ``design``: card or identified), ``disperse`` (dotted key: ``"+-X%"``, ``"+-X"`` in
+the key's unit, or ``"lognormal(S)"``), ``samples``, ``metric``, ``seed``. A wrong one is
 reported like a wrong profile: file, line and column, the field, what was given and what
 is valid.
 """
@@ -40,7 +41,8 @@ class Study(BaseModel):
     )
     disperse: dict[str, str] = Field(
         default_factory=dict,
-        description="dotted profile key: '+-X%' or 'lognormal(S)', e.g. '+-5%'",
+        description="dotted profile key: '+-X%', '+-X' (in the key's unit) or "
+        "'lognormal(S)', e.g. '+-5%'",
     )
     samples: int = Field(1, ge=1, description="random variants per grid point")
     metric: str | None = Field(None, description="the statistic of interest")

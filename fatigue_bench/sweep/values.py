@@ -39,20 +39,35 @@ def parse_values(key: str, text: str) -> list:
 
 class Dispersion(NamedTuple):
     """How a key's value is drawn around its nominal: ``uniform`` within +-``width`` (a
-    fraction) of it, or ``lognormal``: ln(value) normal with standard deviation
-    ``width`` and the nominal as median (a specimen's life, say)."""
+    fraction) of it, ``shift``: uniform within +-``width`` in the key's own unit (a
+    position, say), or ``lognormal``: ln(value) normal with standard deviation ``width``
+    and the nominal as median (a specimen's life, say)."""
 
     law: str
     width: float
 
-    def draw(self, nominal: float, rng: np.random.Generator) -> float:
+    def variate(self, rng: np.random.Generator) -> float:
+        """The random part of a draw, apart from the nominal it applies to (so that one
+        plant's draw serves every arm of a sweep, whatever their nominals)."""
         if self.law == "lognormal":
-            return float(nominal) * math.exp(self.width * rng.standard_normal())
-        return float(nominal) * (1.0 + self.width * rng.uniform(-1.0, 1.0))
+            return float(rng.standard_normal())
+        return float(rng.uniform(-1.0, 1.0))
+
+    def apply(self, nominal: float, z: float) -> float:
+        if self.law == "lognormal":
+            return float(nominal) * math.exp(self.width * z)
+        if self.law == "shift":
+            return float(nominal) + self.width * z
+        return float(nominal) * (1.0 + self.width * z)
+
+    def draw(self, nominal: float, rng: np.random.Generator) -> float:
+        return self.apply(nominal, self.variate(rng))
 
     def text(self) -> str:
         if self.law == "lognormal":
             return f"lognormal({self.width:g})"
+        if self.law == "shift":
+            return f"+-{self.width:g}"
         return f"+-{self.width * 100:g}%"
 
 
@@ -64,8 +79,9 @@ def as_dispersion(stored) -> Dispersion:
 
 
 def parse_dispersion(text: str) -> Dispersion:
-    """``+-X%`` (uniform within X % of the value) or ``lognormal(S)`` (the value's
-    logarithm normal with standard deviation S, the nominal as median)."""
+    """``+-X%`` (uniform within X % of the value), ``+-X`` (uniform within X of it, in
+    the key's own unit) or ``lognormal(S)`` (the value's logarithm normal with standard
+    deviation S, the nominal as median)."""
     t = text.replace(" ", "")
     if t.startswith("lognormal(") and t.endswith(")"):
         try:
@@ -78,10 +94,22 @@ def parse_dispersion(text: str) -> Dispersion:
                 "ln(value), a number > 0 and <= 3 (e.g. lognormal(0.3))",
             )  # fmt: skip
         return Dispersion("lognormal", sd)
+    if t.startswith("+-") and not t.endswith("%"):
+        try:
+            x = float(t[2:])
+        except ValueError:
+            x = float("nan")
+        if not (math.isfinite(x) and x > 0):
+            raise InputError.single(
+                "--disperse", f"'{text}': X in +-X (a shift in the key's own unit) must be a "
+                "number > 0, e.g. +-0.002 for 2 mm on a position in metres",
+            )  # fmt: skip
+        return Dispersion("shift", x)
     if not (t.startswith("+-") and t.endswith("%")):
         raise InputError.single(
-            "--disperse", f"'{text}' is not +-X% or lognormal(S) (e.g. +-5%, lognormal(0.3))"
-        )
+            "--disperse", f"'{text}' is not +-X%, +-X or lognormal(S) (e.g. +-5% of the "
+            "value, +-0.002 in the key's unit, lognormal(0.3))",
+        )  # fmt: skip
     try:
         x = float(t[2:-1])
     except ValueError:
