@@ -76,5 +76,7 @@ def test_designed_on_the_identification_the_test_follows_the_structure(tmp_path,
     assert data["references"]["switch"]["threshold_m"] == pytest.approx(0.2268 + moved, abs=2e-6)
     assert data["references"]["position"]["end_m"] == pytest.approx(0.227 + moved, abs=2e-6)
     assert table.loc["identified", "status"] == "completed", text
+    # the card the controller was designed on says the plant can follow the moves
+    assert table["follows"].all() and (table["u_needed_v"] < 8.0).all()
     assert "design identified: 2 of 2 pass (100%)" in text
     assert "Each profile and design" in (out / "report.html").read_text()

@@ -21,6 +21,7 @@ from ..profile.schema import Profile
 from ..references.checks import check_references
 from ..references.config import CycleConfig
 from ..references.cycle import CycleReference, build_cycle
+from ..references.feasibility import TIGHT, cycle_feasibility
 from ..references.notes import duration_notes
 from ..references.switching import switch_warning
 
@@ -169,4 +170,8 @@ def profile_notes(profile: Profile) -> list[str]:
         if differs
         else []
     )
-    return ([switch] if switch else []) + plant + duration_notes(cfg, profile.campaign.cycles)
+    feas = cycle_feasibility(cfg, bench_card(profile))
+    valve = [feas.text() + " (on the card, bench:)"] if feas.share > TIGHT else []
+    return (
+        ([switch] if switch else []) + valve + plant + duration_notes(cfg, profile.campaign.cycles)
+    )

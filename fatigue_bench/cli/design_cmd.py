@@ -35,6 +35,12 @@ def design(
             console.print(table)
     console.print(_switch_text(rep["switch"]), highlight=False)
     console.print(_load_text(rep["load_loop"]), highlight=False)
+    feas = rep["feasibility"]
+    console.print(
+        f"Valve: {feas['text'][0].upper()}{feas['text'][1:]} (on this card, with any design).",
+        style=None if feas["follows"] else "bold red",
+        highlight=False,
+    )
 
 
 def _load_text(lo: dict) -> str:

@@ -67,9 +67,16 @@ def print_arms(table) -> None:
     for a in arm_summary(table):
         stats = "; ".join(f"{c} median {m:.3g}, p95 {p:.3g}" for c, (m, p, _) in a["stats"].items()
                           if c != "failing_cycles")  # fmt: skip
-        apart = a["variants"] - a["ran"]
+        cannot = a["cannot_follow"]
+        apart = a["variants"] - a["ran"] - cannot
         console.print(
             f"  {arm_text(a)}: {a['passed']} of {a['ran']} pass ({a['share']:.0%})"
+            + (
+                f"; {cannot} plant(s) cannot follow the moves, counted apart "
+                f"({a['cannot_follow_passed']} passed anyway)"
+                if cannot
+                else ""
+            )
             + (f", {apart} could not run" if apart else "")
             + (f"; {stats}" if stats else ""),
             highlight=False,

@@ -7,6 +7,7 @@ import numpy as np
 from ..plant.linear import force_point, position_model
 from ..plant.params import BenchParams
 from ..plant.sensors import SensorParams
+from ..references.feasibility import cycle_feasibility
 from ..references.switching import switch_report
 from .config import ControlConfig
 from .design import design_controller
@@ -78,6 +79,7 @@ def design_report(cfg: ControlConfig, bp: BenchParams, sensors: SensorParams) ->
     }
     rep["switch"] = switch_report(cfg.cycle, bp)
     rep["load_loop"] = load_loop_report(cfg, bp)
+    rep["feasibility"] = cycle_feasibility(cfg.cycle, bp).to_dict()
     rep["bench"] = bp.to_dict()
     rep["sensors"] = sensors.__dict__
     return rep

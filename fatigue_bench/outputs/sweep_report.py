@@ -131,20 +131,39 @@ ARM_STATS = ("pos_mae_mm_max", "force_max_err_n_max", "load_mae_n_max", "force_p
              "u_sat_frac_max", "failing_cycles")  # fmt: skip
 
 
+def _cannot_follow(table: pd.DataFrame, arms: list[str]) -> pd.Series:
+    """Per variant: is its plant one that cannot follow the moves? Found before the run, on
+    the card its controller was designed on; where the sweep has an identified design, the
+    identified card speaks for the plant in every design (the nominal card knows nothing
+    of it)."""
+    if "follows" not in table or "draw" not in table or table["draw"].isna().all():
+        return pd.Series(False, index=table.index)
+    judge = table[table["design"] == "identified"] if "design" in arms else table
+    by = ["draw", "profile"] if "profile" in arms else ["draw"]
+    bad = judge[judge["follows"] == False].groupby(by).size()  # noqa: E712 (NaN: unknown)
+    keys = list(zip(*(table[k] for k in by), strict=True)) if len(by) > 1 else table["draw"]
+    return pd.Series([k in bad.index for k in keys], index=table.index)
+
+
 def arm_summary(table: pd.DataFrame) -> list[dict]:
     """Per arm of a sweep (each profile and design varied), over its variants: how many,
-    how many ran, how many pass their limits (the share of those that ran), how many could
-    not run and why, and the median, 95th percentile and largest of each statistic."""
+    how many ran, how many pass their limits (the share of those that ran on plants that
+    can follow the moves), the plants that cannot (counted apart, and how they fared),
+    the variants that could not run and why, and the median, 95th percentile and largest
+    of each statistic (of the plants that can follow)."""
     from ..sweep.runs import ARMS
 
     arms = [k for k in ARMS if k in table]
     if not arms:
         return []
+    apart = _cannot_follow(table, arms)
     out = []
     for label, g in table.groupby(arms, sort=False):
-        ran = g[g["status"].isin(["completed", "failed-acceptance"])]
+        done = g[g["status"].isin(["completed", "failed-acceptance"])]
+        ran = done[~apart[done.index]]
+        cannot = done[apart[done.index]]
         passed = int((ran["status"] == "completed").sum())
-        reasons = g[~g.index.isin(ran.index)]["reason"].astype(str).str.slice(0, 160)
+        reasons = g[~g.index.isin(done.index)]["reason"].astype(str).str.slice(0, 160)
         stats = {}
         for col in ARM_STATS:
             if col in ran and ran[col].notna().any():
@@ -156,6 +175,8 @@ def arm_summary(table: pd.DataFrame) -> list[dict]:
             "ran": len(ran),
             "passed": passed,
             "share": passed / len(ran) if len(ran) else float("nan"),
+            "cannot_follow": len(cannot),
+            "cannot_follow_passed": int((cannot["status"] == "completed").sum()),
             "not_run": reasons.value_counts().to_dict(),
             "stats": stats,
         })  # fmt: skip
@@ -180,9 +201,12 @@ def _arms_section(table: pd.DataFrame) -> str:
             + "</td>"
             for c in cols
         )
+        cannot = a["cannot_follow"]
         rows.append(
             f"<tr><td>{html.escape(arm_text(a))}</td><td>{a['passed']} of {a['ran']} "
-            f"({a['share']:.0%})</td><td>{a['variants'] - a['ran']}</td>{cells}</tr>"
+            f"({a['share']:.0%})</td><td>{cannot}"
+            + (f" ({a['cannot_follow_passed']} passed anyway)" if cannot else "")
+            + f"</td><td>{a['variants'] - a['ran'] - cannot}</td>{cells}</tr>"
         )
     why = "".join(
         f"<li>{html.escape(arm_text(a))}: {n} x {html.escape(r)}</li>"
@@ -190,9 +214,12 @@ def _arms_section(table: pd.DataFrame) -> str:
     )  # fmt: skip
     return (
         "<h2>Each profile and design over the drawn plants</h2><p>The share of the variants "
-        "that ran and met every acceptance limit; those that could not run are counted apart "
-        "with their reason.</p><div class='scroll'><table><tr><th>arm</th><th>pass</th>"
-        f"<th>not run</th>{head}</tr>{''.join(rows)}</table></div>"
+        "that ran on a plant that can follow the moves and met every acceptance limit. A "
+        "plant that cannot (its valve would saturate whatever the design, found before the "
+        "run on the identified card, or on the card where nothing was identified) is counted "
+        "apart, run all the same; variants that could not run are counted apart with their "
+        "reason.</p><div class='scroll'><table><tr><th>arm</th><th>pass</th>"
+        f"<th>cannot follow</th><th>not run</th>{head}</tr>{''.join(rows)}</table></div>"
         + (f"<ul>{why}</ul>" if why else "")
     )
 

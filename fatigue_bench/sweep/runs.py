@@ -27,6 +27,7 @@ from ..campaign.session import finished_and_whole, new_run, refuse_changes, resu
 from ..profile.errors import InputError
 from ..profile.loader import plain
 from ..profile.schema import Profile
+from ..references.feasibility import cycle_feasibility
 from ..sim.simulated import SimulatedBench
 from ..spec.statistics import HEADLINE
 from ..store.files import atomic_writer, write_json_atomic
@@ -92,7 +93,8 @@ def build_variants(
                 for key, z in drawn.items():
                     nominal = point.get(key, _base_value(data, key))
                     params[key] = as_dispersion(disperse[key]).apply(nominal, z)
-                variants.append({"id": f"v{len(variants) + 1:04d}", "params": params})
+                variants.append({"id": f"v{len(variants) + 1:04d}", "params": params,
+                                 "draw": len(variants) // len(arm_points)})  # fmt: skip
     return variants
 
 
@@ -151,6 +153,7 @@ def run_variant(sweep_dir: str, spec_base: dict, cycles: int, variant: dict) -> 
     folder = Path(sweep_dir) / "variants" / variant["id"]
     row = {
         "id": variant["id"],
+        "draw": variant.get("draw"),  # the plant drawn: its arms share it
         **variant["params"],
         "status": "error",
         "reason": "",
@@ -240,10 +243,21 @@ def _row(folder: Path, row: dict) -> dict:
     row["end"], row["end_cycle"] = (end.how, end.cycle) if end else (None, None)
     for name in FATIGUE_COLUMNS:
         row[f"{name}_mean"] = summary.statistics.get(name, {}).get("mean")
+    # can the plant follow the moves, as far as the card the controller was designed on
+    # knows it (the identified one, on an identified design)
+    feas = cycle_feasibility(*_card_of(run.profile))
+    row["u_needed_v"], row["follows"] = feas.u_needed_v, feas.follows
     area = run.resolved.get("specimen.area_mm2")
     amp = row["load_amplitude_n_mean"]
     row["stress_amplitude_mpa_mean"] = amp / area if area and amp is not None else None
     return row
+
+
+def _card_of(data: dict):
+    from ..campaign import assembly
+
+    prof = Profile.model_validate(data)
+    return assembly.cycle_config(prof), assembly.bench_card(prof)
 
 
 def _local(args: list[tuple], n_workers: int, notify: Callable[[dict], None]) -> list[dict]:

@@ -1,0 +1,60 @@
+"""Can the bench follow the moves? The plant run backwards (plant/inverse.py), checked by
+running the plant forwards under the opening it found."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fatigue_bench.campaign import assembly
+from fatigue_bench.campaign.inputs import apply_checked
+from fatigue_bench.plant.integrator import advance
+from fatigue_bench.plant.inverse import opening_along
+from fatigue_bench.plant.params import X_PN, X_PP, X_Y
+from fatigue_bench.plant.simulate import held_state
+from fatigue_bench.profile import load_profile
+from fatigue_bench.references.feasibility import PREVIEW_S, move_feasibility
+
+from .test_profiles import run_cli
+
+
+@pytest.mark.parametrize("move", ["k_forward", "k_backward"])
+def test_the_opening_found_moves_the_plant_along_the_reference(move):
+    prof = load_profile("brun2000")
+    ref, bp = assembly.cycle_reference(prof), assembly.bench_card(prof)
+    p = bp.to_array()
+    k0, k1 = getattr(ref, move)
+    lead = int(PREVIEW_S / ref.dt)
+    y, v, a = (np.concatenate([np.full(lead, x[k0]), x[k0 : k1 + 200]])
+               for x in (ref.y_d, ref.v_d, ref.a_d))  # fmt: skip
+    x = held_state(bp, float(y[0]))
+    u, pp, pn = np.empty(y.size), np.empty(y.size), np.empty(y.size)
+    opening_along(y, v, a, p, x[X_PP], x[X_PN], ref.dt, u, pp, pn)
+    err = []
+    for k in range(y.size - 1):  # open loop: nothing corrects the plant but the model
+        advance(x, u[k], p, ref.dt, 10)
+        err.append(x[X_Y] - y[k + 1])
+    # the move is 454 mm in 1.1 s; open loop through the spool's lag and the stiction
+    assert np.max(np.abs(err)) < 1e-3
+
+
+def test_the_opening_scales_with_the_valve_and_names_a_valve_too_small():
+    base = load_profile("brun2000")
+
+    def needed(c):
+        prof = apply_checked(base, {"bench.valve.c_max_m3_s_pa": c}, "test")
+        return move_feasibility(assembly.cycle_reference(prof), assembly.bench_card(prof))
+
+    card, half = needed(1e-8), needed(5e-9)
+    assert card.follows and 0.3 < card.share < 0.8
+    assert half.u_needed_v / card.u_needed_v == pytest.approx(2.0, rel=0.02)  # flow ~ C u
+    assert not half.follows and "cannot follow" in half.text()
+
+
+def test_validate_and_design_name_a_plant_that_cannot_follow(capsys):
+    code, text = run_cli(
+        ["validate", "brun2000", "--set", "bench.valve.c_max_m3_s_pa=5e-9"], capsys
+    )
+    assert code == 0 and "the valve cannot follow the moves" in text, text
+    code, text = run_cli(["design", "brun2000"], capsys)
+    assert code == 0 and "Valve: Following the moves exactly takes at most" in text, text
