@@ -8,7 +8,15 @@ drawn below the Coulomb friction is raised to it: the model needs F_s >= F_c). T
 encoder sees). Printed: each goal beside the measured figure, and the baseline of the same
 run, the card's own error (what a design without identification starts from).
 
-Usage: ``python benchmarks/identification.py [--plants N] [--seed S] [--profile P]``
+With ``--robustness SWEEP_DIR`` (a finished ``fatigue-bench sweep --study
+studies/robustness.yaml``), it prints instead the design goals from that study's table
+and its variants' cycles: on each profile and design, the share of the plants that meet
+the goal, the plants counted apart (an invalid draw; a valve that cannot follow the moves,
+found before the run on the identified card), and the measured bound where a goal is
+missed.
+
+Usage: ``python benchmarks/identification.py [--plants N] [--seed S] [--profile P]``,
+``python benchmarks/identification.py --robustness SWEEP_DIR``
 """
 
 from __future__ import annotations
@@ -160,12 +168,82 @@ def report(results: list[dict]) -> None:
     print(f"wall time per identification: median {np.median([r['wall_s'] for r in results]):.1f} s")
 
 
+SHARE_GOAL = 0.95
+#: the specimen's goal: load MAE within 1 % of the plateau, the peak load within 2 %
+SPECIMEN_MAE, SPECIMEN_PEAK = 0.01, 0.02
+
+
+def _failed_limits(sweep_dir: Path, ran) -> dict[str, int]:
+    """How many of the variants fail each acceptance limit (from their summary.json)."""
+    import json
+
+    count: dict[str, int] = {}
+    for vid in ran.loc[ran["status"] == "failed-acceptance", "id"]:
+        summary = json.loads((sweep_dir / "variants" / vid / "summary.json").read_text())
+        for name, lim in summary["acceptance"]["limits"].items():
+            if lim.get("failing_cycles"):
+                count[name] = count.get(name, 0) + 1
+    return count
+
+
+def robustness(sweep_dir: Path) -> None:
+    """The design goals measured on a finished robustness study."""
+    import pandas as pd
+
+    from fatigue_bench.outputs.sweep_report import _cannot_follow
+    from fatigue_bench.sweep.runs import read_spec
+
+    table = pd.read_parquet(sweep_dir / "variants.parquet")
+    for arm, default in (("profile", read_spec(sweep_dir).base["name"]), ("design", "card")):
+        if arm not in table:
+            table[arm] = default
+    table["apart"] = _cannot_follow(table, ["profile", "design"])
+    plants = table["draw"].nunique()
+    print(f"robustness study {sweep_dir}: {plants} plants drawn, {len(table)} variants")
+    print(f"\n{'profile / design':24s} {'goal':44s} {'share':>13s}  {'apart':28s} verdict")
+    for (prof, design), g in table.groupby(["profile", "design"], sort=False):
+        invalid = int((g["status"] == "invalid").sum())
+        ran = g[g["status"].isin(["completed", "failed-acceptance"])]
+        cannot = int(ran["apart"].sum())
+        ran = ran[~ran["apart"]]
+        if prof == "specimen":
+            ok, worst = [], {"mae": 0.0, "peak": 0.0}
+            for vid in ran["id"]:
+                c = pd.read_parquet(sweep_dir / "variants" / vid / "cycles.parquet")
+                mae = float(c["load_mae_n"].max()) / 250.0
+                peak = float((c["force_peak_n"] - 250.0).abs().max()) / 250.0
+                ok.append(mae <= SPECIMEN_MAE and peak <= SPECIMEN_PEAK)
+                worst = {"mae": max(worst["mae"], mae), "peak": max(worst["peak"], peak)}
+            goal = "load MAE <= 1 %, peak within 2 % (every cycle)"
+            bound = f"worst MAE {worst['mae']:.2%}, worst peak {worst['peak']:.2%}"
+            passed = int(sum(ok))
+        else:
+            goal = "meets the paper's limits (brun2000's acceptance)"
+            passed = int((ran["status"] == "completed").sum())
+            bound = (f"worst pos MAE {ran['pos_mae_mm_max'].max():.3g} mm, force max err "
+                     f"{ran['force_max_err_n_max'].max():.3g} N, u_sat "
+                     f"{ran['u_sat_frac_max'].max():.3g}")  # fmt: skip
+        share = passed / len(ran) if len(ran) else float("nan")
+        held = share >= SHARE_GOAL
+        verdict = "held" if held else ("MISSED" if design == "identified" else "stated")
+        apart = f"{invalid} invalid, {cannot} cannot follow"
+        print(f"{prof + ' / ' + design:24s} {goal:44s} {passed:3d}/{len(ran):<3d} {share:5.0%}"
+              f"  {apart:28s} {verdict}")  # fmt: skip
+        print(f"{'':24s}   {bound}")
+        if not held:
+            print(f"{'':24s}   limits failed: {_failed_limits(sweep_dir, ran)}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--plants", type=int, default=10)
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--profile", default="specimen")
+    ap.add_argument("--robustness", type=Path, help="a finished robustness study's folder")
     args = ap.parse_args()
+    if args.robustness:
+        robustness(args.robustness)
+        return
     from fatigue_bench.campaign import assembly
     from fatigue_bench.profile.loader import load_profile
 

@@ -21,6 +21,11 @@ specimen:
   # Basquin's curve of the damage law before it accelerates: 600 cycles at a 125 N load
   # amplitude (the 250 N peak from no load), exponent 3; Miner's sum is taken against it
   sn_curve: {amplitude: 125.0, cycles: 600, exponent: 3.0}
+control:
+  force:
+    # the specimen loses half its stiffness before it fails: the load loop takes the
+    # stiffness each cycle measured (docs/load-control.md, "A specimen that softens")
+    follow_stiffness: true
 campaign:
   cycles: 2000
   trace_every: 50

@@ -169,3 +169,38 @@ def test_a_load_controlled_cycle_matches_a_tight_solve_ivp_loop():
     }
     for key, atol in tol.items():
         assert ours[key] == pytest.approx(theirs[key], abs=atol), key
+
+
+def _ageing(follow: bool, cycles: int):
+    from fatigue_bench.campaign.inputs import apply_checked, load_checked
+
+    # the ageing specimen sped up: a tenth of its life, so that it softens within cycles
+    over = {"control.force.follow_stiffness": follow, "campaign.cycles": cycles,
+            "bench.structure.damage.reference_cycles": 20}  # fmt: skip
+    return apply_checked(load_checked("ageing-specimen"), over, "--set")
+
+
+def test_the_load_loop_follows_the_stiffness_each_cycle_measured():
+    from fatigue_bench.campaign.loop import CycleLoop
+    from fatigue_bench.control.layout import C
+    from fatigue_bench.sim.simulated import SimulatedBench
+
+    prof = _ageing(True, 4)
+    loop = CycleLoop(prof, SimulatedBench(prof))
+    card = prof.bench.structure.stiffness_n_m
+    assert loop.controller.c[C.l_ks] == card
+    for n in range(1, 5):
+        stats = loop.run_cycle(n)
+        # what the law divides a ramp's rate by is the slope this cycle measured
+        assert loop.controller.c[C.l_ks] == pytest.approx(stats["stiffness_n_mm"] * 1e3)
+    assert stats["stiffness_ratio"] < 0.9  # it has softened, and the loop went with it
+    assert loop.controller.c[C.l_ks] < 0.9 * card
+    fixed = CycleLoop(_ageing(False, 4), SimulatedBench(_ageing(False, 4)))
+    fixed.run_cycle(1)
+    assert fixed.controller.c[C.l_ks] == card  # off: the card's, whatever was measured
+
+
+def test_a_followed_stiffness_resumes_bit_for_bit():
+    from .support.resume import assert_resumes_bit_for_bit
+
+    assert_resumes_bit_for_bit(_ageing(True, 4), 2, 4)

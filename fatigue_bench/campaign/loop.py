@@ -62,6 +62,7 @@ class CycleLoop:
         for name in BY_ORIGIN["bench"]:
             stats[name] = float(extras.get(name, float("nan")))
         self.controller.learn_from(rec, REC.offset("u_feedback_v"), REC.offset("mode"))
+        self.controller.follow_stiffness(stats["stiffness_n_mm"] * 1e3)
         return stats
 
     def _count(self, load: np.ndarray) -> float:

@@ -15,7 +15,7 @@ from ..references.cycle import CycleReference, build_cycle
 from .config import ControlConfig
 from .design import ControllerDesign, design_controller
 from .force_reference import ForceStateReference, force_state_reference
-from .layout import STATE, R
+from .layout import STATE, C, R
 from .learning import learn
 from .pack import controller_constants, reference_rows
 from .step import new_state
@@ -39,22 +39,39 @@ class Controller:
         self.p_nom = self.bench.to_array()
         self.st = new_state()
         self.learns = config.law.learning.enabled
+        f = config.law.force
+        #: the load loop takes the stiffness each cycle measured (control.force.follow_stiffness)
+        self.follows = f.follow_stiffness and f.feedback == "load-cell"
 
     # --- what carries over from cycle to cycle ----------------------------------
     @property
     def snapshot_size(self) -> int:
-        return STATE.size + (self.reference.n if self.learns else 0)
+        return STATE.size + (self.reference.n if self.learns else 0) + int(self.follows)
 
     def snapshot(self) -> np.ndarray:
-        """The state, then the learnt feed-forward when learning is on."""
+        """The state, then the learnt feed-forward when learning is on, then the stiffness
+        the load loop follows when it follows one."""
         parts = [self.st] + ([self.refs[:, R.u_ff]] if self.learns else [])
+        parts += [np.array([self.c[C.l_ks]])] if self.follows else []
         return np.concatenate(parts)
 
     def restore(self, snap: np.ndarray) -> None:
         snap = np.asarray(snap, dtype=float)
         self.st = snap[: STATE.size].copy()
+        end = STATE.size + (self.reference.n if self.learns else 0)
         if self.learns:
-            self.refs[:, R.u_ff] = snap[STATE.size :]
+            self.refs[:, R.u_ff] = snap[STATE.size : end]
+        if self.follows:
+            self.c[C.l_ks] = snap[end]
+
+    def follow_stiffness(self, measured_n_m: float) -> None:
+        """After a cycle: the stiffness its load-displacement slope measured becomes the
+        one the load law divides a ramp's rate by (within a tenth and ten times the card's;
+        a cycle that measured none leaves it)."""
+        if not self.follows or not np.isfinite(measured_n_m) or measured_n_m <= 0:
+            return
+        card = self.bench.structure_stiffness_n_m
+        self.c[C.l_ks] = min(max(measured_n_m, 0.1 * card), 10.0 * card)
 
     def learn_from(self, record: np.ndarray, u_feedback: int, mode: int) -> None:
         """After a cycle: move a share of its feedback into the feed-forward (learning)."""

@@ -142,6 +142,12 @@ class ForceControl(Section):
         ge=0,
         le=1e5,
     )
+    follow_stiffness: bool = _f(
+        False,
+        "load-cell feedback: after each cycle, the load loop takes the specimen's stiffness "
+        "measured from that cycle's load-displacement slope (stiffness_n_mm) in place of "
+        "the card's, where it enters the law (the velocity a load ramp asks, dF_d/dt / k_s)",
+    )
 
 
 class Observer(Section):
