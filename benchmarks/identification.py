@@ -58,6 +58,8 @@ GOALS = (
     ("friction.coulomb_n", 0.10, "rel"),
     ("structure.position_m", 0.0005, "abs"),
 )
+#: identified, with no goal of their own (printed beside the goals, not counted in them)
+NO_GOAL = ("friction.static_n",)
 COVERAGE_GOAL = 0.90
 DURATION_GOAL_S = 120.0
 
@@ -142,6 +144,16 @@ def report(results: list[dict]) -> None:
             f"{inside:4d}/{ident:<4d}  {'held' if held else 'MISSED'}"
             + ("" if ident == len(results) else f" ({len(results) - ident} not identified)")
         )
+    for key in NO_GOAL:  # identified too, with no goal of its own: its figures
+        found = [r for r in results if r["estimates"][key][3]]
+        errs = [abs(r["estimates"][key][0] - r["truth"][key]) / r["truth"][key] for r in found]
+        inside = sum(r["estimates"][key][1] <= r["truth"][key] <= r["estimates"][key][2]
+                     for r in found)  # fmt: skip
+        if errs:
+            print(f"{key + ' (no goal)':32s} {'':9s} {max(errs) * 100:8.3g}% "
+                  f"{np.median(errs) * 100:8.3g}% {'':11s} {inside:4d}/{len(found):<4d}"
+                  + ("" if len(found) == len(results) else
+                     f" ({len(results) - len(found)} not identified)"))  # fmt: skip
     share = covered / total if total else float("nan")
     print(
         f"{'truth inside the 95 % interval':32s} {COVERAGE_GOAL * 100:8.3g}% {share * 100:8.3g}%"

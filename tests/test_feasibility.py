@@ -51,10 +51,15 @@ def test_the_opening_scales_with_the_valve_and_names_a_valve_too_small():
     assert not half.follows and "cannot follow" in half.text()
 
 
-def test_validate_and_design_name_a_plant_that_cannot_follow(capsys):
-    code, text = run_cli(
-        ["validate", "brun2000", "--set", "bench.valve.c_max_m3_s_pa=5e-9"], capsys
-    )
-    assert code == 0 and "the valve cannot follow the moves" in text, text
+def test_design_and_run_name_a_plant_that_cannot_follow(tmp_path, capsys):
+    weak = ["--set", "bench.valve.c_max_m3_s_pa=5e-9"]
+    card = tmp_path / "weak.yaml"
+    card.write_text("extends: brun2000\nname: weak\nbench:\n  valve:\n    c_max_m3_s_pa: 5.0e-9\n")
+    code, text = run_cli(["design", str(card)], capsys)
+    assert code == 0 and "Valve: The valve cannot follow the moves" in text, text
     code, text = run_cli(["design", "brun2000"], capsys)
     assert code == 0 and "Valve: Following the moves exactly takes at most" in text, text
+    out = tmp_path / "run"
+    code, text = run_cli(["run", "smoke", "--cycles", "1", "--out", str(out), "--no-report",
+                          *weak], capsys)  # fmt: skip
+    assert "note: the valve cannot follow the moves" in text, text

@@ -21,7 +21,6 @@ from ..profile.schema import Profile
 from ..references.checks import check_references
 from ..references.config import CycleConfig
 from ..references.cycle import CycleReference, build_cycle
-from ..references.feasibility import TIGHT, cycle_feasibility
 from ..references.notes import duration_notes
 from ..references.switching import switch_warning
 
@@ -151,9 +150,11 @@ def control_problems(profile: Profile) -> list[tuple[str, str]]:
 CHECKS = (plant_problems, reference_problems, control_problems)
 
 
-def profile_notes(profile: Profile) -> list[str]:
+def profile_notes(profile: Profile, valve: bool = False) -> list[str]:
     """Everything worth a word about a profile that passed its checks: a switch that will
-    break the force limit, a duration typed in the wrong unit."""
+    break the force limit, a duration typed in the wrong unit; with ``valve``, a valve
+    that cannot follow the moves (or has little headroom), which takes the compiled plant
+    (``run`` says it; ``validate`` stays quick, ``design`` prints it always)."""
     cfg = cycle_config(profile)
     switch = switch_warning(
         cfg,
@@ -170,8 +171,12 @@ def profile_notes(profile: Profile) -> list[str]:
         if differs
         else []
     )
-    feas = cycle_feasibility(cfg, bench_card(profile))
-    valve = [feas.text() + " (on the card, bench:)"] if feas.share > TIGHT else []
+    tight = []
+    if valve:
+        from ..references.feasibility import TIGHT, cycle_feasibility
+
+        feas = cycle_feasibility(cfg, bench_card(profile))
+        tight = [feas.text() + " (on the card, bench:)"] if feas.share > TIGHT else []
     return (
-        ([switch] if switch else []) + valve + plant + duration_notes(cfg, profile.campaign.cycles)
+        ([switch] if switch else []) + tight + plant + duration_notes(cfg, profile.campaign.cycles)
     )

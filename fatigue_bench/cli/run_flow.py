@@ -47,7 +47,7 @@ def open_session(
     if resume is None:
         from ..campaign.assembly import profile_notes
 
-        for note in profile_notes(prof):
+        for note in profile_notes(prof, valve=True):
             err_console.print(f"[yellow]note[/]: {escape(note)}", highlight=False, markup=True)
     return session, prof
 

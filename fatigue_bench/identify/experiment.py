@@ -4,11 +4,13 @@ The experiment is one reference the profile's own controller (designed on the ca
 follows, so it runs on any bench a campaign runs on, with the same sessions, safety
 limits and e-stop:
 
-1. **Moves** back and forth over the free stroke at several constant speeds, with rests
-   between them. Where the carriage slides at a steady speed the pneumatic force balances
-   the friction (the friction curve); where it accelerates, the mass shows; the chamber
-   pressures follow the valve's flow into changing volumes (conductance, dead volumes,
-   leaks; the rests are where the spool sits near closed).
+1. **Moves** back and forth over the free stroke at several constant speeds, and short
+   slow ones from the start around the Stribeck velocity, with rests between them. Where
+   the carriage slides at a steady speed the pneumatic force balances the friction (the
+   friction curve: the slow moves are where static friction shows, the fast ones where
+   only the Coulomb level and the viscous slope do); where it accelerates, the mass
+   shows; the chamber pressures follow the valve's flow into changing volumes
+   (conductance, dead volumes, leaks; the rests are where the spool sits near closed).
 2. **A held-out move** at a speed the fit never sees, to validate the model on.
 3. **A gentle press**: the move ends short of where the card puts the structure, the
    carriage creeps on to it in position control and, at the sensed contact, force control
@@ -33,6 +35,9 @@ from ..references.motion import DoubleS, reachable_velocity
 
 #: the steady speeds of the moves, as shares of the profile's v_max (the friction curve)
 SPEEDS = (0.06, 0.12, 0.25, 0.5, 1.0)
+#: the slow moves (m/s, and their length, m): around the card's Stribeck velocity, where
+#: the friction still remembers its static level (a longer move would take too long)
+SLOW_MOVES = ((0.005, 0.02), (0.01, 0.03), (0.02, 0.04))
 #: the held-out move's speed, a share of v_max that no fitted move has
 VALIDATION_SPEED = 0.35
 #: the moves stop this far short of the card's structure (its position is uncertain)
@@ -51,7 +56,7 @@ class Segment:
     """Samples ``start .. stop - 1`` of the experiment, and what they are for."""
 
     name: str
-    kind: str  # "move", "validation" or "press"
+    kind: str  # "move", "slow", "validation" or "press"
     start: int
     stop: int
 
@@ -127,7 +132,7 @@ def press_profile(profile: Profile) -> Profile:
 
 
 def _moves(profile: Profile, lo: float, hi: float, dt: float, template: np.ndarray):
-    """The rows and segments of the moves (fitted ones, then the held-out one)."""
+    """The rows and segments of the moves (fitted ones, the held-out one, the slow ones)."""
     pos = profile.references.position
     rows, segments, k = [], [], 0
     rest = int(round(REST_S / dt))
@@ -151,6 +156,9 @@ def _moves(profile: Profile, lo: float, hi: float, dt: float, template: np.ndarr
     v = VALIDATION_SPEED * top
     add(f"held-out forward at {v * 1e3:.0f} mm/s", "validation", lo, hi, v)
     add(f"held-out backward at {v * 1e3:.0f} mm/s", "validation", hi, lo, v)
+    for v, length in SLOW_MOVES:
+        add(f"slow forward at {v * 1e3:.0f} mm/s", "slow", lo, lo + length, v)
+        add(f"slow backward at {v * 1e3:.0f} mm/s", "slow", lo + length, lo, v)
     return rows, segments, k
 
 

@@ -5,7 +5,8 @@ Three groups, each on the equation that holds it, evaluated by the plant model i
 
 * **the carriage** (mass, viscous, Coulomb and static friction): Newton's law along the
   moves, ``M a + f_v v + sign(v) F_dry(v) = F_pneumatic``, linear in the four parameters at
-  the card's Stribeck velocity: linear least squares on the sliding samples;
+  the card's Stribeck velocity: linear least squares on the sliding samples of the moves,
+  then static friction alone on the slow moves (near the Stribeck velocity);
 * **the valve and chambers** (conductance, leaks, dead volumes): the chamber equations'
   pressure rates against the measured ones, nonlinear least squares (``scipy.optimize.
   least_squares``) in the logarithms of the parameters;
@@ -181,10 +182,21 @@ def fit_linear(params, prior, cols, rhs, blocks) -> tuple[list[Estimate], float]
 
 
 def fit_carriage(ex: Experiment, sig: Signals, card: BenchParams):
+    """Mass, viscous and Coulomb friction on the moves (where the Stribeck term has died
+    out, static friction is free of them), then static friction alone on the slow moves
+    with the others fixed: a carriage that stick-slips there does not bias the rest."""
     params = [p for p in PARAMETERS if p.group == "carriage"]
     prior = np.array([getattr(card, p.field) for p in params])
     cols, fp = carriage_columns(sig, card)
-    return fit_linear(params, prior, cols, fp, move_blocks(ex, sig, sliding(sig, ex)))
+    ok = sliding(sig, ex)
+    found, rms = fit_linear(params, prior, cols, fp, move_blocks(ex, sig, ok))
+    slow = move_blocks(ex, sig, ok, "slow")
+    if len(slow) < 3:
+        return found, rms
+    theta = np.array([e.estimate for e in found])
+    rest = fp - cols[:, :3] @ theta[:3]
+    static, _ = fit_linear(params[3:], prior[3:], cols[:, 3:], rest, slow)
+    return found[:3] + static, rms
 
 
 # --- the valve and chambers ----------------------------------------------------------
