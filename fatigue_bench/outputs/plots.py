@@ -50,9 +50,11 @@ def _plt():
     return plt
 
 
-def _save(fig, path: Path) -> Path:
+def _save(fig, path: Path, top: float = 1.0) -> Path:
+    """Lay ``fig`` out (below ``top``, a share of its height: room for a figure legend),
+    write it and close it."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
     # tight_layout leaves a placeholder layout engine behind, and savefig then draws the
     # whole figure once more "for the layout" (its ticks and texts are most of a figure's
     # cost): the layout is done, so no engine

@@ -57,20 +57,23 @@ def _limit_line(ax, col: str, limits: dict) -> None:
 
 
 def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path,
-                 limits: dict | None = None, grid: list[str] | None = None) -> Path:  # fmt: skip
+                 limits: dict | None = None, grid: list[str] | None = None,
+                 scatter: bool = False) -> Path:  # fmt: skip
     """Every statistic against ``key``, one line per value of the other ``grid`` keys
     (default: every varied key); variants drawn at random around a grid point (a
-    dispersion) are points, and the line joins their means."""
+    dispersion) are points, and the line joins their means. A dispersed ``key``
+    (``scatter``) gives a cloud of points per group: each variant drew its own value."""
     plt = plots._plt()
-    from matplotlib.ticker import MaxNLocator
+    from matplotlib.ticker import FuncFormatter, MaxNLocator
 
     cols = [metric] + [c for c in SWEEP_STATS if c != metric and c in table]
     ok = table[table["status"].isin(["completed", "failed-acceptance"])]
     ncol = 3
     nrow = int(np.ceil(len(cols) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(11, 2.6 * nrow))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(11, 2.6 * nrow), squeeze=False)
     grid = [k for k in ok.columns if "." in k] if grid is None else grid
     others = [k for k in grid if k != key and k in ok]
+    group_names: set[str] = set()
     for ax, col in zip(axes.ravel(), cols, strict=False):
         groups = ok.groupby(others) if others else [((), ok)]
         for i, (label, g) in enumerate(groups):
@@ -79,15 +82,19 @@ def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path,
                 f"{o}={v:g}" if isinstance(v, float) else f"{o}={v}"
                 for o, v in zip(others, np.atleast_1d(label), strict=False)
             )
+            group_names.add(name)
             means = g.groupby(key, sort=True)[col].mean()
-            if len(means) < len(g):  # several samples a point: the points, and their means
+            if scatter:
+                ax.plot(g[key], g[col], "o", ms=3, alpha=0.6, color=f"C{i % 10}",
+                        label=name or None)  # fmt: skip
+            elif len(means) < len(g):  # several samples a point: the points, and their means
                 ax.plot(g[key], g[col], "o", ms=3, alpha=0.5, color=f"C{i % 10}")
                 ax.plot(means.index, means.to_numpy(), marker="o", ms=3.5, lw=1.0,
                         color=f"C{i % 10}", label=name or None)  # fmt: skip
             else:
                 ax.plot(g[key], g[col], marker="o", ms=3.5, lw=1.0, label=name or None)
         passing = ok[ok["status"] == "completed"]
-        if col == metric and len(passing) and passing[col].notna().any():
+        if col == metric and not scatter and len(passing) and passing[col].notna().any():
             best = passing.loc[passing[col].idxmin()]
             ax.axvline(best[key], color=plots.COLORS["switch"], ls="--", lw=0.9,
                        label=f"best passing at {best[key]:.6g}")  # fmt: skip
@@ -98,13 +105,30 @@ def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path,
         unit = unit_of(key.rsplit(".", 1)[-1])
         ax.set_xlabel(f"{key} ({unit})" if unit else key)
         ax.xaxis.set_major_locator(MaxNLocator(nbins=4))  # long values: few ticks
-        ax.ticklabel_format(axis="x", useOffset=False, style="plain")
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7)
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:.6g}"))
     for ax in axes.ravel()[len(cols) :]:
         ax.set_visible(False)
-    fig.suptitle(f"Sweep: statistics of every variant against {key}", y=1.0)
-    return plots._save(fig, out)
+    # one legend for the figure: the groups are the same in every panel; a panel's own
+    # legend keeps what is its own (its limits, the best variant)
+    seen: dict = {}
+    for ax in axes.ravel()[: len(cols)]:
+        own = []
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab in group_names:
+                seen.setdefault(lab, h)
+            else:
+                own.append((h, lab))
+        if own:
+            ax.legend(*zip(*own, strict=True), fontsize=6, loc="best")
+    height = 2.6 * nrow
+    rows = int(np.ceil(len(seen) / 3))
+    top = 1.0 - (0.35 + 0.22 * rows) / height
+    if seen:
+        fig.legend(list(seen.values()), list(seen), loc="upper center", fontsize=8,
+                   ncol=min(len(seen), 3), bbox_to_anchor=(0.5, 1.0 - 0.3 / height),
+                   frameon=False)  # fmt: skip
+    fig.suptitle(f"Sweep: statistics of every variant against {key}", y=0.999)
+    return plots._save(fig, out, top)
 
 
 def value_text(v) -> str:
@@ -247,13 +271,22 @@ def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], me
     from ..sweep.runs import ARMS, read_spec
 
     spec = read_spec(sweep_dir)
-    grid = [k for k in spec.vary if k in table and k not in ARMS] or [
-        k for k in keys if k not in ARMS
-    ]  # not the dispersed, nor the arms (a summary of their own)
+    varied = [k for k in spec.vary if k in table and k not in ARMS]
+    dispersed = [k for k in spec.disperse if k in table and k not in varied]
+    # a line (or a cloud) per grid point and arm: a dispersed key never makes a group
+    groups = varied + [k for k in ARMS if k in table]
     limits = variant_limits(sweep_dir)
     figs = [
-        sweep_figure(table, k, metric, sweep_dir / "figures" / f"sweep-{k}.png", limits, grid)
-        for k in grid
+        sweep_figure(
+            table,
+            k,
+            metric,
+            sweep_dir / "figures" / f"sweep-{k}.png",
+            limits,
+            groups,
+            scatter=k in dispersed,
+        )  # fmt: skip
+        for k in varied + dispersed
         if table[k].nunique() > 1
     ]
     first = [c for c in (metric, "failing_cycles") if c in table]  # what the sweep is for

@@ -150,7 +150,7 @@ def _section(annotation) -> type[BaseModel] | None:
 UNITS = {"_m": "metres", "_s": "seconds", "_n": "newtons", "_pa": "pascals", "_kg": "kilograms",
          "_v": "volts", "_hz": "hertz", "_m2": "square metres", "_m3": "cubic metres",
          "_n_m": "N/m", "_n_s_m": "N s/m", "_m_s": "m/s", "_m_s2": "m/s^2", "_k": "kelvin",
-         "_mm": "millimetres"}  # fmt: skip
+         "_mm": "millimetres", "_m3_s_pa": "m3/(s Pa)"}  # fmt: skip
 
 
 def unit_of(key: str) -> str:
