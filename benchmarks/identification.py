@@ -185,14 +185,17 @@ SHARE_GOAL = 0.95
 SPECIMEN_MAE, SPECIMEN_PEAK = 0.01, 0.02
 
 
-def _failed_limits(sweep_dir: Path, ran) -> dict[str, int]:
-    """How many of the variants fail each acceptance limit (from their summary.json)."""
-    import json
+def _run(sweep_dir: Path, vid: str):
+    from fatigue_bench.store.rundir import RunFolder
 
+    return RunFolder.open(sweep_dir / "variants" / vid).read(finished=True)
+
+
+def _failed_limits(sweep_dir: Path, ran) -> dict[str, int]:
+    """How many of the variants fail each acceptance limit (from their summaries)."""
     count: dict[str, int] = {}
     for vid in ran.loc[ran["status"] == "failed-acceptance", "id"]:
-        summary = json.loads((sweep_dir / "variants" / vid / "summary.json").read_text())
-        for name, lim in summary["acceptance"]["limits"].items():
+        for name, lim in _run(sweep_dir, vid).summary.acceptance["limits"].items():
             if lim.get("failing_cycles"):
                 count[name] = count.get(name, 0) + 1
     return count
@@ -221,13 +224,15 @@ def robustness(sweep_dir: Path) -> None:
         if prof == "specimen":
             ok, worst = [], {"mae": 0.0, "peak": 0.0}
             for vid in ran["id"]:
-                c = pd.read_parquet(sweep_dir / "variants" / vid / "cycles.parquet")
+                c = _run(sweep_dir, vid).table(["load_mae_n", "force_peak_n"])
                 mae = float(c["load_mae_n"].max()) / 250.0
                 peak = float((c["force_peak_n"] - 250.0).abs().max()) / 250.0
                 ok.append(mae <= SPECIMEN_MAE and peak <= SPECIMEN_PEAK)
                 worst = {"mae": max(worst["mae"], mae), "peak": max(worst["peak"], peak)}
             goal = "load MAE <= 1 %, peak within 2 % (every cycle)"
-            bound = f"worst MAE {worst['mae']:.2%}, worst peak {worst['peak']:.2%}"
+            every = int((ran["status"] == "completed").sum())
+            bound = (f"worst MAE {worst['mae']:.2%}, worst peak {worst['peak']:.2%}; every "
+                     f"limit of the profile met on {every}/{len(ran)}")  # fmt: skip
             passed = int(sum(ok))
         else:
             goal = "meets the paper's limits (brun2000's acceptance)"

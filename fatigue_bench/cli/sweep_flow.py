@@ -102,6 +102,7 @@ def report_sweep(folder: Path) -> None:
     keys = sorted({k for v in spec.variants for k in v["params"]})
     page = build_sweep_report(folder, table, keys, spec.metric or "force_max_err_n_max")
     console.print(f"wrote {page}", highlight=False, soft_wrap=True)
+    print_arms(table)
     print_sn_fits(folder, table)
 
 
