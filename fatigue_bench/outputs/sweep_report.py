@@ -56,6 +56,28 @@ def _limit_line(ax, col: str, limits: dict) -> None:
                        label=f"per-cycle limit {bound} {lim[bound]:g}")  # fmt: skip
 
 
+def _one_legend(fig, axes, group_names: set[str], height: float) -> float:
+    """One legend for the figure (the groups are the same in every panel); a panel's own
+    legend keeps what is its own (its limits, the best variant). The share of the
+    figure's height left for the panels."""
+    seen: dict = {}
+    for ax in axes:
+        own = []
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab in group_names:
+                seen.setdefault(lab, h)
+            else:
+                own.append((h, lab))
+        if own:
+            ax.legend(*zip(*own, strict=True), fontsize=6, loc="best")
+    rows = int(np.ceil(len(seen) / 3))
+    if seen:
+        fig.legend(list(seen.values()), list(seen), loc="upper center", fontsize=8,
+                   ncol=min(len(seen), 3), bbox_to_anchor=(0.5, 1.0 - 0.3 / height),
+                   frameon=False)  # fmt: skip
+    return 1.0 - (0.35 + 0.22 * rows) / height
+
+
 def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path,
                  limits: dict | None = None, grid: list[str] | None = None,
                  scatter: bool = False) -> Path:  # fmt: skip
@@ -108,25 +130,7 @@ def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path,
         ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:.6g}"))
     for ax in axes.ravel()[len(cols) :]:
         ax.set_visible(False)
-    # one legend for the figure: the groups are the same in every panel; a panel's own
-    # legend keeps what is its own (its limits, the best variant)
-    seen: dict = {}
-    for ax in axes.ravel()[: len(cols)]:
-        own = []
-        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
-            if lab in group_names:
-                seen.setdefault(lab, h)
-            else:
-                own.append((h, lab))
-        if own:
-            ax.legend(*zip(*own, strict=True), fontsize=6, loc="best")
-    height = 2.6 * nrow
-    rows = int(np.ceil(len(seen) / 3))
-    top = 1.0 - (0.35 + 0.22 * rows) / height
-    if seen:
-        fig.legend(list(seen.values()), list(seen), loc="upper center", fontsize=8,
-                   ncol=min(len(seen), 3), bbox_to_anchor=(0.5, 1.0 - 0.3 / height),
-                   frameon=False)  # fmt: skip
+    top = _one_legend(fig, axes.ravel()[: len(cols)], group_names, 2.6 * nrow)
     fig.suptitle(f"Sweep: statistics of every variant against {key}", y=0.999)
     return plots._save(fig, out, top)
 
@@ -267,28 +271,28 @@ def _sn_section(sweep_dir: Path, table: pd.DataFrame, base: dict) -> str:
             + _img(fig, "S-N curve: failures, run-outs, both fits and their bands"))  # fmt: skip
 
 
-def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], metric: str) -> Path:
-    from ..sweep.runs import ARMS, read_spec
+def _figures(sweep_dir: Path, table: pd.DataFrame, spec, limits, metric: str) -> list[Path]:
+    """The statistics against each varied and each dispersed key: a line (or a cloud)
+    per grid point and arm; a dispersed key never makes a group."""
+    from ..sweep.runs import ARMS
 
-    spec = read_spec(sweep_dir)
     varied = [k for k in spec.vary if k in table and k not in ARMS]
     dispersed = [k for k in spec.disperse if k in table and k not in varied]
-    # a line (or a cloud) per grid point and arm: a dispersed key never makes a group
     groups = varied + [k for k in ARMS if k in table]
-    limits = variant_limits(sweep_dir)
-    figs = [
-        sweep_figure(
-            table,
-            k,
-            metric,
-            sweep_dir / "figures" / f"sweep-{k}.png",
-            limits,
-            groups,
-            scatter=k in dispersed,
-        )  # fmt: skip
+    out = sweep_dir / "figures"
+    return [
+        sweep_figure(table, k, metric, out / f"sweep-{k}.png", limits, groups, k in dispersed)
         for k in varied + dispersed
         if table[k].nunique() > 1
     ]
+
+
+def build_sweep_report(sweep_dir: Path, table: pd.DataFrame, keys: list[str], metric: str) -> Path:
+    from ..sweep.runs import read_spec
+
+    spec = read_spec(sweep_dir)
+    limits = variant_limits(sweep_dir)
+    figs = _figures(sweep_dir, table, spec, limits, metric)
     first = [c for c in (metric, "failing_cycles") if c in table]  # what the sweep is for
     shown = [
         "id",
