@@ -60,10 +60,11 @@ def sn_study(table: pd.DataFrame, base: dict) -> SNStudy | None:
     if "end" not in table:
         return None
     ended = ["specimen-failure", "run-out"]
-    if base.get("bench", {}).get("structure", {}).get("kind") == "specimen":
+    structure = base.get("bench", {}).get("structure", {})
+    if structure.get("kind") == "specimen":
         ended.append("completed")  # stopped at the planned count, short of a run-out: censored
     rows = table[table["end"].isin(ended)]
-    ageing = base.get("bench", {}).get("structure", {}).get("damage", {}).get("enabled")
+    ageing = structure.get("damage", {}).get("enabled")
     if rows.empty or not (ageing or (rows["end"] == "specimen-failure").any()):
         return None  # specimens that cannot fail, none failed: a study of something else
     stress = bool(rows["stress_amplitude_mpa_mean"].notna().all())

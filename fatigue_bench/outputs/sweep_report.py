@@ -169,8 +169,7 @@ def _cannot_follow(table: pd.DataFrame, arms: list[str]) -> pd.Series:
     judge = table[table["design"] == "identified"] if "design" in arms else table
     by = ["draw", "profile"] if "profile" in arms else ["draw"]
     bad = judge[judge["follows"] == False].groupby(by).size()  # noqa: E712 (NaN: unknown)
-    keys = list(zip(*(table[k] for k in by), strict=True)) if len(by) > 1 else table["draw"]
-    return pd.Series([k in bad.index for k in keys], index=table.index)
+    return pd.Series(table.set_index(by).index.isin(bad.index), index=table.index)
 
 
 def arm_summary(table: pd.DataFrame) -> list[dict]:

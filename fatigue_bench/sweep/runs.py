@@ -64,38 +64,35 @@ def build_variants(
     arms = {k: v for k, v in vary.items() if k in ARMS}
     vary = {k: v for k, v in vary.items() if k not in ARMS}
     bases = _arm_profiles(base, arms, label)
-    for prof in bases.values():
-        data = _lookup(prof)
+    lookups = {spec: _lookup(prof) for spec, prof in bases.items()}
+    for spec, prof in bases.items():
+        data = lookups[spec]
         # every key must exist (one error lists all the wrong ones, with "did you mean")
         apply_checked(
             prof,
             {k: _base_value(data, k) if _has(data, k) else None for k in [*vary, *disperse]},
             label,
         )
-    grid = (
-        [dict(zip(vary, combo, strict=True)) for combo in itertools.product(*vary.values())]
-        if vary
-        else [{}]
-    )
-    arm_points = (
-        [dict(zip(arms, combo, strict=True)) for combo in itertools.product(*arms.values())]
-        if arms
-        else [{}]
-    )
+    laws = {key: as_dispersion(how) for key, how in disperse.items()}
+    grid, arm_points = _points(vary), _points(arms)
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, 8])))
     variants = []
     for point in grid:
         for _ in range(samples if disperse else 1):
-            drawn = {key: as_dispersion(how).variate(rng) for key, how in disperse.items()}
+            drawn = {key: law.variate(rng) for key, law in laws.items()}
             for arm in arm_points:
-                data = _lookup(bases[arm.get("profile")])
+                data = lookups[arm.get("profile")]
                 params = {**arm, **point}
                 for key, z in drawn.items():
-                    nominal = point.get(key, _base_value(data, key))
-                    params[key] = as_dispersion(disperse[key]).apply(nominal, z)
+                    params[key] = laws[key].apply(point.get(key, _base_value(data, key)), z)
                 variants.append({"id": f"v{len(variants) + 1:04d}", "params": params,
                                  "draw": len(variants) // len(arm_points)})  # fmt: skip
     return variants
+
+
+def _points(values: dict[str, list]) -> list[dict]:
+    """Every combination of ``values`` (one empty point when there is none)."""
+    return [dict(zip(values, combo, strict=True)) for combo in itertools.product(*values.values())]
 
 
 def _lookup(prof: Profile) -> dict:
