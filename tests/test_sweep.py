@@ -248,6 +248,11 @@ def test_a_signal_stops_the_workers_and_resume_is_identical(tmp_path, sig):
         ),
         ("disperse:\n  bench.mass_kg: '5%'\n", ":3:3: field 'disperse.bench.mass_kg'", "+-X%"),
         (
+            "vary:\n  design: [card, guessed]\n",
+            ":3:3: field 'vary.design'",
+            "design 'guessed' is not one of card, identified",
+        ),
+        (
             "vary:\n  references.swich.threshold_m: [0.2266]\n",
             ": field 'references.swich.threshold_m'",
             "Did you mean 'switch'",

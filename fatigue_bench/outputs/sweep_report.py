@@ -178,7 +178,7 @@ def arm_summary(table: pd.DataFrame) -> list[dict]:
     can follow the moves), the plants that cannot (counted apart, and how they fared),
     the variants that could not run and why, and the median, 95th percentile and largest
     of each statistic (of the plants that can follow)."""
-    from ..sweep.runs import ARMS
+    from ..sweep.values import ARMS
 
     arms = [k for k in ARMS if k in table]
     if not arms:
@@ -273,7 +273,7 @@ def _sn_section(sweep_dir: Path, table: pd.DataFrame, base: dict) -> str:
 def _figures(sweep_dir: Path, table: pd.DataFrame, spec, limits, metric: str) -> list[Path]:
     """The statistics against each varied and each dispersed key: a line (or a cloud)
     per grid point and arm; a dispersed key never makes a group."""
-    from ..sweep.runs import ARMS
+    from ..sweep.values import ARMS
 
     varied = [k for k in spec.vary if k in table and k not in ARMS]
     dispersed = [k for k in spec.disperse if k in table and k not in varied]

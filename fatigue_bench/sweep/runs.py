@@ -32,7 +32,7 @@ from ..sim.simulated import SimulatedBench
 from ..spec.statistics import HEADLINE
 from ..store.files import atomic_writer, write_json_atomic
 from ..store.rundir import RunFolder
-from .values import Dispersion, as_dispersion
+from .values import ARMS, Dispersion, as_dispersion, check_arm
 
 DONE = ("completed", "failed-acceptance")
 INTERRUPTED = "interrupted"
@@ -43,13 +43,6 @@ def _base_value(data: dict, key: str):
     for part in key.split("."):
         node = node[part]
     return node
-
-
-#: what a sweep may vary besides a profile's keys: the profile itself (a bundled name or
-#: a file), and what the controller is designed on (the card, or the card the variant's
-#: bench identifies first). Varied, they pair: every profile and design meets the same
-#: drawn plants.
-ARMS = {"profile": None, "design": ("card", "identified")}
 
 
 def build_variants(
@@ -103,11 +96,8 @@ def _lookup(prof: Profile) -> dict:
 
 def _arm_profiles(base: Profile, arms: dict[str, list], label: str) -> dict:
     """``{profile spec or None: profile}`` of the sweep's arms, their values checked."""
-    for value in arms.get("design", []):
-        if value not in ARMS["design"]:
-            raise InputError.single(
-                label, f"design '{value}' is not one of {', '.join(ARMS['design'])}"
-            )
+    for key, values in arms.items():
+        check_arm(key, values, label)
     out = {None: base}
     for spec in arms.get("profile", []):
         out[spec] = load_checked(str(spec))

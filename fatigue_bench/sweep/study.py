@@ -25,7 +25,7 @@ from pydantic import (
 from ..profile.errors import InputError, Problem
 from ..profile.loader import _mark_for
 from ..profile.yaml_source import load
-from .values import parse_dispersion, parse_values
+from .values import check_arm, parse_dispersion, parse_values
 
 Scalar = StrictBool | StrictInt | StrictFloat | str
 
@@ -75,6 +75,7 @@ def load_study(path: Path) -> tuple[Study, dict[str, list], dict[str, float]]:
             try:
                 if section == "vary":
                     grid[key] = val if isinstance(val, list) else parse(key, str(val))
+                    check_arm(key, grid[key])
                 else:
                     disp[key] = parse(val)
             except InputError as exc:

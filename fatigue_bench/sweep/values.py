@@ -11,7 +11,23 @@ import yaml
 
 from ..profile.errors import InputError
 
-__all__ = ["Dispersion", "as_dispersion", "parse_dispersion", "parse_values"]
+__all__ = ["ARMS", "Dispersion", "as_dispersion", "check_arm", "parse_dispersion",
+           "parse_values"]  # fmt: skip
+
+
+#: what a sweep may vary besides a profile's keys: the profile itself (a bundled name or
+#: a file), and what the controller is designed on (the card, or the card the variant's
+#: bench identifies first). Varied, they pair: every profile and design meets the same
+#: drawn plants.
+ARMS = {"profile": None, "design": ("card", "identified")}
+
+
+def check_arm(key: str, values: list, label: str = "--vary") -> None:
+    """An InputError when an arm's values are not among those it takes."""
+    valid = ARMS.get(key)
+    for value in values if valid else []:
+        if value not in valid:
+            raise InputError.single(label, f"{key} '{value}' is not one of {', '.join(valid)}")
 
 
 def parse_values(key: str, text: str) -> list:
