@@ -90,6 +90,15 @@ _StartPositionM = Annotated[
         help="Where the carriage waits for the host (default: the cycle's start).",
     ),
 ]
+_ServePlant = Annotated[
+    str | None,
+    typer.Option(
+        "--serve-plant",
+        metavar="PATH",
+        help="Serve only the simulated plant, on the Unix socket PATH, to a device's HAL "
+        "(the C device of device/: docs/porting.md); no link is served.",
+    ),
+]
 
 
 @app.command()
@@ -109,6 +118,7 @@ def emulate(
     start_position_m: _StartPositionM = None,
     allow_remote: _AllowRemote = False,
     insecure_no_key: _InsecureNoKey = False,
+    serve_plant: _ServePlant = None,
 ) -> None:
     """Serve PROFILE's simulated bench in real time over UDP (docs/hardware-link.md).
 
@@ -121,6 +131,9 @@ def emulate(
 
     prof = load_checked(profile)
     _check_start(prof, start_position_m)
+    if serve_plant is not None:
+        _serve_plant(prof, serve_plant, start_position_m, supply_drop_after_s, supply_drop_to_pa)
+        return
     host, port, key, warning = _where_to_serve(listen, allow_remote, insecure_no_key)
     options = EmulatorOptions(
         watchdog_periods=watchdog_periods, heartbeat_periods=heartbeat_periods, loss=loss,
@@ -148,6 +161,25 @@ def emulate(
         console.print(f"stopped (SIGTERM); {emu.late} late commands", highlight=False)
     finally:
         emu.close()
+
+
+def _serve_plant(prof, path: str, start_m, supply_drop_after_s, supply_drop_to_pa) -> None:
+    """``--serve-plant``: the plant alone, to a device's HAL, until stopped."""
+    from ..emulator.plant_server import PlantServer
+
+    try:
+        server = PlantServer(prof, path, start_m, supply_drop_after_s, supply_drop_to_pa)
+    except OSError as exc:
+        why = f"cannot serve on {path}: {exc.strerror}"
+        raise InputError.single("--serve-plant", why) from None
+    console.print(f"serving the plant on {server.path}", highlight=False)
+    signal.signal(signal.SIGTERM, _terminated)
+    try:
+        server.serve()
+    except (KeyboardInterrupt, _Terminated):
+        console.print(f"stopped after {server.k} periods", highlight=False)
+    finally:
+        server.close()
 
 
 class _Terminated(Exception):
