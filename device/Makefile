@@ -18,3 +18,7 @@ build/fbdevice: $(SRC) src/*.h
 clean:
 	rm -rf build
 .PHONY: clean
+
+build/fb_vectors: src/fb_vectors.c src/fb_step.c src/fb_wire.c src/*.h
+	mkdir -p build
+	$(CC) $(CFLAGS) $(FB_CFLAGS) -o $@ src/fb_vectors.c src/fb_step.c src/fb_wire.c -lcrypto -lm

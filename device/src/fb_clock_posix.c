@@ -35,9 +35,14 @@ void fb_clock_realtime(char *what, size_t n) {
     else
         snprintf(sched, sizeof sched, "SCHED_FIFO not granted (%s): ordinary scheduling",
                  strerror(errno));
+#if defined(__SANITIZE_ADDRESS__)
+    /* AddressSanitizer reserves terabytes of shadow memory: never lock it */
+    snprintf(memory, sizeof memory, "memory not locked (a sanitized build)");
+#else
     if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0)
         snprintf(memory, sizeof memory, "memory locked");
     else
         snprintf(memory, sizeof memory, "memory not locked (%s)", strerror(errno));
+#endif
     snprintf(what, n, "%s, %s", sched, memory);
 }

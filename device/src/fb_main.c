@@ -344,6 +344,7 @@ int main(int argc, char **argv) {
     io.dev = &dev;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
+    sa.sa_flags = SA_RESTART; /* the HAL's calls go on; the loop sees the stop */
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGTERM, &sa, NULL);
     printf("listening on %s\n", shown);
