@@ -188,14 +188,27 @@ def _session_frames(rng: random.Random, link: P.Link, session: int, job: Job, be
     commit[rng.randrange(len(commit))] = u32()
     words = [rng.choice((0.0, float("nan"), float("inf"), 1e308, rng.random())) for _ in range(160)]
     return [
-        link.pack(P.JOB_DATA, session, near(job_id), u32(), rng.choice((0, 1, 160, u32())), 0,
-                  *words),  # fmt: skip
+        link.pack(
+            P.JOB_DATA, session, near(job_id), u32(), rng.choice((0, 1, 160, u32())), 0, *words
+        ),  # fmt: skip
         link.pack(P.JOB_COMMIT, session, near(job_id), *commit),
-        link.pack(P.HEARTBEAT, session, near(beat),
-                  rng.getrandbits(3), near(job_id), rng.choice((seen, near(seen), u32())), 0),
+        link.pack(
+            P.HEARTBEAT,
+            session,
+            near(beat),
+            rng.getrandbits(3),
+            near(job_id),
+            rng.choice((seen, near(seen), u32())),
+            0,
+        ),
         link.pack(P.RESEND, session, rng.choice((0, 24, near(seen - seen % 24), u32())), 1),
-        link.pack(P.COMMAND, session, rng.choice((seen, near(seen), u32())), rng.getrandbits(3),
-                  rng.choice((0.1, -11.0, float("nan"), 1e300))),  # fmt: skip
+        link.pack(
+            P.COMMAND,
+            session,
+            rng.choice((seen, near(seen), u32())),
+            rng.getrandbits(3),
+            rng.choice((0.1, -11.0, float("nan"), 1e300)),
+        ),  # fmt: skip
         link.pack(P.HELLO, 0, 0, u32(), u32(), 0, rng.getrandbits(64), rng.getrandbits(64)),
         link.pack(P.BYE, rng.getrandbits(32), 0),
     ]
