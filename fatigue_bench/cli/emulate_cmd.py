@@ -166,6 +166,7 @@ def emulate(
 def _serve_plant(prof, path: str, start_m, supply_drop_after_s, supply_drop_to_pa) -> None:
     """``--serve-plant``: the plant alone, to a device's HAL, until stopped."""
     from ..emulator.plant_server import PlantServer
+    from ..link import realtime
 
     try:
         server = PlantServer(prof, path, start_m, supply_drop_after_s, supply_drop_to_pa)
@@ -173,6 +174,9 @@ def _serve_plant(prof, path: str, start_m, supply_drop_after_s, supply_drop_to_p
         why = f"cannot serve on {path}: {exc.strerror}"
         raise InputError.single("--serve-plant", why) from None
     console.print(f"serving the plant on {server.path}", highlight=False)
+    # the plant stands in for the bench's hardware: it answers within the device's period
+    granted = realtime.realtime_thread(realtime.DEVICE_PRIORITY)
+    console.print(f"real time: {granted}, {realtime.lock_memory()}", highlight=False)
     signal.signal(signal.SIGTERM, _terminated)
     try:
         server.serve()
