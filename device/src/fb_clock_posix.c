@@ -3,6 +3,7 @@
 #include <errno.h>
 #include <sched.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
 #include <time.h>
@@ -28,6 +29,12 @@ void fb_clock_sleep_until(int64_t t_ns) {
 void fb_clock_realtime(char *what, size_t n) {
     struct sched_param sp;
     char sched[96], memory[96];
+    const char *no = getenv("FATIGUE_BENCH_NO_REALTIME");
+    if (no != NULL && *no != '\0' && strcmp(no, "0") != 0) {
+        snprintf(what, n, "normal priority, memory not locked (not asked: "
+                          "FATIGUE_BENCH_NO_REALTIME is set)");
+        return;
+    }
     memset(&sp, 0, sizeof sp);
     sp.sched_priority = FB_PRIORITY;
     if (sched_setscheduler(0, SCHED_FIFO, &sp) == 0)

@@ -35,6 +35,8 @@
 #define SPIN_NS 300000
 /* device-executed: datagrams taken before the step, at most (the rest after the command) */
 #define BEFORE_STEP 8
+/* device-executed: datagrams taken after the command in any case (a job's chunks, commit) */
+#define AFTER_STEP 32
 #define EXIT_USAGE 2
 
 static volatile sig_atomic_t stop_asked;
@@ -300,12 +302,16 @@ static int serve(link_io *io, fb_hal *hal, int64_t period_ns) {
             st = d->status | sensed;
             n = fb_device_telemetry(d, st, job, row, (uint64_t)(sampled - t0) / 1000, meas,
                                     io->out);
-            send_to(io, io->out, n, &io->peer);
+            if (fb_device_open(d)) send_to(io, io->out, n, &io->peer); /* a BYE may have come */
             fb_device_end_period(d);
             if (fb_hal_write(hal, d->u) != 0) return fail(hal, d, "write");
             /* the step's command was due 0.8 T after the sample: an overrun is late */
             if (fb_clock_now_ns() - sampled > period_ns * 4 / 5) d->late++;
-            while (fb_clock_now_ns() < t0 + (int64_t)(k + 1) * period_ns && take_one(io, k)) {
+            /* then the rest: a few datagrams in any case (a device behind its clock must
+             * not starve a job's upload), more while the period lasts */
+            for (n = 0; (n < AFTER_STEP || fb_clock_now_ns() < t0 + (int64_t)(k + 1) * period_ns)
+                        && take_one(io, k);
+                 n++) {
             }
         } else {
             n = fb_device_sensor(d, k, sensed, (uint64_t)(sampled - t0) / 1000, meas, io->out);

@@ -96,6 +96,7 @@ def report_input_error(exc: InputError) -> None:
 
 def _register() -> None:
     from . import (  # noqa: F401  (the commands register themselves)
+        conformance_cmd,
         design_cmd,
         emulate_cmd,
         identify_cmd,

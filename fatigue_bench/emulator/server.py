@@ -182,7 +182,8 @@ class Emulator:
             if dev.executes:  # the device runs the controller step itself
                 self._drain(k)
                 job, row = dev.execute(meas, supply)
-                if dev.telemetry.add(dev.status | supply, job, row, t_us, meas, dev.u):
+                added = dev.telemetry.add(dev.status | supply, job, row, t_us, meas, dev.u)
+                if added and dev.open:  # (a BYE taken in the drain may have ended it)
                     k0 = dev.telemetry.k - P.TELEMETRY_SAMPLES
                     ignored = dev.counters.ignored
                     self._emit(dev.telemetry.frame(dev.slink, dev.session, k0, dev.late, ignored))

@@ -23,8 +23,20 @@ HOW_TO = (
 )
 
 
+#: set to 1, no process of ours asks for real-time priority or locked memory (the C
+#: device too): for tests and experiments beside a measurement that must have the machine's
+#: real-time slots to itself
+NO_REALTIME_ENV = "FATIGUE_BENCH_NO_REALTIME"
+
+
+def _declined() -> bool:
+    return os.environ.get(NO_REALTIME_ENV, "") not in ("", "0")
+
+
 def realtime_thread(priority: int) -> str:
     """Give the calling thread ``SCHED_FIFO`` at ``priority``; what was granted, in words."""
+    if _declined():
+        return f"normal priority (not asked: {NO_REALTIME_ENV} is set)"
     if not hasattr(os, "sched_setscheduler"):
         return "normal priority (this system has no SCHED_FIFO)"
     try:
@@ -36,6 +48,8 @@ def realtime_thread(priority: int) -> str:
 
 def lock_memory() -> str:
     """Lock the process's memory, now and to come; what was granted, in words."""
+    if _declined():
+        return f"memory not locked (not asked: {NO_REALTIME_ENV} is set)"
     name = ctypes.util.find_library("c")
     if name is None:
         return "memory not locked (no C library found)"
