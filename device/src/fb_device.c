@@ -368,11 +368,17 @@ static void heartbeat(fb_device *d, uint32_t seq, const unsigned char *p) {
     uint32_t flags = fb_u32(p), job = fb_u32(p + 4);
     int64_t seen = fb_u32(p + 8), now = (int64_t)(uint32_t)d->tk;
     int running;
+#ifdef FB_BREAK_HEARTBEAT /* deliberately broken (the conformance suite's tests): replays held */
+    d->newest = -1;
+#endif
     if ((int64_t)seq <= d->newest) {
         d->counters.stale++;
         return;
     }
     running = (flags & FB_FL_RUN) && (flags & FB_FL_ENABLE) && !(flags & FB_FL_ESTOP);
+#ifdef FB_BREAK_HEARTBEAT
+    seen = now;
+#endif
     if (running && !(now - d->heartbeat_periods <= seen && seen <= now)) {
         d->counters.stale++;
         return;
@@ -390,7 +396,9 @@ static int stale_at_sight(const fb_device *d, const unsigned char *b, size_t n) 
     if (n < FB_HEADER_SIZE + 8 || !fb_read_header(b, n, &h)) return 0;
     if (h.magic != FB_MAGIC || h.version != FB_VERSION || h.session != d->session) return 0;
     if (h.kind == FB_COMMAND && d->mode == FB_MODE_HOST) return (int64_t)h.seq < d->newest;
+#ifndef FB_BREAK_HEARTBEAT
     if (h.kind == FB_HEARTBEAT && d->mode == FB_MODE_DEVICE) return (int64_t)h.seq <= d->newest;
+#endif
     if (h.kind == FB_JOB_DATA) return job_has(d, h.seq, fb_u32(b + 12), fb_u32(b + 16));
     return 0;
 }
@@ -493,6 +501,9 @@ static size_t hello(fb_device *d, const unsigned char *b, const fb_addr *addr, u
     fresh = cookie != 0 && !cookie_used(d, cookie) &&
             (cookie == cookie_for(d, addr, nonce, epoch) ||
              cookie == cookie_for(d, addr, nonce, epoch - 1));
+#ifdef FB_BREAK_COOKIE /* deliberately broken (the conformance suite's tests): any cookie */
+    fresh = cookie != 0;
+#endif
     if (busy || !fresh || !use_cookie(d, cookie, epoch)) {
         fb_write_header(out, FB_CHALLENGE, 0, 0);
         fb_put_u32(out + 12, busy ? FB_CH_BUSY : 0);
@@ -536,6 +547,9 @@ size_t fb_device_receive(fb_device *d, const unsigned char *data, size_t n, cons
                          uint64_t k, unsigned char *out) {
     fb_header h;
     int from_host = fb_device_open(d) && same_addr(addr, &d->peer);
+#ifdef FB_BREAK_ADDRESS /* deliberately broken (the conformance suite's tests): any address */
+    from_host = fb_device_open(d);
+#endif
     if (from_host && stale_at_sight(d, data, n)) {
         d->counters.stale++; /* dropped before its MAC is even checked */
         return 0;
@@ -564,6 +578,9 @@ void fb_device_end_period(fb_device *d) {
     }
     d->got = 0;
     limit = d->mode == FB_MODE_DEVICE ? d->heartbeat_periods : d->watchdog_periods;
+#ifdef FB_BREAK_WATCHDOG /* deliberately broken (the conformance suite's tests): none */
+    if (d->mode == FB_MODE_HOST) limit = 1 << 30;
+#endif
     if (d->quiet >= limit) fb_device_safe_state(d, FB_ST_WATCHDOG);
     d->silent++;
     if (d->silent >= d->session_timeout) close_session(d);

@@ -113,6 +113,9 @@ int fb_check(const fb_key *key, const unsigned char *b, size_t n, fb_header *h) 
     if (key->len == 0) return 1;
     fb_hmac(key->key, key->len, b, body, mac);
     for (i = 0; i < FB_MAC_SIZE; i++) diff |= (unsigned)(mac[i] ^ b[body + i]); /* constant time */
+#ifdef FB_BREAK_MAC /* a deliberately broken device, for the conformance suite's own tests */
+    diff = 0;
+#endif
     return diff == 0;
 }
 

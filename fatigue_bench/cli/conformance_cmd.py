@@ -68,8 +68,7 @@ def conformance(
 
     def line(r) -> None:
         mark = {"held": "held  ", "broken": "BROKEN", "not applicable": "n/a   "}[r.verdict]
-        again = " (on a second try)" if r.tries == 2 and r.verdict == "held" else ""
-        console.print(f"  {r.obligation.id:<4} {mark}  {r.obligation.text}: {r.figure}{again}",
+        console.print(f"  {r.obligation.id:<4} {mark}  {r.obligation.text}: {r.figure}",
                       highlight=False, soft_wrap=True)  # fmt: skip
 
     wanted = {x.strip() for x in only.split(",")} if only else None

@@ -215,13 +215,23 @@ class Client:
 
     def upload(self, job: Job, job_id: int, skip: tuple[int, ...] = (),
                commit: tuple | None = None) -> tuple[int, int] | None:  # fmt: skip
-        """Send a job's chunks (but the ``skip`` ones) and its commit; JOB_READY's (state,
-        detail), or None when it did not answer."""
-        for i, f in enumerate(job.frames(self.link, self.session, job_id)):
-            if i not in skip:
-                self.send(f)
-                if i % 32 == 31:
-                    time.sleep(0.001)  # a burst no longer than a socket's buffer
-        self.send(self.link.pack(P.JOB_COMMIT, self.session, job_id, *(commit or job.commit())))
-        got = self.frame((P.JOB_READY,), WAIT_S)
-        return tuple(got[0].payload) if got else None
+        """Send a job's chunks (but the ``skip`` ones) and its commit, and again from the
+        first missing word while the device says it is incomplete (as a host does: a
+        datagram lost on the way is not the device's fault); JOB_READY's (state, detail),
+        or None when it did not answer."""
+        frames = job.frames(self.link, self.session, job_id)
+        first, answer = 0, None
+        for _ in range(5):
+            for i, f in enumerate(frames):
+                if i not in skip and (i + 1) * P.JOB_WORDS > first:
+                    self.send(f)
+                    if i % 16 == 15:
+                        time.sleep(0.002)  # a burst no longer than a socket's buffer
+            self.send(self.link.pack(P.JOB_COMMIT, self.session, job_id,
+                                     *(commit or job.commit())))  # fmt: skip
+            got = self.frame((P.JOB_READY,), WAIT_S)
+            answer = tuple(got[0].payload) if got else None
+            if skip or answer is None or answer[0] != 1:  # INCOMPLETE: send again from there
+                return answer
+            first = answer[1]
+        return answer

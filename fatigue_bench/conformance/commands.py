@@ -147,6 +147,10 @@ def replayed_command(t: Target):
     c.enable(0.0)
     s = c.latest()
     captured = c.command(s.seq, P.FL_ENABLE | P.FL_ESTOP, 0.0)  # a stop, then replayed
+    for _ in range(50):  # until it is acknowledged
+        f = c.sensor()
+        if f is None or f.status & P.ST_ESTOP:
+            break
     c.enable(0.0)  # a disable resets the latch; enabled again
     before = c.answer(P.FL_ENABLE, 0.0, 3)[-1]
     for _ in range(5):
@@ -160,15 +164,28 @@ def replayed_command(t: Target):
 
 
 def _bad_command(t: Target, u: float) -> tuple[bool, str]:
+    """Answer the newest frame with ``u`` until the device reports it (a command that
+    came too late for its sample counts for nothing, bad or not)."""
     c = _session(t)
     c.enable(0.0)
-    s = c.latest()
-    c.command(s.seq, P.FL_ENABLE, u)
-    frames = [c.sensor() for _ in range(5)]
+    hit, sent = None, None
+    for _ in range(30):
+        s = c.latest()
+        if s is None:
+            break
+        if s.status & BAD == BAD:
+            hit = s
+            break
+        if not s.status & P.ST_ENABLED:
+            c.enable(0.0)
+            continue
+        sent = s
+        c.command(s.seq, P.FL_ENABLE, u)
     c.close()
-    hit = next((f for f in frames if f and f.status & BAD == BAD), None)
     ok = hit is not None and not hit.status & P.ST_ENABLED
-    return ok, f"fault and bad-command bits after {hit.seq - s.seq} periods" if hit else "obeyed"
+    return ok, f"fault and bad-command bits {hit.seq - sent.seq} periods after it" if ok else (
+        "obeyed"
+    )
 
 
 @obligation("C5", "commands", "a command beyond u_max sends the device to its safe state with "
@@ -254,8 +271,10 @@ def watchdog(t: Target):
     c.close()
     if s is None or trip is None:
         return held(False, "never tripped")
+    # the last command sent may have come too late for its sample (then the device took an
+    # earlier one): a few periods either way
     n = trip.seq - last
-    ok = t.watchdog_periods <= n <= t.watchdog_periods + 3 and not trip.status & P.ST_ENABLED
+    ok = abs(n - t.watchdog_periods) <= 3 and not trip.status & P.ST_ENABLED
     return held(ok, f"tripped {n} periods after the last command (configured "
                 f"{t.watchdog_periods})")  # fmt: skip
 

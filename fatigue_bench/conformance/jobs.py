@@ -91,7 +91,7 @@ def runs_rows(t: Target):
     c = _device(t)
     j = job(300, y=_here(c))
     ready = c.upload(j, 1)
-    s = _samples(c.run(1, 0.6))
+    s = _samples(c.run(1, 1.0))
     c.close()
     ran = s[s["job"] == 1]
     rows = ran["row"][ran["row"] >= 0]
@@ -108,7 +108,7 @@ def same_step(t: Target):
     c = _device(t)
     j = job(300, y=_here(c))
     c.upload(j, 1)
-    s = _samples(c.run(1, 0.6))
+    s = _samples(c.run(1, 1.0))
     c.close()
     ran = s[(s["job"] == 1) & (s["row"] >= 0)]
     if len(ran) != 300:

@@ -37,7 +37,7 @@ def run_one(o: Obligation, t: Target, tries: int = 2) -> Result:
     machine is not the device's fault), and reported broken only when broken twice."""
     if o.keyed_only and not t.key:
         return Result(o, "not applicable", "an unkeyed link", 0.0, 0)
-    t0, attempt = time.monotonic(), 0
+    t0, attempt, first = time.monotonic(), 0, ""
     while attempt < tries:
         attempt += 1
         try:
@@ -48,10 +48,14 @@ def run_one(o: Obligation, t: Target, tries: int = 2) -> Result:
         time.sleep(0.05)  # the probe's session is over before the next one starts
         if verdict == "held":
             break
+        first = first or figure
+    if verdict == "held" and first:
+        figure += f" (broken on the first try: {first})"
     return Result(o, verdict, figure, time.monotonic() - t0, attempt)
 
 
 def run_all(t: Target, only: set[str] | None = None, report=None) -> list[Result]:
+    jobs.job(1)  # the jobs' controller, designed now: a probe's session must not wait on it
     results = []
     for o in OBLIGATIONS:
         if only and o.id not in only and o.family not in only:

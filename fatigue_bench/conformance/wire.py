@@ -19,6 +19,17 @@ def _session(t: Target, mode: int = P.MODE_HOST) -> Client:
     return c
 
 
+def _refused(c: Client, f: P.Frame | None, nonce: int, cookie: int) -> bool:
+    """Whether ``f`` answers with a fresh challenge (neither a session nor "busy"); a
+    session a broken device opened anyway is closed again, so that the next probe finds
+    the device free."""
+    if f is not None and f.kind == P.WELCOME:
+        link = c.shared.for_session(nonce, cookie, f.session)
+        c.send(link.pack(P.BYE, f.session, 0))
+        return False
+    return f is not None and f.kind == P.CHALLENGE and not f.payload[0] & P.CH_BUSY
+
+
 @obligation("W1", "wire", "a HELLO is answered with a CHALLENGE: the nonce, a new cookie, "
             "the device's period")  # fmt: skip
 def hello_challenge(t: Target):
@@ -109,21 +120,21 @@ def replayed_hello(t: Target):
     time.sleep(0.02)
     c.send(captured)
     got = c.frame((P.CHALLENGE, P.WELCOME), 0.5)
+    ok = _refused(c, got[0] if got else None, c.nonce, c.cookie)
+    c.session = 0
     c.close()
     kind = {None: "nothing", P.CHALLENGE: "a CHALLENGE", P.WELCOME: "a WELCOME"}
-    return held(got is not None and got[0].kind == P.CHALLENGE, kind[got[0].kind if got else None])
+    return held(ok, kind[got[0].kind if got else None])
 
 
 @obligation("H3", "handshake", "a guessed cookie gets a CHALLENGE, never a session")
 def guessed_cookie(t: Target):
     c = Client(t)
-    nonce = P.new_nonce()
-    f = c.ask(nonce, int.from_bytes(os.urandom(8), "little") | 1)
+    nonce, guess = P.new_nonce(), int.from_bytes(os.urandom(8), "little") | 1
+    f = c.ask(nonce, guess)
+    ok = _refused(c, f, nonce, guess)
     c.close()
-    return held(
-        f is not None and f.kind == P.CHALLENGE,
-        "a CHALLENGE" if f is not None and f.kind == P.CHALLENGE else "opened",
-    )
+    return held(ok, "a CHALLENGE" if ok else "opened" if f and f.kind == P.WELCOME else "busy")
 
 
 @obligation("H4", "handshake", "a cookie opens a session only from the address it was given to")
@@ -132,11 +143,10 @@ def cookie_bound_to_address(t: Target):
     nonce = P.new_nonce()
     f = a.ask(nonce)
     g = b.ask(nonce, f.payload[4]) if f is not None else None
+    ok = f is not None and _refused(b, g, nonce, f.payload[4])
     a.close()
     b.close()
-    return held(g is not None and g.kind == P.CHALLENGE,
-                "another address got a CHALLENGE" if g is not None and g.kind == P.CHALLENGE
-                else "another address opened a session")  # fmt: skip
+    return held(ok, "another address got a CHALLENGE" if ok else "another address opened one")
 
 
 @obligation("H5", "handshake", "a cookie expires: one older than two epochs (2 s) opens nothing")
@@ -146,8 +156,8 @@ def cookie_expires(t: Target):
     f = c.ask(nonce)
     time.sleep(2.1)
     g = c.ask(nonce, f.payload[4]) if f is not None else None
+    ok = f is not None and _refused(c, g, nonce, f.payload[4])
     c.close()
-    ok = g is not None and g.kind == P.CHALLENGE
     return held(ok, "refused after 2.1 s" if ok else "opened after 2.1 s")
 
 
@@ -157,6 +167,7 @@ def busy(t: Target):
     a, b = _session(t), Client(t)
     before = a.latest()
     f = b.ask(P.new_nonce())
+    time.sleep(0.01)  # a few periods: the count shows in the frames that follow
     after = a.latest()
     a.close()
     b.close()
