@@ -22,9 +22,9 @@ from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.control.layout import CONST, REF, STATE
 from fatigue_bench.device import build, vectors
 from fatigue_bench.device.header import header
+from fatigue_bench.drive.limits import limit_values
 from fatigue_bench.link import protocol as P
 from fatigue_bench.link.job import Job
-from fatigue_bench.link.limits import limit_values
 from fatigue_bench.plant.params import N_PARAMS
 from fatigue_bench.plant.sensors import N_MEAS
 

@@ -19,10 +19,10 @@ from fatigue_bench.campaign import assembly
 from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.control.record import REC
 from fatigue_bench.control.step import controller_step
+from fatigue_bench.drive.limits import limit_values
 from fatigue_bench.emulator.device import DeviceSession
 from fatigue_bench.link import protocol as P
 from fatigue_bench.link.job import INCOMPLETE, READY, REFUSED, Job, JobAssembly
-from fatigue_bench.link.limits import limit_values, limits_config
 from fatigue_bench.link.replay import replay
 from fatigue_bench.link.rt_layout import STOP_POSITION
 
@@ -167,7 +167,7 @@ def test_the_hosts_replay_finds_a_device_that_does_not_run_the_shared_step(ctl):
     u_dev, st = np.zeros(n), ctl.st.copy()
     for k in range(n):
         u_dev[k] = controller_step(st, meas[k].copy(), ctl.refs[k], ctl.c, ctl.p_nom)
-    cfg = limits_config(limit_values(load_checked(LINK).safety))
+    cfg = limit_values(load_checked(LINK).safety)
     rec = np.zeros((n, REC.size))
     rows, row = ctl.refs[:n], np.arange(n)
 

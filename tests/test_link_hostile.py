@@ -17,6 +17,7 @@ import pytest
 
 from fatigue_bench.campaign import assembly
 from fatigue_bench.campaign.inputs import load_checked
+from fatigue_bench.drive.limits import limit_values
 from fatigue_bench.emulator.device import RESENDS_PER_PERIOD
 from fatigue_bench.link import protocol as P
 from fatigue_bench.link.host import stop_text
@@ -31,7 +32,6 @@ from fatigue_bench.link.job import (
     Job,
     step_layout_id,
 )
-from fatigue_bench.link.limits import limit_values
 from fatigue_bench.link.rt_layout import BOX, LB, STOP_LINK_LOST
 
 from .support.cli import cli

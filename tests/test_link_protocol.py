@@ -12,12 +12,12 @@ import math
 import numpy as np
 import pytest
 
+from fatigue_bench.drive.limits import breach
 from fatigue_bench.emulator.device import DeviceSession
 from fatigue_bench.emulator.server import bind_warning
 from fatigue_bench.link import protocol as P
 from fatigue_bench.link import wire as W
 from fatigue_bench.link.host import device_stop
-from fatigue_bench.link.limits import breach
 from fatigue_bench.link.rt_layout import BOX, CFG, LB, LC
 from fatigue_bench.link.rt_loop import _advance_window, _classify
 
@@ -329,9 +329,7 @@ def test_the_host_takes_no_frame_that_runs_further_ahead_than_the_clock_allows()
 
 
 def test_the_safety_limits_on_the_sensed_signals():
-    cfg = np.zeros(CFG.size)
-    cfg[LC.position_min], cfg[LC.position_max] = -0.245, 0.245
-    cfg[LC.max_pressure], cfg[LC.max_load], cfg[LC.max_following] = 7.5e5, 1500.0, 0.06
+    cfg = np.array([-0.245, 0.245, 7.5e5, 1500.0, 0.06])  # drive/limits.py's LIMITS order
     ok = np.array([0.0, 4e5, 4e5, 100.0])
     assert breach(cfg, ok, 0.0, True) == (0, 0.0)
     for meas, code in (

@@ -21,7 +21,7 @@ int fb_device_init(fb_device *d, const fb_key *shared, uint32_t period_us, doubl
     d->newest = -1;
     d->next_row = -1;
     d->mode = FB_MODE_HOST;
-    d->ring = calloc(FB_HISTORY, sizeof *d->ring);
+    d->ring = calloc(FB_DEVICE_HISTORY, sizeof *d->ring);
     if (d->ring == NULL) return -1;
     if (RAND_bytes(d->secret, sizeof d->secret) != 1) return -1;
     return 0;
@@ -258,7 +258,7 @@ static size_t telemetry_frame(fb_device *d, uint64_t k0, unsigned char *out) {
     unsigned char *b;
     int i;
     if (k0 % FB_TELEMETRY_SAMPLES || k0 + FB_TELEMETRY_SAMPLES > d->tk ||
-        (d->tk > FB_HISTORY && k0 < d->tk - FB_HISTORY))
+        (d->tk > FB_DEVICE_HISTORY && k0 < d->tk - FB_DEVICE_HISTORY))
         return 0;
     fb_write_header(out, FB_TELEMETRY, d->session, (uint32_t)k0);
     fb_put_u32(out + 12, FB_TELEMETRY_SAMPLES);
@@ -267,7 +267,7 @@ static size_t telemetry_frame(fb_device *d, uint64_t k0, unsigned char *out) {
     fb_put_u32(out + 24, 0);
     fb_put_u32(out + 28, 0);
     for (i = 0; i < FB_TELEMETRY_SAMPLES; i++) {
-        const fb_sample *s = &d->ring[(k0 + (uint64_t)i) % FB_HISTORY];
+        const fb_sample *s = &d->ring[(k0 + (uint64_t)i) % FB_DEVICE_HISTORY];
         b = out + FB_HEADER_SIZE + FB_TELEMETRY_HEAD + i * FB_SAMPLE_SIZE;
         fb_put_u32(b, s->status);
         fb_put_u32(b + 4, s->job);
@@ -284,7 +284,7 @@ static size_t telemetry_frame(fb_device *d, uint64_t k0, unsigned char *out) {
 
 size_t fb_device_telemetry(fb_device *d, uint32_t status, uint32_t job, int32_t row,
                            uint64_t t_us, const double *meas, unsigned char *out) {
-    fb_sample *s = &d->ring[d->tk % FB_HISTORY];
+    fb_sample *s = &d->ring[d->tk % FB_DEVICE_HISTORY];
     s->status = status;
     s->job = job;
     s->row = row;

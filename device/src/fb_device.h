@@ -17,6 +17,9 @@
 #define FB_RESENDS_PER_PERIOD 16  /* RESENDs answered in one period at most */
 #define FB_USED_COOKIES 64        /* cookies remembered as used (two epochs' worth) */
 #define FB_FRAME_MAX 1400         /* the largest frame, keyed */
+#ifndef FB_DEVICE_HISTORY         /* telemetry samples kept for resends (-D to shorten) */
+#define FB_DEVICE_HISTORY FB_HISTORY
+#endif
 
 /* A peer's address, as the network stack gives it (compared byte for byte). */
 typedef struct {
@@ -82,7 +85,7 @@ typedef struct {
     int64_t next_row;
     double st[S_SIZE];
     double limits[L_SIZE];
-    /* telemetry: the last FB_HISTORY samples */
+    /* telemetry: the last FB_DEVICE_HISTORY samples */
     fb_sample *ring;
     uint64_t tk;
 } fb_device;

@@ -36,7 +36,7 @@ REFUSED = 2
 def _parts() -> tuple:
     from ..campaign import assembly  # noqa: PLC0415  (a profile's controller, built once)
     from ..campaign.inputs import load_checked  # noqa: PLC0415
-    from ..link.limits import limit_values  # noqa: PLC0415
+    from ..drive.limits import limit_values  # noqa: PLC0415
 
     prof = load_checked("smoke")
     ctl = assembly.controller(prof)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from . import commands, jobs, wire  # noqa: F401  (they register their obligations)
 from .client import Client, Target
-from .registry import FAMILIES, OBLIGATIONS, Obligation
+from .registry import FAMILIES, OBLIGATIONS, Obligation  # noqa: F401  (FAMILIES: for readers)
 
 
 @dataclass(frozen=True)
@@ -89,5 +89,12 @@ def junit(results: list[Result], target: str, path: Path) -> None:
     ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
 
 
-def families() -> dict[str, str]:
-    return FAMILIES
+def markdown(results: list[Result], target: str) -> str:
+    """The results as the table docs/conformance.md quotes."""
+    held_n = sum(r.verdict == "held" for r in results)
+    lines = [f"{held_n} of {len(results)} obligations held by {target}.", ""]
+    lines += ["| id | family | obligation | verdict | figure |", "|---|---|---|---|---|"]
+    for r in results:
+        o = r.obligation
+        lines.append(f"| {o.id} | {o.family} | {o.text} | {r.verdict} | {r.figure} |")
+    return "\n".join(lines) + "\n"

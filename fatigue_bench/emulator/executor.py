@@ -13,6 +13,7 @@ import numpy as np
 
 from ..control.layout import R, S
 from ..control.step import controller_step
+from ..drive.limits import breach
 from ..link import protocol as P
 from ..link.job import (
     HISTORY,
@@ -26,7 +27,6 @@ from ..link.job import (
     JobAssembly,
     pack_telemetry,
 )
-from ..link.limits import breach, limits_config
 
 
 class Executor:
@@ -37,7 +37,7 @@ class Executor:
         self.job_id = 0
         self.next_row = -1  # the row to run next; -1: holding on the last one
         self.st: np.ndarray | None = None
-        self.cfg = limits_config(np.zeros(len(LIMITS)))
+        self.lim = np.zeros(len(LIMITS))
         self.meas = np.zeros(4)
 
     @property
@@ -91,7 +91,7 @@ class Executor:
         if job.take_state or self.st is None:
             self.st = job.st.copy()
         self.job, self.job_id, self.next_row = job, job_id, 0
-        self.cfg = limits_config(job.limits)
+        self.lim = job.limits
 
     def halt(self) -> None:
         """The safe state: no more steps (the state is kept as it was)."""
@@ -105,7 +105,7 @@ class Executor:
         ref = job.rows[row] if row >= 0 else job.rows[-1]
         self.meas[:] = meas
         u = controller_step(self.st, self.meas, ref, job.c, job.p_nom)
-        code, _ = breach(self.cfg, self.meas, ref[R.y_d], self.st[S.mode] < 0.5)
+        code, _ = breach(self.lim, self.meas, ref[R.y_d], self.st[S.mode] < 0.5)
         if row >= 0:
             self.next_row = row + 1 if row + 1 < len(job.rows) else -1
         return u, row, code

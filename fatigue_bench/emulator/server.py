@@ -22,9 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..campaign import assembly
+from ..drive.limits import limit_values
 from ..link import protocol as P
 from ..link.job import Job
-from ..link.limits import limit_values
 from ..plant.sensors import M_F, M_PN, M_PP, M_Y, N_MEAS
 from ..profile.schema import Profile
 from ..sim.served import ServedPlant

@@ -21,6 +21,7 @@ import numpy as np
 from ..campaign.backend import BenchUnavailable
 from ..control.controller import Controller
 from ..control.record import REC
+from ..drive.limits import limit_values
 from . import protocol as P
 from . import rt_layout as L
 from .host import (
@@ -33,7 +34,6 @@ from .host import (
     stop_text,
 )
 from .job import INCOMPLETE, READY, Job
-from .limits import limit_values, limits_config
 from .replay import replay
 from .supervisor import Supervisor
 
@@ -51,8 +51,10 @@ class DeviceExecutedBench(LinkedBench):
 
     def connect(self, controller: Controller) -> None:
         self._controller = controller
-        self.cfg = limits_config(limit_values(self.profile.safety))
-        self.cfg[L.LC.period_ns] = controller.reference.dt * 1e9
+        self.cfg = np.zeros(L.CFG.size)
+        c = L.LC
+        self.cfg[c.position_min : c.max_following + 1] = limit_values(self.profile.safety)
+        self.cfg[c.period_ns] = controller.reference.dt * 1e9
         self.box = np.zeros(L.BOX.size)
         self.st = controller.st.copy()
         self.rest = controller.refs[0].copy()
@@ -141,7 +143,7 @@ class DeviceExecutedBench(LinkedBench):
         rec = rec if rec is not None else np.zeros((1, REC.size))
         ctl = self._controller
         i, code, value = replay(meas, s["u"].copy(), row, rows, self.rest, self.st, ctl.c,
-                                ctl.p_nom, self.cfg, rec)  # fmt: skip
+                                ctl.p_nom, self.cfg[L.LC.position_min :], rec)  # fmt: skip
         ran = row[:i] >= 0
         self._times[row[:i][ran]] = s["t_us"][:i][ran]
         done = int(row[i - 1]) + 1 if i and row[i - 1] >= 0 else done

@@ -14,7 +14,6 @@ the bench at rest under control while the runner writes the cycle away.
 
 from __future__ import annotations
 
-import math
 import socket
 import struct
 import threading
@@ -26,8 +25,9 @@ from ..campaign.backend import Bench, BenchStop, BenchUnavailable
 from ..control.controller import Controller
 from ..control.layout import REF, R
 from ..control.record import REC, clear_truth
+from ..drive.homing import homing_rows, longest_homing
+from ..drive.limits import breach_text
 from ..profile.schema import Profile
-from ..references.motion import DoubleS
 from . import protocol as P
 from . import realtime, wire
 from . import rt_layout as L
@@ -53,10 +53,6 @@ DEVICE_STOPS = (
 ARM_FRAMES = 200
 #: and acknowledge an emergency stop within this many frames
 ACK_FRAMES = 100
-# homing, before the first cycle of a session: a double-S from where the carriage is to
-# the cycle's start at this share of the profile's speed and acceleration, then a rest
-HOMING_SHARE = 0.5
-SETTLE_S = 0.3
 #: how long the device may take to answer the HELLO, and how often it is said again
 CONNECT_TIMEOUT_S, HELLO_EVERY_S = 5.0, 0.05
 JUMP_SLACK = 10  # frames a sample number may run ahead of the time elapsed
@@ -65,31 +61,6 @@ JUMP_SLACK = 10  # frames a sample number may run ahead of the time elapsed
 def _key_array(key: bytes | None) -> np.ndarray:
     """A key as the compiled loops take it (empty: an unkeyed link)."""
     return np.frombuffer(key, np.uint8).copy() if key else np.zeros(0, np.uint8)
-
-
-def _motion_rows(rest: np.ndarray, y, v=0.0, a=0.0, j=0.0) -> np.ndarray:
-    """Copies of the reference row ``rest`` with the motion references ``y_d, v_d, a_d, j_d``
-    set (scalars or arrays, one row per value of ``y``)."""
-    y = np.atleast_1d(np.asarray(y, dtype=float))
-    rows = np.repeat(rest[None, :], y.size, axis=0)
-    rows[:, R.y_d], rows[:, R.v_d], rows[:, R.a_d], rows[:, R.j_d] = y, v, a, j
-    return rows
-
-
-def homing_rows(rest: np.ndarray, y0: float, profile: Profile, dt: float) -> np.ndarray:
-    """The rows that bring the carriage from ``y0`` to ``rest``'s position: a double-S at
-    ``HOMING_SHARE`` of the profile's speed and acceleration, then ``SETTLE_S`` at rest."""
-    start = float(rest[R.y_d])
-    pos = profile.references.position
-    dist = abs(start - y0)
-    moving = np.empty((0, rest.size))
-    if dist > 1e-7:
-        # triangular acceleration (j = a^2/v): a move of d reaches v <= sqrt(a d / 2)
-        a = HOMING_SHARE * pos.a_max_m_s2
-        v = min(HOMING_SHARE * pos.v_max_m_s, 0.999 * math.sqrt(a * dist / 2))
-        move = DoubleS(y0, start, v, a, a * a / v)
-        moving = _motion_rows(rest, *move.sample(np.arange(0.0, move.duration_s, dt)))
-    return np.vstack([moving, _motion_rows(rest, np.full(round(SETTLE_S / dt), start))])
 
 
 def device_stop(status: int) -> str:
@@ -103,13 +74,6 @@ def stop_text(box: np.ndarray, safety, host: str, heard: str = "sensor frame") -
     code, value, status = int(box[L.LB.stop]), box[L.LB.stop_value], int(box[L.LB.stop_status])
     s = safety
     texts = {
-        L.STOP_POSITION: f"position {value * 1e3:.1f} mm outside the window "
-        f"[{s.position_min_m * 1e3:g}, {s.position_max_m * 1e3:g}] mm",
-        L.STOP_PRESSURE: f"chamber pressure {value / 1e5:.2f} bar above "
-        f"{s.max_pressure_pa / 1e5:g} bar",
-        L.STOP_LOAD: f"load {value:.0f} N above {s.max_contact_force_n:g} N",
-        L.STOP_FOLLOWING: f"following error {value * 1e3:.1f} mm above "
-        f"{s.max_following_error_m * 1e3:g} mm",
         L.STOP_LOST: f"{value:.0%} of the last 100 sensor frames lost "
         f"(limit {s.max_lost_fraction:.0%})",
         L.STOP_DEVICE: device_stop(status),
@@ -117,7 +81,9 @@ def stop_text(box: np.ndarray, safety, host: str, heard: str = "sensor frame") -
         f"commands ({device_stop(status) or 'not enabled'})",
         L.STOP_LINK_LOST: f"no {heard} from {host} for {value:.0f} ms",
     }
-    why = texts.get(code, f"the link's loop stopped (code {code})")
+    why = breach_text(code, value, safety) or texts.get(
+        code, f"the link's loop stopped (code {code})"
+    )
     if code != L.STOP_LINK_LOST:
         ack = box[L.LB.stop_ack]
         why += (
@@ -188,8 +154,7 @@ class LinkedBench(Bench):
     def _allocate(self, controller: Controller) -> None:
         """The arrays the loop works on, for the longest job of the session."""
         prof, dt = self.profile, controller.reference.dt
-        stroke = prof.bench.stroke_m
-        longest = len(homing_rows(controller.refs[0], controller.refs[0][R.y_d] - stroke, prof, dt))
+        longest = longest_homing(controller.refs[0], prof, dt)
         cap = max(controller.reference.n, longest)
         s = prof.safety
         self.cfg = np.zeros(L.CFG.size)

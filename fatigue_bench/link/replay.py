@@ -15,7 +15,7 @@ from numba import njit
 from ..control.layout import R, S
 from ..control.record import record_sample
 from ..control.step import controller_step
-from .limits import breach
+from ..drive.limits import breach
 
 #: how far the device's command may differ from the host's replay of the step (V): a
 #: device that runs the step in float64 agrees to rounding
@@ -23,7 +23,7 @@ AGREE_V = 1e-6
 
 
 @njit(cache=True, nogil=True)
-def replay(meas, u_dev, row, rows, rest, st, c, p_nom, cfg, record) -> tuple[int, int, float]:
+def replay(meas, u_dev, row, rows, rest, st, c, p_nom, lim, record) -> tuple[int, int, float]:
     """Run the step over the samples in order (``row`` -1: hold on ``rest``), recording
     the job's rows; ``(i, code, value)`` for the first sample that breaks a safety limit
     (code > 0) or where the device's command differs (code -1, value the host's), else
@@ -36,7 +36,7 @@ def replay(meas, u_dev, row, rows, rest, st, c, p_nom, cfg, record) -> tuple[int
         u = controller_step(st, m, ref, c, p_nom)
         if r >= 0:
             record_sample(record[r], m, u, st, c)
-        code, value = breach(cfg, m, ref[R.y_d], st[S.mode] < 0.5)
+        code, value = breach(lim, m, ref[R.y_d], st[S.mode] < 0.5)
         if code:
             return i, code, value
         if not abs(u - u_dev[i]) <= AGREE_V:

@@ -8,6 +8,7 @@ them; the loop reports where it is, what it counted and why it stopped.
 
 from __future__ import annotations
 
+from ..drive.limits import STOP_FOLLOWING, STOP_LOAD, STOP_POSITION, STOP_PRESSURE  # noqa: F401
 from ..spec.layout import Field, Layout
 
 CFG = Layout(
@@ -32,19 +33,9 @@ LC = CFG.index
 
 # what the interpreter asks for between jobs
 IDLE, REST, QUIT = 0.0, 1.0, 2.0
-# why the loop stopped (BOX.stop)
-(
-    RUNNING,
-    STOP_POSITION,
-    STOP_PRESSURE,
-    STOP_LOAD,
-    STOP_FOLLOWING,
-    STOP_LOST,
-    STOP_DEVICE,
-    STOP_NOT_ARMED,
-    STOP_LINK_LOST,
-    STOP_ASKED,
-) = range(10)
+# why the loop stopped (BOX.stop): a safety limit (drive/limits.py's codes 1-4), or
+RUNNING = 0
+STOP_LOST, STOP_DEVICE, STOP_NOT_ARMED, STOP_LINK_LOST, STOP_ASKED = range(5, 10)
 
 BOX = Layout(
     "link_loop_mailbox",

@@ -25,8 +25,8 @@ from numba import njit
 from ..control.layout import R, S
 from ..control.record import record_sample
 from ..control.step import controller_step
+from ..drive.limits import breach
 from . import protocol as P
-from .limits import breach
 from .rt_layout import (
     LB,
     LC,
@@ -234,7 +234,7 @@ def session_loop(fd, key, cfg, box, rows, rest, record, arrivals, st, st_end, c,
         elif not armed and enabling > cfg[LC.arm_frames]:
             code, value = STOP_NOT_ARMED, float(head[1])
         if code == 0:
-            code, value = breach(cfg, meas, row[R.y_d], st[S.mode] < 0.5)
+            code, value = breach(cfg[LC.position_min :], meas, row[R.y_d], st[S.mode] < 0.5)
         if code == 0 and lost_now > cfg[LC.max_lost_fraction] * WINDOW:
             code, value = STOP_LOST, lost_now / WINDOW
         if code:
