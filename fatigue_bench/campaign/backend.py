@@ -128,6 +128,11 @@ class Bench:
         return None
 
 
+def installed_plants() -> list[str]:
+    """The names of the installed bench plug-ins."""
+    return sorted(ep.name for ep in entry_points(group=GROUP))
+
+
 def plugin_factory(name: str, argument: str):
     """``profile -> bench`` for the plug-in ``name`` (InputError if there is none)."""
     found = {ep.name: ep for ep in entry_points(group=GROUP)}

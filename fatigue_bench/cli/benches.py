@@ -27,7 +27,36 @@ def bench_factory(plant: str):
                 "?executes=device (the device does, from jobs sent ahead)",
             )
         return lambda prof: Linked(prof, host, port)
-    from ..campaign.backend import plugin_factory
+    from ..campaign.backend import GROUP, plugin_factory
+    from ..drive.sampleio import GROUP as DRIVERS
+    from ..drive.sampleio import driver_factory, installed
 
     name, _, argument = plant.partition(":")
-    return plugin_factory(name, argument)
+    make = driver_factory(name)
+    if make is not None:  # a lab's sample-level driver, run by the driver tier's loop
+        from ..campaign.backend import BenchUnavailable
+        from ..drive.loop import DriverBench
+
+        def bench(prof):
+            try:
+                driver = make(argument)
+            except Exception as exc:  # a lab's code: whatever it raises, said in a sentence
+                raise BenchUnavailable(
+                    f"the driver '{name}' could not be made from '{argument}': {exc}"
+                ) from None
+            return DriverBench(prof, driver, name)
+
+        return bench
+    try:
+        return plugin_factory(name, argument)
+    except InputError:
+        from ..campaign.backend import installed_plants
+
+        plants = ", ".join(installed_plants()) or "none"
+        drivers = ", ".join(installed()) or "none"
+        raise InputError.single(
+            "--plant",
+            f"'{name}' is not simulated, udp://HOST:PORT, an installed bench plug-in "
+            f"(entry points '{GROUP}': {plants}) or an installed driver (entry points "
+            f"'{DRIVERS}': {drivers})",
+        ) from None

@@ -135,12 +135,14 @@ def _link_line(s: dict) -> str:
         return ""
 
     def total(name: str) -> float:
-        return s[name]["mean"] * s[name]["count"]
+        d = s.get(name, {})  # a bench that does not count it (a driver has no frames): 0
+        return d["mean"] * d["count"] if d.get("count") else 0.0
 
+    frames = "lost_frames" in s and bool(s["lost_frames"].get("count"))
     line = (
-        f"  real-time link: p99 jitter {jit['max']:.0f} us at worst (median "
-        f"{s['jitter_p50_us']['mean']:.0f} us), {total('late_commands'):.0f} late commands, "
-        f"{total('lost_frames'):.0f} lost frames"
+        f"  real-time {'link' if frames else 'loop'}: p99 jitter {jit['max']:.0f} us at worst "
+        f"(median {s['jitter_p50_us']['mean']:.0f} us), {total('late_commands'):.0f} late "
+        "commands" + (f", {total('lost_frames'):.0f} lost frames" if frames else "")
     )
     odd = [
         f"{total(name):.0f} {what}"
