@@ -10,6 +10,7 @@ physics. One device at a time; another may connect when it has gone.
 
 from __future__ import annotations
 
+import gc
 import os
 import socket
 from pathlib import Path
@@ -52,6 +53,8 @@ class PlantServer:
 
     def serve(self, connections: int | None = None) -> None:
         """Serve devices one after the other (``connections``: how many; None: forever)."""
+        gc.collect()
+        gc.freeze()  # what is loaded stays out of the collector's walks: no pauses of ms
         served = 0
         while connections is None or served < connections:
             conn, _ = self.sock.accept()
