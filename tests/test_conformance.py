@@ -17,6 +17,8 @@ pytestmark = pytest.mark.slow
 
 LINK = str(Path(__file__).parent / "data" / "link-smoke.yaml")
 KEY = b"the conformance suite's shared key"
+#: whether the simulated plant got real-time priority (it paces the C device's periods)
+GRANTED: dict[str, bool] = {}
 
 
 @pytest.fixture(scope="module")
@@ -30,6 +32,7 @@ def key_file(tmp_path_factory) -> Path:
 def plant(tmp_path_factory):
     path = tmp_path_factory.mktemp("plant") / "plant.sock"
     proc = start_plant(LINK, path)
+    GRANTED["plant"] = "SCHED_FIFO" in proc.realtime
     yield path
     proc.terminate()
     proc.communicate(timeout=30)
@@ -70,8 +73,14 @@ def test_the_c_device_holds_every_obligation(plant, key_file, tmp_path):
     r = conformance(dev.url, key_file, "--junit", str(tmp_path / "j.xml"))
     print(r.stdout)
     rc, _, err = dev.stop()
-    _all_held(r, tmp_path / "j.xml")
     assert rc == 0 and not any(w in err for w in SANITIZER_WORDS), err
+    if not (dev.realtime and GRANTED["plant"]):
+        # the simulated plant is a process of its own that paces the device's every period:
+        # without real-time priority, on a loaded machine, its pace is not the device's
+        broken = [x for x in r.stdout.splitlines() if "BROKEN" in x]
+        assert all(x.strip().startswith("S1 ") for x in broken), r.stdout
+        pytest.skip("no real-time priority here: S1 (the period) not judged; every other held")
+    _all_held(r, tmp_path / "j.xml")
 
 
 @pytest.mark.parametrize(

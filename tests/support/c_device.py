@@ -37,6 +37,7 @@ def start_plant(profile: str, path: Path, *args: str) -> subprocess.Popen:
     proc = start("emulate", profile, "--serve-plant", str(path), *args)
     line = proc.stdout.readline()
     assert line.startswith("serving the plant"), line + proc.stderr.read()
+    proc.realtime = proc.stdout.readline().strip()  # what scheduling the plant was granted
     return proc
 
 
@@ -59,6 +60,7 @@ class CDevice:
         assert line.startswith("listening on"), line + self.proc.stderr.read()
         self.port = int(line.rsplit(":", 1)[1])
         self.banner = [self.proc.stdout.readline().strip() for _ in range(2)]
+        self.realtime = "SCHED_FIFO priority" in self.banner[0]
 
     @property
     def url(self) -> str:
