@@ -74,12 +74,13 @@ def test_the_c_device_holds_every_obligation(plant, key_file, tmp_path):
     print(r.stdout)
     rc, _, err = dev.stop()
     assert rc == 0 and not any(w in err for w in SANITIZER_WORDS), err
-    if not (dev.realtime and GRANTED["plant"]):
+    broken = [x.strip() for x in r.stdout.splitlines() if "BROKEN" in x]
+    if broken == [b for b in broken if b.startswith("S1 ")] and broken and not (
+        dev.realtime and GRANTED["plant"]
+    ):
         # the simulated plant is a process of its own that paces the device's every period:
         # without real-time priority, on a loaded machine, its pace is not the device's
-        broken = [x for x in r.stdout.splitlines() if "BROKEN" in x]
-        assert all(x.strip().startswith("S1 ") for x in broken), r.stdout
-        pytest.skip("no real-time priority here: S1 (the period) not judged; every other held")
+        pytest.skip(f"no real-time priority here, the period not held: {broken[0]}")
     _all_held(r, tmp_path / "j.xml")
 
 
