@@ -68,9 +68,10 @@ def site(tmp_path_factory) -> Path:
     return root
 
 
-@pytest.fixture()
-def plant(tmp_path):
-    path = tmp_path / "plant.sock"
+@pytest.fixture(scope="module")
+def plant(tmp_path_factory):
+    """The simulated plant, served to one run after another (each homes the bench first)."""
+    path = tmp_path_factory.mktemp("plant") / "plant.sock"
     proc = start_plant(LINK, path)
     yield path
     proc.terminate()
