@@ -134,6 +134,8 @@ def main() -> int:
     print(f"C device: {c[3]}; Python emulator: {e[3]}")
     got = line("C device", c[0], o.cycles, c[1], c[2])
     ref = line("Python emulator", e[0], o.emulator_cycles, e[1], e[2])
+    print("  (the emulator counts no overruns of its own: its plant runs in its own time; "
+          "the C device counts a command applied later than 0.8 T after its sample)")
     if ref.get("p99_med") and got.get("p99_med"):
         print(
             f"C device / emulator: jitter p99 x{got['p99_med'] / ref['p99_med']:.2f} (medians), "
