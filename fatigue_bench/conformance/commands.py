@@ -289,3 +289,26 @@ def late_counted(t: Target):
     after = c.answer(P.FL_ENABLE, 0.0, 3)[-1]
     c.close()
     return held(after.late - before.late >= 5, f"{after.late - before.late} late over 5 periods")
+
+
+@obligation("S6", "session", "frames of a session that ended count for nothing in the next one")
+def old_session_frames(t: Target):
+    c = _session(t)
+    s = c.enable(0.0)
+    old = [c.command(s.seq + i, P.FL_ENABLE | P.FL_ESTOP, 0.0) for i in range(1, 4)] if s else []
+    c.bye()
+    time.sleep(0.02)
+    if not c.open():
+        c.close()
+        return held(False, "no second session")
+    before = c.latest()
+    for data in old:
+        c.send(data)
+    frames = [c.sensor() for _ in range(10)]
+    c.close()
+    stopped = any(f and f.status & P.ST_ESTOP for f in frames)
+    counted = frames[-1].ignored - before.ignored if frames[-1] else 0
+    return held(
+        bool(old) and not stopped and counted >= len(old),
+        f"{counted} of {len(old)} counted, {'obeyed' if stopped else 'none obeyed'}",
+    )

@@ -315,3 +315,51 @@ def no_commands(t: Target):
     enabled = bool((after[1]["status"] & P.ST_ENABLED).any())
     counted = after[0].payload[2] - before[0].payload[2]
     return held(not enabled and counted >= 10, f"{counted} counted, never enabled")
+
+
+@obligation("J18", "jobs", "a RESEND is answered with the telemetry frame it names, byte for byte")
+def resend_same(t: Target):
+    c = _device(t)
+    got = c.frame((P.TELEMETRY,))
+    if got is None:
+        c.close()
+        return held(False, "no telemetry")
+    f, data = got
+    time.sleep(0.01)
+    c.drain()
+    c.send(c.link.pack(P.RESEND, c.session, f.seq, 1))
+    again = None
+    end = time.monotonic() + 1.0
+    while again is None and time.monotonic() < end:
+        g = c.frame((P.TELEMETRY,), 0.1)
+        if g is not None and g[0].seq == f.seq:
+            again = g[1]
+    c.close()
+    return held(again == data, "the same bytes" if again == data else "not resent as it was")
+
+
+@obligation("J19", "jobs", "RESENDs are answered 16 a period at most (a replayed flood of them "
+            "floods nobody)")  # fmt: skip
+def resend_bounded(t: Target):
+    c = _device(t)
+    got = c.frame((P.TELEMETRY,))
+    if got is None:
+        c.close()
+        return held(False, "no telemetry")
+    k0 = got[0].seq
+    c.drain()
+    ask = c.link.pack(P.RESEND, c.session, k0, 1)
+    t0 = time.monotonic()
+    for _ in range(200):
+        c.send(ask)
+    sent_s = time.monotonic() - t0
+    answers, end = 0, time.monotonic() + 0.1
+    while time.monotonic() < end:
+        g = c.frame((P.TELEMETRY,), 0.02)
+        answers += g is not None and g[0].seq == k0
+    c.close()
+    periods = sent_s / (t.period_us * 1e-6) + 2  # the periods the burst can have spanned
+    return held(
+        1 <= answers <= 16 * periods,
+        f"{answers} answers to 200 RESENDs sent in {sent_s * 1e3:.1f} ms",
+    )

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from . import commands, jobs, wire  # noqa: F401  (they register their obligations)
 from .client import Client, Target
-from .registry import FAMILIES, OBLIGATIONS, Obligation  # noqa: F401  (FAMILIES: for readers)
+from .registry import FAMILIES, OBLIGATIONS, Obligation
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,8 @@ def run_one(o: Obligation, t: Target, tries: int = 2) -> Result:
 def run_all(t: Target, only: set[str] | None = None, report=None) -> list[Result]:
     jobs.job(1)  # the jobs' controller, designed now: a probe's session must not wait on it
     results = []
-    for o in OBLIGATIONS:
+    order = list(FAMILIES)
+    for o in sorted(OBLIGATIONS, key=lambda o: order.index(o.family)):  # (stable: as declared)
         if only and o.id not in only and o.family not in only:
             continue
         r = run_one(o, t)
