@@ -55,12 +55,13 @@ def run_one(o: Obligation, t: Target, tries: int = 2) -> Result:
 
 
 def run_all(t: Target, only: set[str] | None = None, report=None) -> list[Result]:
-    jobs.job(1)  # the jobs' controller, designed now: a probe's session must not wait on it
-    results = []
     order = list(FAMILIES)
-    for o in sorted(OBLIGATIONS, key=lambda o: order.index(o.family)):  # (stable: as declared)
-        if only and o.id not in only and o.family not in only:
-            continue
+    chosen = [o for o in sorted(OBLIGATIONS, key=lambda o: order.index(o.family))
+              if not only or o.id in only or o.family in only]  # fmt: skip
+    if any(o.family == "jobs" for o in chosen):
+        jobs.job(1)  # the jobs' controller, designed now: a probe's session must not wait on it
+    results = []
+    for o in chosen:
         r = run_one(o, t)
         results.append(r)
         if report is not None:
