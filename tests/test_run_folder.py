@@ -389,3 +389,24 @@ def test_a_plug_in_bench_gets_the_same_judging_failure_detection_and_learning(tm
     assert table.jitter_p50_us.eq(1.0).all() and table.damage.isna().all()  # the bench's own
     assert bench.u_ff_seen[0] == 0.0 and bench.u_ff_seen[1] > 0.4 * FEEDBACK_V  # learnt
     assert bench.cycles_run == list(range(1, 9))
+
+
+@pytest.mark.parametrize(("umask", "mode"), [(0o022, 0o644), (0o002, 0o664), (0o077, 0o600)])
+def test_a_run_folders_files_follow_the_umask(tmp_path, umask, mode):
+    """A colleague's watch and a CI job read the folder: its files get the mode any new file
+    gets under the umask (mkstemp alone would give 0600 whatever the umask)."""
+    old = os.umask(umask)
+    try:
+        path = tmp_path / "run"
+        out = new_run(apply_checked(load_checked("smoke"), {"campaign.cycles": 2}, "--set"),
+                      SimulatedBench, out=path).run(lambda: False, lambda p: None)  # fmt: skip
+    finally:
+        os.umask(old)
+    assert out.completed == 2
+    files = [p for p in path.rglob("*") if p.is_file() and p.name != "run.lock"]
+    assert {"manifest.json", "cycles.csv", "cycles.parquet", "profile.yaml"} <= {
+        p.name for p in files
+    }
+    wrong = {str(p.relative_to(path)): oct(p.stat().st_mode & 0o777) for p in files
+             if p.stat().st_mode & 0o777 != mode}  # fmt: skip
+    assert not wrong, wrong

@@ -89,11 +89,23 @@ def truncate(path: Path, size: int) -> None:
         os.close(fd)
 
 
+def new_file_mode() -> int:
+    """The mode ``open()`` gives a new file: 0o666 less the process's umask (``mkstemp``
+    gives 0o600 whatever the umask, and a colleague's ``watch`` could not read the run).
+    The umask is read by setting it: for that instant it is the stricter 0o077, so that a
+    file another thread creates meanwhile is never more open than it would be."""
+    mask = os.umask(0o077)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 @contextlib.contextmanager
 def atomic_writer(path: Path, fsync: bool = True) -> Iterator:
-    """A binary file that replaces ``path`` in one step when the block ends without error."""
+    """A binary file that replaces ``path`` in one step when the block ends without error
+    (with the mode a new file gets under the umask)."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, new_file_mode())
         with os.fdopen(fd, "wb") as f:
             yield f
             f.flush()
