@@ -75,8 +75,10 @@ def test_the_c_device_holds_every_obligation(plant, key_file, tmp_path):
     rc, _, err = dev.stop()
     assert rc == 0 and not any(w in err for w in SANITIZER_WORDS), err
     broken = [x.strip() for x in r.stdout.splitlines() if "BROKEN" in x]
-    if broken == [b for b in broken if b.startswith("S1 ")] and broken and not (
-        dev.realtime and GRANTED["plant"]
+    if (
+        broken == [b for b in broken if b.startswith("S1 ")]
+        and broken
+        and not (dev.realtime and GRANTED["plant"])
     ):
         # the simulated plant is a process of its own that paces the device's every period:
         # without real-time priority, on a loaded machine, its pace is not the device's

@@ -410,3 +410,18 @@ def test_a_run_folders_files_follow_the_umask(tmp_path, umask, mode):
     wrong = {str(p.relative_to(path)): oct(p.stat().st_mode & 0o777) for p in files
              if p.stat().st_mode & 0o777 != mode}  # fmt: skip
     assert not wrong, wrong
+
+
+def test_a_refused_resume_of_a_finished_run_leaves_its_folder_as_it_was(tmp_path):
+    path = tmp_path / "run"
+    new_run(apply_checked(load_checked("smoke"), {"campaign.cycles": 2}, "--set"),
+            SimulatedBench, out=path).run(lambda: False, lambda p: None)  # fmt: skip
+    before = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in path.iterdir()
+              if p.is_file()}  # fmt: skip
+    with pytest.raises(InputError, match="already complete"):
+        resume(path)
+    after = {p.name: (p.read_bytes(), p.stat().st_mtime_ns) for p in path.iterdir()
+             if p.is_file()}  # fmt: skip
+    assert after["run.lock"][0] == before["run.lock"][0]  # who wrote it last, still
+    changed = [n for n in before if n != "run.lock" and after.get(n) != before[n]]
+    assert not changed, changed

@@ -199,7 +199,7 @@ def resume_run(
     try:
         return _resume(folder, load, bench_factory_for, plant, cycles, command)
     except BaseException:
-        folder.close()
+        folder.close(refused=True)
         raise
 
 

@@ -70,7 +70,8 @@ def repair(path: Path, last_cycle: int, tail: list[np.ndarray], all_rows: Iterat
     if csv_cycle < 0 or behind < 0 or behind > len(tail):
         rewrite(path, all_rows)
         return [*notes, "cycles.csv did not match the journal: rewritten from it"]
-    truncate(path, keep)
+    if keep != path.stat().st_size:  # (a whole file is not touched)
+        truncate(path, keep)
     if behind:
         with open_append(path, binary=False) as f:
             f.writelines(row_text(r) + "\n" for r in tail[len(tail) - behind :])

@@ -217,6 +217,7 @@ class FolderLock:
                 "so two runs never mix their cycles in one folder; wait for it to end, "
                 "or stop it",
             ) from None
+        self._before = os.pread(fd, 4096, 0)  # what it said: a refused writer says it again
         info = {
             "pid": os.getpid(),
             "host": socket.gethostname(),
@@ -238,8 +239,13 @@ class FolderLock:
         except (ValueError, OSError):
             return "a process that did not say who it is"
 
-    def release(self) -> None:
+    def release(self, restore: bool = False) -> None:
+        """Let go of the lock (``restore``: a writer refused before it wrote anything puts
+        back what the lock file said, so that a refusal leaves the folder as it was)."""
         if self._fd is not None:
+            if restore:
+                os.ftruncate(self._fd, 0)
+                os.pwrite(self._fd, self._before, 0)
             os.close(self._fd)  # closing the descriptor releases the lock
             self._fd = None
 

@@ -167,12 +167,14 @@ class RunFolder:
             folder.traces.mkdir(exist_ok=True)
             folder.read_manifest(sealed=True)  # refuses a damaged one
         except BaseException:
-            folder.lock.release()
+            folder.lock.release(restore=True)
             raise
         return folder
 
-    def close(self) -> None:
-        self.lock.release()
+    def close(self, refused: bool = False) -> None:
+        """Let go of the folder (``refused``: nothing was written, the lock file says again
+        who wrote the folder last)."""
+        self.lock.release(restore=refused)
 
     # --- metadata ----------------------------------------------------------------
     def read_manifest(self, sealed: bool = False) -> R.Manifest:
