@@ -15,6 +15,7 @@ import pandas as pd
 
 from ..profile.schema import Limit
 from ..spec.statistics import BY_ORIGIN
+from ..store.summary import badness
 
 _BENCH = frozenset(BY_ORIGIN["bench"])
 
@@ -67,7 +68,7 @@ def verdict(table: pd.DataFrame, limits: dict[str, Limit]) -> dict:
             "first_failing": cycles[:50].tolist(),
             "worst_value": None
             if finite.size == 0
-            else float(finite.max() if lim.max is not None else finite.min()),
+            else float(finite[np.argmax(badness(finite, lim.min, lim.max))]),
         }
     failing_list = cycles_all[failing]
     return {

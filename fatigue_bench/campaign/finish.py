@@ -108,7 +108,8 @@ def _ending(journal: Journal, profile: Profile, planned: int, done: int, status,
 
 def _summary(folder, journal, profile, planned, done, status, end, ver) -> Summary:
     state = CampaignState.from_array(journal.head)
-    statistics = aggregates_of_file(folder.parquet_path)
+    judged = {n: (lim.min, lim.max) for n, lim in profile.acceptance.items()}
+    statistics = aggregates_of_file(folder.parquet_path, judged)
     worst_value = state.worst_value
     return Summary(
         profile=profile.name,

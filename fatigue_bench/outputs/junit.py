@@ -16,7 +16,12 @@ LISTED = 20
 
 
 def _bounds(lim: dict) -> str:
-    text = limit_text(lim.get("min"), lim.get("max"))
+    return limit_text(lim.get("min"), lim.get("max"))
+
+
+def _within(lim: dict) -> str:
+    """The limit as a test case's name says it: ``within [245, 255]``, ``<= 1.6``."""
+    text = _bounds(lim)
     return f"within {text}" if text.startswith("[") else text
 
 
@@ -53,7 +58,7 @@ def junit_xml(summary: dict, run_dir: Path, reason: str = "", started: str = "",
     ET.SubElement(run_case, "system-out").text = f"{done}/{planned} cycles in {run_dir}"
     for stat, lim in limits.items():
         case = ET.SubElement(suite, "testcase", classname="acceptance",
-                             name=f"{stat} {_bounds(lim)}")  # fmt: skip
+                             name=f"{stat} {_within(lim)}")  # fmt: skip
         judged, bad = lim.get("judged_cycles", 0), lim.get("failing_cycles", 0)
         if judged == 0:
             skipped += 1
@@ -63,7 +68,7 @@ def junit_xml(summary: dict, run_dir: Path, reason: str = "", started: str = "",
             cycles = lim.get("first_failing", [])[:LISTED]
             more = "" if bad <= len(cycles) else f" and {bad - len(cycles)} more"
             worst = lim.get("worst_value")
-            text = (f"{bad} of {judged} cycles outside {_bounds(lim)}: cycles "
+            text = (f"{bad} of {judged} cycles beyond {_bounds(lim)}: cycles "
                     f"{', '.join(map(str, cycles))}{more}; worst {worst:g}")  # fmt: skip
             f = ET.SubElement(case, "failure", type="acceptance", message=text)
             f.text = text

@@ -13,16 +13,31 @@ from ..spec.statistics import STATISTICS
 PERCENTILES = (50, 95, 99)
 
 
-def column_aggregates(name: str, col: np.ndarray, cycles: np.ndarray) -> dict:
+def badness(col: np.ndarray, low: float | None, high: float | None) -> np.ndarray:
+    """How far each value lies beyond a limit ``[low, high]`` (either may be None):
+    positive outside, the margin left (negative) inside. The worst value of a judged
+    statistic is the one of largest badness: for a lower bound, the furthest below it."""
+    hi = col - high if high is not None else np.full(col.shape, -np.inf)
+    lo = low - col if low is not None else np.full(col.shape, -np.inf)
+    return np.maximum(hi, lo)
+
+
+def column_aggregates(name: str, col: np.ndarray, cycles: np.ndarray,
+                      limit: tuple[float | None, float | None] | None = None) -> dict:  # fmt: skip
     """Count, mean, std, min, max, percentiles and the worst cycle of one statistic.
 
-    ``worst`` is the largest value, or for a signed statistic (a static error) the value
-    of largest magnitude, with its sign; ``cycle_of_worst`` is its cycle."""
+    ``worst`` is, for a statistic the profile judges (``limit``: its min and max), the
+    value furthest beyond the limit (or nearest to it, when none breaks it); else the
+    largest value, or for a signed statistic (a static error) the value of largest
+    magnitude, with its sign; ``cycle_of_worst`` is its cycle."""
     finite = np.isfinite(col)
     if not finite.any():
         return {"count": 0}
     vals = col[finite]
-    score = np.where(finite, np.abs(col) if STATISTICS[name].signed else col, -np.inf)
+    if limit is not None:
+        score = np.where(finite, badness(col, *limit), -np.inf)
+    else:
+        score = np.where(finite, np.abs(col) if STATISTICS[name].signed else col, -np.inf)
     k_max = int(np.nanargmax(np.where(finite, col, -np.inf)))
     k_worst = int(np.argmax(score))
     return {
@@ -38,17 +53,22 @@ def column_aggregates(name: str, col: np.ndarray, cycles: np.ndarray) -> dict:
     }
 
 
-def aggregates(table: pd.DataFrame) -> dict:
-    cycles = table["cycle"].to_numpy()
+def aggregates(table: pd.DataFrame, limits: dict | None = None) -> dict:
+    """The aggregates of every statistic (``limits``: ``name -> (min, max)`` of those the
+    profile judges)."""
+    cycles, limits = table["cycle"].to_numpy(), limits or {}
     return {
-        name: column_aggregates(name, table[name].to_numpy(dtype=float), cycles)
+        name: column_aggregates(
+            name, table[name].to_numpy(dtype=float), cycles, limits.get(name)
+        )  # fmt: skip
         for name in STATISTICS
         if name != "cycle" and name in table
     }
 
 
-def aggregates_of_file(path: Path) -> dict:
+def aggregates_of_file(path: Path, limits: dict | None = None) -> dict:
     """:func:`aggregates` of a cycles.parquet, read one column at a time."""
+    limits = limits or {}
     pf = pq.ParquetFile(path)
     cycles = pf.read(columns=["cycle"]).column(0).to_numpy()
     out = {}
@@ -56,5 +76,5 @@ def aggregates_of_file(path: Path) -> dict:
         if name == "cycle" or name not in pf.schema_arrow.names:
             continue
         col = pf.read(columns=[name]).column(0).to_numpy().astype(float)
-        out[name] = column_aggregates(name, col, cycles)
+        out[name] = column_aggregates(name, col, cycles, limits.get(name))
     return out
