@@ -43,3 +43,29 @@ def test_junit_names_the_furthest_breach_and_reads_well(tmp_path):
     assert case.get("name") == "force_peak_n within [245, 255]"
     msg = case.find("failure").get("message")
     assert "worst 199.16" in msg and "beyond [245, 255]" in msg and "outside within" not in msg
+
+
+def test_the_reports_tables_name_the_statistic_that_failed(tmp_path):
+    """A profile extending specimen with a 200 N plateau fails every cycle on force_peak_n,
+    which is not a headline statistic: summary.md, the HTML report and the comparison show
+    it, with its failing count (issue 32, item 1)."""
+    from fatigue_bench.campaign.inputs import apply_checked, load_checked
+    from fatigue_bench.campaign.session import new_run
+    from fatigue_bench.outputs.comparison import build_comparison
+    from fatigue_bench.outputs.report import load_run, summary_markdown, summary_rows
+    from fatigue_bench.sim.simulated import SimulatedBench
+
+    settings = {"campaign.cycles": 2, "references.force.plateau_n": 200.0}
+    prof = apply_checked(load_checked("specimen"), settings, "--set")
+    path = tmp_path / "run"
+    out = new_run(prof, SimulatedBench, out=path).run(lambda: False, lambda p: None)
+    assert out.completed == 2
+    run = load_run(path)
+    row = next(r for r in summary_rows(run) if r["statistic"] == "force_peak_n")
+    assert row["failing"] == 2 and row["max"] < 245.0
+    md = summary_markdown(run)
+    assert "force_peak_n" in md
+    paths = build_comparison([path, path], tmp_path / "cmp")
+    assert any(
+        "force_peak_n" in p.read_text() for p in paths.values() if p.suffix in (".md", ".html")
+    )

@@ -19,7 +19,7 @@ from ..campaign.finish import ABORTED, FAILED_ACCEPTANCE, INTERRUPTED, RunOutcom
 from ..campaign.session import Session
 from ..outputs.watch import rate_text
 from ..profile.schema import Profile
-from ..spec.statistics import HEADLINE, PAPER, STATISTICS
+from ..spec.statistics import PAPER, STATISTICS, shown
 from ..store.rundir import RunFolder
 from .app import console, err_console
 
@@ -109,8 +109,7 @@ def _table(o: RunOutcome, paper: bool, prof: Profile) -> Table:
     t.add_column("statistic", no_wrap=True)
     for col in ("mean", "worst", "at #", "limit", "fail", *(["paper"] if paper else [])):
         t.add_column(col, justify="right", no_wrap=True)
-    limited = [n for n in prof.acceptance if n not in HEADLINE]
-    for name in [*HEADLINE, *limited]:
+    for name in shown(prof.acceptance):
         s = stats.get(name, {})
         if not s.get("count"):
             continue

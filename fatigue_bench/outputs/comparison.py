@@ -6,7 +6,7 @@ import html
 from pathlib import Path
 
 from ..profile.fields import flatten
-from ..spec.statistics import HEADLINE, STATISTICS
+from ..spec.statistics import STATISTICS, shown
 from . import plots
 from .page import _fmt, _img, _page
 from .run_data import RunData, load_run, writable_dir
@@ -85,7 +85,8 @@ def build_comparison(run_dirs: list[Path], out_dir: Path) -> dict[str, Path]:
         "| statistic | " + " | ".join(labels) + " |",
         "|---|" + "---:|" * len(labels),
     ]
-    for name in HEADLINE:
+    judged = {n for r in runs for n in r.summary.acceptance.get("limits", {})}
+    for name in shown(judged):
         cells, mcells = [], []
         for r in runs:
             s = r.summary.statistics.get(name, {})

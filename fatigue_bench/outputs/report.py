@@ -10,7 +10,7 @@ from __future__ import annotations
 import html
 from pathlib import Path
 
-from ..spec.statistics import HEADLINE, PAPER, STATISTICS
+from ..spec.statistics import PAPER, STATISTICS, shown
 from . import cycle_plots, plots
 from .comparison import build_comparison
 from .drawing import Job, draw
@@ -24,7 +24,7 @@ def summary_rows(run: RunData) -> list[dict]:
     stats = run.summary.statistics
     acc = run.summary.acceptance["limits"]
     rows = []
-    for name in HEADLINE:
+    for name in shown(acc):
         s = stats.get(name, {})
         if not s.get("count"):
             continue

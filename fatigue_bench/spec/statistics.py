@@ -209,6 +209,15 @@ HEADLINE = [
     "switch_du_v",
 ]
 
+
+def shown(judged) -> list[str]:
+    """The statistics a run's tables show: the headline, then every other statistic the
+    profile judges (in the catalogue's order), so that the one that failed is never left
+    out of a table."""
+    extra = set(judged) - set(HEADLINE)
+    return [*HEADLINE, *(name for name in STATISTICS if name in extra)]
+
+
 #: what the paper measured on its bench, in each statistic's unit
 PAPER = {
     "pos_mae_mm": "1.6",
