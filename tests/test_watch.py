@@ -49,3 +49,36 @@ def test_watch_follows_a_run_to_its_end_and_exits_with_its_code(tmp_path):
     assert r.returncode == run.returncode == 0, r.stdout + r.stderr
     assert "completed - 300/300 cycles in" in r.stdout and "every cycle passes" in r.stdout
     assert cli("watch", str(tmp_path)).returncode == 2  # not a run folder
+
+
+def test_watch_waits_for_the_folder_and_prints_a_line_a_cycle_to_a_pipe(tmp_path):
+    """Started before the run, written to a pipe: it waits for the folder, prints progress
+    as the cycles come (not only at the end), and its last line ends (issue 32, item 3)."""
+    out = tmp_path / "run"
+    watch = start("watch", str(out), "--interval", "0.2")
+    time.sleep(1.0)
+    run = start("run", "smoke", "--cycles", "400", "--out", str(out), "--no-report", "--quiet")
+    run.communicate(timeout=300)
+    text, err = watch.communicate(timeout=120)
+    assert watch.returncode == 0, text + err
+    assert text.startswith(f"waiting for {out} to appear")
+    progress = [line for line in text.splitlines() if "/400 cycles" in line and "time left" in line]
+    assert len(progress) >= 2, text
+    assert "completed - 400/400 cycles in" in text and text.endswith("\n")
+
+
+def test_watch_says_a_run_whose_process_died_has_crashed(tmp_path):
+    import signal
+
+    from .support.cli import wait_rows
+
+    out = tmp_path / "run"
+    run = start("run", "smoke", "--cycles", "5000", "--out", str(out), "--no-report", "--quiet")
+    wait_rows(out / "cycles.csv", 3, run)
+    run.send_signal(signal.SIGKILL)
+    run.communicate(timeout=60)
+    r = cli("watch", str(out), "--once")
+    assert r.returncode == 3, r.stdout + r.stderr
+    assert "crashed" in r.stdout and f"fatigue-bench run --resume {out}" in r.stdout.replace(
+        "\n", ""
+    )

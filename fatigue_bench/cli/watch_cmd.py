@@ -22,26 +22,61 @@ _Once = Annotated[bool, typer.Option("--once", help="Show the run as it is now, 
 def watch(run_dir: _RunDir, interval: _Interval = 1.0, once: _Once = False) -> None:
     """Follow a run from any terminal that sees its folder: progress, verdict, trends, link.
 
-    It only reads the folder (the manifest and the cycle journal) and ends with the run.
-    The exit code is the run's: 0 passed, 1 failed acceptance, 3 aborted or interrupted."""
+    It only reads the folder (the manifest and the cycle journal) and ends with the run;
+    started before the run's folder exists, it waits a minute for it. A run whose process
+    died is shown as crashed. Written to a pipe or a file, it prints a line a cycle. The
+    exit code is the run's: 0 passed, 1 failed acceptance, 3 aborted, interrupted or
+    crashed."""
     from rich.live import Live
 
-    from ..outputs.watch import read_state, render
-    from ..store.record import is_run_folder
+    from ..outputs.watch import progress_line, read_state, render
 
-    if not is_run_folder(run_dir):
-        raise InputError.single(
-            str(run_dir), "is not a run folder (no manifest): give the --out of a run"
-        )
+    _wait_for_folder(run_dir, 0.0 if once else APPEAR_S)
     state = read_state(run_dir)
     if once or not state.running:
         console.print(render(state))
-    else:
+    elif console.is_terminal:
         with Live(render(state), console=console, refresh_per_second=4) as live:
             while state.running:
                 time.sleep(interval)
                 state = read_state(run_dir, state)
                 live.update(render(state))
-    if state.status in ("aborted", "interrupted"):
+    else:  # a pipe or a file: a line whenever a cycle is done, then the whole view
+        shown = -1
+        while state.running:
+            if state.done != shown:
+                console.print(progress_line(state), highlight=False, soft_wrap=True)
+                shown = state.done
+            time.sleep(interval)
+            state = read_state(run_dir, state)
+        console.print(render(state))
+    if state.status in ("aborted", "interrupted", "crashed"):
         raise typer.Exit(EXIT_ABORTED)
     raise typer.Exit(EXIT_FAILED_ACCEPTANCE if state.failing else EXIT_OK)
+
+
+#: how long watch waits for a run's folder to appear (a watch started with the run)
+APPEAR_S = 60.0
+
+
+def _wait_for_folder(run_dir: Path, wait_s: float) -> None:
+    """Until ``run_dir`` is a run folder, for at most ``wait_s`` while it is yet to be made
+    (missing, or empty); InputError then, or at once for a folder that is not a run's."""
+    from ..store.record import is_run_folder
+
+    end = time.monotonic() + wait_s
+    said = False
+    while not is_run_folder(run_dir):
+        coming = not run_dir.exists() or (
+            run_dir.is_dir() and {p.name for p in run_dir.iterdir()} <= {"run.lock"}
+        )  # a run makes it, then writes it
+        if time.monotonic() >= end or not coming:
+            raise InputError.single(
+                str(run_dir),
+                "is not a run folder (no manifest): give the --out of a run"
+                + (f" (waited {wait_s:g} s for it to appear)" if wait_s else ""),
+            )
+        if not said:
+            console.print(f"waiting for {run_dir} to appear", highlight=False)
+            said = True
+        time.sleep(0.2)

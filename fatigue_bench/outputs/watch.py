@@ -88,6 +88,13 @@ def read_state(folder: Path, before: WatchState | None = None) -> WatchState:
     manifest = run.manifest
     s = WatchState(folder, manifest.profile, manifest.status, manifest.reason,
                    manifest.planned_cycles)  # fmt: skip
+    if s.running and RunFolder(folder).lock.writer_alive() is False:
+        again = RunFolder.open(folder).read().manifest  # (it may have ended just now)
+        if again.status != "running":
+            return read_state(folder, before)
+        s.status = "crashed"  # the manifest says running, but its writer has died
+        s.reason = ("no process writes it any more (its writer died without ending the "
+                    f"run); every completed cycle is kept: fatigue-bench run --resume {folder}")
     s.limits = before.limits if before is not None else run.limits
     s.table = run.table()
     if not len(s.table) and before is not None:
@@ -149,6 +156,12 @@ def verdict_text(s: WatchState) -> str:
     if not s.failing:
         return f"every cycle{so_far} passes ({len(s.limits)} limits)"
     return f"{s.failing} of {s.done} cycles{so_far} fail a limit"
+
+
+def progress_line(s: WatchState) -> str:
+    """One line of progress, for a watch written to a pipe or a file."""
+    return (f"{s.profile}  {s.done}/{s.planned} cycles  {rate_text(s.rate)}  time left "
+            f"{_clock(s.eta_s)}  {verdict_text(s)}")  # fmt: skip
 
 
 def render(s: WatchState) -> Group:

@@ -252,3 +252,22 @@ class FolderLock:
     @property
     def held(self) -> bool:
         return self._fd is not None
+
+    def writer_alive(self) -> bool | None:
+        """Whether a process holds the lock now, seen from outside without taking it (None:
+        cannot tell). The holder it names is asked: on this host, whether that process
+        lives; on another host, nothing can be told from here."""
+        try:
+            info = json.loads(read_regular(self.path, 4096).decode() or "{}")
+        except (OSError, ValueError):
+            return None
+        pid, host = info.get("pid"), info.get("host")
+        if not isinstance(pid, int) or host != socket.gethostname():
+            return None
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:  # another user's process: it lives
+            return True
+        return True
