@@ -82,3 +82,23 @@ def test_watch_says_a_run_whose_process_died_has_crashed(tmp_path):
     assert "crashed" in r.stdout and f"fatigue-bench run --resume {out}" in r.stdout.replace(
         "\n", ""
     )
+
+
+def test_report_draws_a_partial_report_of_a_run_whose_process_died(tmp_path):
+    """The user guide says report draws a partial report of such a run, and says so
+    (issue 32, item 4)."""
+    import signal
+
+    from .support.cli import wait_rows
+
+    out = tmp_path / "run"
+    run = start("run", "smoke", "--cycles", "5000", "--out", str(out), "--no-report", "--quiet")
+    wait_rows(out / "cycles.csv", 3, run)
+    run.send_signal(signal.SIGKILL)
+    run.communicate(timeout=60)
+    r = cli("report", str(out))
+    assert r.returncode == 0, r.stdout + r.stderr
+    html = (out / "report.html").read_text()
+    md = (out / "summary.md").read_text()
+    assert "a partial run" in html and "A partial report" in md
+    assert "pos_mae_mm" in md

@@ -83,12 +83,42 @@ class RunData:
 
 
 def load_run(path: Path) -> RunData:
-    """Read a finished run folder (raises :class:`InputError` if it is not one)."""
-    record = RunFolder.open(path).read(finished=True)
+    """Read a run folder (raises :class:`InputError` if it is not one). A run still being
+    written, or whose writer died before its end, is read as far as its cycles go, with a
+    summary of those cycles: its report says it is partial."""
+    folder = RunFolder.open(path)
     try:
-        return RunData(record, record.table())
+        record = folder.read(finished=True)
+    except InputError:
+        record = folder.read()  # not a run folder at all: this raises too
+        if record.summary is not None and record.manifest.status != "running":
+            raise
+    try:
+        table = record.table()
     except (OSError, ValueError) as exc:
         raise InputError.single(str(path), f"cannot be read: {exc}") from None
+    if record.summary is None or record.manifest.status == "running":
+        if not len(table):
+            raise InputError.single(str(path), "has no completed cycle yet: nothing to report")
+        record.summary = _partial_summary(record, table)
+    return RunData(record, table)
+
+
+def _partial_summary(record: RunRecord, table: pd.DataFrame) -> Summary:
+    """The summary of the cycles a run has completed so far (it wrote none of its own)."""
+    from ..campaign.acceptance import verdict
+    from ..store.summary import aggregates
+
+    limits = record.limits
+    done, planned = int(table["cycle"].max()), record.manifest.planned_cycles
+    return Summary(
+        profile=record.manifest.profile, status=record.manifest.status,
+        completed_cycles=done, planned_cycles=planned, partial=True,
+        statistics=aggregates(table, {n: (lim.min, lim.max) for n, lim in limits.items()}),
+        acceptance=verdict(table, limits),
+        notes=[f"a partial report: {done} of {planned} cycles, drawn from the cycles the run "
+               "completed (it has not written its end: still running, or its process died)"],
+    )  # fmt: skip
 
 
 def report_cycles(run: RunData) -> list[int]:

@@ -93,8 +93,10 @@ def read_state(folder: Path, before: WatchState | None = None) -> WatchState:
         if again.status != "running":
             return read_state(folder, before)
         s.status = "crashed"  # the manifest says running, but its writer has died
-        s.reason = ("no process writes it any more (its writer died without ending the "
-                    f"run); every completed cycle is kept: fatigue-bench run --resume {folder}")
+        s.reason = (
+            "no process writes it any more (its writer died without ending the "
+            f"run); every completed cycle is kept: fatigue-bench run --resume {folder}"
+        )
     s.limits = before.limits if before is not None else run.limits
     s.table = run.table()
     if not len(s.table) and before is not None:
