@@ -182,3 +182,19 @@ def test_a_ctrl_c_no_command_caught_is_said(tmp_path, monkeypatch, capsys):
     assert exit_.value.code == EXIT_SIGINT
     assert "interrupted (Ctrl-C)" in capsys.readouterr().err
     assert not (tmp_path / "run").exists()
+
+
+def test_slips_of_a_profile_read_well(tmp_path):
+    """issue 32, item 10: a missing name says it is required (not pydantic's placeholder);
+    a mistyped 'extends' is offered the bundled profile it resembles."""
+    noname = tmp_path / "noname.yaml"
+    noname.write_text("bench: {}\nreferences: {}\ncampaign: {}\n")
+    r = cli("validate", str(noname))
+    assert r.returncode == 2 and "required" in r.stderr and "PydanticUndefined" not in r.stderr
+    typo = tmp_path / "typo.yaml"
+    typo.write_text("extends: smok\nname: typo\n")
+    r = cli("validate", str(typo))
+    assert r.returncode == 2 and "Did you mean 'smoke'?" in r.stderr, r.stderr
+    for command in ("validate", "show"):
+        help_text = " ".join(cli(command, "--help").stdout.split())
+        assert "for this run" not in help_text

@@ -78,7 +78,12 @@ _SupplyDropAfterS = Annotated[
     float | None,
     typer.Option("--supply-drop-after-s", help="Fault: the supply falls to --supply-drop-to-pa."),
 ]
-_SupplyDropToPa = Annotated[float, typer.Option("--supply-drop-to-pa", min=0.0)]
+_SupplyDropToPa = Annotated[
+    float,
+    typer.Option(
+        "--supply-drop-to-pa", min=0.0, help="With --supply-drop-after-s: the pressure it falls to."
+    ),
+]
 _DisconnectAfterS = Annotated[
     float | None,
     typer.Option("--disconnect-after-s", help="Fault: the device stops answering."),

@@ -31,8 +31,9 @@ SetOption = Annotated[
     list[str] | None,
     typer.Option(
         "--set",
-        help="KEY=VALUE: set a dotted profile key for this run, e.g. "
-        "references.switch.threshold_m=0.2265 (repeatable; stored in the run's profile.yaml).",
+        help="KEY=VALUE: set a dotted profile key, e.g. "
+        "references.switch.threshold_m=0.2265 (repeatable; a run keeps the result in its "
+        "profile.yaml).",
     ),
 ]
 

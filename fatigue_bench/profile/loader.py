@@ -65,7 +65,7 @@ def _parent(spec, path: Path, label: str, chain: tuple[Path, ...], line: int, co
     if spec not in bundled_profiles() and not spec.endswith((".yaml", ".yml")):
         raise refuse(
             f"'extends: {spec[:80]}' is neither a bundled profile ({bundled}) nor a path to a "
-            ".yaml file"
+            ".yaml file." + _suggest(spec, bundled_profiles())
         )
     parent = locate(spec, path.parent)
     if parent.resolve() in chain or parent.resolve() == path.resolve():
@@ -177,6 +177,8 @@ def _describe_valid(loc: Key) -> str:
     unit = unit_of(loc[-1])
     what = f"{ann} in {unit}" if unit else ann
     rng = f" {' and '.join(bounds)}" if bounds else ""
+    if info.is_required():  # no default to name: the field must be given
+        return f" Valid: {what}{rng} ({info.description}; required)."
     default = info.default
     shown = f"{default:g}" if isinstance(default, float) else repr(default)
     return f" Valid: {what}{rng} (default {shown}: {info.description})."
