@@ -198,3 +198,13 @@ def test_slips_of_a_profile_read_well(tmp_path):
     for command in ("validate", "show"):
         help_text = " ".join(cli(command, "--help").stdout.split())
         assert "for this run" not in help_text
+
+
+def test_an_extending_profile_without_a_name_takes_its_files(tmp_path):
+    """issue 32, item 10: it no longer inherits its parent's name (a run folder named
+    'specimen-...' for another test)."""
+    from fatigue_bench.campaign.inputs import load_checked
+
+    mine = tmp_path / "plateau-200.yaml"
+    mine.write_text("extends: specimen\nreferences:\n  force: {plateau_n: 200}\n")
+    assert load_checked(str(mine)).name == "plateau-200"

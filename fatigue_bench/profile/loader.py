@@ -96,6 +96,8 @@ def _read_chain(path: Path, label: str, chain: tuple[Path, ...]) -> tuple[dict, 
             )
         return data, marks
     parent_spec = data.pop("extends")
+    if "name" not in data:  # its own name, not its parent's: the file's
+        data["name"] = path.stem
     _, line, col = marks[("extends",)]
     parent = _parent(parent_spec, path, label, chain, line, col)
     try:
