@@ -208,3 +208,25 @@ def test_an_extending_profile_without_a_name_takes_its_files(tmp_path):
     mine = tmp_path / "plateau-200.yaml"
     mine.write_text("extends: specimen\nreferences:\n  force: {plateau_n: 200}\n")
     assert load_checked(str(mine)).name == "plateau-200"
+
+
+def test_a_slow_first_run_says_it_compiles_even_to_a_log(monkeypatch, capsys):
+    """issue 32, item 9: written to a pipe or a log, the 'compiling' line comes at once,
+    not only when the run has ended."""
+    from types import SimpleNamespace
+
+    from fatigue_bench.campaign.inputs import load_checked
+    from fatigue_bench.cli import run_display
+
+    said_before_the_run = []
+
+    def run(should_stop, on_cycle=None):
+        said_before_the_run.append(capsys.readouterr().err)
+        return SimpleNamespace(completed=1)
+
+    monkeypatch.setattr(run_display, "is_warm", lambda: False)
+    runner = SimpleNamespace(profile=load_checked("smoke"), planned=1,
+                             bench=SimpleNamespace(kind="simulated"))  # fmt: skip
+    session = SimpleNamespace(runner=runner, done_before=0, run=run)
+    run_display.run_with_display(session, quiet=False, should_stop=lambda: False)
+    assert "compiling the simulation" in said_before_the_run[0]

@@ -60,6 +60,8 @@ def run_with_display(session: Session, quiet: bool, should_stop) -> RunOutcome:
     status = _StatusLine()
     if not is_warm() and session.runner.bench.kind == "simulated":
         status.text = Text("  compiling the simulation (first run only, up to a minute)")
+        if not err_console.is_terminal:  # a log or a pipe: said now, not at the end
+            err_console.print(status.text, highlight=False)
     with Live(Group(bar, status), console=err_console, refresh_per_second=10, transient=False):
         task = bar.add_task("cycles", total=session.runner.planned, rate="")
         bar.update(task, completed=session.done_before)
