@@ -33,11 +33,12 @@ control:
 campaign:
   worst_statistic: load_max_err_n   # the cycle whose load strayed furthest is traced
 acceptance:
-  # the load on the specimen, relative to the 250 N plateau (the test's criterion)
-  load_mae_n: {max: 2.5}        # 1 %
-  load_max_err_n: {max: 12.5}   # 5 %, the landing included
-  contact_peak_n: {max: 12.5}   # 5 %
-  force_peak_n: {min: 245.0, max: 255.0}   # the peak load within 2 % of the plateau
+  # the load on the specimen, relative to the plateau (the test's criterion): a profile
+  # that extends this one with another plateau keeps these shares of its own
+  load_mae_n: {max_pct: 1}
+  load_max_err_n: {max_pct: 5}      # the landing included
+  contact_peak_n: {max_pct: 5}
+  force_peak_n: {within_pct: 2}     # the peak load within 2 % of the plateau
   # the paper's limits on the pressure-estimated force (Eq. 7) do not judge a load-
   # controlled test: the friction the load loop compensates is between the two
   force_mae_n: null

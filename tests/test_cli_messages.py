@@ -29,7 +29,8 @@ def problem_line(r) -> str:
         ("references:\n  force:\n  plateau_n: 100\n",
          ["is a key of references.force", "indented under 'force:'"], []),
         ("acceptance: {pos_mae_mm: {maximum: 1}}\n",
-         ["Did you mean 'max'?", "Valid keys here: min, max, action."], ["here: ."]),
+         ["Did you mean 'max'?", "Valid keys here: min, max, within_pct, max_pct, action."],
+         ["here: ."]),
     ],
     ids=["unit", "indentation", "acceptance-key"],
 )  # fmt: skip
@@ -230,3 +231,41 @@ def test_a_slow_first_run_says_it_compiles_even_to_a_log(monkeypatch, capsys):
     session = SimpleNamespace(runner=runner, done_before=0, run=run)
     run_display.run_with_display(session, quiet=False, should_stop=lambda: False)
     assert "compiling the simulation" in said_before_the_run[0]
+
+
+def test_limits_in_shares_of_the_plateau_follow_the_profile(tmp_path):
+    """issue 32, item 2: specimen's load limits are said relative to its plateau, so a
+    profile that extends it with another plateau (or a --set of it) keeps their shares;
+    an absolute bound stated below wins; a share on a statistic not of the load is refused
+    at its line; validate notes a band that the profile's own plateau breaks and a safety
+    window beyond the stroke."""
+    from fatigue_bench.campaign.inputs import apply_checked, load_checked
+    from fatigue_bench.profile.errors import InputError
+
+    mine = tmp_path / "p200.yaml"
+    mine.write_text("extends: specimen\nreferences:\n  force: {plateau_n: 200}\n")
+    acc = load_checked(str(mine)).acceptance
+    assert (acc["force_peak_n"].min, acc["force_peak_n"].max) == (196.0, 204.0)
+    assert acc["load_mae_n"].max == 2.0 and acc["contact_peak_n"].max == 10.0
+    acc = apply_checked(load_checked("specimen"), {"references.force.plateau_n": 300.0},
+                        "--set").acceptance  # fmt: skip
+    assert (acc["force_peak_n"].min, acc["force_peak_n"].max) == (294.0, 306.0)
+    assert load_checked("sn-specimen").acceptance["load_mae_n"].max == 3.5  # its own, absolute
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("extends: specimen\nacceptance:\n  pos_mae_mm: {within_pct: 2}\n")
+    try:
+        load_checked(str(bad))
+        raise AssertionError("a share of the plateau on pos_mae_mm was taken")
+    except InputError as exc:
+        text = exc.problems[0].format()
+        assert f"{bad}:3:" in text and "within_pct is % of the plateau" in text
+    band = tmp_path / "band.yaml"
+    band.write_text("extends: p200.yaml\nacceptance:\n  force_peak_n: {min: 245, max: 255}\n")
+    r = cli("validate", str(band))
+    assert r.returncode == 0 and "does not hold the profile's own plateau (200 N)" in r.stdout
+    short = tmp_path / "short.yaml"
+    short.write_text("extends: brun2000\nbench: {stroke_m: 0.4, structure: {position_m: 0.18}}\n"
+                     "references:\n  position: {start_m: -0.15, end_m: 0.15}\n"
+                     "  switch: {threshold_m: 0.1}\n")  # fmt: skip
+    r = cli("validate", str(short))
+    assert r.returncode == 0 and "beyond the stroke's ends" in r.stdout, r.stdout

@@ -178,5 +178,31 @@ def profile_notes(profile: Profile, valve: bool = False) -> list[str]:
         feas = cycle_feasibility(cfg, bench_card(profile))
         tight = [feas.text() + " (on the card, bench:)"] if feas.share > TIGHT else []
     return (
-        ([switch] if switch else []) + tight + plant + duration_notes(cfg, profile.campaign.cycles)
+        ([switch] if switch else [])
+        + tight
+        + plant
+        + duration_notes(cfg, profile.campaign.cycles)
+        + limit_notes(profile)
     )
+
+
+def limit_notes(profile: Profile) -> list[str]:
+    """Limits that the profile's own references break, or that cannot judge: a band on
+    the peak load that does not hold the plateau, a safety window beyond the end stops."""
+    notes = []
+    plateau = profile.references.force.plateau_n
+    peak = profile.acceptance.get("force_peak_n")
+    if peak is not None and peak.within_pct is None and peak.breaks(plateau):
+        notes.append(
+            f"acceptance.force_peak_n {peak.text()} does not hold the profile's own plateau "
+            f"({plateau:g} N): every cycle would fail it; say it relative to the plateau "
+            "(within_pct: 2) to follow it"
+        )
+    half, s = profile.bench.stroke_m / 2, profile.safety
+    if s.position_min_m < -half or s.position_max_m > half:
+        notes.append(
+            f"safety.position_min_m/max_m [{s.position_min_m:g}, {s.position_max_m:g}] m lie "
+            f"beyond the stroke's ends (+-{half:g} m): the end stops come first, so the "
+            "window does not judge there; set it inside the stroke"
+        )
+    return notes

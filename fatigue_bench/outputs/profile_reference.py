@@ -13,6 +13,7 @@ from pathlib import Path
 from pydantic import BaseModel
 
 from ..control.strategy_table import STRATEGIES
+from ..profile.relative_limits import PLATEAU_RELATIVE
 from ..profile.schema import Profile
 from ..spec.statistics import STATISTICS
 
@@ -69,7 +70,12 @@ def profile_reference_markdown() -> str:
     lines += [
         "",
         "Every key ending in `_m`, `_s`, `_n`, `_pa`, ... is in that SI unit. `acceptance` maps a "
-        "per-cycle statistic to `{min: ..., max: ...}` (either or both); the statistics are:",
+        "per-cycle statistic to `{min: ..., max: ...}` (either or both), with `action: stop` "
+        "to end the test at the first breach; for the load's statistics "
+        f"({', '.join(f'`{n}`' for n in PLATEAU_RELATIVE)}) a limit may be said in % of the "
+        "profile's plateau instead, `{within_pct: 2}` or `{max_pct: 1}`, which follows the "
+        "plateau of the profile at hand (a profile that extends it, a `--set`); an absolute "
+        "bound stated over an inherited share wins. The statistics are:",
         "",
         "| statistic | unit | definition |",
         "|---|---|---|",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pydantic import ValidationError
 
-from .schema import Profile
+from .schema import PLATEAU_RELATIVE, Profile
 
 
 def check_plant_card(profile: Profile) -> list[tuple[str, str]]:
@@ -35,4 +35,17 @@ def check_campaign(profile: Profile) -> list[tuple[str, str]]:
                     f"cycle {cyc} is beyond the campaign's {profile.campaign.cycles} cycles",
                 )
             )
+    return out + _relative_limits(profile)
+
+
+def _relative_limits(profile: Profile) -> list[tuple[str, str]]:
+    """A limit in % of the plateau on a statistic that is not the load's means nothing."""
+    out = []
+    for name, lim in profile.acceptance.items():
+        for key in ("within_pct", "max_pct"):
+            if getattr(lim, key) is not None and name not in PLATEAU_RELATIVE:
+                out.append((f"acceptance.{name}.{key}",
+                            f"{key} is % of the plateau: it judges the load's statistics "
+                            f"only ({', '.join(PLATEAU_RELATIVE)}); give min or max for "
+                            f"{name}"))  # fmt: skip
     return out

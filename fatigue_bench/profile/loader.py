@@ -115,7 +115,25 @@ def _read_chain(path: Path, label: str, chain: tuple[Path, ...]) -> tuple[dict, 
         raise
     merged_marks = dict(parent_marks)
     merged_marks.update(marks)
-    return deep_merge(parent_data, data), merged_marks
+    merged = deep_merge(parent_data, data)
+    _absolute_wins(merged, data.get("acceptance"))
+    return merged, merged_marks
+
+
+def _absolute_wins(merged: dict, stated) -> None:
+    """A bound a profile states in absolute terms replaces a share of the plateau it
+    inherits for that bound (``max`` over ``max_pct``; ``min`` or ``max`` over
+    ``within_pct``)."""
+    if not isinstance(stated, dict) or not isinstance(merged.get("acceptance"), dict):
+        return
+    for name, own in stated.items():
+        lim = merged["acceptance"].get(name)
+        if not isinstance(own, dict) or not isinstance(lim, dict):
+            continue
+        if "max" in own and "max_pct" not in own:
+            lim.pop("max_pct", None)
+        if ("min" in own or "max" in own) and "within_pct" not in own:
+            lim.pop("within_pct", None)
 
 
 def _mark_for(marks: Marks, loc: Key, default_file: str) -> tuple[str, int, int]:
@@ -344,6 +362,8 @@ def apply_overrides(
                 node[part] = {}
             node = node[part]
         node[parts[-1]] = value
+        if parts[0] == "acceptance" and len(parts) == 3:  # an absolute bound set: it wins
+            _absolute_wins(data, {parts[1]: {parts[2]: value}})
     if problems:
         raise InputError(problems)
     try:

@@ -16,6 +16,7 @@ from pydantic import Field, field_validator, model_validator
 from ..spec.statistics import STATISTICS
 from .bench_schema import Bench, Damage, EndStops, Friction, Sensors, Structure, Valve
 from .fields import NAME, Section, _f, deep_merge, flatten, partial, printable
+from .relative_limits import PLATEAU_RELATIVE, resolve_relative
 from .specimen_schema import SNCurveSpec, Specimen
 
 #: the bench a simulation or the emulator really runs, where it differs from ``bench:``
@@ -241,12 +242,32 @@ class Limit(Section):
 
     min: float | None = _f(None, "Smallest acceptable value", ge=-1e12, le=1e12)
     max: float | None = _f(None, "Largest acceptable value", ge=-1e12, le=1e12)
+    within_pct: float | None = _f(
+        None,
+        "For a statistic of the load (force_peak_n, load_mae_n, ...): within +-X % of the "
+        "profile's plateau (references.force.plateau_n); min and max follow the plateau",
+        gt=0,
+        le=100,
+    )
+    max_pct: float | None = _f(
+        None,
+        "For a statistic of the load: at most X % of the profile's plateau; max follows it",
+        gt=0,
+        le=1000,
+    )
     action: Literal["indicate", "stop"] = _f(
         "indicate", "indicate: the cycle fails acceptance; stop: the test ends at that cycle"
     )
 
     @model_validator(mode="after")
     def _at_least_one(self):
+        if (self.within_pct is not None or self.max_pct is not None) and (
+            self.min is None and self.max is None
+        ):
+            raise ValueError(
+                "within_pct and max_pct are % of the plateau: they judge the load's "
+                f"statistics only ({', '.join(PLATEAU_RELATIVE)}); give min or max here"
+            )
         if self.min is None and self.max is None:
             raise ValueError("a limit needs min, max or both")
         if self.min is not None and self.max is not None and self.min > self.max:
@@ -313,6 +334,11 @@ class Profile(Section):
     control: Control = Control()
     campaign: Campaign = Campaign()
     acceptance: dict[str, Limit] = _f({}, "Per-cycle statistic name -> {min, max}")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _relative_limits(cls, data):
+        return resolve_relative(data)
 
     @field_validator("name")
     @classmethod
