@@ -55,7 +55,14 @@ def test_the_reports_tables_name_the_statistic_that_failed(tmp_path):
     from fatigue_bench.outputs.report import load_run, summary_markdown, summary_rows
     from fatigue_bench.sim.simulated import SimulatedBench
 
-    settings = {"campaign.cycles": 2, "references.force.plateau_n": 200.0}
+    # a 200 N plateau judged against the 250 N band in absolute terms (they win over the
+    # share of the plateau specimen says its band in)
+    settings = {
+        "campaign.cycles": 2,
+        "references.force.plateau_n": 200.0,
+        "acceptance.force_peak_n.min": 245.0,
+        "acceptance.force_peak_n.max": 255.0,
+    }
     prof = apply_checked(load_checked("specimen"), settings, "--set")
     path = tmp_path / "run"
     out = new_run(prof, SimulatedBench, out=path).run(lambda: False, lambda p: None)
