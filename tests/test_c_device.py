@@ -28,7 +28,7 @@ from fatigue_bench.link.job import Job
 from fatigue_bench.plant.params import N_PARAMS
 from fatigue_bench.plant.sensors import N_MEAS
 
-from .support.c_device import SANITIZER_WORDS, CDevice, device_binary, start_plant
+from .support.c_device import SANITIZER_WORDS, CDevice, device_binary, served_plant
 from .support.cli import cli
 from .support.link_client import RawClient
 
@@ -68,11 +68,8 @@ def test_the_c_step_equals_the_python_step_bit_for_bit_on_generated_vectors(tmp_
 @pytest.fixture(scope="module")
 def plant(tmp_path_factory):
     """The smoke profile's simulated plant, served to one C device after another."""
-    path = tmp_path_factory.mktemp("plant") / "plant.sock"
-    proc = start_plant(LINK, path)
-    yield path
-    proc.terminate()
-    proc.communicate(timeout=30)
+    with served_plant(tmp_path_factory, LINK) as (path, _):
+        yield path
 
 
 def _clean_stop(dev: CDevice) -> str:

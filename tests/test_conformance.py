@@ -10,7 +10,7 @@ import pytest
 
 from fatigue_bench.conformance.suite import FAMILIES, OBLIGATIONS
 
-from .support.c_device import SANITIZER_WORDS, CDevice, device_binary, start_plant
+from .support.c_device import SANITIZER_WORDS, CDevice, device_binary, served_plant
 from .support.cli import cli, start
 
 pytestmark = pytest.mark.slow
@@ -30,12 +30,9 @@ def key_file(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def plant(tmp_path_factory):
-    path = tmp_path_factory.mktemp("plant") / "plant.sock"
-    proc = start_plant(LINK, path)
-    GRANTED["plant"] = "SCHED_FIFO" in proc.realtime
-    yield path
-    proc.terminate()
-    proc.communicate(timeout=30)
+    with served_plant(tmp_path_factory, LINK) as (path, proc):
+        GRANTED["plant"] = "SCHED_FIFO" in proc.realtime
+        yield path
 
 
 def conformance(url: str, key_file: Path, *args: str):

@@ -13,7 +13,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from .support.c_device import start_plant
+from .support.c_device import served_plant
 from .support.cli import cli
 
 pytestmark = pytest.mark.slow
@@ -71,11 +71,8 @@ def site(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def plant(tmp_path_factory):
     """The simulated plant, served to one run after another (each homes the bench first)."""
-    path = tmp_path_factory.mktemp("plant") / "plant.sock"
-    proc = start_plant(LINK, path)
-    yield path
-    proc.terminate()
-    proc.communicate(timeout=30)
+    with served_plant(tmp_path_factory, LINK) as (path, _):
+        yield path
 
 
 def test_the_example_driver_uses_nothing_of_the_package():

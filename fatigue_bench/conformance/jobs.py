@@ -319,13 +319,17 @@ def no_commands(t: Target):
     return held(not enabled and counted >= 10, f"{counted} counted, never enabled")
 
 
+def _no_telemetry(c: Client):
+    c.close()
+    return held(False, "no telemetry")
+
+
 @obligation("J18", "jobs", "a RESEND is answered with the telemetry frame it names, byte for byte")
 def resend_same(t: Target):
     c = _device(t)
     got = c.frame((P.TELEMETRY,))
     if got is None:
-        c.close()
-        return held(False, "no telemetry")
+        return _no_telemetry(c)
     f, data = got
     time.sleep(0.01)
     c.drain()
@@ -350,8 +354,7 @@ def resend_bounded(t: Target):
     c = _device(t)
     got = c.frame((P.TELEMETRY,))
     if got is None:
-        c.close()
-        return held(False, "no telemetry")
+        return _no_telemetry(c)
     k0 = got[0].seq
     c.drain()
     ask = c.link.pack(P.RESEND, c.session, k0, 1)

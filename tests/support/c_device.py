@@ -5,6 +5,7 @@ with the reason."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import time
@@ -30,6 +31,19 @@ def device_binary(sanitize: bool = True, defines: tuple[str, ...] = ()) -> Path:
     if why:
         pytest.skip(why)
     return build.build("fbdevice", sanitize, defines)
+
+
+@contextlib.contextmanager
+def served_plant(tmp_path_factory, profile: str):
+    """The profile's simulated plant on a socket of its own, served to one device (or
+    driver) after another; yields ``(path, process)``, and stops it afterwards."""
+    path = tmp_path_factory.mktemp("plant") / "plant.sock"
+    proc = start_plant(profile, path)
+    try:
+        yield path, proc
+    finally:
+        proc.terminate()
+        proc.communicate(timeout=30)
 
 
 def start_plant(profile: str, path: Path, *args: str) -> subprocess.Popen:
