@@ -81,75 +81,85 @@ def _clean_stop(dev: CDevice) -> str:
 
 
 def test_campaigns_through_the_c_device_agree_with_the_simulated_run(plant, tmp_path):
-    dev = CDevice(device_binary(), plant)
-    assert dev.banner[0].startswith("real time:") and "runs the controller step" in dev.banner[1]
-    off = cli("run", LINK, "--cycles", "2", "--out", str(tmp_path / "off"), "--no-report")
-    assert off.returncode in (0, 1), off.stderr
-    sim = pd.read_parquet(tmp_path / "off" / "cycles.parquet")
-    for mode, url in (("host", dev.url), ("device", f"{dev.url}?executes=device")):
-        out = tmp_path / mode
-        r = cli("run", LINK, "--cycles", "2", "--plant", url, "--out", str(out), "--no-report")
-        assert r.returncode in (0, 1), r.stdout + r.stderr
-        assert "real-time link: p99 jitter" in r.stdout
-        rt = pd.read_parquet(out / "cycles.parquet")
-        assert len(rt) == 2
-        # the link's own tolerances (tests/test_link.py): the sensor noise is drawn apart
-        for col, tol in (("pos_mae_mm", 0.15), ("force_mae_n", 0.2), ("pos_max_err_mm", 0.15)):
-            rel = (rt[col] - sim[col]).abs() / sim[col]
-            assert (rel < tol).all(), (mode, col, rt[col].tolist(), sim[col].tolist())
-        assert (rt.static_err_fwd_mm - sim.static_err_fwd_mm).abs().max() < 0.2
-        assert (rt.lost_frames == 0).all() and (rt.foreign_frames == 0).all()
-        man = json.loads((out / "manifest.json").read_text())
-        assert man["plant"] == url
-    # device-executed, the host replayed the device's every command from the streamed
-    # signals and found it within 1 uV of its own step: the run would have ended otherwise
-    _clean_stop(dev)
+    with CDevice(device_binary(), plant) as dev:
+        assert (
+            dev.banner[0].startswith("real time:") and "runs the controller step" in dev.banner[1]
+        )
+        off = cli("run", LINK, "--cycles", "2", "--out", str(tmp_path / "off"), "--no-report")
+        assert off.returncode in (0, 1), off.stderr
+        sim = pd.read_parquet(tmp_path / "off" / "cycles.parquet")
+        for mode, url in (("host", dev.url), ("device", f"{dev.url}?executes=device")):
+            out = tmp_path / mode
+            r = cli("run", LINK, "--cycles", "2", "--plant", url, "--out", str(out), "--no-report")
+            assert r.returncode in (0, 1), r.stdout + r.stderr
+            assert "real-time link: p99 jitter" in r.stdout
+            rt = pd.read_parquet(out / "cycles.parquet")
+            assert len(rt) == 2
+            # the link's own tolerances (tests/test_link.py): the sensor noise is drawn apart
+            for col, tol in (("pos_mae_mm", 0.15), ("force_mae_n", 0.2), ("pos_max_err_mm", 0.15)):
+                rel = (rt[col] - sim[col]).abs() / sim[col]
+                assert (rel < tol).all(), (mode, col, rt[col].tolist(), sim[col].tolist())
+            assert (rt.static_err_fwd_mm - sim.static_err_fwd_mm).abs().max() < 0.2
+            assert (rt.lost_frames == 0).all() and (rt.foreign_frames == 0).all()
+            man = json.loads((out / "manifest.json").read_text())
+            assert man["plant"] == url
+        # device-executed, the host replayed the device's every command from the streamed
+        # signals and found it within 1 uV of its own step: the run would have ended otherwise
+        _clean_stop(dev)
 
 
 def test_a_keyed_c_device_serves_the_key_holder_and_nobody_else(plant, tmp_path):
     key = tmp_path / "link.key"
     key.write_text(os.urandom(32).hex() + "\n")
-    dev = CDevice(device_binary(), plant, key_file=key)
-    assert "keyed" in dev.banner[1]
-    keyed = {"FATIGUE_BENCH_LINK_KEY_FILE": str(key)}
-    r = cli("run", LINK, "--cycles", "1", "--plant", f"{dev.url}?executes=device", "--out",
-            str(tmp_path / "k"), "--no-report", env=keyed)  # fmt: skip
-    assert r.returncode in (0, 1), r.stdout + r.stderr
-    stranger = RawClient(dev.port, key=b"not the key, but as long as one")
-    assert stranger.hello(tries=20) == 0 and not stranger.busy
-    unkeyed = RawClient(dev.port)
-    assert unkeyed.hello(tries=20) == 0
-    host = RawClient(dev.port, key=key.read_bytes().strip())
-    assert host.hello() != 0
-    s = host.enable(0.0)
-    assert s.status & P.ST_ENABLED and s.ignored >= 40  # the strangers' 40 HELLOs
-    host.bye()
-    for client in (stranger, unkeyed, host):
-        client.close()
-    _clean_stop(dev)
+    with CDevice(device_binary(), plant, key_file=key) as dev:
+        assert "keyed" in dev.banner[1]
+        keyed = {"FATIGUE_BENCH_LINK_KEY_FILE": str(key)}
+        r = cli("run", LINK, "--cycles", "1", "--plant", f"{dev.url}?executes=device", "--out",
+                str(tmp_path / "k"), "--no-report", env=keyed)  # fmt: skip
+        assert r.returncode in (0, 1), r.stdout + r.stderr
+        stranger = RawClient(dev.port, key=b"not the key, but as long as one")
+        assert stranger.hello(tries=20) == 0 and not stranger.busy
+        unkeyed = RawClient(dev.port)
+        assert unkeyed.hello(tries=20) == 0
+        host = RawClient(dev.port, key=key.read_bytes().strip())
+        assert host.hello() != 0
+        s = host.enable(0.0)
+        assert s.status & P.ST_ENABLED and s.ignored >= 40  # the strangers' 40 HELLOs
+        host.bye()
+        for client in (stranger, unkeyed, host):
+            client.close()
+        _clean_stop(dev)
+
+
+def _answered_until(c: RawClient, flags: int, u: float, status: int, frames: int = 500):
+    """The device's newest frames answered with one command until a frame shows ``status``
+    (a client that lags on a loaded machine answers too late now and then, and the device
+    rightly ignores a stale command); that frame."""
+    for _ in range(frames):
+        s = c.latest_sensor()
+        if s.status & status:
+            return s
+        c.command(s.seq, flags, u)
+    raise AssertionError(f"no frame showed status {status:#x} in {frames} frames")
 
 
 def test_the_c_device_goes_to_its_safe_state_on_a_stop_a_bad_command_and_silence(plant):
-    dev = CDevice(device_binary(), plant, "--watchdog-periods", "20")
-    c = RawClient(dev.port)
-    assert c.hello()
-    c.enable(0.5)
-    s = c.latest_sensor()
-    c.command(s.seq, P.FL_ENABLE | P.FL_ESTOP, 0.0)
-    acked = [f for f in c.answer(P.FL_ENABLE | P.FL_ESTOP, 0.0, 5) if f.status & P.ST_ESTOP]
-    assert acked and not acked[-1].status & P.ST_ENABLED
-    c.enable(0.0)  # a disable resets the latch, then it enables again
-    s = c.latest_sensor()
-    c.command(s.seq, P.FL_ENABLE, float("nan"))
-    bad = next(f for f in (c.sensor() for _ in range(50)) if f.status & P.ST_BAD_COMMAND)
-    assert bad.status & P.ST_FAULT and not bad.status & P.ST_ENABLED
-    c.enable(0.0)
-    time.sleep(0.2)  # no command for 200 periods
-    quiet = c.latest_sensor()
-    assert quiet.status & P.ST_WATCHDOG and not quiet.status & P.ST_ENABLED
-    c.bye()
-    c.close()
-    _clean_stop(dev)
+    with CDevice(device_binary(), plant, "--watchdog-periods", "20") as dev:
+        c = RawClient(dev.port)
+        assert c.hello()
+        c.enable(0.5)
+        stopped = _answered_until(c, P.FL_ENABLE | P.FL_ESTOP, 0.0, P.ST_ESTOP)
+        assert not stopped.status & P.ST_ENABLED
+        c.enable(0.0)  # a disable resets the latch, then it enables again
+        bad = _answered_until(c, P.FL_ENABLE, float("nan"), P.ST_BAD_COMMAND)
+        assert bad.status & P.ST_FAULT and not bad.status & P.ST_ENABLED
+        c.enable(0.0)
+        time.sleep(0.2)  # no command for 200 periods
+        quiet = c.latest_sensor()
+        assert quiet.status & P.ST_WATCHDOG and not quiet.status & P.ST_ENABLED
+        c.bye()
+        c.close()
+        _clean_stop(dev)
 
 
 # --- a minute of fuzzing under the sanitizers ---------------------------------------------
@@ -285,14 +295,14 @@ def test_the_c_device_takes_a_minute_of_hostile_datagrams_under_the_sanitizers(p
     key = b"a shared key of the fuzzed link!!"
     (tmp_path / "k").write_bytes(key)
     for keyed, seconds in ((False, 40.0), (True, 20.0)):
-        dev = CDevice(exe, plant, key_file=tmp_path / "k" if keyed else None)
-        sent += _fuzz(dev, seconds, key if keyed else None, seed=7 + keyed)
-        # it still serves: a new host opens a session and the bench answers it
-        c = RawClient(dev.port, key=key if keyed else None)
-        assert c.hello() != 0
-        assert c.enable(0.0).status & P.ST_ENABLED
-        c.bye()
-        c.close()
-        _clean_stop(dev)
+        with CDevice(exe, plant, key_file=tmp_path / "k" if keyed else None) as dev:
+            sent += _fuzz(dev, seconds, key if keyed else None, seed=7 + keyed)
+            # it still serves: a new host opens a session and the bench answers it
+            c = RawClient(dev.port, key=key if keyed else None)
+            assert c.hello() != 0
+            assert c.enable(0.0).status & P.ST_ENABLED
+            c.bye()
+            c.close()
+            _clean_stop(dev)
     print(f"{sent} hostile datagrams in 60 s, no crash, no sanitizer report")
     assert sent > 50_000

@@ -66,10 +66,10 @@ def test_the_python_emulator_holds_every_obligation(key_file, tmp_path):
 
 
 def test_the_c_device_holds_every_obligation(plant, key_file, tmp_path):
-    dev = CDevice(device_binary(), plant, "--watchdog-periods", "20", key_file=key_file)
-    r = conformance(dev.url, key_file, "--junit", str(tmp_path / "j.xml"))
-    print(r.stdout)
-    rc, _, err = dev.stop()
+    with CDevice(device_binary(), plant, "--watchdog-periods", "20", key_file=key_file) as dev:
+        r = conformance(dev.url, key_file, "--junit", str(tmp_path / "j.xml"))
+        print(r.stdout)
+        rc, _, err = dev.stop()
     assert rc == 0 and not any(w in err for w in SANITIZER_WORDS), err
     broken = [x.strip() for x in r.stdout.splitlines() if "BROKEN" in x]
     if broken and broken == [b for b in broken if b.startswith("S1 ")]:
@@ -92,10 +92,9 @@ def test_the_c_device_holds_every_obligation(plant, key_file, tmp_path):
     ],
 )
 def test_a_device_broken_in_one_family_is_caught(plant, key_file, flag, obligation):
-    dev = CDevice(device_binary(sanitize=False, defines=(flag,)), plant,
-                  "--watchdog-periods", "20", key_file=key_file)  # fmt: skip
-    r = conformance(dev.url, key_file, "--only", obligation)
-    dev.stop()
+    with CDevice(device_binary(sanitize=False, defines=(flag,)), plant,
+                 "--watchdog-periods", "20", key_file=key_file) as dev:  # fmt: skip
+        r = conformance(dev.url, key_file, "--only", obligation)
     assert r.returncode == 1, r.stdout + r.stderr
     line = next(x for x in r.stdout.splitlines() if x.strip().startswith(obligation + " "))
     assert "BROKEN" in line, r.stdout

@@ -49,13 +49,15 @@ def test_watch_follows_a_run_to_its_end_and_exits_with_its_code(tmp_path):
     assert r.returncode == run.returncode == 0, r.stdout + r.stderr
     assert "completed - 300/300 cycles in" in r.stdout and "every cycle passes" in r.stdout
     assert cli("watch", str(tmp_path)).returncode == 2  # not a run folder
+    never = cli("watch", str(tmp_path / "never"), "--wait", "0.5")
+    assert never.returncode == 2 and "waited 0.5 s for it to appear" in never.stderr
 
 
 def test_watch_waits_for_the_folder_and_prints_a_line_a_cycle_to_a_pipe(tmp_path):
     """Started before the run, written to a pipe: it waits for the folder, prints progress
     as the cycles come (not only at the end), and its last line ends (issue 32, item 3)."""
     out = tmp_path / "run"
-    watch = start("watch", str(out), "--interval", "0.2")
+    watch = start("watch", str(out), "--interval", "0.2", "--wait", "600")
     time.sleep(1.0)
     run = start("run", "smoke", "--cycles", "400", "--out", str(out), "--no-report", "--quiet")
     run.communicate(timeout=300)

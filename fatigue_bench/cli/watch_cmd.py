@@ -16,14 +16,26 @@ _Interval = Annotated[
     float, typer.Option("--interval", min=0.1, help="Seconds between looks at the folder.")
 ]
 _Once = Annotated[bool, typer.Option("--once", help="Show the run as it is now, and end.")]
+_Wait = Annotated[
+    float,
+    typer.Option(
+        "--wait",
+        min=0.0,
+        metavar="SECONDS",
+        help="How long to wait for the run's folder to appear (a first run on a new "
+        "install compiles for a minute or more before it makes its folder).",
+    ),
+]
 
 
 @app.command()
-def watch(run_dir: _RunDir, interval: _Interval = 1.0, once: _Once = False) -> None:
+def watch(
+    run_dir: _RunDir, interval: _Interval = 1.0, once: _Once = False, wait: _Wait = 300.0
+) -> None:
     """Follow a run from any terminal that sees its folder: progress, verdict, trends, link.
 
     It only reads the folder (the manifest and the cycle journal) and ends with the run;
-    started before the run's folder exists, it waits a minute for it. A run whose process
+    started before the run's folder exists, it waits for it (--wait). A run whose process
     died is shown as crashed. Written to a pipe or a file, it prints a line a cycle. The
     exit code is the run's: 0 passed, 1 failed acceptance, 3 aborted, interrupted or
     crashed."""
@@ -31,7 +43,7 @@ def watch(run_dir: _RunDir, interval: _Interval = 1.0, once: _Once = False) -> N
 
     from ..outputs.watch import progress_line, read_state, render
 
-    _wait_for_folder(run_dir, 0.0 if once else APPEAR_S)
+    _wait_for_folder(run_dir, 0.0 if once else wait)
     state = read_state(run_dir)
     if once or not state.running:
         console.print(render(state))
@@ -53,10 +65,6 @@ def watch(run_dir: _RunDir, interval: _Interval = 1.0, once: _Once = False) -> N
     if state.status in ("aborted", "interrupted", "crashed"):
         raise typer.Exit(EXIT_ABORTED)
     raise typer.Exit(EXIT_FAILED_ACCEPTANCE if state.failing else EXIT_OK)
-
-
-#: how long watch waits for a run's folder to appear (a watch started with the run)
-APPEAR_S = 60.0
 
 
 def _wait_for_folder(run_dir: Path, wait_s: float) -> None:

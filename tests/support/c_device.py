@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import contextlib
 import os
+import queue
 import subprocess
+import threading
 import time
 from pathlib import Path
 
@@ -46,17 +48,35 @@ def served_plant(tmp_path_factory, profile: str):
         proc.communicate(timeout=30)
 
 
+def read_line(proc: subprocess.Popen, timeout: float = 120) -> str:
+    """The next line ``proc`` prints, waited for at most ``timeout`` s: a process that
+    never says it is ready is killed and the test fails with what it wrote on stderr,
+    rather than hanging the suite."""
+    got: queue.Queue[str] = queue.Queue()
+    threading.Thread(target=lambda: got.put(proc.stdout.readline()), daemon=True).start()
+    try:
+        return got.get(timeout=timeout)
+    except queue.Empty:
+        proc.kill()
+        _, err = proc.communicate(timeout=30)
+        pytest.fail(f"{proc.args[0]} said nothing in {timeout:g} s: {err}")
+
+
 def start_plant(profile: str, path: Path, *args: str) -> subprocess.Popen:
     """``fatigue-bench emulate PROFILE --serve-plant PATH``, once it serves."""
     proc = start("emulate", profile, "--serve-plant", str(path), *args)
-    line = proc.stdout.readline()
-    assert line.startswith("serving the plant"), line + proc.stderr.read()
-    proc.realtime = proc.stdout.readline().strip()  # what scheduling the plant was granted
+    line = read_line(proc)
+    if not line.startswith("serving the plant"):
+        proc.kill()
+        pytest.fail(line + proc.communicate(timeout=30)[1])
+    proc.realtime = read_line(proc).strip()  # what scheduling the plant was granted
     return proc
 
 
 class CDevice:
-    """One run of the C device on a free loopback port."""
+    """One run of the C device on a free loopback port. Used as a context manager, it is
+    stopped however the test ends: the served plant serves one device at a time, and a
+    device left running would keep the next one waiting for it."""
 
     def __init__(self, exe: Path, plant: Path, *args: str, key_file: Path | None = None):
         env = {**ENV, **SAN_ENV}
@@ -70,11 +90,20 @@ class CDevice:
             [str(exe), "--plant", str(plant), "--listen", "127.0.0.1:0", *args],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
         )  # fmt: skip
-        line = self.proc.stdout.readline()
-        assert line.startswith("listening on"), line + self.proc.stderr.read()
+        line = read_line(self.proc)
+        if not line.startswith("listening on"):
+            self.proc.kill()
+            pytest.fail(line + self.proc.communicate(timeout=30)[1])
         self.port = int(line.rsplit(":", 1)[1])
-        self.banner = [self.proc.stdout.readline().strip() for _ in range(2)]
+        self.banner = [read_line(self.proc).strip() for _ in range(2)]
         self.realtime = "SCHED_FIFO priority" in self.banner[0]
+
+    def __enter__(self) -> CDevice:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.alive():
+            self.stop()
 
     @property
     def url(self) -> str:
