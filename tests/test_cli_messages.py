@@ -269,3 +269,21 @@ def test_limits_in_shares_of_the_plateau_follow_the_profile(tmp_path):
                      "  switch: {threshold_m: 0.1}\n")  # fmt: skip
     r = cli("validate", str(short))
     assert r.returncode == 0 and "beyond the stroke's ends" in r.stdout, r.stdout
+
+
+def test_every_help_reads_whole_at_80_columns_in_a_users_words():
+    """Issue 32, item 10: no option cut short ('--freeze-position-afte…'), no Python type
+    ('<list[str]>') beside a value."""
+    import typer.testing
+
+    from fatigue_bench.cli.app import _register, app
+
+    _register()
+    runner = typer.testing.CliRunner()
+    names = [c.name or c.callback.__name__.replace("_", "-") for c in app.registered_commands]
+    assert len(names) >= 12
+    for name in names:
+        r = runner.invoke(app, [name, "--help"], env={"COLUMNS": "80", "TERM": "dumb"})
+        assert r.exit_code == 0, (name, r.output)
+        assert "…" not in r.output and "list[" not in r.output, (name, r.output)
+        assert "<bool>" not in r.output, (name, r.output)

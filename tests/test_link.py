@@ -138,7 +138,7 @@ def start_emulator(*args, profile="smoke"):
     ("fault", "profile_extra", "expected"),
     [
         (["--loss", "0.2"], "", "sensor frames lost"),
-        (["--freeze-position-after-s", "0.8"], "", "following error"),
+        (["--freeze-after-s", "0.8"], "", "following error"),
         ([], "safety: {max_pressure_pa: 4.6e5}\n", "chamber pressure"),
         (["--supply-drop-after-s", "1.0"], "", "the device reports the supply pressure low"),
         # every command answers a frame the device sent 3 periods ago: none counts

@@ -57,14 +57,24 @@ def _options(
 # The few styled lines ask for markup and escape what they interpolate.
 
 
-def _flag_type(self, ctx):
-    """No '<bool>' beside a flag in --help (typer shows one for every option): a flag
-    takes no value."""
-    return None if getattr(self, "is_flag", False) else _option_type(self, ctx)
+def _shown_type(shown):
+    """What --help shows beside a parameter, in a user's words rather than Python's: no
+    '<bool>' beside a flag (it takes no value), '<str>...' for a repeatable value instead
+    of '<list[str]>', '<int>' for a bounded one (its bounds follow in brackets)."""
+
+    def display(self, ctx):
+        if getattr(self, "is_flag", False):
+            return None
+        text = shown(self, ctx)
+        if text and text.startswith("<list[") and text.endswith("]>"):
+            text = f"<{text[6:-2]}>..."
+        return text.replace(" range>", ">") if text else text
+
+    return display
 
 
-_option_type = typer.core.TyperOption.display_type_rich
-typer.core.TyperOption.display_type_rich = _flag_type
+for _kind in (typer.core.TyperOption, typer.core.TyperArgument):
+    _kind.display_type_rich = _shown_type(_kind.display_type_rich)
 
 console = Console(soft_wrap=True, markup=False, emoji=False)
 err_console = Console(stderr=True, soft_wrap=True, markup=False, emoji=False)

@@ -72,7 +72,7 @@ _DelayMs = Annotated[
 ]
 _FreezePositionAfterS = Annotated[
     float | None,
-    typer.Option("--freeze-position-after-s", help="Fault: the encoder stops updating."),
+    typer.Option("--freeze-after-s", help="Fault: the position sensor stops updating."),
 ]
 _SupplyDropAfterS = Annotated[
     float | None,

@@ -31,6 +31,7 @@ SetOption = Annotated[
     list[str] | None,
     typer.Option(
         "--set",
+        metavar="KEY=VALUE",
         help="KEY=VALUE: set a dotted profile key, e.g. "
         "references.switch.threshold_m=0.2265 (repeatable; a run keeps the result in its "
         "profile.yaml).",

@@ -19,6 +19,7 @@ _Vary = Annotated[
     list[str] | None,
     typer.Option(
         "--vary",
+        metavar="KEY=VALUES",
         help="KEY=V1,V2,... or KEY=START:STOP:STEP (a dotted profile key); repeat for a grid.",
     ),
 ]
@@ -30,6 +31,7 @@ _Disperse = Annotated[
     list[str] | None,
     typer.Option(
         "--disperse",
+        metavar="KEY=+-X%",
         help="KEY=+-X%: draw KEY uniformly within X % of its value; KEY=+-X: within X "
         "of it, in its own unit (+-0.002 on a position in m); KEY=lognormal(S): "
         "ln(KEY) normal with standard deviation S, the value as median.",
