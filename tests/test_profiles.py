@@ -93,6 +93,32 @@ def test_several_errors_are_reported_together(tmp_path):
     assert all(p.line > 0 for p in exc.value.problems)
 
 
+def test_the_physics_comes_in_the_same_round_as_the_schema(tmp_path):
+    """Issue 32, item 10: a refused value and a stroke the references leave are said
+    together, not the second after the first is fixed; a value the schema refused is
+    not judged again at its default."""
+    f = tmp_path / "phys.yaml"
+    f.write_text(
+        "extends: smoke\nname: phys\nbench:\n  structure: {position_m: 0.6}\n"
+        "references:\n  position: {end_m: 0.4, v_max_m_s: -1}\n  force: {plateau_n: 5000}\n"
+    )
+    with pytest.raises(InputError) as exc:
+        load_profile(f)
+    paths = [p.path for p in exc.value.problems]
+    assert sorted(paths) == [
+        "bench.structure.position_m",
+        "references.force.plateau_n",
+        "references.position.end_m",
+        "references.position.v_max_m_s",
+    ]
+    from fatigue_bench.campaign.inputs import apply_checked
+
+    with pytest.raises(InputError) as exc:
+        wrong = {"references.position.v_max_m_s": -1, "references.force.plateau_n": 5000}
+        apply_checked(load_profile("smoke"), wrong, "--set")
+    assert {p.path for p in exc.value.problems} == set(wrong)
+
+
 # (name, file content or a marker, substrings the message must contain)
 BROKEN = [
     ("empty", "", ["is empty"]),

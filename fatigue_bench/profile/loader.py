@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import difflib
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +15,7 @@ from . import yaml_source
 from .checks import check_campaign
 from .errors import InputError, Problem
 from .fields import deep_merge
+from .physics import Check, checks_despite, run_checks
 from .schema import REQUIRED_ROOT_SECTIONS, Limit, Profile
 from .yaml_source import Key, Marks
 
@@ -264,17 +265,6 @@ def _acceptance_problems(data: dict, marks: Marks, label: str) -> list[Problem]:
     return problems
 
 
-#: a check of a valid profile: ``profile -> [(dotted field path, reason), ...]``
-Check = Callable[[Profile], list[tuple[str, str]]]
-
-
-def run_checks(profile: Profile, checks: Sequence[Check]) -> list[tuple[str, str]]:
-    out = []
-    for check in checks:
-        out += check(profile)
-    return out
-
-
 def load_profile(spec: str | Path, checks: Sequence[Check] = ()) -> Profile:
     """Read, merge and validate a profile, then run ``checks`` on it (the plant's, the
     references', the controller's: the layers above pass theirs); raise :class:`InputError`
@@ -289,11 +279,14 @@ def load_profile(spec: str | Path, checks: Sequence[Check] = ()) -> Profile:
         )
     data, marks = _read_chain(path, label, ())
     problems = _acceptance_problems(data, marks, label)
+    checks = (check_campaign, *checks)
     try:
         profile = Profile.model_validate(data)
-    except ValidationError as exc:
-        raise InputError(_sorted(_pydantic_problems(exc, marks, label) + problems, label)) from None
-    for dotted, msg in run_checks(profile, (check_campaign, *checks)):
+        physics = run_checks(profile, checks)
+    except ValidationError as exc:  # the physics of what did validate, in the same round
+        problems += _pydantic_problems(exc, marks, label)
+        physics = checks_despite(data, exc, checks)
+    for dotted, msg in physics:
         loc = tuple(int(k) if k.isdigit() else k for k in dotted.split("."))
         file, line, col = _mark_for(marks, loc, label)
         problems.append(Problem(file, msg, dotted, line, col))
@@ -366,15 +359,15 @@ def apply_overrides(
             _absolute_wins(data, {parts[1]: {parts[2]: value}})
     if problems:
         raise InputError(problems)
+    checks, refused = (check_campaign, *checks), []
     try:
         result = Profile.model_validate(data)
-    except ValidationError as exc:
-        raise InputError(_pydantic_problems(exc, {}, label)) from None
-    physics = [
-        Problem(label, msg, path) for path, msg in run_checks(result, (check_campaign, *checks))
-    ]
-    if physics:
-        raise InputError(physics)
+        physics = run_checks(result, checks)
+    except ValidationError as exc:  # the physics of what did validate, in the same round
+        refused = _pydantic_problems(exc, {}, label)
+        physics = checks_despite(data, exc, checks)
+    if refused or physics:
+        raise InputError(refused + [Problem(label, msg, path) for path, msg in physics])
     return result
 
 
