@@ -321,11 +321,13 @@ def test_figures_drawn_side_by_side_are_the_ones_drawn_in_turn(tmp_path, monkeyp
     def jobs(folder: Path) -> dict:
         return {f"f{i}": (_square, (folder / f"f{i}.png",)) for i in range(4)}
 
+    told: dict[int, list] = {1: [], 2: []}  # the progress heard, figure by figure
     monkeypatch.setattr(drawing, "workers", lambda: 1)
-    alone = drawing.draw(jobs(tmp_path / "alone"))
+    alone = drawing.draw(jobs(tmp_path / "alone"), lambda *a: told[1].append(a))
     monkeypatch.setattr(drawing, "workers", lambda: 2)
-    side = drawing.draw(jobs(tmp_path / "side"))
+    side = drawing.draw(jobs(tmp_path / "side"), lambda *a: told[2].append(a))
     assert list(side) == list(alone) == ["f0", "f1", "f2", "f3"]
+    assert told[1] == told[2] == [(1, 4), (2, 4), (3, 4), (4, 4)]  # issue 32, item 9
     for key in alone:
         assert side[key].parent.name == "side"
         assert side[key].read_bytes() == alone[key].read_bytes()

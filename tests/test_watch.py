@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import time
 
 import numpy as np
@@ -53,6 +54,24 @@ def test_watch_follows_a_run_to_its_end_and_exits_with_its_code(tmp_path):
     assert never.returncode == 2 and "waited 0.5 s for it to appear" in never.stderr
 
 
+def test_watch_waits_while_a_live_run_writes_its_folder_before_the_manifest(tmp_path):
+    """A run locks its folder and writes profile.yaml before manifest.json: a watch that
+    looks in between waits (it had refused the folder as no run's)."""
+    from fatigue_bench.store.files import FolderLock
+
+    folder = tmp_path / "run"
+    folder.mkdir()
+    lock = FolderLock(folder)
+    lock.acquire("fatigue-bench run", "2026-12-23T00:00:00Z")  # this process: alive
+    (folder / "profile.yaml").write_text("name: x\n")
+    try:
+        r = cli("watch", str(folder), "--wait", "1")
+    finally:
+        lock.release()
+    assert r.returncode == 2 and "waited 1 s for it to appear" in r.stderr, r.stderr
+    assert r.stdout.startswith(f"waiting for {folder} to appear")
+
+
 def test_watch_waits_for_the_folder_and_prints_a_line_a_cycle_to_a_pipe(tmp_path):
     """Started before the run, written to a pipe: it waits for the folder, prints progress
     as the cycles come (not only at the end), and its last line ends (issue 32, item 3)."""
@@ -100,6 +119,7 @@ def test_report_draws_a_partial_report_of_a_run_whose_process_died(tmp_path):
     run.communicate(timeout=60)
     r = cli("report", str(out))
     assert r.returncode == 0, r.stdout + r.stderr
+    assert re.search(r"\(\d+ figures in \d+\.\d s\)", r.stdout), r.stdout  # issue 32, item 9
     html = (out / "report.html").read_text()
     md = (out / "summary.md").read_text()
     assert "a partial run" in html and "A partial report" in md

@@ -37,16 +37,21 @@ def report(
 
         report_sweep(run_dirs[0])
         return
+    said: list[str] = []
     if len(run_dirs) == 1:
-        paths = build_report(run_dirs[0], out)
+        from .run_display import drawing_progress
+
+        with drawing_progress(said) as progress:
+            paths = build_report(run_dirs[0], out, progress)
         if junit is not None:
             from ..outputs.junit import write_junit
 
             console.print(f"wrote {write_junit(run_dirs[0], junit)}", highlight=False)
     else:
         paths = build_comparison(run_dirs, out or Path("comparison-report"))
+    drawn = f" ({said[0]})" if said else ""
     console.print(
-        f"wrote {paths['report']} and {paths['summary']}", highlight=False, soft_wrap=True
+        f"wrote {paths['report']} and {paths['summary']}{drawn}", highlight=False, soft_wrap=True
     )
 
 

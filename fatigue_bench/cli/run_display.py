@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import math
 import shlex
 import time
@@ -197,3 +198,25 @@ def report_outcome(o: RunOutcome, prof: Profile, quiet: bool) -> None:
             f"    fatigue-bench run --resume {shlex.quote(str(o.folder))}",
             highlight=False,
         )
+
+
+@contextlib.contextmanager
+def drawing_progress(said: list[str]):
+    """A report being drawn, with its progress: on a terminal, a bar of the figures drawn
+    so far (gone when done); elsewhere, silent. Yields the callback the drawing tells;
+    ``said`` receives the closing words ("12 figures in 3.1 s")."""
+    t0, seen = time.monotonic(), [0]
+
+    def tell(done: int, total: int) -> None:
+        seen[0] = total
+        if bar is not None:
+            bar.update(task, completed=done, total=total)
+
+    bar = task = None
+    if err_console.is_terminal:
+        bar = Progress(TextColumn("  drawing the report"), BarColumn(), MofNCompleteColumn(),
+                       TextColumn("figures"), console=err_console, transient=True)  # fmt: skip
+        task = bar.add_task("figures", total=None)
+    with bar if bar is not None else contextlib.nullcontext():
+        yield tell
+    said.append(f"{seen[0]} figures in {time.monotonic() - t0:.1f} s")

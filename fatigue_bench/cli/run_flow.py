@@ -15,7 +15,7 @@ from ..profile.schema import Profile
 from .app import EXIT_ABORTED, EXIT_BAD_INPUT, console, err_console
 from .benches import bench_factory
 from .options import settings as parse_settings
-from .run_display import report_outcome, run_with_display
+from .run_display import drawing_progress, report_outcome, run_with_display
 
 
 def open_session(
@@ -93,8 +93,10 @@ def draw_report(folder: Path, interrupted: bool = False) -> None:
         err_console.print(f"  drawing the report (Ctrl-C{again} to skip it)", highlight=False)
         from ..outputs.report import build_report
 
-        paths = build_report(folder)
-        console.print(f"  report: {paths['report']}", highlight=False, soft_wrap=True)
+        said: list[str] = []
+        with drawing_progress(said) as progress:
+            paths = build_report(folder, progress=progress)
+        console.print(f"  report: {paths['report']} ({said[0]})", highlight=False, soft_wrap=True)
     except KeyboardInterrupt:
         err_console.print(
             f"  report skipped (interrupted); the data is intact: draw it "

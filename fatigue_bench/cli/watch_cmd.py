@@ -71,13 +71,18 @@ def _wait_for_folder(run_dir: Path, wait_s: float) -> None:
     """Until ``run_dir`` is a run folder, for at most ``wait_s`` while it is yet to be made
     (missing, or empty); InputError then, or at once for a folder that is not a run's."""
     from ..store.record import is_run_folder
+    from ..store.rundir import RunFolder
 
     end = time.monotonic() + wait_s
     said = False
     while not is_run_folder(run_dir):
         coming = not run_dir.exists() or (
-            run_dir.is_dir() and {p.name for p in run_dir.iterdir()} <= {"run.lock"}
-        )  # a run makes it, then writes it
+            run_dir.is_dir()
+            and (
+                {p.name for p in run_dir.iterdir()} <= {"run.lock"}
+                or RunFolder(run_dir).lock.writer_alive() is True
+            )
+        )  # a run makes it, takes its lock, then writes its files, the manifest last
         if time.monotonic() >= end or not coming:
             raise InputError.single(
                 str(run_dir),

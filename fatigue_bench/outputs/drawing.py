@@ -27,14 +27,27 @@ def workers() -> int:
     return children.cores()
 
 
-def draw(jobs: dict[str, Job]) -> dict[str, Path]:
-    """Run every job; their paths by the jobs' keys (in the jobs' order)."""
-    n = min(workers(), len(jobs))
-    if n < 2 or len(jobs) < MIN_PARALLEL_JOBS or not sys.platform.startswith("linux"):
-        return {key: func(*args) for key, (func, args) in jobs.items()}
+#: told after each figure: (figures drawn, figures in all)
+Progress = Callable[[int, int], None]
+
+
+def draw(jobs: dict[str, Job], progress: Progress | None = None) -> dict[str, Path]:
+    """Run every job; their paths by the jobs' keys (in the jobs' order). ``progress``
+    hears of each figure as it is drawn."""
+    told = progress or (lambda done, total: None)
+    total, out = len(jobs), {}
+    n = min(workers(), total)
+    if n < 2 or total < MIN_PARALLEL_JOBS or not sys.platform.startswith("linux"):
+        for key, (func, args) in jobs.items():
+            out[key] = func(*args)
+            told(len(out), total)
+        return out
     from .plots import _plt
 
     _plt()  # matplotlib imported once, before the fork, not by every worker
     with children.forked_pool(n) as pool:
         pending = {key: pool.apply_async(func, args) for key, (func, args) in jobs.items()}
-        return {key: result.get() for key, result in pending.items()}
+        for key, result in pending.items():  # in order: a slow one holds back the count
+            out[key] = result.get()
+            told(len(out), total)
+    return out

@@ -13,7 +13,7 @@ from pathlib import Path
 from ..spec.statistics import PAPER, STATISTICS, shown
 from . import cycle_plots, plots
 from .comparison import build_comparison
-from .drawing import Job, draw
+from .drawing import Job, Progress, draw
 from .page import _fmt, _img, _limit_text, _page
 from .run_data import RunData, _u_max, load_run, report_cycles, writable_dir
 
@@ -213,8 +213,11 @@ def _campaign_figures(figs: dict) -> list[str]:
     return out
 
 
-def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
-    """Write ``report.html``, ``summary.md`` and ``figures/`` for one run; return the paths."""
+def build_report(
+    run_dir: Path, out_dir: Path | None = None, progress: Progress | None = None
+) -> dict[str, Path]:
+    """Write ``report.html``, ``summary.md`` and ``figures/`` for one run; return the paths
+    (``progress`` hears of each figure as it is drawn)."""
     run = load_run(run_dir)
     out_dir = out_dir or run_dir
     fig_dir = writable_dir(out_dir / "figures")
@@ -238,7 +241,7 @@ def build_report(run_dir: Path, out_dir: Path | None = None) -> dict[str, Path]:
 
             jobs["campaign-loops"] = (hysteresis_figure, (traces, fig_dir / "campaign-loops.png",
                                                           run.contact_label))  # fmt: skip
-    drawn = draw(jobs)  # side by side (drawing.py)
+    drawn = draw(jobs, progress)  # side by side (drawing.py)
     figs = {k.removeprefix("campaign-"): v for k, v in drawn.items() if k.startswith("campaign-")}
     kinds = cycle_plots.CYCLE_FIGURES
     cycle_figs = {c: {k: drawn[f"cycle-{c}-{k}"] for k in kinds} for c in cycles}
