@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from fatigue_bench.campaign.inputs import apply_checked, load_checked
@@ -340,3 +341,19 @@ def test_a_figure_that_fails_in_a_worker_fails_the_draw(tmp_path, monkeypatch):
     jobs = {f"f{i}": (_square, (tmp_path / f"f{i}.png", i == 2)) for i in range(4)}
     with pytest.raises(ValueError, match="cannot be drawn"):
         drawing.draw(jobs)
+
+
+def test_report_export_writes_the_cycles_with_a_units_row(run_dir, tmp_path, capsys):
+    """Issue 32: exports with units, for a lab's tools."""
+    out = tmp_path / "cycles-units.csv"
+    code, text = run_cli(["report", str(run_dir), "--export", str(out)], capsys)
+    assert code == 0 and f"wrote {out} (4 cycles, a units row)" in text, text
+    names, units = out.read_text().splitlines()[:2]
+    unit = dict(zip(names.split(","), units.split(","), strict=True))
+    assert (unit["cycle"], unit["pos_mae_mm"], unit["force_mae_n"], unit["u_sat_frac"]) == (
+        "-", "mm", "N", "-")  # fmt: skip
+    back = pd.read_csv(out, skiprows=[1])
+    table = pd.read_parquet(run_dir / "cycles.parquet")
+    pd.testing.assert_frame_equal(back, table, check_dtype=False, rtol=1e-8)
+    code, text = run_cli(["report", str(run_dir), str(run_dir), "--export", str(out)], capsys)
+    assert code == 2 and "--export" in text

@@ -310,3 +310,23 @@ def test_a_damaged_run_folder_is_refused_not_rerun(reference_run, tmp_path, dama
     r = cli("run", "--resume", str(run), "--cycles", "500", "--quiet")
     assert r.returncode == 2 and "damaged" in r.stderr and "Traceback" not in r.stderr, r.stderr
     assert (run / "cycles.csv").read_bytes() == csv_before  # nothing rerun, nothing dropped
+
+
+def test_on_end_runs_the_labs_command_with_the_runs_end_in_its_environment(tmp_path):
+    """Issue 32: --on-end CMD, for a lab's mail or chat script; it cannot change the run's
+    exit code."""
+    told = tmp_path / "told.txt"
+    out = tmp_path / "run"
+    r = cli("run", "smoke", "--cycles", "2", "--out", str(out), "--no-report", "--quiet",
+            "--on-end", f"env | grep ^FATIGUE_BENCH_ | sort > {told}; exit 7")  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
+    env = dict(line.split("=", 1) for line in told.read_text().splitlines())
+    assert env["FATIGUE_BENCH_STATUS"] == "completed" and env["FATIGUE_BENCH_EXIT_CODE"] == "0"
+    assert env["FATIGUE_BENCH_RUN_DIR"] == str(out) and env["FATIGUE_BENCH_CYCLES_DONE"] == "2"
+    assert env["FATIGUE_BENCH_SUMMARY"] == f"smoke: every cycle passed - 2/2 cycles in {out}"
+    assert "exited 7 (the run's exit code stays 0)" in " ".join(r.stderr.split())
+    say = f"echo $FATIGUE_BENCH_FAILED_LIMITS $FATIGUE_BENCH_EXIT_CODE > {told}"
+    strict = ["--set", "acceptance.pos_mae_mm.max=0.01"]
+    failing = cli("run", "smoke", "--cycles", "1", "--out", str(tmp_path / "f"), "--no-report",
+                  "--quiet", *strict, "--on-end", say)  # fmt: skip
+    assert failing.returncode == 1 and told.read_text() == "pos_mae_mm 1\n"

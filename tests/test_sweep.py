@@ -267,3 +267,21 @@ def test_a_wrong_study_file_names_file_line_and_field(text, where, expected, tmp
     assert code == 2 and "Traceback" not in msg, msg
     assert f"{study}{where}" in msg and expected in msg, msg
     assert not out.exists()
+
+
+def test_a_plain_plateau_sweep_of_a_specimen_is_ranked_by_the_load_and_is_no_sn_study(
+    tmp_path, capsys
+):
+    """Issue 32, item 8: a load-controlled profile judges the load, not the chambers'
+    force, and a sweep that tests no specimen to failure or run-out prints no S-N fit."""
+    from fatigue_bench.campaign.inputs import load_checked
+    from fatigue_bench.sweep.plan import default_metric
+
+    assert default_metric(load_checked("brun2000")) == "force_max_err_n_max"
+    assert default_metric(load_checked("specimen")) == "load_max_err_n_max"
+    out = tmp_path / "plateau"
+    vary = ["--vary", "references.force.plateau_n=200,250"]
+    code, text = run_cli(["sweep", "specimen", "--cycles", "2", *vary, "--out", str(out)], capsys)
+    assert code in (0, 1), text
+    assert "S-N" not in text and "E739" not in text, text
+    assert json.loads((out / "sweep.json").read_text())["metric"] == "load_max_err_n_max"

@@ -25,13 +25,23 @@ def report(
         ),
     ] = None,
     junit: JunitOption = None,
+    export: Annotated[
+        Path | None,
+        typer.Option(
+            "--export",
+            metavar="FILE",
+            help="Also write the run's per-cycle table to FILE as CSV for a lab's tools: "
+            "a row of names, a row of units, then one row per cycle.",
+        ),
+    ] = None,
 ) -> None:
     """Rebuild report.html and summary.md of a run, or compare several runs; on a sweep
     folder, rebuild the sweep's report and print its S-N fits (a study of specimens)."""
     from ..outputs.report import build_comparison, build_report
 
-    if junit is not None and len(run_dirs) != 1:
-        raise InputError.single("--junit", "writes the verdict of one run: give one folder")
+    for option, given in (("--junit", junit), ("--export", export)):
+        if given is not None and len(run_dirs) != 1:
+            raise InputError.single(option, "is of one run: give one run folder")
     if len(run_dirs) == 1 and (run_dirs[0] / "sweep.json").is_file():
         from .sweep_flow import report_sweep
 
@@ -47,6 +57,11 @@ def report(
             from ..outputs.junit import write_junit
 
             console.print(f"wrote {write_junit(run_dirs[0], junit)}", highlight=False)
+        if export is not None:
+            from ..outputs.export import export_csv
+
+            path, rows = export_csv(run_dirs[0], export)
+            console.print(f"wrote {path} ({rows} cycles, a units row)", highlight=False)
     else:
         paths = build_comparison(run_dirs, out or Path("comparison-report"))
     drawn = f" ({said[0]})" if said else ""

@@ -50,6 +50,16 @@ _Identify = Annotated[
 _Quiet = Annotated[
     bool, typer.Option("--quiet", help="No progress display; print the verdict only.")
 ]
+_OnEnd = Annotated[
+    str | None,
+    typer.Option(
+        "--on-end",
+        metavar="COMMAND",
+        help="Run COMMAND (through the shell) when the run ends, however it ends, with "
+        "FATIGUE_BENCH_STATUS, _EXIT_CODE, _RUN_DIR, _SUMMARY, _FAILED_LIMITS and more in "
+        "its environment: a lab's mail or chat script.",
+    ),
+]
 _NoReport = Annotated[
     bool,
     typer.Option(
@@ -88,6 +98,7 @@ def run(
     settings: SetOption = None,
     junit: JunitOption = None,
     identify: _Identify = False,
+    on_end: _OnEnd = None,
 ) -> None:
     """Run a fatigue campaign (on the simulated bench unless --plant) and judge every cycle."""
     if plant in (None, "simulated"):  # on an empty compile cache: before the imports
@@ -111,10 +122,19 @@ def run(
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-    if prof.outputs.report and not no_report and outcome.completed:
-        draw_report(outcome.folder, interrupted=outcome.status == "interrupted")
-    else:
-        _drop_stale_report(outcome.folder)
-    if outcome.status in ("interrupted", "aborted"):
-        raise typer.Exit(EXIT_ABORTED)
-    raise typer.Exit(EXIT_FAILED_ACCEPTANCE if outcome.status == "failed-acceptance" else EXIT_OK)
+    code = {"interrupted": EXIT_ABORTED, "aborted": EXIT_ABORTED,
+            "failed-acceptance": EXIT_FAILED_ACCEPTANCE}.get(outcome.status, EXIT_OK)  # fmt: skip
+    try:
+        if prof.outputs.report and not no_report and outcome.completed:
+            draw_report(outcome.folder, interrupted=outcome.status == "interrupted")
+        else:
+            _drop_stale_report(outcome.folder)
+    except typer.Exit as exc:  # the report skipped with Ctrl-C
+        code = exc.exit_code
+        raise
+    finally:  # told however the run ends
+        if on_end:
+            from .on_end import run_on_end
+
+            run_on_end(on_end, outcome, prof.name, code)
+    raise typer.Exit(code)

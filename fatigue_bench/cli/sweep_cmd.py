@@ -60,7 +60,11 @@ _Study = Annotated[
 ]
 _Metric = Annotated[
     str | None,
-    typer.Option("--metric", help="The statistic of interest, e.g. force_max_err_n_max."),
+    typer.Option(
+        "--metric",
+        help="The statistic the variants are ranked by, e.g. force_max_err_n_max (default: "
+        "the worst cycle's error the profile judges: the force's, else the load's).",
+    ),
 ]
 _Resume = Annotated[
     Path | None,

@@ -50,6 +50,19 @@ class SweepPlan:
         return sorted({k for v in self.spec.variants for k in v["params"]})
 
 
+#: the variants are ranked by the first of these the base profile judges (its worst cycle)
+RANKED_BY = ("force_max_err_n", "load_max_err_n", "load_mae_n", "force_mae_n", "pos_mae_mm")
+
+
+def default_metric(profile) -> str:
+    """What a sweep ranks its variants by when it is not told: the worst cycle's error
+    that the base profile judges (a load-controlled profile judges the load, not the
+    force the chambers push), else the force's largest error."""
+    judged = [name for name in RANKED_BY if name in profile.acceptance]
+    judged += [name for name in HEADLINE if name in profile.acceptance]
+    return f"{(judged or ['force_max_err_n'])[0]}_max"
+
+
 def _metric(chosen: str) -> str:
     if chosen not in METRICS:  # said before the sweep runs, not after
         raise InputError.single(
@@ -68,8 +81,8 @@ def _lock(folder: Path, command: str) -> FolderLock:
 def plan(req: SweepRequest, command: str = "") -> SweepPlan:
     """A new sweep: its variants, and its folder created and locked."""
     st, st_grid, st_disp = load_study(req.study) if req.study else (Study(), {}, {})
-    metric = _metric(req.metric or st.metric or "force_max_err_n_max")
     base = load_checked(req.profile or st.profile or "brun2000")
+    metric = _metric(req.metric or st.metric or default_metric(base))
     grid = {key: parse_values(key, text) for key, text in req.vary.items()}
     for key, values in st_grid.items():
         grid.setdefault(key, values)
