@@ -8,7 +8,7 @@
 profile: sn-specimen
 cycles: 500
 vary:
-  references.force.plateau_n: [150, 200, 260, 350]
+  references.force.plateau_n: [150, 200, 250, 300]
 disperse:
   bench.structure.damage.reference_cycles: "lognormal(0.2)"
 samples: 6

@@ -43,6 +43,10 @@ class BenchStop(RuntimeError):
         self.samples = samples
 
 
+class HoldRefused(RuntimeError):
+    """The bench cannot hold as ``campaign.hold`` asks: the run goes on, and says why."""
+
+
 class BenchUnavailable(RuntimeError):
     """No bench answers: nothing has been written, and the run does not start."""
 
@@ -74,7 +78,10 @@ class BenchBackend(Protocol):
     * ``close()``: put the bench in its safe state and release it (always called).
 
     Optional: ``session_notes``, a dict of what the session was given (a link's real-time
-    scheduling, say), stored with the session in the run's manifest after homing.
+    scheduling, say), stored with the session in the run's manifest after homing; and
+    ``hold(controller, mode, released)``: hold the bench ``under-control`` or in its
+    ``safe-state`` until ``released()`` (``fatigue-bench pause``); a dict of what it did,
+    or :class:`HoldRefused`. A bench without it is not held: the run goes on, says so.
     """
 
     kind: str

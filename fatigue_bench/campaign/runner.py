@@ -20,6 +20,7 @@ from ..control.controller import Controller
 from ..control.record import REC_NAMES
 from ..profile.schema import Profile
 from ..spec.statistics import STATISTICS
+from ..store.hold_request import asked, release
 from ..store.journal import COLUMNS, Journal, JournalLayout
 from ..store.record import Manifest
 from ..store.rundir import RunFolder
@@ -35,6 +36,7 @@ from .finish import (
     end_of_test,
     finalize,
 )
+from .hold import hold_here
 from .loop import CycleLoop
 from .schedule import traced_cycles
 from .state import HEAD, CampaignState
@@ -173,6 +175,8 @@ class CampaignRunner:
                 if homing:
                     session.homing = homing
             while self.next_cycle <= self.planned and s.running:
+                if asked(self.folder.path):  # fatigue-bench pause: held, then on
+                    hold_here(self, should_stop)
                 if should_stop():
                     status, reason = INTERRUPTED, "interrupted by a signal (Ctrl-C or SIGTERM)"
                     break
@@ -194,6 +198,7 @@ class CampaignRunner:
         except Exception as exc:  # keep every completed cycle, say why, allow resume
             status, reason = ABORTED, f"{type(exc).__name__}: {exc}"
         finally:
+            release(self.folder.path)  # a hold belongs to this process, not to a resume
             self.journal.close()
             self.bench.close()  # a real bench: ask it for its safe state
         return finalize(

@@ -45,8 +45,8 @@ DEPENDENCIES = (
     "rich",
     "matplotlib",
 )
-#: what a resume may change: the number of cycles (extend the campaign)
-RESUMABLE_CHANGES = ("campaign.cycles",)
+#: keys a resume may change (how a hold is done changes no cycle)
+RESUMABLE_CHANGES = ("campaign.cycles", "campaign.hold")
 
 BenchFactory = Callable[[Profile], BenchBackend]
 

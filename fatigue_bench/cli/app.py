@@ -109,6 +109,7 @@ def _register() -> None:
         conformance_cmd,
         design_cmd,
         emulate_cmd,
+        hold_cmd,
         identify_cmd,
         profiles_cmd,
         report_cmd,

@@ -54,11 +54,11 @@ def watch(
                 state = read_state(run_dir, state)
                 live.update(render(state))
     else:  # a pipe or a file: a line whenever a cycle is done, then the whole view
-        shown = -1
+        shown = None
         while state.running:
-            if state.done != shown:
+            if (state.done, state.held is None) != shown:  # a cycle done, a hold begun or over
                 console.print(progress_line(state), highlight=False, soft_wrap=True)
-                shown = state.done
+                shown = (state.done, state.held is None)
             time.sleep(interval)
             state = read_state(run_dir, state)
         console.print(render(state))

@@ -18,7 +18,7 @@ import time
 
 import numpy as np
 
-from ..campaign.backend import BenchUnavailable
+from ..campaign.backend import BenchUnavailable, HoldRefused
 from ..control.controller import Controller
 from ..control.record import REC
 from ..drive.limits import limit_values
@@ -28,6 +28,7 @@ from .host import (
     ACK_FRAMES,
     ARM_FRAMES,
     CONNECT_TIMEOUT_S,
+    HOLDING,
     LinkedBench,
     LinkLost,
     SafetyStop,
@@ -170,7 +171,7 @@ class DeviceExecutedBench(LinkedBench):
         ack = self.sup.emergency_stop(ACK_FRAMES * self._dt)
         box[L.LB.stop_ack] = 0.0 if local else ack
         kind = LinkLost if code == L.STOP_LINK_LOST else SafetyStop
-        at = "" if what == BETWEEN else f"sample {k}: "
+        at = "" if what in (BETWEEN, HOLDING) else f"sample {k}: "
         why = stop_text(box, self.profile.safety, self._where(), heard="telemetry")
         raise kind(f"{what}{at}{why}",
                    samples=k if at else 0)  # fmt: skip
@@ -182,6 +183,26 @@ class DeviceExecutedBench(LinkedBench):
                 self.sup.emergency_stop(ACK_FRAMES * self._dt)
                 raise LinkLost(f"{what}{why}", samples=k)
             self._stop(what, k, L.STOP_LINK_LOST, self.sup.lost_for_ms)
+
+    def hold(self, controller: Controller, mode: str, released) -> dict:
+        """``fatigue-bench pause``, under control: the device holds on the last row of
+        the last job, as between any two cycles; the host goes on supervising it, and
+        replays and checks every sample of the hold as it comes. A device-executed
+        session holds no other way: a safe-state hold is refused (the run goes on)."""
+        if mode == "safe-state":
+            raise HoldRefused("a device-executed session holds under control only")
+        while not released():
+            self._raise_if_lost(HOLDING)
+            s = self.sup.take()
+            if s is None:
+                time.sleep(0.02)
+                continue
+            ahead = np.flatnonzero(s["job"] > self._job)
+            if ahead.size:  # (none: the next job is not sent before the hold ends)
+                self.sup.push_back(s[ahead[0] :])
+                s = s[: ahead[0]]
+            self._check(s, HOLD, self.rest[None, :], None, HOLDING, 0)
+        return {}
 
     @property
     def _dt(self) -> float:

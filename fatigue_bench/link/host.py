@@ -56,6 +56,8 @@ ACK_FRAMES = 100
 #: how long the device may take to answer the HELLO, and how often it is said again
 CONNECT_TIMEOUT_S, HELLO_EVERY_S = 5.0, 0.05
 JUMP_SLACK = 10  # frames a sample number may run ahead of the time elapsed
+#: what a stop during a hold (fatigue-bench pause) is said to have happened in
+HOLDING = "during a hold between cycles: "
 
 
 def _key_array(key: bytes | None) -> np.ndarray:
@@ -310,6 +312,22 @@ class LinkedBench(Bench):
         controller.st[:] = self.st_end
         return {"from_m": y0, "to_m": float(controller.refs[0][R.y_d]),
                 "duration_s": len(rows) * controller.reference.dt}  # fmt: skip
+
+    def hold(self, controller: Controller, mode: str, released) -> dict:
+        """``fatigue-bench pause``, between two cycles: ``under-control``, the loop goes on
+        holding the last row of the cycle, as between any two cycles; ``safe-state``, it
+        sends disabling commands (the device waits in its safe state), and homes the
+        bench again once released. A stop meanwhile (the link lost, a limit) raises."""
+        if mode == "safe-state":
+            self.box[L.LB.mode] = L.IDLE
+        try:
+            while not released():
+                self._raise_if_stopped(HOLDING)
+                time.sleep(0.05)
+        finally:
+            self.box[L.LB.mode] = L.REST
+        self._raise_if_stopped(HOLDING)
+        return {"homing": self.home(controller)} if mode == "safe-state" else {}
 
     def _first_position(self) -> float:
         """Where the carriage is: the first sensor frame of the session says."""

@@ -25,6 +25,7 @@ from ..campaign.acceptance import breaks
 from ..profile.errors import InputError
 from ..profile.schema import Limit
 from ..spec.statistics import STATISTICS
+from ..store.hold_request import held_now, held_seconds
 from ..store.record import Manifest
 from ..store.rundir import RunFolder
 
@@ -49,6 +50,7 @@ class WatchState:
     table: pd.DataFrame = field(default_factory=pd.DataFrame)
     failing: int = 0
     breaches: list[tuple[int, str, float, str]] = field(default_factory=list)
+    held: dict | None = None  # the hold the run is in now (fatigue-bench pause)
 
     @property
     def eta_s(self) -> float:
@@ -103,9 +105,12 @@ def read_state(folder: Path, before: WatchState | None = None) -> WatchState:
         s.table = before.table
     s.done = int(s.table["cycle"].max()) if len(s.table) else 0
     t0, t1, first = _session(manifest)
+    s.held = held_now(manifest) if s.running else None
     if s.done >= first and math.isfinite(t0):
         until = t1 if math.isfinite(t1) else time.time()
-        s.rate = (s.done - first + 1) / max(until - t0, 1.0)  # the stamps are whole seconds
+        until = _utc(s.held["from_utc"]) if s.held else until  # the time held is no cycle's
+        busy = until - t0 - held_seconds(manifest)
+        s.rate = (s.done - first + 1) / max(busy, 1.0)  # the stamps are whole seconds
     bad = np.zeros(len(s.table), bool)
     for name, lim in s.limits.items():
         if name not in s.table:
@@ -160,16 +165,26 @@ def verdict_text(s: WatchState) -> str:
     return f"{s.failing} of {s.done} cycles{so_far} fail a limit"
 
 
+def held_text(s: WatchState) -> str:
+    """'paused for 0:03:12 (after cycle 12, under-control)', or '' when not held."""
+    if s.held is None:
+        return ""
+    since = time.time() - _utc(s.held.get("from_utc"))
+    return (f"paused for {_clock(max(since, 0.0))} (after cycle {s.held.get('after_cycle')}, "
+            f"{s.held.get('mode')})")  # fmt: skip
+
+
 def progress_line(s: WatchState) -> str:
     """One line of progress, for a watch written to a pipe or a file."""
-    return (f"{s.profile}  {s.done}/{s.planned} cycles  {rate_text(s.rate)}  time left "
-            f"{_clock(s.eta_s)}  {verdict_text(s)}")  # fmt: skip
+    state = held_text(s) or f"time left {_clock(s.eta_s)}"
+    return (f"{s.profile}  {s.done}/{s.planned} cycles  {rate_text(s.rate)}  {state}  "
+            f"{verdict_text(s)}")  # fmt: skip
 
 
 def render(s: WatchState) -> Group:
     head = Text(f"{s.profile}  {s.done}/{s.planned} cycles  {rate_text(s.rate)}  ")
-    head.append(f"time left {_clock(s.eta_s)}  " if s.running else "")
-    head.append(s.status, style="bold")
+    head.append(f"time left {_clock(s.eta_s)}  " if s.running and not s.held else "")
+    head.append(held_text(s) or s.status, style="bold yellow" if s.held else "bold")
     verdict = Text(verdict_text(s), style="red" if s.failing else "green")
     parts = [head, verdict]
     for cycle, name, value, limit in s.breaches:

@@ -217,6 +217,12 @@ class Campaign(Section):
     worst_statistic: StatisticName = _f(
         "force_max_err_n", "The statistic whose largest value names the worst cycle (traced)"
     )
+    hold: Literal["under-control", "safe-state"] = _f(
+        "under-control",
+        "How 'fatigue-bench pause' holds the bench: under-control (the controller holds "
+        "the end of the cycle) or safe-state (the bench in its safe state, homed again "
+        "before the next cycle)",
+    )
 
 
 class Safety(Section):

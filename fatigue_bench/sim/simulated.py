@@ -8,6 +8,8 @@ campaign can stop after any cycle and resume bit for bit.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from ..campaign import assembly
@@ -61,6 +63,15 @@ class SimulatedBench(Bench):
     @property
     def damage(self) -> float:
         return self.specimen.damage
+
+    # --- a hold --------------------------------------------------------------------
+    def hold(self, controller: Controller, mode: str, released) -> dict:
+        """``fatigue-bench pause``: a simulation's time stands still while it is held,
+        so the next cycle starts from the very state the last one ended in (either
+        ``mode``: no time passes for the plant, in its safe state or under control)."""
+        while not released():
+            time.sleep(0.1)
+        return {"bench": "simulated: its time stood still"}
 
     # --- a cycle -----------------------------------------------------------------
     def run_cycle(self, cycle: int, controller: Controller, record: np.ndarray) -> dict:

@@ -61,6 +61,9 @@ class SessionEntry(_Model):
     ended_utc: str | None = None
     to_cycle: int | None = None
     status: str | None = None
+    #: the holds of the session (``fatigue-bench pause``): after which cycle, from and to
+    #: when, for how long, how (campaign.hold)
+    pauses: list[dict[str, Any]] = []
 
 
 class End(_Model):
@@ -106,6 +109,9 @@ class Manifest(_Model):
     def dump(self) -> dict:
         data = self.model_dump(mode="json")
         data["sessions"] = [s.model_dump(mode="json", exclude_none=True) for s in self.sessions]
+        for s in data["sessions"]:
+            if not s.get("pauses"):
+                s.pop("pauses", None)  # said only of a session that was held
         for key in ("end", "test_record", "plant_differs"):
             if not data[key]:
                 del data[key]
