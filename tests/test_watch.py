@@ -124,3 +124,26 @@ def test_report_draws_a_partial_report_of_a_run_whose_process_died(tmp_path):
     md = (out / "summary.md").read_text()
     assert "a partial run" in html and "A partial report" in md
     assert "pos_mae_mm" in md
+
+
+def test_watch_draws_the_last_cycles_load_in_the_terminal(tmp_path):
+    """Issue 32: a live loop, the load against displacement and against time, drawn in the
+    terminal from the live trace the run replaces at most once a second."""
+    out = tmp_path / "run"
+    r = cli("run", "smoke", "--cycles", "3", "--out", str(out), "--no-report", "--quiet")
+    assert r.returncode == 0, r.stderr
+    s = read_state(out)
+    assert s.live is not None and set(s.live) >= {"t_s", "y_meas_m", "load_meas_n", "f_ref_n"}
+    console = Console(width=110, record=True)
+    console.print(render(s, plots=True, width=110))
+    text = console.export_text()
+    assert re.search(r"cycle [123]: load \(N\) vs position \(mm\), loaded", text), text
+    assert re.search(r"cycle [123]: load \(N\) vs time \(s\)", text) and "asked" in text
+    assert max(len(line) for line in text.splitlines()) <= 110
+    console = Console(width=110, record=True)
+    console.print(render(s))  # not asked for (a pipe, --no-plots): no plot
+    assert "vs time" not in console.export_text()
+    from fatigue_bench.store.record import RunRecord  # noqa: F401  (the report ignores it)
+    from fatigue_bench.store.rundir import RunFolder
+
+    assert RunFolder.open(out).read().traced_cycles() == [1, 2, 3]

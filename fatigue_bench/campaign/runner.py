@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.controller import Controller
-from ..control.record import REC_NAMES
+from ..control.record import REC_NAMES, live_columns
 from ..profile.schema import Profile
 from ..spec.statistics import STATISTICS
 from ..store.hold_request import asked, release
@@ -120,6 +120,7 @@ class CampaignRunner:
         self.next_cycle = next_cycle
         self.planned = planned
         self.worst_name = profile.campaign.worst_statistic
+        self._live_at = 0.0
         self.scheduled = traced_cycles(
             planned,
             profile.campaign.trace_schedule,
@@ -144,6 +145,10 @@ class CampaignRunner:
         row = np.array([stats[c] for c in COLUMNS], dtype=float)
         snap = self.loop.snapshot()
         self.journal.append(n, row, s.to_array(), snap.controller, snap.bench)
+        if time.monotonic() >= self._live_at:  # watch's live loop: at most once a second
+            self._live_at = time.monotonic() + 1.0
+            t = self.controller.reference.t
+            self.folder.write_live(n, live_columns(t, self.loop.record))
         if new_worst and old_worst and old_worst not in self.scheduled:
             self.folder.remove_trace(old_worst)
         return stats
@@ -206,13 +211,5 @@ class CampaignRunner:
         )
 
 
-__all__ = [
-    "ABORTED",
-    "COMPLETED",
-    "FAILED_ACCEPTANCE",
-    "INTERRUPTED",
-    "CampaignRunner",
-    "Progress",
-    "RunOutcome",
-    "trace_columns",
-]
+__all__ = ["ABORTED", "COMPLETED", "FAILED_ACCEPTANCE", "INTERRUPTED", "CampaignRunner",
+           "Progress", "RunOutcome", "trace_columns"]  # fmt: skip

@@ -16,6 +16,11 @@ _Interval = Annotated[
     float, typer.Option("--interval", min=0.1, help="Seconds between looks at the folder.")
 ]
 _Once = Annotated[bool, typer.Option("--once", help="Show the run as it is now, and end.")]
+_Plots = Annotated[
+    bool,
+    typer.Option("--plots/--no-plots", help="On a terminal, draw the last cycle's load "
+                 "against displacement and against time (a run with a load cell)."),
+]  # fmt: skip
 _Wait = Annotated[
     float,
     typer.Option(
@@ -30,7 +35,11 @@ _Wait = Annotated[
 
 @app.command()
 def watch(
-    run_dir: _RunDir, interval: _Interval = 1.0, once: _Once = False, wait: _Wait = 300.0
+    run_dir: _RunDir,
+    interval: _Interval = 1.0,
+    once: _Once = False,
+    wait: _Wait = 300.0,
+    plots: _Plots = True,
 ) -> None:
     """Follow a run from any terminal that sees its folder: progress, verdict, trends, link.
 
@@ -46,13 +55,14 @@ def watch(
     _wait_for_folder(run_dir, 0.0 if once else wait)
     state = read_state(run_dir)
     if once or not state.running:
-        console.print(render(state))
+        console.print(render(state, plots and console.is_terminal, console.width))
     elif console.is_terminal:
-        with Live(render(state), console=console, refresh_per_second=4) as live:
+        view = lambda st: render(st, plots, console.width)  # noqa: E731
+        with Live(view(state), console=console, refresh_per_second=4) as live:
             while state.running:
                 time.sleep(interval)
                 state = read_state(run_dir, state)
-                live.update(render(state))
+                live.update(view(state))
     else:  # a pipe or a file: a line whenever a cycle is done, then the whole view
         shown = None
         while state.running:

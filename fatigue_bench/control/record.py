@@ -88,3 +88,10 @@ def clear_truth(rec: np.ndarray) -> None:
     """A real bench's record: no true signal is known."""
     for name in TRUTH:
         rec[:, REC.offset(name)] = np.nan
+
+
+def live_columns(t: np.ndarray, record: np.ndarray, every: int = 10) -> dict:
+    """What ``watch`` draws of the last cycle: the sensed position and load, and the load
+    asked (the force reference as the controller ran it), every ``every``-th sample."""
+    names = ("y_meas_m", "load_meas_n", "f_ref_n")
+    return {"t_s": t[::every], **{k: record[::every, REC_NAMES.index(k)] for k in names}}

@@ -51,6 +51,7 @@ class WatchState:
     failing: int = 0
     breaches: list[tuple[int, str, float, str]] = field(default_factory=list)
     held: dict | None = None  # the hold the run is in now (fatigue-bench pause)
+    live: pd.DataFrame | None = None  # the last cycle's sensed load and position
 
     @property
     def eta_s(self) -> float:
@@ -123,7 +124,42 @@ def read_state(folder: Path, before: WatchState | None = None) -> WatchState:
             s.breaches.append((cycle, name, float(values[i]), lim.text()))
     s.failing = int(bad.sum())
     s.breaches = sorted(s.breaches)[-3:]
+    s.live = _live(folder)
     return s
+
+
+def _live(folder: Path) -> pd.DataFrame | None:
+    """The live trace the run replaces at most once a second (None: none, or caught being
+    replaced; a run without a load cell has none to draw)."""
+    try:
+        live = RunFolder(folder).read_live()
+    except (OSError, ValueError):
+        return None
+    return live if live is not None and live["load_meas_n"].notna().any() else None
+
+
+def live_plots(live: pd.DataFrame, width: int, height: int = 14) -> Text:
+    """The last cycle's load against displacement and against time, drawn in the
+    terminal (plotext's braille plots), side by side in ``width`` columns."""
+    import plotext as plt
+
+    load = live["load_meas_n"].to_numpy(float)
+    touch = np.abs(load) > 0.02 * np.nanmax(np.abs(load))  # the loop: the specimen loaded
+    plt.clear_figure()
+    plt.limitsize(False, False)  # the width asked, whatever plotext takes the terminal for
+    plt.plotsize(width, height)  # the whole figure, before it is split
+    plt.subplots(1, 2)
+    plt.theme("clear")
+    cycle = int(live["cycle"].iloc[0])
+    plt.subplot(1, 1)
+    plt.plot((live["y_meas_m"].to_numpy(float)[touch] * 1e3).tolist(), load[touch].tolist(),
+             marker="braille")  # fmt: skip
+    plt.title(f"cycle {cycle}: load (N) vs position (mm), loaded")
+    plt.subplot(1, 2)
+    plt.plot(live["t_s"].tolist(), load.tolist(), marker="braille", label="load")
+    plt.plot(live["t_s"].tolist(), live["f_ref_n"].tolist(), marker="braille", label="asked")
+    plt.title(f"cycle {cycle}: load (N) vs time (s)")
+    return Text.from_ansi(plt.build())
 
 
 def sparkline(values: np.ndarray, width: int = WIDTH) -> str:
@@ -181,7 +217,8 @@ def progress_line(s: WatchState) -> str:
             f"{verdict_text(s)}")  # fmt: skip
 
 
-def render(s: WatchState) -> Group:
+def render(s: WatchState, plots: bool = False, width: int = 100) -> Group:
+    """The view of the run (``plots``: the last cycle's load drawn, ``width`` columns)."""
     head = Text(f"{s.profile}  {s.done}/{s.planned} cycles  {rate_text(s.rate)}  ")
     head.append(f"time left {_clock(s.eta_s)}  " if s.running and not s.held else "")
     head.append(held_text(s) or s.status, style="bold yellow" if s.held else "bold")
@@ -199,6 +236,8 @@ def render(s: WatchState) -> Group:
             f"last {values[-1]:.4g}" + (f"  limit {lim.text()}" if lim is not None else ""),
         )
     parts.append(trends)
+    if plots and s.live is not None:
+        parts.append(live_plots(s.live, width))
     link = [n for n in LINK if n in s.table and s.table[n].notna().any()]
     if link:
         last = s.table.iloc[-1]

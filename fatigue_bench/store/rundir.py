@@ -22,6 +22,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -44,6 +45,8 @@ from .files import (
 # progress and writes everything before it stops.
 pa.enable_signal_handlers(False)
 
+#: the trace of the last cycle that watch draws (traces/live.parquet, replaced)
+LIVE = "live"
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
 #: what a run folder holds (none of it may be a link out of the folder)
 RUN_FILES = (
@@ -221,6 +224,15 @@ class RunFolder:
         with atomic_writer(path, fsync=False) as f:
             pq.write_table(pa.table(columns), f, compression="zstd")
         return path
+
+    def write_live(self, cycle: int, columns: dict[str, np.ndarray]) -> Path:
+        """The last cycle's live trace (``watch`` draws it): one file, replaced."""
+        return self.write_trace_named(LIVE, {"cycle": np.full(len(columns["t_s"]), cycle),
+                                             **columns})  # fmt: skip
+
+    def read_live(self) -> pd.DataFrame | None:
+        path = self.traces / f"{LIVE}.parquet"
+        return pd.read_parquet(path) if path.is_file() else None
 
     def remove_trace(self, cycle: int) -> None:
         self.trace_path(cycle).unlink(missing_ok=True)
