@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import re
+import time
 from pathlib import Path
 
 import pandas as pd
@@ -125,3 +126,24 @@ def test_an_unknown_driver_is_a_clear_error(site, tmp_path):
     r = cli("run", LINK, "--plant", "nosuchdaq:x", "--out", str(tmp_path / "x"),
             env={"PYTHONPATH": str(site)})  # fmt: skip
     assert r.returncode == 2 and "fatigue_bench.drivers" in r.stderr and "plantdaq" in r.stderr
+
+
+def test_a_driver_bench_holds_in_its_safe_state_and_is_homed_again(site, plant, tmp_path):
+    """Issue 32, pause and hold on the driver tier: the driver's safe state while held,
+    then homing, then the campaign goes on in the same session."""
+    from .support.cli import start
+    from .test_hold import _hold_a_while, _pauses
+
+    out = tmp_path / "held"
+    run = start("run", LINK, "--cycles", "2", "--plant", f"plantdaq:{plant}", "--out", str(out),
+                "--no-report", "--quiet", "--set", "campaign.hold=safe-state",
+                env={"PYTHONPATH": str(site)})  # fmt: skip
+    deadline = time.time() + 120
+    while not (out / "manifest.json").exists() and time.time() < deadline:
+        time.sleep(0.05)
+    _hold_a_while(out, run, 1.0)
+    run.communicate(timeout=180)
+    assert run.returncode in (0, 1)
+    (p,) = _pauses(out)
+    assert p["mode"] == "safe-state" and "homing" in p and "refused" not in p
+    assert json.loads((out / "manifest.json").read_text())["completed_cycles"] == 2

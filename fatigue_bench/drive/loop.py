@@ -68,6 +68,7 @@ class DriverBench(Bench):
         self._stop: tuple[str, int] | None = None
         self._threads: list[threading.Thread] = []
         self._quit = False
+        self._safe_hold = False
 
     # --- the session -------------------------------------------------------------------
     def connect(self, controller: Controller) -> None:
@@ -118,6 +119,11 @@ class DriverBench(Bench):
                 self._call = 0
                 self.meas[:] = raw
                 n, k = self._job_n, self._k
+                if self._safe_hold:  # fatigue-bench pause, safe-state: 0 V (the safe state's
+                    self._call = time.perf_counter_ns()  # volts) every period, read on
+                    self.io.write(0.0)
+                    self._call = 0
+                    continue
                 row = self.rows[k] if k < n else self.rest
                 u = 0.0 if row is None else controller_step(self.st, self.meas, row, c, p_nom)
                 code, value = (0, 0.0) if row is None else breach(
@@ -183,6 +189,21 @@ class DriverBench(Bench):
         controller.st[:] = self.st
         return {"from_m": y0, "to_m": float(controller.refs[0][R.y_d]),
                 "duration_s": len(rows) * controller.reference.dt}  # fmt: skip
+
+    def hold(self, controller: Controller, mode: str, released) -> dict:
+        """``fatigue-bench pause``, between two cycles: ``under-control``, the loop goes on
+        holding the last row of the cycle, as between any two cycles; ``safe-state``, 0 V
+        written every period (the driver's safe state, which it may latch, is kept for a
+        stop), homed again once released."""
+        self._safe_hold = mode == "safe-state"
+        try:
+            while not released():
+                self._check("")
+                time.sleep(0.05)
+        finally:
+            self._safe_hold = False
+        self._check("")
+        return {"homing": self.home(controller)} if mode == "safe-state" else {}
 
     def run_cycle(self, cycle: int, controller: Controller, record: np.ndarray) -> dict:
         try:
