@@ -83,7 +83,7 @@ def test_outputs_match_their_schema(reference_run):
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_signal_then_resume_is_identical(reference_run, tmp_path, sig):
     out = tmp_path / "run"
-    proc = start("run", "smoke", "--cycles", "400", "--out", str(out), "--quiet")
+    proc = start("run", "smoke", "--cycles", "400", "--out", str(out), "--quiet", "--no-report")
     wait_rows(out / "cycles.csv", 30, proc)
     proc.send_signal(sig)
     stdout, _ = proc.communicate(timeout=60)
@@ -92,7 +92,7 @@ def test_signal_then_resume_is_identical(reference_run, tmp_path, sig):
     man = json.loads((out / "manifest.json").read_text())
     assert man["status"] == "interrupted" and 30 <= man["completed_cycles"] < 400
     assert len(pd.read_parquet(out / "cycles.parquet")) == man["completed_cycles"]
-    r = cli("run", "--resume", str(out), "--quiet")
+    r = cli("run", "--resume", str(out), "--quiet", "--no-report")  # the table, not the report
     assert r.returncode in (0, 1), r.stderr
     a = pd.read_parquet(reference_run / "cycles.parquet")
     b = pd.read_parquet(out / "cycles.parquet")

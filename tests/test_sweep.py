@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import signal
 import time
+from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -198,15 +199,23 @@ LONG = ["sweep", "smoke", "--vary", "references.switch.threshold_m=0.2265,0.2268
 LONG += ["--cycles", "400", "--workers", "2", "--quiet"]
 
 
+@pytest.fixture(scope="module")
+def long_reference(tmp_path_factory) -> Path:
+    """The uninterrupted sweep that every interrupted one, resumed, must equal."""
+    out = tmp_path_factory.mktemp("ref") / "sw"
+    r = cli(*LONG, "--out", str(out))
+    assert r.returncode == 1, r.stderr  # 0.2265 fails acceptance
+    return out
+
+
 @pytest.mark.parametrize(
     "sig", [signal.SIGINT, signal.SIGTERM, signal.SIGKILL], ids=["SIGINT", "SIGTERM", "SIGKILL"]
 )
-def test_a_signal_stops_the_workers_and_resume_is_identical(tmp_path, sig):
+def test_a_signal_stops_the_workers_and_resume_is_identical(long_reference, tmp_path, sig):
     """The signal goes to the sweep's own process only (as from kill, or a job scheduler)."""
     import psutil
 
-    r = cli(*LONG, "--out", str(tmp_path / "ref"))
-    assert r.returncode == 1, r.stderr  # 0.2265 fails acceptance
+    ref = long_reference
     out = tmp_path / "sw"
     proc = start(*LONG, "--out", str(out))
     wait_rows(out / "variants" / "v0001" / "cycles.csv", 20, proc)
@@ -226,11 +235,13 @@ def test_a_signal_stops_the_workers_and_resume_is_identical(tmp_path, sig):
     r = cli("sweep", "--resume", str(out), "--quiet")
     assert r.returncode == 1, r.stderr
     for vid in ("v0001", "v0002"):
-        a = pd.read_parquet(tmp_path / "ref" / "variants" / vid / "cycles.parquet")
+        a = pd.read_parquet(ref / "variants" / vid / "cycles.parquet")
         b = pd.read_parquet(out / "variants" / vid / "cycles.parquet")
         pd.testing.assert_frame_equal(a, b, check_exact=True)
-    ref = pd.read_parquet(tmp_path / "ref" / "variants.parquet")
-    pd.testing.assert_frame_equal(ref, pd.read_parquet(out / "variants.parquet"), check_exact=True)
+    table = pd.read_parquet(ref / "variants.parquet")
+    pd.testing.assert_frame_equal(
+        table, pd.read_parquet(out / "variants.parquet"), check_exact=True
+    )
 
 
 @pytest.mark.parametrize(
