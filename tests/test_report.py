@@ -357,3 +357,7 @@ def test_report_export_writes_the_cycles_with_a_units_row(run_dir, tmp_path, cap
     pd.testing.assert_frame_equal(back, table, check_dtype=False, rtol=1e-8)
     code, text = run_cli(["report", str(run_dir), str(run_dir), "--export", str(out)], capsys)
     assert code == 2 and "--export" in text
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    code, text = run_cli(["report", str(run_dir), "--export", str(blocker / "x.csv")], capsys)
+    assert code == 2 and "cannot be written" in text and "Traceback" not in text, text

@@ -60,7 +60,12 @@ def report(
         if export is not None:
             from ..outputs.export import export_csv
 
-            path, rows = export_csv(run_dirs[0], export)
+            try:
+                path, rows = export_csv(run_dirs[0], export)
+            except OSError as exc:
+                raise InputError.single(
+                    "--export", f"{export}: cannot be written ({exc.strerror or exc})"
+                ) from None
             console.print(f"wrote {path} ({rows} cycles, a units row)", highlight=False)
     else:
         paths = build_comparison(run_dirs, out or Path("comparison-report"))

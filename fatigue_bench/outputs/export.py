@@ -35,5 +35,6 @@ def export_csv(run_dir: Path, path: Path) -> tuple[Path, int]:
     writer.writerow(columns)
     writer.writerow(unit_row(columns))
     table.to_csv(text, header=False, index=False, float_format="%.9g", lineterminator="\n")
+    path.parent.mkdir(parents=True, exist_ok=True)
     write_atomic(path, text.getvalue().encode())
     return path, len(table)
