@@ -4,10 +4,13 @@ standard's example, Miner's sum, and a campaign that carries the count across a 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
 import rainflow
+import yaml
 
 from fatigue_bench.campaign.inputs import apply_checked, load_checked
 from fatigue_bench.campaign.session import new_run, resume_run
@@ -15,6 +18,10 @@ from fatigue_bench.fatigue.counting import RainflowCounter, SNCurve
 from fatigue_bench.fatigue.sn_fit import fit_e739, fit_mle
 from fatigue_bench.measure.statistics import load_cycle, loop_energy
 from fatigue_bench.sim.simulated import SimulatedBench
+
+from .support.cli import cli
+
+ROOT = Path(__file__).resolve().parents[1]
 
 #: ASTM E1049-85 (2017), Fig. 6: the rainflow example history and its count (X.4)
 ASTM_HISTORY = [-2, 1, -3, 5, -1, 3, -4, 4, -2]
@@ -256,3 +263,16 @@ def test_a_small_sn_study_runs_reports_its_curve_and_prints_its_fits(tmp_path, c
     assert (table.loc[table["end"] == "completed", "end_cycle"] == 60).all()
     code, again = run_cli(["report", str(out)], capsys)  # the fits again, from the folder
     assert code == 0 and "ASTM E739" in again and "the damage law (simulated truth)" in again
+
+
+def test_the_bundled_sn_studys_top_level_meets_its_limits_to_the_specimens_failure(tmp_path):
+    """Issue 32, item 8: the bundled S-N study must not exit 1 by design. Its highest
+    plateau, on the study's specimen, runs to the specimen's failure within its limits
+    (at 350 N the valve saturated in the last cycles before each failure)."""
+    study = yaml.safe_load((ROOT / "studies" / "sn-curve.yaml").read_text())
+    top = max(study["vary"]["references.force.plateau_n"])
+    out = tmp_path / "top"
+    r = cli("run", study["profile"], "--set", f"references.force.plateau_n={top}",
+            "--out", str(out), "--no-report", "--quiet")  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "specimen failed" in r.stdout
