@@ -128,7 +128,7 @@ def test_an_unknown_driver_is_a_clear_error(site, tmp_path):
     assert r.returncode == 2 and "fatigue_bench.drivers" in r.stderr and "plantdaq" in r.stderr
 
 
-def test_a_driver_bench_holds_in_its_safe_state_and_is_homed_again(site, plant, tmp_path):
+def test_a_driver_bench_holds_in_its_safe_state_and_is_homed_again(site, plant, tmp_path, capsys):
     """Issue 32, pause and hold on the driver tier: the driver's safe state while held,
     then homing, then the campaign goes on in the same session."""
     from .support.cli import start
@@ -141,7 +141,7 @@ def test_a_driver_bench_holds_in_its_safe_state_and_is_homed_again(site, plant, 
     deadline = time.time() + 120
     while not (out / "manifest.json").exists() and time.time() < deadline:
         time.sleep(0.05)
-    _hold_a_while(out, run, 1.0)
+    _hold_a_while(out, run, 1.0, capsys)
     run.communicate(timeout=180)
     assert run.returncode in (0, 1)
     (p,) = _pauses(out)

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from .support.cli import cli, start, wait_rows
+from .test_profiles import run_cli
 
 pytestmark = pytest.mark.slow
 LINK = str(Path(__file__).parent / "data" / "link-smoke.yaml")
@@ -24,28 +25,29 @@ def _pauses(folder: Path) -> list[dict]:
     return json.loads((folder / "manifest.json").read_text())["sessions"][-1].get("pauses", [])
 
 
-def _hold_a_while(folder: Path, run, seconds: float) -> dict:
-    """pause, check nothing runs for ``seconds``, continue; the hold as the manifest says."""
-    r = cli("pause", str(folder), "--wait", "120")
-    assert r.returncode == 0 and "held after cycle" in r.stdout, r.stdout + r.stderr
+def _hold_a_while(folder: Path, run, seconds: float, capsys) -> dict:
+    """pause, check nothing runs for ``seconds``, continue; the hold as the manifest says.
+    (The commands run in this process: what they say is what a terminal shows.)"""
+    code, text = run_cli(["pause", str(folder), "--wait", "120"], capsys)
+    assert code == 0 and "held after cycle" in text, text
     held = _rows(folder)
     time.sleep(seconds)
     assert _rows(folder) == held and run.poll() is None  # held: no cycle ran, the run lives
-    watch = cli("watch", str(folder), "--once")
-    assert "paused for" in watch.stdout and f"after cycle {held}" in watch.stdout, watch.stdout
-    again = cli("pause", str(folder))
-    assert again.returncode == 2 and "is held already" in again.stderr
-    r = cli("continue", str(folder))
-    assert r.returncode == 0 and "continued" in r.stdout, r.stderr
+    code, text = run_cli(["watch", str(folder), "--once"], capsys)
+    assert "paused for" in text and f"after cycle {held}" in text, text
+    code, text = run_cli(["pause", str(folder)], capsys)
+    assert code == 2 and "is held already" in text
+    code, text = run_cli(["continue", str(folder)], capsys)
+    assert code == 0 and "continued" in text, text
     return {"after": held}
 
 
-def test_a_simulated_run_holds_and_goes_on_in_the_same_session(tmp_path):
+def test_a_simulated_run_holds_and_goes_on_in_the_same_session(tmp_path, capsys):
     out = tmp_path / "run"
     run = start("run", "smoke", "--cycles", "100000", "--out", str(out), "--no-report", "--quiet")
     try:
         wait_rows(out / "cycles.csv", 3, run)
-        held = _hold_a_while(out, run, 1.5)
+        held = _hold_a_while(out, run, 1.5, capsys)
         wait_rows(out / "cycles.csv", held["after"] + 3, run)  # it went on
     finally:
         run.send_signal(signal.SIGINT)
@@ -61,7 +63,7 @@ def test_a_simulated_run_holds_and_goes_on_in_the_same_session(tmp_path):
 
 
 def test_a_host_executed_link_run_holds_in_the_safe_state_and_a_device_executed_one_under_control(
-    tmp_path,
+    tmp_path, capsys
 ):
     emu = start("emulate", LINK, "--listen", "127.0.0.1:0", "--watchdog-periods", "500")
     try:
@@ -74,7 +76,7 @@ def test_a_host_executed_link_run_holds_in_the_safe_state_and_a_device_executed_
             deadline = time.time() + 120
             while not (out / "manifest.json").exists() and time.time() < deadline:
                 time.sleep(0.05)  # asked before the first cycle ends: held before the last
-            _hold_a_while(out, run, 1.0)
+            _hold_a_while(out, run, 1.0, capsys)
             run.communicate(timeout=180)
             assert run.returncode in (0, 1), run.stderr.read() if run.stderr else ""
             (p,) = _pauses(out)
