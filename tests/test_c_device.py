@@ -34,7 +34,7 @@ from .support.link_client import RawClient
 
 pytestmark = pytest.mark.slow
 
-LINK = str(Path(__file__).parent / "data" / "link-smoke.yaml")
+LINK = str(Path(__file__).parent / "data" / "link-quick.yaml")
 
 
 def test_the_committed_c_header_is_what_the_python_layouts_give():

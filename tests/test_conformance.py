@@ -15,7 +15,7 @@ from .support.cli import cli, start
 
 pytestmark = pytest.mark.slow
 
-LINK = str(Path(__file__).parent / "data" / "link-smoke.yaml")
+LINK = str(Path(__file__).parent / "data" / "link-quick.yaml")
 KEY = b"the conformance suite's shared key"
 #: whether the simulated plant got real-time priority (it paces the C device's periods)
 GRANTED: dict[str, bool] = {}

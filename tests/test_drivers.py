@@ -20,7 +20,7 @@ from .support.cli import cli
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
-LINK = str(ROOT / "tests" / "data" / "link-smoke.yaml")
+LINK = str(ROOT / "tests" / "data" / "link-quick.yaml")
 
 FAULTY = '''
 import time

@@ -14,7 +14,7 @@ from .support.cli import cli, start, wait_rows
 from .test_profiles import run_cli
 
 pytestmark = pytest.mark.slow
-LINK = str(Path(__file__).parent / "data" / "link-smoke.yaml")
+LINK = str(Path(__file__).parent / "data" / "link-quick.yaml")
 
 
 def _rows(folder: Path) -> int:

@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 
 from fatigue_bench.campaign import assembly
+from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.link import protocol as P
 
 from .support.cli import ENV, cli, start, wait_rows
@@ -24,7 +25,7 @@ from .support.link_client import RawClient
 pytestmark = pytest.mark.slow
 
 #: smoke with a link timeout a shared machine holds (the file says why)
-LINK = str(Path(__file__).parent / "data" / "link-smoke.yaml")
+LINK = str(Path(__file__).parent / "data" / "link-quick.yaml")
 
 
 @pytest.fixture()
@@ -193,7 +194,7 @@ def test_duplicated_and_reordered_frames_are_counted_and_the_reference_keeps_tim
         proc.kill()
         proc.communicate(timeout=30)
     row = pd.read_parquet(out / "cycles.parquet").iloc[0]
-    n = 5399
+    n = len(assembly.controller(load_checked(LINK)).refs)  # the cycle's samples
     assert 0.02 * n < row.duplicate_frames < 0.08 * n
     assert 0.02 * n < row.reordered_frames < 0.08 * n
     # a frame held back came late, it was not lost; only one held back across the cycle's

@@ -23,7 +23,7 @@ from .support.cli import ENV, cli, start
 from .support.link_client import RawClient
 from .support.replayer import TO_DEVICE, TO_HOST, read_log
 
-LINK = str(Path(__file__).parent / "data" / "link-smoke.yaml")
+LINK = str(Path(__file__).parent / "data" / "link-quick.yaml")
 KEY = "a lab's shared key, 32 bytes long"
 ENV_KEY = {P.KEY_ENV: KEY}
 ROOT = Path(__file__).parent.parent
