@@ -132,7 +132,8 @@ def test_watch_draws_the_last_cycles_load_in_the_terminal(tmp_path):
     out = tmp_path / "run"
     r = cli("run", "smoke", "--cycles", "3", "--out", str(out), "--no-report", "--quiet")
     assert r.returncode == 0, r.stderr
-    s = read_state(out)
+    assert read_state(out).live is None  # read only to be drawn
+    s = read_state(out, live=True)
     assert s.live is not None and set(s.live) >= {"t_s", "y_meas_m", "load_meas_n", "f_ref_n"}
     console = Console(width=110, record=True)
     console.print(render(s, plots=True, width=110))

@@ -38,7 +38,7 @@ def pause(run_dir: _RunDir, wait: _Wait = 60.0) -> None:
     """Hold a running campaign at the end of its cycle, the bench as its profile says
     (campaign.hold: under-control or safe-state), until 'fatigue-bench continue'. The
     same process and session go on afterwards; the manifest records every hold."""
-    from ..store.hold_request import ask, asked, held_now
+    from ..store.hold_request import ask, asked, held_now, last_pause
 
     folder = _running(run_dir)
     if asked(run_dir):
@@ -47,10 +47,10 @@ def pause(run_dir: _RunDir, wait: _Wait = 60.0) -> None:
     end = time.monotonic() + wait
     while time.monotonic() < end:
         manifest = folder.read().manifest
-        last = (manifest.session.pauses or [{}])[-1] if manifest.sessions else {}
-        if held_now(manifest) is not None:
-            console.print(f"held after cycle {last['after_cycle']} ({last['mode']}) since "
-                          f"{last['from_utc']}: go on with 'fatigue-bench continue {run_dir}'",
+        held, last = held_now(manifest), last_pause(manifest)
+        if held is not None:
+            console.print(f"held after cycle {held['after_cycle']} ({held['mode']}) since "
+                          f"{held['from_utc']}: go on with 'fatigue-bench continue {run_dir}'",
                           highlight=False, soft_wrap=True)  # fmt: skip
             return
         if "refused" in last and not asked(run_dir):

@@ -53,15 +53,16 @@ def watch(
     from ..outputs.watch import progress_line, read_state, render
 
     _wait_for_folder(run_dir, 0.0 if once else wait)
-    state = read_state(run_dir)
+    plots = plots and console.is_terminal  # the live trace read only to be drawn
+    state = read_state(run_dir, live=plots)
     if once or not state.running:
-        console.print(render(state, plots and console.is_terminal, console.width))
+        console.print(render(state, plots, console.width))
     elif console.is_terminal:
         view = lambda st: render(st, plots, console.width)  # noqa: E731
         with Live(view(state), console=console, refresh_per_second=4) as live:
             while state.running:
                 time.sleep(interval)
-                state = read_state(run_dir, state)
+                state = read_state(run_dir, state, plots)
                 live.update(view(state))
     else:  # a pipe or a file: a line whenever a cycle is done, then the whole view
         shown = None

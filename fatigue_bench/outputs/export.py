@@ -8,26 +8,22 @@ units row; pandas reads it back with ``pd.read_csv(path, skiprows=[1])``.
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
 from ..spec.statistics import STATISTICS
 from ..store.files import write_atomic
 from .run_data import load_run
 
-#: the units of the columns that are not statistics
-OTHER_UNITS = {"cycle": "-"}
-
 
 def unit_row(columns: list[str]) -> list[str]:
     """Each column's unit, as the statistics' catalogue states it."""
-    return [STATISTICS[c].unit if c in STATISTICS else OTHER_UNITS.get(c, "") for c in columns]
+    return [STATISTICS[c].unit if c in STATISTICS else "" for c in columns]
 
 
 def export_csv(run_dir: Path, path: Path) -> tuple[Path, int]:
     """Write the run's cycles (those completed so far, for a run not ended) to ``path``;
     the path and how many cycles it holds."""
-    import io
-
     table = load_run(run_dir).table
     columns = list(table.columns)
     text = io.StringIO()

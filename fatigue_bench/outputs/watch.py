@@ -79,9 +79,9 @@ def _session(manifest: Manifest) -> tuple[float, float, int]:
     return start, _utc(session.ended_utc), session.from_cycle
 
 
-def read_state(folder: Path, before: WatchState | None = None) -> WatchState:
+def read_state(folder: Path, before: WatchState | None = None, live: bool = False) -> WatchState:
     """The run in ``folder`` as its files say now (``before``: what to keep of a file
-    caught being rewritten)."""
+    caught being rewritten; ``live``: the last cycle's live trace too, to draw it)."""
     try:
         run = RunFolder.open(folder).read()
     except InputError:  # a file caught being replaced this instant: next time
@@ -94,7 +94,7 @@ def read_state(folder: Path, before: WatchState | None = None) -> WatchState:
     if s.running and RunFolder(folder).lock.writer_alive() is False:
         again = RunFolder.open(folder).read().manifest  # (it may have ended just now)
         if again.status != "running":
-            return read_state(folder, before)
+            return read_state(folder, before, live)
         s.status = "crashed"  # the manifest says running, but its writer has died
         s.reason = (
             "no process writes it any more (its writer died without ending the "
@@ -124,7 +124,7 @@ def read_state(folder: Path, before: WatchState | None = None) -> WatchState:
             s.breaches.append((cycle, name, float(values[i]), lim.text()))
     s.failing = int(bad.sum())
     s.breaches = sorted(s.breaches)[-3:]
-    s.live = _live(folder)
+    s.live = _live(folder) if live else None
     return s
 
 

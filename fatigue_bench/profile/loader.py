@@ -12,10 +12,9 @@ from pydantic import BaseModel, ValidationError
 
 from ..spec.statistics import STATISTICS
 from . import yaml_source
-from .checks import check_campaign
 from .errors import InputError, Problem
 from .fields import deep_merge
-from .physics import Check, checks_despite, run_checks
+from .physics import Check, validated
 from .schema import REQUIRED_ROOT_SECTIONS, Limit, Profile
 from .yaml_source import Key, Marks
 
@@ -279,13 +278,9 @@ def load_profile(spec: str | Path, checks: Sequence[Check] = ()) -> Profile:
         )
     data, marks = _read_chain(path, label, ())
     problems = _acceptance_problems(data, marks, label)
-    checks = (check_campaign, *checks)
-    try:
-        profile = Profile.model_validate(data)
-        physics = run_checks(profile, checks)
-    except ValidationError as exc:  # the physics of what did validate, in the same round
-        problems += _pydantic_problems(exc, marks, label)
-        physics = checks_despite(data, exc, checks)
+    profile, refused, physics = validated(data, checks)
+    if refused is not None:
+        problems += _pydantic_problems(refused, marks, label)
     for dotted, msg in physics:
         loc = tuple(int(k) if k.isdigit() else k for k in dotted.split("."))
         file, line, col = _mark_for(marks, loc, label)
@@ -359,15 +354,10 @@ def apply_overrides(
             _absolute_wins(data, {parts[1]: {parts[2]: value}})
     if problems:
         raise InputError(problems)
-    checks, refused = (check_campaign, *checks), []
-    try:
-        result = Profile.model_validate(data)
-        physics = run_checks(result, checks)
-    except ValidationError as exc:  # the physics of what did validate, in the same round
-        refused = _pydantic_problems(exc, {}, label)
-        physics = checks_despite(data, exc, checks)
-    if refused or physics:
-        raise InputError(refused + [Problem(label, msg, path) for path, msg in physics])
+    result, refused, physics = validated(data, checks)
+    schema = _pydantic_problems(refused, {}, label) if refused is not None else []
+    if schema or physics:
+        raise InputError(schema + [Problem(label, msg, path) for path, msg in physics])
     return result
 
 

@@ -14,6 +14,7 @@ from collections.abc import Callable, Sequence
 
 from pydantic import ValidationError
 
+from .checks import check_campaign
 from .schema import Profile
 
 #: a layer's check: (dotted key, message) for every problem it finds
@@ -25,6 +26,19 @@ def run_checks(profile: Profile, checks: Sequence[Check]) -> list[tuple[str, str
     for check in checks:
         out += check(profile)
     return out
+
+
+def validated(
+    data: dict, checks: Sequence[Check]
+) -> tuple[Profile | None, ValidationError | None, list[tuple[str, str]]]:
+    """``data`` as a profile (None where the schema refuses it: the error), and what the
+    campaign's and ``checks`` find, in the same round either way."""
+    checks = (check_campaign, *checks)
+    try:
+        profile = Profile.model_validate(data)
+    except ValidationError as exc:
+        return None, exc, checks_despite(data, exc, checks)
+    return profile, None, run_checks(profile, checks)
 
 
 def checks_despite(

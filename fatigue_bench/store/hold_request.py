@@ -47,12 +47,15 @@ def asker(folder: Path) -> str:
         return "someone"
 
 
+def last_pause(manifest: Manifest) -> dict:
+    """The last hold of the run's session ({} when it was never held)."""
+    pauses = manifest.session.pauses if manifest.sessions else []
+    return pauses[-1] if pauses else {}
+
+
 def held_now(manifest: Manifest) -> dict | None:
-    """The hold the run is in now (its manifest's last, not ended), or None."""
-    if not manifest.sessions:
-        return None
-    pauses = manifest.session.pauses
-    last = pauses[-1] if pauses else None
+    """The hold the run is in now (its session's last, not ended), or None."""
+    last = last_pause(manifest)
     return last if last and "to_utc" not in last and "refused" not in last else None
 
 
