@@ -18,9 +18,11 @@ specimen:
   material: "simulated: Kachanov damage on a 200 kN/m spring"
   environment: "simulated bench, no temperature effect"
   failure_criterion: "stiffness down to 50 % of cycle 1's, or the peak load below 20 % of the plateau"
-  # Basquin's curve of the damage law before it accelerates: 600 cycles at a 125 N load
-  # amplitude (the 250 N peak from no load), exponent 3; Miner's sum is taken against it
-  sn_curve: {amplitude: 125.0, cycles: 600, exponent: 3.0}
+  # Basquin's curve of the life to the failure criterion, Miner's sum is taken against it:
+  # the damage law accelerates as the section is lost, so a 250 N peak from no load (a
+  # 125 N amplitude at R = 0) halves the stiffness after N_ref (1 - 0.5^4) / 4 = 140.6
+  # cycles, not N_ref = 600 (plant/specimen.py: cycles_to_failure); exponent 3 as the law's
+  sn_curve: {amplitude_n: 125.0, cycles: 140.6, exponent: 3.0, r_ratio: 0.0}
 control:
   force:
     # the specimen loses half its stiffness before it fails: the load loop takes the

@@ -8,6 +8,7 @@ description: "An S-N study's specimen: the ageing specimen to failure, or a run-
 specimen:
   id: "SN"
   area_mm2: 2.5            # a 1 x 2.5 mm coupon: 250 N is 100 MPa
+  geometry: {type: "simulated flat coupon", width_mm: 2.5, thickness_mm: 1.0, kt: 1.0}
   runout_cycles: 500
 campaign:
   cycles: 500

@@ -15,6 +15,7 @@ from fatigue_bench.plant.specimen import (
     next_damage,
     stiffness,
 )
+from fatigue_bench.profile.loader import load_profile
 
 from .test_profiles import run_cli
 
@@ -42,6 +43,18 @@ def test_failure_criteria():
     assert failure_reason(0.9, 40, 250, 0.5, 0.2).startswith("specimen failed: it carried")
     assert failure_reason(0.9, 240, 250, 0.5, 0.2) == ""
     assert failure_reason(float("nan"), 240, 250, 0.5, 0.2) == ""
+
+
+def test_the_ageing_specimens_stated_curve_is_its_damage_laws_life():
+    from fatigue_bench.plant.specimen import cycles_to_failure
+
+    prof = load_profile("ageing-specimen")
+    curve, law = prof.specimen.sn_curve, prof.bench.structure.damage
+    peak = 2.0 * curve.amplitude_n  # R = 0: from no load to twice the amplitude
+    life = cycles_to_failure(peak, law.reference_force_n, law.reference_cycles, law.exponent,
+                             1.0 - law.failure_stiffness_ratio)  # fmt: skip
+    assert curve.cycles == pytest.approx(life, rel=1e-3) and curve.exponent == law.exponent
+    assert curve.r_ratio == 0.0
 
 
 def test_trace_schedules():
@@ -79,6 +92,11 @@ def test_ageing_specimen_runs_until_it_fails(aged):
     assert k0 == pytest.approx(200.0, rel=0.05)  # 2e5 N/m
     # measured stiffness against the simulated truth k0 (1 - D)
     np.testing.assert_allclose(table.stiffness_n_mm[1:], 200 * (1 - table.damage[:-1]), rtol=0.05)
+    # Miner's sum against the stated curve (the life to the criterion) is life used: near 1
+    # where the specimen failed; the record says so, and against which curve
+    record = summary["test_record"]
+    assert 0.9 < table.miner_damage.iloc[-1] == record["miner_sum"] < 1.1
+    assert record["sn_curve"].startswith("N = 140.6 (S / 125 N)^-3 at R = 0")
     # the cycle it failed at has its trace, and every 50th
     traces = {p.name for p in (aged / "traces").iterdir()}
     assert f"cycle-{end['cycle']:06d}.parquet" in traces and "cycle-000100.parquet" in traces

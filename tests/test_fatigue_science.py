@@ -78,6 +78,19 @@ def test_load_quantities_and_loop_energy_of_an_ellipse():
     assert np.isnan(load_cycle(np.zeros(10))[2])  # no load: no R ratio
 
 
+def test_the_load_classes_have_no_load_at_a_midpoint_and_keep_round_ranges():
+    from fatigue_bench.fatigue.counting import classified
+
+    # the campaign's classes (-150 .. 1500 N in at most 1000): 2 N wide, centred on 0 N
+    assert classified([0.0, 250.0, 25.0, -0.9, 1499.0], -150.0, 1500.0, 1000).tolist() == \
+        [0.0, 250.0, 24.0, 0.0, 1500.0]  # fmt: skip
+    counter = RainflowCounter(-150.0, 1500.0)
+    closed = [counter.add(np.array([0.0, 250.0, 0.0])) for _ in range(4)]
+    ranges = np.abs(np.diff(np.concatenate(closed), axis=1)).ravel()
+    assert ranges.size == 3 and (ranges == 250.0).all()  # a 0 to 250 N load ranges 250 N
+    assert counter.residue_ranges().tolist() == [250.0, 250.0]
+
+
 def test_miner_sum_of_constant_amplitude_cycles():
     curve = SNCurve(reference_amplitude=125.0, reference_cycles=600.0, exponent=3.0)
     assert curve.damage(np.full(600, 250.0)) == pytest.approx(1.0)  # range 250 = amplitude 125
@@ -106,9 +119,9 @@ def test_the_count_and_miner_damage_carry_over_a_resume_bit_for_bit(tmp_path):
     b = pd.read_parquet(tmp_path / "cut" / "cycles.parquet")
     pd.testing.assert_frame_equal(a, b, check_exact=True)
     # one loading per cycle, from no load to the plateau: Miner's sum grows by about
-    # 1 / N(amplitude) a cycle, as the damage law's truth does before it accelerates
+    # 1 / N(amplitude) a cycle against the stated curve (the life to the criterion)
     per_cycle = np.diff(a.miner_damage.to_numpy())
-    expected = 1.0 / SNCurve(125.0, 600.0, 3.0).cycles_to_failure(a.load_amplitude_n[1:])
+    expected = 1.0 / SNCurve(125.0, 140.6, 3.0).cycles_to_failure(a.load_amplitude_n[1:])
     assert per_cycle == pytest.approx(expected, rel=0.05)
     assert (a.load_r_ratio.abs() < 0.01).all() and (a.loop_energy_mj > 0).all()
 
@@ -193,6 +206,19 @@ def test_the_test_record_is_stated_in_the_manifest_the_summary_and_the_report(tm
     assert record["stress_amplitude_mpa"] == pytest.approx(record["load_amplitude_n"] / 2.5)
     assert record["frequency_hz"] == pytest.approx(1 / 6.0, rel=0.02)  # a 6 s cycle
     assert record["specimen_id"] == "SN" and record["runout_cycles"] == 500
+    # E466's fields: the largest and smallest load and stress, how far the load strayed,
+    # the dates, the machine and the geometry as stated (or said not to be)
+    assert record["load_max_n"] == pytest.approx(400.0, rel=0.02)
+    assert record["load_min_n"] == pytest.approx(0.0, abs=5.0)
+    assert record["stress_max_mpa"] == pytest.approx(record["load_max_n"] / 2.5)
+    assert record["load_tolerance"] == "load_max_err_n <= 17.5 N"
+    assert 0.0 <= record["cycles_beyond_tolerance_pct"] <= 100.0
+    assert record["load_error_worst_n"] > 0.0
+    assert record["started_utc"] <= record["ended_utc"] and record["resumes"] == 0
+    assert record["interruptions"] == 0 and record["pauses"] == 0
+    assert record["machine_id"] == "not stated" and record["temperature_c"] == "not stated"
+    assert record["width_mm"] == 2.5 and record["kt"] == 1.0
+    assert record["failure_mode"].startswith("stiffness down to")
     assert "load cell" in record["control_mode"] and "400 N" in record["waveform"]
     paths = build_report(out.folder)
     page = paths["report"].read_text()
@@ -213,8 +239,20 @@ def test_a_run_out_ends_the_test_at_its_count(tmp_path):
     assert summary["test_record"]["termination"] == "run-out" and out.completed == 3
 
 
+def test_a_specimen_without_a_run_out_count_ends_completed_not_run_out(tmp_path):
+    import json
+
+    out = _sn_run(tmp_path, 150.0, **{"specimen.runout_cycles": None, "campaign.cycles": 2})
+    summary = json.loads((out.folder / "summary.json").read_text())
+    assert summary["end"]["how"] == "completed"
+    assert "no run-out count stated: specimen.runout_cycles" in summary["end"]["reason"]
+    assert summary["test_record"]["termination"] == "completed"
+    assert summary["test_record"]["runout_cycles"] == "not stated"
+
+
 def test_an_sn_study_fits_the_table_of_its_specimens(tmp_path):
-    from fatigue_bench.outputs.sn_report import fit_table_text, sn_figure, sn_study
+    from fatigue_bench.fatigue.sn_study import sn_study
+    from fatigue_bench.outputs.sn_report import fit_table_text, sn_figure
     from fatigue_bench.plant.specimen import cycles_to_failure
 
     s, n, failed = _synthetic(seed=5, per_level=6)
@@ -276,3 +314,23 @@ def test_the_bundled_sn_studys_top_level_meets_its_limits_to_the_specimens_failu
             "--out", str(out), "--no-report", "--quiet")  # fmt: skip
     assert r.returncode == 0, r.stdout + r.stderr
     assert "specimen failed" in r.stdout
+
+
+@pytest.mark.parametrize(
+    "curve, said",
+    [
+        ("{amplitude: 125, cycles: 600, exponent: 3, r_ratio: 0}",
+         "'amplitude' has no unit and could be read two ways: write amplitude_n"),
+        ("{amplitude_mpa: 50, cycles: 600, exponent: 3, r_ratio: 0}",
+         "amplitude_mpa is a stress: it needs specimen.area_mm2"),
+        ("{amplitude_n: 125, amplitude_mpa: 50, cycles: 600, exponent: 3, r_ratio: 0}",
+         "give exactly one of amplitude_n (N) and amplitude_mpa (MPa)"),
+        ("{amplitude_n: 125, cycles: 600, exponent: 3}", "r_ratio"),
+    ],
+)
+def test_an_sn_curve_that_could_be_read_two_ways_is_refused_at_its_line(tmp_path, curve, said):
+    prof = tmp_path / "curve.yaml"
+    prof.write_text(f"extends: specimen\nname: curve\nspecimen:\n  sn_curve: {curve}\n")
+    r = cli("validate", str(prof))
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert f"{prof}:4:" in r.stderr and said in r.stderr and "Traceback" not in r.stderr

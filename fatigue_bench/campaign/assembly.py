@@ -119,9 +119,9 @@ def sn_curve(profile: Profile) -> SNCurve | None:
     spec = profile.specimen.sn_curve
     if spec is None:
         return None
-    area = profile.specimen.area_mm2
-    scale = area if area is not None else 1.0  # MPa x mm^2 = N
-    return SNCurve(spec.amplitude * scale, spec.cycles, spec.exponent)
+    if spec.amplitude_n is not None:
+        return SNCurve(spec.amplitude_n, spec.cycles, spec.exponent)
+    return SNCurve(spec.amplitude_mpa * profile.specimen.area_mm2, spec.cycles, spec.exponent)
 
 
 # --- what each layer says it cannot run, and what is worth a word ---------------------

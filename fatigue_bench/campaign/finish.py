@@ -94,19 +94,18 @@ def _ending(journal: Journal, profile: Profile, planned: int, done: int, status,
         if status == COMPLETED:
             reason = f"{why} at cycle {end['cycle']}"
     elif status == COMPLETED and done >= planned:
-        if profile.bench.structure.kind == "specimen" and profile.specimen.runout_cycles is None:
-            # a specimen that outlived the plan is a run-out at the planned count
-            end = {"how": "run-out", "cycle": done,
-                   "reason": f"run-out: {done} cycles without failure"}  # fmt: skip
-        else:
-            end = {"how": "completed", "cycle": done,
-                   "reason": f"the planned {planned} cycles completed"}  # fmt: skip
+        reason_done = f"the planned {planned} cycles completed"
+        if profile.bench.structure.kind == "specimen":
+            # not a run-out: E466 and E739 count a run-out against a count fixed in advance
+            reason_done += (" without failure (no run-out count stated: "
+                            "specimen.runout_cycles)")  # fmt: skip
+        end = {"how": "completed", "cycle": done, "reason": reason_done}
     else:
         end = {"how": status, "cycle": done, "reason": reason}
     return end, status, reason
 
 
-def _summary(folder, journal, profile, planned, done, status, end, ver) -> Summary:
+def _summary(folder, journal, profile, planned, done, status, end, ver, sessions) -> Summary:
     state = CampaignState.from_array(journal.head)
     judged = {n: (lim.min, lim.max) for n, lim in profile.acceptance.items()}
     statistics = aggregates_of_file(folder.parquet_path, judged)
@@ -128,7 +127,8 @@ def _summary(folder, journal, profile, planned, done, status, end, ver) -> Summa
         notes=load_notes(profile, statistics),
         paper_benchmark=is_paper_benchmark(profile),
         traces=folder.trace_names(),
-        test_record=test_record(profile, statistics, end, done, status, _cycle_s(profile)),
+        test_record=test_record(profile, statistics, ver, end, done, status, _cycle_s(profile),
+                                sessions),
     )
 
 
@@ -159,13 +159,13 @@ def finalize(
             status = FAILED_ACCEPTANCE
             fail = f"{ver['failing_cycles']} of {done} cycles fail the acceptance limits"
             reason = f"{reason}; {fail}" if reason else fail
-        summary = _summary(folder, journal, profile, planned, done, status, end, ver)
+        now, m = utc_now(), manifest
+        m.session.ended_utc, m.session.to_cycle, m.session.status = now, done, status
+        summary = _summary(folder, journal, profile, planned, done, status, end, ver,
+                           m.sessions)  # fmt: skip
         folder.write_summary(summary)
-        now = utc_now()
-        m = manifest
         m.status, m.reason, m.completed_cycles, m.ended_utc = status, reason, done, now
         m.end, m.test_record, m.planned_cycles = summary.end, summary.test_record, planned
-        m.session.ended_utc, m.session.to_cycle, m.session.status = now, done, status
         folder.write_manifest(manifest)
     except OSError as exc:
         raise FinishError(

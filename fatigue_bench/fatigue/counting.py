@@ -8,9 +8,10 @@ residue carried from the cycles before, and counted; the closed cycles are final
 only the residue is carried on. Memory stays flat over a campaign of any length. At
 any moment the residue's ranges count as half cycles (ASTM E1049, 5.4.4).
 
-The classes are fixed for a campaign (from ``low`` to ``high``), so that every cycle is
-classified alike: turning points are class midpoints, and a range smaller than one
-class is not a cycle (the load cell's noise).
+The classes are fixed for a campaign (their width from ``low``, ``high`` and their
+number), so that every cycle is classified alike: turning points are class midpoints,
+whole multiples of the width (no load is a midpoint, so no range grows by the grid's
+offset), and a range smaller than one class is not a cycle (the load cell's noise).
 """
 
 from __future__ import annotations
@@ -38,12 +39,23 @@ def turning_points(seq: np.ndarray) -> np.ndarray:
     return seq[np.r_[True, d[:-1] * d[1:] < 0.0, True]]
 
 
+def class_width(low: float, high: float, classes: int) -> float:
+    """The width of at most ``classes`` classes over ``low`` .. ``high``: the smallest round
+    width (1, 2 or 5 times a power of ten) that covers the span, so that round loads
+    (250 N, 25 N) are midpoints themselves."""
+    rough = (high - low) / classes
+    decade = 10.0 ** np.floor(np.log10(rough))
+    return float(next(m * decade for m in (1.0, 2.0, 5.0, 10.0)
+                      if m * decade >= rough * (1 - 1e-12)))  # fmt: skip
+
+
 def classified(history: np.ndarray, low: float, high: float, classes: int) -> np.ndarray:
-    """``history`` in ``classes`` fixed classes from ``low`` to ``high``: each value
-    replaced by its class's midpoint (values outside go to the end classes)."""
-    width = (high - low) / classes
-    k = np.floor((np.asarray(history, dtype=float) - low) / width).clip(0, classes - 1)
-    return low + (k + 0.5) * width
+    """``history`` in the classes of :func:`class_width`, whose midpoints are whole
+    multiples of the width (no load is a midpoint: a range keeps its size to within a
+    class, with no offset); values beyond ``low`` or ``high`` go to the end classes."""
+    width = class_width(low, high, classes)
+    k = np.rint(np.asarray(history, dtype=float) / width)
+    return k.clip(np.ceil(low / width - 0.5), np.floor(high / width + 0.5)) * width
 
 
 @dataclass

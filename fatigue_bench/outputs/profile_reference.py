@@ -30,7 +30,20 @@ def _type_name(ann) -> str:
         return " \\| ".join(f"`{a}`" for a in typing.get_args(ann))
     if origin is list:
         return "list of int"
+    args = [a for a in typing.get_args(ann) if a is not type(None)]
+    if origin is not None and len(args) < len(typing.get_args(ann)):  # X | None
+        return " or ".join(_type_name(a) for a in args) + ", optional"
     return getattr(ann, "__name__", str(ann))
+
+
+def _section(ann) -> type[BaseModel] | None:
+    """The section ``ann`` is, or is optionally (``Section | None``); else None."""
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return ann
+    args = [a for a in typing.get_args(ann) if a is not type(None)]
+    if len(args) == 1 and isinstance(args[0], type) and issubclass(args[0], BaseModel):
+        return args[0]
+    return None
 
 
 def _range(info) -> str:
@@ -47,15 +60,19 @@ def _rows(model: type[BaseModel], prefix: str):
     for name, info in model.model_fields.items():
         ann = info.annotation
         key = f"{prefix}{name}"
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
-            yield f"| **`{key}`** | section | | | {(ann.__doc__ or '').strip().splitlines()[0]} |"
-            yield from _rows(ann, key + ".")
-            continue
         if key == "plant":  # bench:'s keys again, any subset of them
             yield (
                 f"| **`{key}`** | section, optional | not stated | the keys of `bench` | "
                 f"{info.description} |"
             )
+            continue
+        section = _section(ann)
+        if section is not None:
+            optional = "" if section is ann else ", optional"
+            default = "" if section is ann else "not stated"
+            doc = " ".join((section.__doc__ or "").strip().split("\n\n")[0].split())
+            yield f"| **`{key}`** | section{optional} | {default} | | {doc} |"
+            yield from _rows(section, key + ".")
             continue
         default = "required" if info.is_required() else f"`{info.default!r}`"
         kind = CHOICES[key] if key in CHOICES else _type_name(ann)

@@ -47,17 +47,24 @@ def summary_rows(run: RunData) -> list[dict]:
 
 def _record_html(run: RunData) -> str:
     """The test record (the standards' fields), the report's opening."""
-    from ..campaign.test_record import LABELS, field_text
-
     record = run.summary.test_record
     if not record:
         return ""
     rows = "".join(
-        f"<tr><th>{html.escape(LABELS[k])}</th><td>{html.escape(field_text(v))}</td></tr>"
-        for k, v in record.items()
-        if k in LABELS
+        f"<tr><th>{html.escape(label)}</th><td>{html.escape(text)}</td></tr>"
+        for label, text in _record_rows(record)
     )
     return f"<h2>Test record</h2><div class='scroll'><table class='record'>{rows}</table></div>"
+
+
+def _record_rows(record: dict) -> list[tuple[str, str]]:
+    """``(label, text)`` of each field stated, then one row naming the fields not stated."""
+    from ..fatigue.record import LABELS, NOT_STATED, field_text
+
+    shown = [(LABELS[k], field_text(v)) for k, v in record.items()
+             if k in LABELS and v != NOT_STATED]  # fmt: skip
+    missing = [LABELS[k] for k, v in record.items() if k in LABELS and v == NOT_STATED]
+    return shown + ([("Not stated", ", ".join(missing))] if missing else [])
 
 
 def _verdict_html(run: RunData) -> str:
@@ -326,11 +333,8 @@ def summary_markdown(run: RunData) -> str:
 def _record_markdown(run: RunData) -> list[str]:
     """The test record, after the verdict and the statistics (a CI job summary's reader
     wants the verdict first)."""
-    from ..campaign.test_record import LABELS, field_text
-
     record = run.summary.test_record
     if not record:
         return []
-    rows = [f"| {LABELS[k]} | {field_text(v).replace('|', '/')} |"
-            for k, v in record.items() if k in LABELS]  # fmt: skip
+    rows = [f"| {label} | {text.replace('|', '/')} |" for label, text in _record_rows(record)]
     return ["", "### Test record", "", "| field | value |", "|---|---|", *rows]

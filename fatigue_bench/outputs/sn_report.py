@@ -1,101 +1,16 @@
-"""The S-N part of a sweep's report: each specimen's life at its load, the curve fitted
-two ways (ASTM E739 and maximum likelihood with run-outs), the S-N plot, the fit table.
-
-A variant is a specimen when its test ended by its failure, as a run-out, or (on a
-specimen) at the planned count: a life known to be longer, censored like a run-out. Its
-amplitude is the mean over its cycles of the measured load amplitude (a stress in MPa
-when the profile gives the specimen's area), its life the cycle its test ended at.
-Where the base profile's specimen follows the simulation's damage law, the law's own
-median curve is drawn too: the truth a fit should find.
+"""The S-N part of a sweep's report: the fit table (terminal and HTML) and the S-N plot of
+a study (``fatigue/sn_study.py``).
 """
 
 from __future__ import annotations
 
 import html
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
-from ..fatigue.sn_fit import SNFit, fit_e739, fit_mle
-from ..plant.specimen import cycles_to_failure
+from ..fatigue.sn_study import SNStudy, fit_rows
 from . import plots
-
-
-@dataclass
-class SNStudy:
-    amplitude: np.ndarray
-    life: np.ndarray
-    failed: np.ndarray
-    unit: str  # "MPa" or "N"
-    fits: list[SNFit]
-    truth: tuple[float, float] | None  # (C, m) of N = C S^-m, the damage law's median
-    why_no_fit: str = ""
-
-    def true_life(self, amplitude) -> np.ndarray:
-        c, m = self.truth
-        return c * np.asarray(amplitude, float) ** -m
-
-
-def _truth(base: dict, stress: bool, r_ratio: float) -> tuple[float, float] | None:
-    """The damage law's median S-N curve ``(C, m)`` in amplitudes, for a load that
-    returns to zero each cycle (R = 0: the peak is twice the amplitude)."""
-    d = base.get("bench", {}).get("structure", {})
-    law = d.get("damage", {})
-    if d.get("kind") != "specimen" or not law.get("enabled") or abs(r_ratio) > 0.05:
-        return None
-    m = float(law["exponent"])
-    life_at_1 = cycles_to_failure(2.0, float(law["reference_force_n"]),
-                                  float(law["reference_cycles"]), m,
-                                  1.0 - float(law["failure_stiffness_ratio"]))  # fmt: skip
-    c = life_at_1  # N(S = 1 N) = C
-    if stress:  # S in MPa: F = S x area
-        c *= float(base["specimen"]["area_mm2"]) ** -m
-    return c, m
-
-
-def sn_study(table: pd.DataFrame, base: dict) -> SNStudy | None:
-    """The specimens of a sweep table and their fits (None: the sweep is no S-N study)."""
-    if "end" not in table:
-        return None
-    ended = ["specimen-failure", "run-out"]
-    structure = base.get("bench", {}).get("structure", {})
-    if structure.get("kind") == "specimen":
-        ended.append("completed")  # stopped at the planned count, short of a run-out: censored
-    rows = table[table["end"].isin(ended)]
-    ageing = structure.get("damage", {}).get("enabled")
-    if rows.empty or not (ageing or (rows["end"] == "specimen-failure").any()):
-        return None  # specimens that cannot fail, none failed: a study of something else
-    stress = bool(rows["stress_amplitude_mpa_mean"].notna().all())
-    col = "stress_amplitude_mpa_mean" if stress else "load_amplitude_n_mean"
-    amplitude = rows[col].to_numpy(float)
-    life = rows["end_cycle"].to_numpy(float)
-    failed = (rows["end"] == "specimen-failure").to_numpy()
-    fits, why = [], ""
-    try:
-        fits = [fit_e739(amplitude[failed], life[failed]), fit_mle(amplitude, life, failed)]
-    except ValueError as exc:
-        why = str(exc)
-    r = float(np.nanmean(rows["load_r_ratio_mean"].to_numpy(float)))
-    return SNStudy(amplitude, life, failed, "MPa" if stress else "N", fits,
-                   _truth(base, stress, r), why)  # fmt: skip
-
-
-def fit_rows(study: SNStudy) -> list[dict]:
-    """One row per fit (and the truth): the numbers of the fit table."""
-    rows = []
-    for f in study.fits:
-        se_m = float(np.sqrt(f.cov[1, 1]))
-        rows.append({"fit": f.method, "m": f.exponent, "m_se": se_m,
-                     "A": f.intercept, "sigma_log10N": f.sigma,
-                     "failures": f.failures, "runouts": f.runouts})  # fmt: skip
-    if study.truth is not None:
-        c, m = study.truth
-        rows.append({"fit": "the damage law (simulated truth)", "m": m, "m_se": None,
-                     "A": float(np.log10(c)), "sigma_log10N": None,
-                     "failures": None, "runouts": None})  # fmt: skip
-    return rows
 
 
 def fit_table_text(study: SNStudy) -> str:
@@ -113,7 +28,19 @@ def fit_table_text(study: SNStudy) -> str:
     lo, hi = study.fits[0].tested
     lines.append(f"  tested amplitudes {lo:.4g} to {hi:.4g} {study.unit}; bands 95 %, "
                  "not extrapolated")  # fmt: skip
-    return "\n".join(lines)
+    return "\n".join([*lines, *(f"  {t}" for t in _conditions(study))])
+
+
+def _conditions(study: SNStudy) -> list[str]:
+    """At which R, with which correction, and Miner's sum at failure (against the curve)."""
+    lines = [f"at R = {study.r_ratio:.2f} (measured, mean of the specimens); mean-stress "
+             f"correction: {study.correction}"]  # fmt: skip
+    m = study.miner_at_failure()
+    if m.size:
+        lines.append(f"Miner's sum at failure against the stated curve: median {np.median(m):.2f}"
+                     f" ({m.min():.2f} to {m.max():.2f} over {m.size} failures; the spread "
+                     "is the specimens' own scatter of life)")  # fmt: skip
+    return lines
 
 
 def fit_table_html(study: SNStudy) -> str:
@@ -134,7 +61,7 @@ def fit_table_html(study: SNStudy) -> str:
             f"95 % confidence bands of the median line over the tested amplitudes "
             f"({lo:.4g} to {hi:.4g} {study.unit}), not extrapolated. E739 leaves the "
             "run-outs out; the likelihood fit counts each as a life longer than its "
-            "count.</p>")  # fmt: skip
+            "count. " + "; ".join(map(html.escape, _conditions(study))) + ".</p>")  # fmt: skip
     return f"<div class='scroll'><table>{head}{''.join(body)}</table></div>{note}"
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import html
+import json
 from pathlib import Path
 
 import numpy as np
@@ -253,18 +254,21 @@ def _arms_section(table: pd.DataFrame) -> str:
 
 def sweep_sn_study(sweep_dir: Path, table: pd.DataFrame):
     """The S-N study of a sweep's specimens (None: the sweep is not one)."""
+    from ..fatigue.sn_study import sn_study
     from ..sweep.runs import read_spec
-    from .sn_report import sn_study
 
     return sn_study(table, read_spec(sweep_dir).base)
 
 
 def _sn_section(sweep_dir: Path, table: pd.DataFrame, base: dict) -> str:
-    from .sn_report import fit_table_html, sn_figure, sn_study
+    from ..fatigue.sn_study import sn_study
+    from .sn_report import fit_table_html, sn_figure
 
     study = sn_study(table, base)
     if study is None:
         return ""
+    # the study's record: each fit's method, at which R and correction, on which specimens
+    (sweep_dir / "sn-study.json").write_text(json.dumps(study.record(), indent=1) + "\n")
     fig = sn_figure(study, sweep_dir / "figures" / "sn-curve.png")
     return ("<h2>S-N curve</h2>" + fit_table_html(study)
             + _img(fig, "S-N curve: failures, run-outs, both fits and their bands"))  # fmt: skip

@@ -17,7 +17,7 @@ from ..spec.statistics import STATISTICS
 from .bench_schema import Bench, Damage, EndStops, Friction, Sensors, Structure, Valve
 from .fields import NAME, Section, _f, deep_merge, flatten, partial, printable
 from .relative_limits import PLATEAU_RELATIVE, resolve_relative
-from .specimen_schema import SNCurveSpec, Specimen
+from .specimen_schema import Machine, SNCurveSpec, Specimen
 
 #: the bench a simulation or the emulator really runs, where it differs from ``bench:``
 PlantBench = partial(Bench, "Plant")
@@ -336,6 +336,7 @@ class Profile(Section):
         "only bench:, as on a real bench known from its card",
     )
     specimen: Specimen = Specimen()
+    machine: Machine = Machine()
     references: References = References()
     control: Control = Control()
     campaign: Campaign = Campaign()

@@ -165,6 +165,9 @@ def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row:
                 **without_arms(params),
                 "campaign.cycles": cycles,
                 "name": f"{base.name}-{variant['id']}",
+                # every specimen its own identity: the study's label and the variant's
+                **({"specimen.id": f"{base.specimen.id}-{variant['id']}"}
+                   if base.specimen.id else {}),  # fmt: skip
             },
             "--vary",
         )
@@ -230,6 +233,8 @@ def _row(folder: Path, row: dict) -> dict:
     row["end"], row["end_cycle"] = (end.how, end.cycle) if end else (None, None)
     for name in FATIGUE_COLUMNS:
         row[f"{name}_mean"] = summary.statistics.get(name, {}).get("mean")
+    record = summary.test_record or {}
+    row["specimen_id"], row["miner_sum"] = record.get("specimen_id"), record.get("miner_sum")
     # can the plant follow the moves, as far as the card the controller was designed on
     # knows it (the identified one, on an identified design)
     feas = cycle_feasibility(*_card_of(run.profile))
