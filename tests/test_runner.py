@@ -17,6 +17,7 @@ from fatigue_bench.control.record import REC_NAMES
 from fatigue_bench.spec.statistics import STATISTICS
 
 from .support.cli import cli, start, wait_rows
+from .test_profiles import run_cli
 
 #: subprocesses, real time or sweeps: not in the fast lane (pytest -m 'not slow')
 pytestmark = pytest.mark.slow
@@ -229,10 +230,10 @@ def test_default_folders_do_not_collide(tmp_path):
         (["run", "--resume", ".", "--set", "campaign.seed=1"], "give no PROFILE, --seed, --set"),
     ],
 )
-def test_bad_run_options_exit_2(args, expected, tmp_path):
-    r = cli(*args, cwd=tmp_path)
-    assert r.returncode == 2
-    assert expected in r.stderr + r.stdout and "Traceback" not in r.stderr
+def test_bad_run_options_exit_2(args, expected, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)  # in the test's process: an exception would raise here
+    code, out = run_cli(args, capsys)
+    assert code == 2 and expected in out
     assert not (tmp_path / "reports").exists()  # no run folder for a run that never started
 
 

@@ -4,7 +4,7 @@
 #ifndef FB_LAYOUT_H
 #define FB_LAYOUT_H
 
-/* controller_constants/v1/141/1432459ec17d */
+/* controller_constants/v1/149/37a0286fd79a */
 enum {
     C_dt = 0,
     C_w2 = 1,
@@ -56,10 +56,18 @@ enum {
     C_pf_up = 138,
     C_pf_hold = 139,
     C_pf_down = 140,
-    C_SIZE = 141
+    C_pf_wave = 141,
+    C_pf_period = 142,
+    C_pf_cycles = 143,
+    C_pf_valley = 144,
+    C_pf_edge = 145,
+    C_pf_gain = 146,
+    C_pf_limit = 147,
+    C_pf_alpha = 148,
+    C_SIZE = 149
 };
 
-/* controller_state/v1/26/eed2c985aad0 */
+/* controller_state/v1/31/34a03a88fd8b */
 enum {
     S_y_hat = 0,
     S_v_hat = 1,
@@ -87,7 +95,12 @@ enum {
     S_fdot_prev = 23,
     S_f_friction = 24,
     S_f_handover = 25,
-    S_SIZE = 26
+    S_w_half = 26,
+    S_w_extreme = 27,
+    S_w_load = 28,
+    S_w_dpeak = 29,
+    S_w_dvalley = 30,
+    S_SIZE = 31
 };
 
 /* reference_row/v1/14/dd6e03cd6bd6 */
@@ -169,7 +182,7 @@ enum {
     L_SIZE = 5
 };
 
-#define FB_LAYOUT_ID 2535619439u
+#define FB_LAYOUT_ID 1473690046
 #define FB_FORCE_TABLE 21
 #define FB_MODE_POSITION 0.0
 #define FB_MODE_FORCE 1.0
@@ -232,7 +245,7 @@ enum {
 #define FB_SIZE_CHALLENGE 40
 #define FB_SIZE_HEARTBEAT 28
 #define FB_HISTORY 65536
-#define FB_MAX_ROWS 299578
+#define FB_MAX_ROWS 299577
 #define FB_TAKE_STATE 1
 #define FB_READY 0
 #define FB_INCOMPLETE 1

@@ -7,6 +7,9 @@
 
 #include <math.h>
 
+/* pi, as Python's math.pi (M_PI is POSIX, not C99) */
+#define FB_PI 3.14159265358979323846
+
 static double py_max(double a, double b) { return b > a ? b : a; }
 static double py_min(double a, double b) { return b < a ? b : a; }
 
@@ -253,25 +256,112 @@ static double table(const double *c, int at, double f) {
     return c[at + i] * (1.0 - w) + c[at + i + 1] * w;
 }
 
+static void wave_shape(double kind, double phase, double edge, double *s, double *ds) {
+    double a, lo, hi;
+    if (kind == 1.0) { /* sine */
+        a = 2.0 * FB_PI * phase;
+        *s = 0.5 * (1.0 + cos(a));
+        *ds = -FB_PI * sin(a);
+        return;
+    }
+    if (kind == 2.0) { /* triangle */
+        if (phase < 0.5) {
+            *s = 1.0 - 2.0 * phase;
+            *ds = -2.0;
+        } else {
+            *s = 2.0 * phase - 1.0;
+            *ds = 2.0;
+        }
+        return;
+    }
+    lo = 0.25 - 0.5 * edge; /* square: straight edges */
+    hi = 0.75 - 0.5 * edge;
+    if (phase < lo) {
+        *s = 1.0;
+        *ds = 0.0;
+    } else if (phase < lo + edge) {
+        *s = 1.0 - (phase - lo) / edge;
+        *ds = -1.0 / edge;
+    } else if (phase < hi) {
+        *s = 0.0;
+        *ds = 0.0;
+    } else if (phase < hi + edge) {
+        *s = (phase - hi) / edge;
+        *ds = 1.0 / edge;
+    } else {
+        *s = 1.0;
+        *ds = 0.0;
+    }
+}
+
 static void load_phase_reference(const double *st, const double *c, double j, double *f_d,
                                  double *fdot) {
     double dt = c[C_dt];
-    double base = c[C_pf_base], top = c[C_pf_base] + c[C_pf_plateau];
+    double base = c[C_pf_base], top = c[C_pf_base] + c[C_pf_plateau] + st[S_w_dpeak];
     double up = c[C_pf_up], hold = c[C_pf_hold], down = c[C_pf_down];
     double f0 = st[S_f_start];
+    double period, x, s, ds, valley;
     if (j <= up) {
         *f_d = f0 + (top - f0) * j / up;
         *fdot = (top - f0) / (up * dt);
-    } else if (j <= up + hold) {
+        return;
+    }
+    if (j <= up + hold) {
         *f_d = top;
         *fdot = 0.0;
-    } else if (j <= up + hold + down) {
-        *f_d = top - (top - base) * (j - up - hold) / down;
+        return;
+    }
+    j -= up + hold;
+    if (c[C_pf_wave] > 0.0) {
+        period = c[C_pf_period];
+        if (j <= c[C_pf_cycles] * period) {
+            x = j / period;
+            wave_shape(c[C_pf_wave], x - floor(x), c[C_pf_edge], &s, &ds);
+            valley = base + c[C_pf_valley] + st[S_w_dvalley];
+            *f_d = valley + (top - valley) * s;
+            *fdot = (top - valley) * ds / (period * dt);
+            return;
+        }
+        j -= c[C_pf_cycles] * period;
+    }
+    if (j <= down) {
+        *f_d = top - (top - base) * j / down;
         *fdot = -(top - base) / (down * dt);
     } else {
         *f_d = base;
         *fdot = 0.0;
     }
+}
+
+/* compensate */
+static void compensate(double *st, const double *meas, const double *c, double j) {
+    double x, load, window, last, e, d;
+    if (j == 0.0) {
+        st[S_w_half] = -1.0;
+        st[S_w_load] = meas[M_load] - c[C_pf_base];
+    }
+    if (c[C_pf_gain] <= 0.0) return;
+    x = (j - c[C_pf_up] - c[C_pf_hold]) / c[C_pf_period];
+    if (x < 0.0 || x > c[C_pf_cycles]) return;
+    load = st[S_w_load] + c[C_pf_alpha] * (meas[M_load] - c[C_pf_base] - st[S_w_load]);
+    st[S_w_load] = load;
+    window = floor(2.0 * x + 0.5);
+    last = st[S_w_half];
+    if (window == last) {
+        e = st[S_w_extreme];
+        st[S_w_extreme] = fmod(window, 2.0) == 0.0 ? py_max(e, load) : py_min(e, load);
+        return;
+    }
+    e = st[S_w_extreme];
+    if (e == e && last >= 2.0 && fmod(last, 2.0) == 0.0) {
+        d = st[S_w_dpeak] + c[C_pf_gain] * (c[C_pf_plateau] - e);
+        st[S_w_dpeak] = py_min(py_max(d, -c[C_pf_limit]), c[C_pf_limit]);
+    } else if (e == e && last >= 1.0 && fmod(last, 2.0) == 1.0) {
+        d = st[S_w_dvalley] + c[C_pf_gain] * (c[C_pf_valley] - e);
+        st[S_w_dvalley] = py_min(py_max(d, -c[C_pf_limit]), c[C_pf_limit]);
+    }
+    st[S_w_half] = window;
+    st[S_w_extreme] = load;
 }
 
 static double load_law(double *st, const double *meas, double f_d, double fdot,
@@ -323,6 +413,7 @@ double fb_controller_step(double *st, const double *meas, const double *ref, con
         double f_d, fdot, fdot_lead;
         if (st[S_load_k] >= 0.0) {
             double unused;
+            compensate(st, meas, c, st[S_load_k]);
             load_phase_reference(st, c, st[S_load_k], &f_d, &fdot);
             load_phase_reference(st, c, st[S_load_k] + c[C_l_lead], &unused, &fdot_lead);
         } else {
@@ -358,6 +449,7 @@ void fb_new_state(double *st) {
     for (i = 0; i < S_SIZE; i++) st[i] = 0.0;
     st[S_approach_k] = -1.0;
     st[S_load_k] = -1.0;
+    st[S_w_half] = -1.0;
 }
 
 /* ---- link/limits.py:breach ---------------------------------------------------------- */

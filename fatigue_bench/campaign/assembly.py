@@ -20,7 +20,7 @@ from ..profile.checks import check_plant_card
 from ..profile.schema import Profile
 from ..references.checks import check_references
 from ..references.config import CycleConfig
-from ..references.cycle import CycleReference, build_cycle
+from ..references.cycle import CycleReference, build_cycle, load_cycles_of
 from ..references.notes import duration_notes
 from ..references.switching import switch_warning
 
@@ -98,6 +98,7 @@ def measuring(profile: Profile, knows_truth: bool) -> Measuring:
         load_cell=sens.load_cell,
         truth=knows_truth,
         load_floor_n=max(5.0 * sens.load_cell_noise_n, 1.0),
+        targets=load_cycles_of(profile.references.force),
     )
 
 

@@ -21,8 +21,16 @@ def _control_mode(p: Profile) -> str:
 
 def _waveform(p: Profile) -> str:
     f = p.references.force
-    return (f"a trapezoidal load between position moves: ramp up {f.ramp_up_s:g} s, hold "
-            f"{f.plateau_n:g} N for {f.hold_s:g} s, ramp down {f.ramp_down_s:g} s")  # fmt: skip
+    ramp = (f"ramp up {f.ramp_up_s:g} s, hold {f.plateau_n:g} N for {f.hold_s:g} s, ")
+    w = f.waveform
+    if w is None:
+        return (f"a trapezoidal load between position moves: {ramp}ramp down "
+                f"{f.ramp_down_s:g} s")  # fmt: skip
+    valley = w.valley_n(f.plateau_n)
+    comp = "peak-valley compensated" if w.compensation.enabled else "not compensated"
+    return (f"{w.cycles} {w.shape} load cycles at {w.frequency_hz:g} Hz between {f.plateau_n:g} "
+            f"and {valley:g} N (R = {valley / f.plateau_n:.3g}, {comp}) between position "
+            f"moves: {ramp}the load cycles, ramp down {f.ramp_down_s:g} s")  # fmt: skip
 
 
 def test_record(profile: Profile, statistics: dict, verdict: dict, end: dict, done: int,
@@ -34,6 +42,8 @@ def test_record(profile: Profile, statistics: dict, verdict: dict, end: dict, do
         "control_mode": _control_mode(profile),
         "waveform": _waveform(profile),
         "frequency_hz": 1.0 / cycle_s,
+        "load_frequency_hz": w.frequency_hz if (w := profile.references.force.waveform) else None,
+        "load_cycles": done * w.cycles if w else done,
         **fields.load_fields(sp.area_mm2, statistics),
         **fields.strayed_fields(profile.acceptance, statistics, verdict, done),
         **fields.date_fields(sessions),

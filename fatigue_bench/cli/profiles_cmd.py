@@ -14,6 +14,14 @@ from .options import SetOption
 from .options import settings as parse_settings
 
 
+def _load_cycles(frc) -> str:
+    w = frc.waveform
+    if w is None:
+        return ""
+    return (f" with {w.cycles} {w.shape} load cycles at {w.frequency_hz:g} Hz down to "
+            f"{w.valley_n(frc.plateau_n):g} N")  # fmt: skip
+
+
 @app.command()
 def validate(
     profiles: Annotated[list[str], typer.Argument(help="Profile files or bundled names.")],
@@ -41,7 +49,8 @@ def validate(
             f"{prof.campaign.cycles} cycles, "
             f"move {pos.start_m * 1e3:+.1f} -> {pos.end_m * 1e3:+.1f} mm "
             f"in {move.duration_s:.3f} s, "
-            f"plateau {frc.plateau_n:g} N on a {s.kind} structure at {s.position_m * 1e3:+.1f} mm, "
+            f"plateau {frc.plateau_n:g} N{_load_cycles(frc)} on a {s.kind} structure at "
+            f"{s.position_m * 1e3:+.1f} mm, "
             f"switch at {prof.references.switch.threshold_m * 1e3:+.2f} mm, "
             f"T = {prof.control.sample_period_s * 1e3:g} ms, "
             f"{len(prof.acceptance)} acceptance limit(s)",

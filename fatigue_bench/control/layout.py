@@ -85,6 +85,14 @@ CONST = Layout(
         Field("pf_up", "load phase: samples of the ramp up"),
         Field("pf_hold", "load phase: samples of the hold"),
         Field("pf_down", "load phase: samples of the ramp down"),
+        Field("pf_wave", "load phase: the load cycles' shape after the hold (WAVE_*; 0: none)"),
+        Field("pf_period", "load phase: samples of a load cycle"),
+        Field("pf_cycles", "load phase: load cycles after the hold"),
+        Field("pf_valley", "load phase: the load cycles' valley above the baseline (N)"),
+        Field("pf_edge", "load phase: a square's edges, in shares of a load cycle"),
+        Field("pf_gain", "peak-valley compensation: share of a miss corrected (0: off)"),
+        Field("pf_limit", "peak-valley compensation: the largest correction (N)"),
+        Field("pf_alpha", "peak-valley compensation: the load's low-pass, per sample"),
     ],
 )
 
@@ -118,6 +126,11 @@ STATE = Layout(
         Field("fdot_prev", "load loop: the reference's rate at the previous sample (N/s)"),
         Field("f_friction", "load loop: the friction compensation of the previous sample (N)"),
         Field("f_handover", "load loop: what the last stretch's correction hands over (N)"),
+        Field("w_half", "compensation: the window the load is in (2i: peak i, 2i+1: valley i)"),
+        Field("w_extreme", "compensation: the window's extreme load so far (N)"),
+        Field("w_load", "compensation: the load low-passed (N)"),
+        Field("w_dpeak", "compensation: the correction of the commanded peak (N)"),
+        Field("w_dvalley", "compensation: the correction of the commanded valley (N)"),
     ],
 )
 
@@ -125,5 +138,7 @@ R, C, S = REF.index, CONST.index, STATE.index
 
 MODE_POSITION, MODE_FORCE = 0.0, 1.0
 LAW_PRESSURES, LAW_LOAD_CELL = 0.0, 1.0
+#: the load cycles' shapes (``pf_wave``)
+WAVES = {"sine": 1.0, "triangle": 2.0, "square": 3.0}
 #: points of the force tables (the inner force loop's gains along the force)
 FORCE_TABLE = 21

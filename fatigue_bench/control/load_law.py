@@ -47,21 +47,87 @@ def _table(c, at: int, f: float) -> float:
 
 
 @njit(cache=True, forceinline=True)
+def wave_shape(kind: float, phase: float, edge: float) -> tuple[float, float]:
+    """A load cycle's shape ``s`` and ``ds/dphase`` at ``phase`` (0 .. 1 from one peak to
+    the next): 1 at the peaks, 0 at the valley (``references/waveform.py``'s shapes)."""
+    if kind == 1.0:  # sine
+        a = 2.0 * math.pi * phase
+        return 0.5 * (1.0 + math.cos(a)), -math.pi * math.sin(a)
+    if kind == 2.0:  # triangle
+        return (1.0 - 2.0 * phase, -2.0) if phase < 0.5 else (2.0 * phase - 1.0, 2.0)
+    lo, hi = 0.25 - 0.5 * edge, 0.75 - 0.5 * edge  # square: straight edges
+    if phase < lo:
+        return 1.0, 0.0
+    if phase < lo + edge:
+        return 1.0 - (phase - lo) / edge, -1.0 / edge
+    if phase < hi:
+        return 0.0, 0.0
+    if phase < hi + edge:
+        return (phase - hi) / edge, 1.0 / edge
+    return 1.0, 0.0
+
+
+@njit(cache=True, forceinline=True)
 def load_phase_reference(st, c, j: float) -> tuple[float, float]:
     """The load reference ``(F_d, dF_d/dt)`` of a load phase that began at a sensed contact:
-    from the load sensed then, a ramp up to the plateau, the hold, a ramp down to the
-    baseline (the profile's ramp_up_s, hold_s, ramp_down_s), ``j`` samples in."""
+    from the load sensed then, a ramp up to the plateau, the hold, the load cycles if the
+    profile has any, a ramp down to the baseline (the profile's ramp_up_s, hold_s,
+    waveform, ramp_down_s), ``j`` samples in."""
     dt = c[C.dt]
-    base, top = c[C.pf_base], c[C.pf_base] + c[C.pf_plateau]
+    base, top = c[C.pf_base], c[C.pf_base] + c[C.pf_plateau] + st[S.w_dpeak]
     up, hold, down = c[C.pf_up], c[C.pf_hold], c[C.pf_down]
     f0 = st[S.f_start]
     if j <= up:
         return f0 + (top - f0) * j / up, (top - f0) / (up * dt)
     if j <= up + hold:
         return top, 0.0
-    if j <= up + hold + down:
-        return top - (top - base) * (j - up - hold) / down, -(top - base) / (down * dt)
+    j -= up + hold
+    if c[C.pf_wave] > 0.0:
+        period = c[C.pf_period]
+        if j <= c[C.pf_cycles] * period:
+            x = j / period
+            s, ds = wave_shape(c[C.pf_wave], x - math.floor(x), c[C.pf_edge])
+            valley = base + c[C.pf_valley] + st[S.w_dvalley]
+            return valley + (top - valley) * s, (top - valley) * ds / (period * dt)
+        j -= c[C.pf_cycles] * period
+    if j <= down:
+        return top - (top - base) * j / down, -(top - base) / (down * dt)
     return base, 0.0
+
+
+@njit(cache=True, forceinline=True)
+def compensate(st, meas, c, j: float) -> None:
+    """Peak-valley compensation, ``j`` samples into the load phase: the measured load's
+    extreme over each window (peak ``i``: a quarter of a load cycle either side of its
+    instant; valley ``i`` likewise; the load low-passed over a 200th of a load cycle,
+    which keeps the load cell's noise off the extremes), and at the window's end the
+    commanded peak (valley) corrected by ``pf_gain`` of what that extreme missed its
+    target by, within ``pf_limit``. The corrections carry over from cycle to cycle (the state)."""
+    if j == 0.0:
+        st[S.w_half] = -1.0
+        st[S.w_load] = meas[M_F] - c[C.pf_base]
+    if c[C.pf_gain] <= 0.0:
+        return
+    x = (j - c[C.pf_up] - c[C.pf_hold]) / c[C.pf_period]
+    if x < 0.0 or x > c[C.pf_cycles]:
+        return
+    load = st[S.w_load] + c[C.pf_alpha] * (meas[M_F] - c[C.pf_base] - st[S.w_load])
+    st[S.w_load] = load
+    window = math.floor(2.0 * x + 0.5)
+    last = st[S.w_half]
+    if window == last:
+        e = st[S.w_extreme]
+        st[S.w_extreme] = max(e, load) if window % 2.0 == 0.0 else min(e, load)
+        return
+    e = st[S.w_extreme]
+    if e == e and last >= 2.0 and last % 2.0 == 0.0:  # a peak closed (peak 0: the hold's end)
+        d = st[S.w_dpeak] + c[C.pf_gain] * (c[C.pf_plateau] - e)
+        st[S.w_dpeak] = min(max(d, -c[C.pf_limit]), c[C.pf_limit])
+    elif e == e and last >= 1.0 and last % 2.0 == 1.0:  # a valley closed
+        d = st[S.w_dvalley] + c[C.pf_gain] * (c[C.pf_valley] - e)
+        st[S.w_dvalley] = min(max(d, -c[C.pf_limit]), c[C.pf_limit])
+    st[S.w_half] = window
+    st[S.w_extreme] = load
 
 
 @njit(cache=True, forceinline=True)

@@ -12,7 +12,7 @@ from ..references.cycle import CycleReference
 from .config import ControlConfig
 from .design import ControllerDesign
 from .force_reference import ForceStateReference
-from .layout import CONST, LAW_LOAD_CELL, LAW_PRESSURES, REF, C, R
+from .layout import CONST, LAW_LOAD_CELL, LAW_PRESSURES, REF, WAVES, C, R
 from .load_design import FRICTION_LEAD_S, HANDOVER_S, force_table, load_gains
 from .strategy_table import strategy_code
 
@@ -53,6 +53,10 @@ def controller_constants(cfg: ControlConfig, bp: BenchParams, d: ControllerDesig
     return c
 
 
+#: the compensation's low-pass of the load: its time constant is this share of a load cycle
+COMP_FILTER = 200.0
+
+
 def _load_constants(c: np.ndarray, cfg: ControlConfig, bp: BenchParams) -> None:
     """The load loop's gains and tables, and the load phase's timing."""
     f = cfg.law.force
@@ -73,6 +77,19 @@ def _load_constants(c: np.ndarray, cfg: ControlConfig, bp: BenchParams) -> None:
     c[C.pf_up] = max(1, round(frc.ramp_up_s / dt))
     c[C.pf_hold] = round(frc.hold_s / dt)
     c[C.pf_down] = max(1, round(frc.ramp_down_s / dt))
+    w = frc.waveform
+    if w is not None:
+        c[C.pf_wave], c[C.pf_cycles] = WAVES[w.shape], w.cycles
+        c[C.pf_period] = 1.0 / (w.frequency_hz * dt)
+        c[C.pf_valley] = w.valley_n(frc.plateau_n)
+        c[C.pf_edge] = (w.edge_s or 0.0) * w.frequency_hz
+        comp = w.compensation
+        c[C.pf_gain] = comp.gain if comp.enabled else 0.0
+        c[C.pf_limit] = comp.limit_pct / 100.0 * (frc.plateau_n - c[C.pf_valley])
+        # the load's noise off its extremes: a low-pass of a 200th of a load cycle, which
+        # takes 0.05 % off the load's amplitude
+        tau = 1.0 / (COMP_FILTER * w.frequency_hz)
+        c[C.pf_alpha] = dt / (tau + dt)
 
 
 def reference_rows(

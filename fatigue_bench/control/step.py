@@ -17,7 +17,7 @@ from numba import njit
 from ..plant.model import chamber_rates, eq7_force
 from ..plant.sensors import M_PN, M_PP, M_Y
 from .layout import LAW_LOAD_CELL, MODE_FORCE, MODE_POSITION, STATE, C, R, S
-from .load_law import load_law, load_phase_reference
+from .load_law import compensate, load_law, load_phase_reference
 from .strategies import supervise
 
 
@@ -26,6 +26,7 @@ def new_state() -> np.ndarray:
     st = np.zeros(STATE.size)
     st[S.approach_k] = -1.0
     st[S.load_k] = -1.0
+    st[S.w_half] = -1.0
     return st
 
 
@@ -159,6 +160,7 @@ def controller_step(st, meas, ref, c, p_nom) -> float:
     st[S.f_ref] = ref[R.f_d]
     if mode == MODE_FORCE and c[C.law] == LAW_LOAD_CELL:
         if st[S.load_k] >= 0.0:  # a load phase that began at the sensed contact
+            compensate(st, meas, c, st[S.load_k])
             f_d, fdot = load_phase_reference(st, c, st[S.load_k])
             _, fdot_lead = load_phase_reference(st, c, st[S.load_k] + c[C.l_lead])
         else:

@@ -33,8 +33,9 @@ MAGIC = b"FBVEC1\0\0"
 #: the bundled profiles whose laws and strategies together cover the step's branches:
 #: the paper's (Eq. 16, desired position), the contact strategy, the soft landing with
 #: the load loop on a rigid and on a compliant structure, and a feed-forward (learning's,
-#: made up here: the runner learns it from cycle to cycle)
-PROFILES = ("brun2000", "contact", "load-control", "specimen", "learning")
+#: made up here: the runner learns it from cycle to cycle), and sine load cycles with
+#: their peak-valley compensation
+PROFILES = ("brun2000", "contact", "load-control", "specimen", "learning", "sine")
 
 
 def closed_loop(profile: str, cycles: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -16,7 +16,7 @@ from ..profile.specimen_schema import Machine, SNCurveSpec, Specimen
 
 NOT_STATED = "not stated"
 #: the load statistics that define the load's tolerance, the first one judged wins
-TOLERANCE_STATISTICS = ("load_max_err_n", "load_mae_n")
+TOLERANCE_STATISTICS = ("peak_err_pct", "valley_err_pct", "load_max_err_n", "load_mae_n")
 
 
 def _agg(statistics: dict, name: str, key: str = "mean") -> float | None:
@@ -99,9 +99,10 @@ def strayed_fields(acceptance: dict[str, Limit], statistics: dict, verdict: dict
                 "load_error_worst_n": worst}  # fmt: skip
     lim = acceptance[judged]
     failing = (verdict.get("limits", {}).get(judged) or {}).get("failing_cycles", 0)
+    unit = "%" if judged.endswith("_pct") else "N"
     return {
-        "load_tolerance": f"{judged} <= {lim.max:g} N" if lim.max is not None
-        else f"{judged} >= {lim.min:g} N",
+        "load_tolerance": f"{judged} <= {lim.max:g} {unit}" if lim.max is not None
+        else f"{judged} >= {lim.min:g} {unit}",
         "cycles_beyond_tolerance_pct": 100.0 * failing / done if done else None,
         "load_error_worst_n": worst,
     }
@@ -166,6 +167,8 @@ LABELS = {
     "control_mode": "Control mode",
     "waveform": "Waveform",
     "frequency_hz": "Frequency (Hz)",
+    "load_frequency_hz": "Load cycles' frequency (Hz)",
+    "load_cycles": "Load cycles applied",
     "load_max_n": "Largest load, measured (N)",
     "load_min_n": "Smallest load of the force phases, measured (N)",
     "load_peak_n": "Peak load, measured mean (N)",

@@ -13,8 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.record import REC_NAMES, K
-from ..references.cycle import CycleReference
+from ..references.cycle import CycleReference, LoadCycles
 from ..spec.statistics import COMPUTED
+from .load_cycles import errors_pct, peaks_and_valleys
 
 STATIC_WINDOW_S = 0.1
 IMPACT_WINDOW_S = 0.2
@@ -34,6 +35,8 @@ class Measuring:
     truth: bool = True
     #: on a real bench, load-cell readings below this are noise, not load (N)
     load_floor_n: float = 1.0
+    #: the load cycles' targets (the profile's; the reference's may be compensated)
+    targets: LoadCycles | None = None
 
 
 def ramp_start(rec: np.ndarray, ref: CycleReference) -> int:
@@ -188,8 +191,29 @@ def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict
         "track_du_max_v": track_du,
         "t_switch_force_s": k_sw_force * dt if k_sw_force > 0 else nan,
         "t_switch_position_s": k_sw_pos * dt if k_sw_pos > 0 else nan,
+        **_peak_errors(rec, ref, m, k_ramp),
         **_declared(rec, ref, m),
     }
+
+
+def measured_load_cycles(rec: np.ndarray, ref: CycleReference, m: Measuring,
+                         k_ramp: int | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """The measured peaks and valleys of the cycle's load cycles, where the controller
+    tracked them (the force ramp re-timed on contact starts later than scheduled)."""
+    k_ramp = ramp_start(rec, ref) if k_ramp is None else k_ramp
+    shift = (k_ramp - ref.k_switch_force - ref.k_ramp_offset) * ref.dt
+    return peaks_and_valleys(_load_signals(rec, m)[0], ref, shift)
+
+
+def _peak_errors(rec: np.ndarray, ref: CycleReference, m: Measuring, k_ramp: int) -> dict:
+    """The largest miss of a load cycle's peak and of its valley (% of the target range):
+    every peak but the first (the end of the hold, before the first load cycle)."""
+    if m.targets is None or ref.cycles is None:
+        return {"peak_err_pct": float("nan"), "valley_err_pct": float("nan")}
+    peaks, valleys = measured_load_cycles(rec, ref, m, k_ramp)
+    e_peak, e_valley = errors_pct(peaks, valleys, m.targets)
+    return {"peak_err_pct": float(np.nanmax(np.abs(e_peak[1:]))),
+            "valley_err_pct": float(np.nanmax(np.abs(e_valley)))}  # fmt: skip
 
 
 def _declared(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict:

@@ -13,6 +13,7 @@ from pathlib import Path
 from pydantic import BaseModel
 
 from ..control.strategy_table import STRATEGIES
+from ..profile.fields import section_of
 from ..profile.relative_limits import PLATEAU_RELATIVE
 from ..profile.schema import Profile
 from ..spec.statistics import STATISTICS
@@ -36,16 +37,6 @@ def _type_name(ann) -> str:
     return getattr(ann, "__name__", str(ann))
 
 
-def _section(ann) -> type[BaseModel] | None:
-    """The section ``ann`` is, or is optionally (``Section | None``); else None."""
-    if isinstance(ann, type) and issubclass(ann, BaseModel):
-        return ann
-    args = [a for a in typing.get_args(ann) if a is not type(None)]
-    if len(args) == 1 and isinstance(args[0], type) and issubclass(args[0], BaseModel):
-        return args[0]
-    return None
-
-
 def _range(info) -> str:
     parts = []
     for meta in info.metadata:
@@ -66,7 +57,7 @@ def _rows(model: type[BaseModel], prefix: str):
                 f"{info.description} |"
             )
             continue
-        section = _section(ann)
+        section = section_of(ann)
         if section is not None:
             optional = "" if section is ann else ", optional"
             default = "" if section is ann else "not stated"

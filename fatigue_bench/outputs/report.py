@@ -213,11 +213,40 @@ def _campaign_figures(figs: dict) -> list[str]:
     ]
     if "fatigue" in figs:
         out.append(_img(figs["fatigue"], "Fatigue quantities per cycle"))
+    if "load-cycles" in figs:
+        out.append(_img(figs["load-cycles"], "The load cycles' peaks and valleys against "
+                                             "their targets"))  # fmt: skip
     if "loops" in figs:
         out.append(_img(figs["loops"], "Load-displacement loops of the traced cycles"))
     if "trends-more" in figs:
         out.append(_img(figs["trends-more"], "The other per-cycle statistics that vary"))
     return out
+
+
+def _fatigue_jobs(run: RunData, run_dir: Path, fig_dir: Path, cycles: list[int]
+                  ) -> dict[str, Job]:  # fmt: skip
+    """The specimen's load-displacement loops, and a waveform's load cycles against their
+    targets (the last cycle the report draws)."""
+    jobs: dict[str, Job] = {}
+    resolved = run.manifest.resolved_profile
+    if not len(run.table):
+        return jobs
+    if resolved.get("bench.structure.kind") == "specimen":  # a rigid wall has no loop
+        traces = {c: run.record.trace(c, ["y_meas_m", "contact_force_n"])
+                  for c in run.record.traced_cycles()}  # fmt: skip
+        if traces:
+            from .fatigue_plots import hysteresis_figure
+
+            jobs["campaign-loops"] = (hysteresis_figure, (traces, fig_dir / "campaign-loops.png",
+                                                          run.contact_label))  # fmt: skip
+    if resolved.get("references.force.waveform.shape") and cycles:
+        from .load_cycle_plots import load_cycles_figure
+
+        last = cycles[-1]
+        jobs["campaign-load-cycles"] = (load_cycles_figure, (
+            run.record.trace(last), last, run_dir, fig_dir / "campaign-load-cycles.png",
+            run.manifest.plant == "simulated"))  # fmt: skip
+    return jobs
 
 
 def build_report(
@@ -237,17 +266,7 @@ def build_report(
         trace = run.record.trace(c)
         drawn = cycle_plots.cycle_jobs(trace, c, fig_dir, _u_max(run), run.contact_label)
         jobs |= {f"cycle-{c}-{k}": job for k, job in drawn.items()}
-    resolved = run.manifest.resolved_profile
-    if (
-        len(run.table) and resolved.get("bench.structure.kind") == "specimen"
-    ):  # a rigid wall has no loop
-        traces = {c: run.record.trace(c, ["y_meas_m", "contact_force_n"])
-                  for c in run.record.traced_cycles()}  # fmt: skip
-        if traces:
-            from .fatigue_plots import hysteresis_figure
-
-            jobs["campaign-loops"] = (hysteresis_figure, (traces, fig_dir / "campaign-loops.png",
-                                                          run.contact_label))  # fmt: skip
+    jobs |= _fatigue_jobs(run, run_dir, fig_dir, cycles)
     drawn = draw(jobs, progress)  # side by side (drawing.py)
     figs = {k.removeprefix("campaign-"): v for k, v in drawn.items() if k.startswith("campaign-")}
     kinds = cycle_plots.CYCLE_FIGURES

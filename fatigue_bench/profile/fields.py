@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import re
+import typing
 from typing import Optional
 
 from pydantic import BaseModel, ConfigDict, Field, create_model
@@ -25,6 +26,16 @@ def printable(v: str) -> str:
     if any(ord(ch) < 32 or 127 <= ord(ch) < 160 for ch in v):
         raise ValueError("contains control characters (escape sequences, newlines, tabs)")
     return v
+
+
+def section_of(annotation) -> type[BaseModel] | None:
+    """The section an annotation is, or is optionally (``Section | None``); else None."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    args = [a for a in typing.get_args(annotation) if a is not type(None)]
+    if len(args) == 1 and isinstance(args[0], type) and issubclass(args[0], BaseModel):
+        return args[0]
+    return None
 
 
 def _f(default, description: str, **limits):

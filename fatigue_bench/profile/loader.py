@@ -13,7 +13,7 @@ from pydantic import BaseModel, ValidationError
 from ..spec.statistics import STATISTICS
 from . import yaml_source
 from .errors import InputError, Problem
-from .fields import deep_merge
+from .fields import deep_merge, section_of
 from .physics import Check, validated
 from .schema import REQUIRED_ROOT_SECTIONS, Limit, Profile
 from .yaml_source import Key, Marks
@@ -156,14 +156,8 @@ def _model_at(loc: Key) -> type[BaseModel] | None:
         info = model.model_fields.get(part)
         if info is None:
             return None
-        model = _section(info.annotation)
+        model = section_of(info.annotation)
     return model
-
-
-def _section(annotation) -> type[BaseModel] | None:
-    return (
-        annotation if isinstance(annotation, type) and issubclass(annotation, BaseModel) else None
-    )
 
 
 #: the unit a key's name ends in (docs/profile-reference.md: every key is SI)
@@ -185,7 +179,7 @@ def _describe_valid(loc: Key) -> str:
     if parent is None or not isinstance(loc[-1], str):
         return ""
     info = parent.model_fields.get(loc[-1])
-    if info is None or _section(info.annotation) is not None:
+    if info is None or section_of(info.annotation) is not None:
         return ""
     bounds = []
     for meta in info.metadata:
@@ -211,7 +205,7 @@ def _misplaced(key: str, loc: Key) -> str:
     if parent is None:
         return ""
     for name, info in parent.model_fields.items():
-        sub = _section(info.annotation)
+        sub = section_of(info.annotation)
         if sub is not None and key in sub.model_fields:
             where = ".".join([*map(str, loc), name])
             return f" '{key}' is a key of {where}: is it indented under '{name}:'?"

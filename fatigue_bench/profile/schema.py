@@ -16,6 +16,7 @@ from pydantic import Field, field_validator, model_validator
 from ..spec.statistics import STATISTICS
 from .bench_schema import Bench, Damage, EndStops, Friction, Sensors, Structure, Valve
 from .fields import NAME, Section, _f, deep_merge, flatten, partial, printable
+from .force_schema import ForceReference
 from .relative_limits import PLATEAU_RELATIVE, resolve_relative
 from .specimen_schema import Machine, SNCurveSpec, Specimen
 
@@ -48,16 +49,6 @@ class PositionReference(Section):
     )
     rest_before_s: float = _f(0.7, "Rest at start_m before the forward move", ge=0, le=3600)
     rest_after_s: float = _f(0.6, "Rest at start_m after the backward move", ge=0, le=3600)
-
-
-class ForceReference(Section):
-    """The force profile applied after the switch to force control."""
-
-    wait_s: float = _f(0.4, "Hold the baseline force after the switch", ge=0, le=3600)
-    ramp_up_s: float = _f(0.5, "Linear ramp from the baseline to the plateau", gt=0, le=3600)
-    hold_s: float = _f(0.5, "Plateau duration", ge=0, le=3600)
-    ramp_down_s: float = _f(0.5, "Linear ramp back to the baseline", gt=0, le=3600)
-    plateau_n: float = _f(250.0, "Plateau force above the atmospheric-force baseline", gt=0, le=1e6)
 
 
 class Switching(Section):

@@ -13,6 +13,31 @@ import numpy as np
 from ..plant.params import BenchParams
 from .config import CycleConfig
 from .motion import DoubleS
+from .waveform import load_cycles
+
+
+@dataclass(frozen=True)
+class LoadCycles:
+    """The load cycles of a force phase: their shape and rate, and the peaks (``n + 1``)
+    and valleys (``n``) commanded, in N above the baseline."""
+
+    shape: str
+    frequency_hz: float
+    peaks: np.ndarray
+    valleys: np.ndarray
+    edge_s: float | None = None
+
+    @property
+    def n(self) -> int:
+        return len(self.valleys)
+
+    @property
+    def duration_s(self) -> float:
+        return self.n / self.frequency_hz
+
+    def commanded(self, peaks: np.ndarray, valleys: np.ndarray) -> LoadCycles:
+        return LoadCycles(self.shape, self.frequency_hz, np.asarray(peaks, float),
+                          np.asarray(valleys, float), self.edge_s)  # fmt: skip
 
 
 def force_profile(
@@ -23,14 +48,37 @@ def force_profile(
     ramp_up_s: float,
     hold_s: float,
     ramp_down_s: float,
+    cycles: LoadCycles | None = None,
 ) -> np.ndarray:
-    """Desired force (N) at ``t_s`` seconds after the switch to force control."""
+    """Desired force (N) at ``t_s`` seconds after the switch to force control: the wait,
+    the ramp up, the hold at the plateau, the load ``cycles`` if any (from the first
+    commanded peak to the last), the ramp down."""
     t1 = wait_s
     t2 = t1 + ramp_up_s
     t3 = t2 + hold_s
-    t4 = t3 + ramp_down_s
-    f = np.interp(t_s, [0.0, t1, t2, t3, t4], [0.0, 0.0, plateau_n, plateau_n, 0.0])
+    if cycles is None:
+        t4 = t3 + ramp_down_s
+        return base_n + np.interp(t_s, [0.0, t1, t2, t3, t4], [0.0, 0.0, plateau_n, plateau_n, 0.0])
+    first, last = float(cycles.peaks[0]), float(cycles.peaks[-1])
+    t_end = t3 + cycles.duration_s
+    t = np.asarray(t_s, dtype=float)
+    f = np.interp(t, [0.0, t1, t2, t3], [0.0, 0.0, first, first])
+    during = (t >= t3) & (t <= t_end)
+    f[during] = load_cycles(t[during] - t3, cycles.shape, cycles.frequency_hz, cycles.peaks,
+                            cycles.valleys, cycles.edge_s)  # fmt: skip
+    after = t > t_end
+    f[after] = np.interp(t[after], [t_end, t_end + ramp_down_s], [last, 0.0])
     return base_n + f
+
+
+def load_cycles_of(force) -> LoadCycles | None:
+    """The load cycles a profile's force phase asks for, at their targets (or None)."""
+    w = force.waveform
+    if w is None:
+        return None
+    valley = w.valley_n(force.plateau_n)
+    return LoadCycles(w.shape, w.frequency_hz, np.full(w.cycles + 1, force.plateau_n),
+                      np.full(w.cycles, valley), w.edge_s)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -59,6 +107,10 @@ class CycleReference:
     k_backward: tuple[int, int]
     k_ramp_offset: int  # samples from the switch to the start of the force ramp
     ramp_up_s: float
+    #: the load cycles of the force phase (None: the paper's plateau), and the instant
+    #: they begin (s into the cycle)
+    cycles: LoadCycles | None = None
+    t_cycles_s: float = float("nan")
 
     @property
     def n(self) -> int:
@@ -77,9 +129,11 @@ def _motion(fwd: DoubleS, bwd: DoubleS, t: np.ndarray, t0_fwd: float, t0_bwd: fl
     return tuple(np.where(back, b, f) for f, b in zip(forward, backward, strict=True))
 
 
-def build_cycle(cfg: CycleConfig, bp: BenchParams) -> CycleReference:
+def build_cycle(cfg: CycleConfig, bp: BenchParams, cycles: LoadCycles | None = None
+                ) -> CycleReference:  # fmt: skip
     """Sample the references of one cycle at its control period (``bp``: the bench's card,
-    for the force baseline)."""
+    for the force baseline; ``cycles``: the load cycles as commanded, by default at the
+    profile's targets)."""
     dt = cfg.dt
     pos, frc = cfg.position, cfg.force
     thr = cfg.switch.threshold_m
@@ -91,7 +145,9 @@ def build_cycle(cfg: CycleConfig, bp: BenchParams) -> CycleReference:
     k_fwd1 = k_fwd0 + int(np.ceil(t_move / dt))
     y_fwd = fwd.sample(np.arange(k_fwd0, k_fwd1 + 1) * dt - pos.rest_before_s)[0]
     k_sw = k_fwd0 + int(np.argmax(y_fwd >= thr - 1e-12))
-    force_len = frc.wait_s + frc.ramp_up_s + frc.hold_s + frc.ramp_down_s
+    cycles = cycles if cycles is not None else load_cycles_of(frc)
+    force_len = frc.wait_s + frc.ramp_up_s + frc.hold_s + frc.ramp_down_s + (
+        cycles.duration_s if cycles is not None else 0.0)  # fmt: skip
     k_fend = k_sw + int(round(force_len / dt))
     k_bwd0 = max(k_fend, k_fwd1)
     k_bwd1 = k_bwd0 + int(np.ceil(t_move / dt))
@@ -101,15 +157,8 @@ def build_cycle(cfg: CycleConfig, bp: BenchParams) -> CycleReference:
     base = bp.stop_area_m2 * bp.atmospheric_pressure_pa
     f_d = np.full(n, base)
     ks = np.arange(k_sw, k_fend + 1)
-    f_d[ks] = force_profile(
-        (ks - k_sw) * dt,
-        base,
-        frc.plateau_n,
-        frc.wait_s,
-        frc.ramp_up_s,
-        frc.hold_s,
-        frc.ramp_down_s,
-    )
+    f_d[ks] = force_profile((ks - k_sw) * dt, base, frc.plateau_n, frc.wait_s, frc.ramp_up_s,
+                            frc.hold_s, frc.ramp_down_s, cycles)  # fmt: skip
     want = np.zeros(n, dtype=bool)
     k_back = int(np.argmax((np.arange(n) > k_fend) & (y <= thr + 1e-12)))
     want[k_sw:k_back] = True
@@ -130,4 +179,6 @@ def build_cycle(cfg: CycleConfig, bp: BenchParams) -> CycleReference:
         (k_bwd0, k_bwd1),
         int(round(frc.wait_s / dt)),
         frc.ramp_up_s,
+        cycles,
+        k_sw * dt + frc.wait_s + frc.ramp_up_s + frc.hold_s,
     )

@@ -80,6 +80,14 @@ STATISTICS: dict[str, Statistic] = {
         "N", "Largest measured force of the force phase (load cell if fitted, else Eq. 7)"
     ),
     "force_valley_n": Statistic("N", "Smallest measured force of the force phase"),
+    "peak_err_pct": Statistic(
+        "%", "Largest |measured - target| peak of the cycle's load cycles, in % of the "
+        "target range (peak - valley); NaN without a waveform"
+    ),
+    "valley_err_pct": Statistic(
+        "%", "Largest |measured - target| valley of the cycle's load cycles, in % of the "
+        "target range"
+    ),
     "pos_peak_mm": Statistic("mm", "Largest measured position of the cycle"),
     "pos_valley_mm": Statistic("mm", "Smallest measured position of the cycle"),
     "load_mean_n": Statistic(

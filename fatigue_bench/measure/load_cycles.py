@@ -1,0 +1,58 @@
+"""The peaks and valleys of a cycle's load cycles, measured, against their targets.
+
+Each peak (valley) is the largest (smallest) load within a quarter of a period of the
+instant the reference desires it, read on the load signal smoothed by a short
+Savitzky-Golay filter (cubic, over at most 21 samples and a tenth of a period): the
+extreme of the raw signal would be biased by the load cell's noise, and the filter keeps
+a sine's peak to within a few thousandths of a newton. The errors are in % of the target
+load range (peak - valley): the scale fatigue damage is judged on, and one that does
+not blow up near a valley of 0 N.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import savgol_filter
+
+from ..references.cycle import CycleReference, LoadCycles
+from ..references.waveform import peak_instants
+
+SMOOTH_SAMPLES = 21
+
+
+def smoothed(load: np.ndarray, period_samples: float) -> np.ndarray:
+    window = min(SMOOTH_SAMPLES, int(period_samples / 10)) | 1  # odd
+    if window < 5 or load.size < window:
+        return load
+    return savgol_filter(load, window, 3)
+
+
+def peaks_and_valleys(load: np.ndarray, ref: CycleReference, shift_s: float = 0.0
+                      ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """The measured peaks (``n + 1``) and valleys (``n``) of the load cycles of ``ref``, in
+    N above the baseline as their targets (``load``: the load as the reference's force,
+    baseline included), NaN where a window holds no sample. ``shift_s``: how much later
+    than scheduled the force ramp started (a strategy that re-times it on contact)."""
+    cycles = ref.cycles
+    period = 1.0 / cycles.frequency_hz
+    dt = ref.dt
+    s = smoothed(np.asarray(load, dtype=float) - ref.base_n, period / dt)
+    t_peaks, t_valleys = peak_instants(cycles.n, cycles.frequency_hz)
+
+    def extreme(instants: np.ndarray, pick) -> np.ndarray:
+        out = np.full(instants.size, np.nan)
+        for i, t in enumerate(ref.t_cycles_s + shift_s + instants):
+            lo = max(int(np.ceil((t - period / 4) / dt)), 0)
+            hi = min(int(np.floor((t + period / 4) / dt)) + 1, s.size)
+            if hi > lo:
+                out[i] = pick(s[lo:hi])
+        return out
+
+    return extreme(t_peaks, np.max), extreme(t_valleys, np.min)
+
+
+def errors_pct(peaks: np.ndarray, valleys: np.ndarray, target: LoadCycles
+               ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Each peak's and valley's miss of its target, in % of the target range."""
+    span = float(target.peaks[0] - target.valleys[0])
+    return 100.0 * (peaks - target.peaks) / span, 100.0 * (valleys - target.valleys) / span

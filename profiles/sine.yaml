@@ -1,0 +1,20 @@
+# A constant-amplitude fatigue test: the specimen landed on softly, ramped to 250 N, then
+# ten sine load cycles between 250 N and 25 N (R = 0.1) at 1 Hz before each release. The
+# peak-valley compensation moves the commanded peak and valley until the measured ones
+# meet their targets (docs/user-guide.md, "Loads a lab runs"). Each cycle is judged on
+# its load cycles' peaks and valleys, in % of the 225 N range.
+extends: specimen
+name: sine
+description: "Ten sine load cycles at R = 0.1 (25-250 N, 1 Hz) per landing, peak-valley compensated"
+references:
+  force:
+    hold_s: 0.2
+    waveform: {shape: sine, frequency_hz: 1.0, cycles: 10, r_ratio: 0.1}
+campaign:
+  cycles: 20
+acceptance:
+  load_mae_n: null          # a load that moves this fast lags its reference: the peaks judge
+  load_max_err_n: null
+  force_peak_n: null
+  peak_err_pct: {max: 1.5}    # the load loop's ripple on this card, +-2 N: see the user guide
+  valley_err_pct: {max: 1.5}

@@ -1,0 +1,122 @@
+"""Constant-amplitude loads in the force phase: the profile's ways of saying them, the
+shapes (the references' and the compiled step's are one), the measured peaks and
+valleys, and the peak-valley compensation on the simulated bench."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fatigue_bench.campaign import assembly
+from fatigue_bench.campaign.inputs import apply_checked, load_checked
+from fatigue_bench.campaign.session import new_run
+from fatigue_bench.control.load_law import wave_shape
+from fatigue_bench.references.waveform import load_cycles, unit_shape
+from fatigue_bench.sim.simulated import SimulatedBench
+
+from .support.cli import cli
+
+DATA = Path(__file__).parent / "data"
+
+
+@pytest.mark.parametrize("shape, edge", [("sine", 0.0), ("triangle", 0.0), ("square", 0.1)])
+def test_the_step_and_the_references_draw_the_same_shape(shape, edge):
+    phase = np.linspace(0.0, 0.999, 2001)
+    ours = unit_shape(shape, phase, edge)
+    step = np.array([wave_shape({"sine": 1.0, "triangle": 2.0, "square": 3.0}[shape], x, edge)
+                     for x in phase])  # fmt: skip
+    np.testing.assert_allclose(step[:, 0], ours, atol=1e-12)
+    assert ours[0] == 1.0 and abs(unit_shape(shape, np.array([0.5]), edge)[0]) < 1e-12
+    # the slope the step gives is the shape's own (away from the corners)
+    smooth = np.abs(np.diff(ours, 2)) < 1e-6
+    np.testing.assert_allclose(step[1:-1, 1][smooth], np.gradient(ours, phase)[1:-1][smooth],
+                               rtol=1e-3, atol=1e-3)  # fmt: skip
+
+
+def test_load_cycles_meet_each_commanded_peak_and_valley_and_stay_continuous():
+    peaks, valleys = np.array([250.0, 252.0, 249.0]), np.array([25.0, 24.0])
+    t = np.linspace(0.0, 2.0, 20001)
+    f = load_cycles(t, "sine", 1.0, peaks, valleys)
+    assert f[0] == 250.0 and f[10000] == pytest.approx(252.0) and f[-1] == pytest.approx(249.0)
+    assert f[5000] == pytest.approx(25.0) and f[15000] == pytest.approx(24.0)
+    assert np.max(np.abs(np.diff(f))) < 0.1  # no step anywhere
+
+
+@pytest.mark.parametrize(
+    "waveform, said",
+    [
+        ("{frequency_hz: 1, cycles: 2}", "give the valley one way"),
+        ("{frequency_hz: 1, cycles: 2, min_n: 25, r_ratio: 0.1}", "given: min_n, r_ratio"),
+        ("{shape: square, frequency_hz: 1, cycles: 2, r_ratio: 0.1}", "needs edge_s"),
+        ("{shape: square, frequency_hz: 2, cycles: 2, r_ratio: 0.1, edge_s: 0.3}",
+         "longer than half a load cycle"),
+        ("{frequency_hz: 1, cycles: 2, mean_n: 100, amplitude_n: 100}",
+         "mean_n + amplitude_n = 200 N, is the plateau"),
+        ("{frequency_hz: 1, cycles: 2, min_n: 300}", "must lie from 0 N"),
+    ],
+)
+def test_a_waveform_said_wrong_is_refused_with_what_would_do(tmp_path, waveform, said):
+    prof = tmp_path / "w.yaml"
+    prof.write_text(f"extends: specimen\nname: w\nreferences:\n  force:\n"
+                    f"    waveform: {waveform}\n")  # fmt: skip
+    r = cli("validate", str(prof))
+    assert r.returncode == 2 and said in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def _run(tmp_path, profile, cycles: int, **changes):
+    prof = apply_checked(load_checked(profile), {"campaign.cycles": cycles, **changes}, "--set")
+    out = new_run(prof, SimulatedBench, out=tmp_path / prof.name).run(lambda: False)
+    return prof, pd.read_parquet(out.folder / "cycles.parquet"), out
+
+
+def test_a_sine_test_meets_its_peaks_and_valleys(tmp_path):
+    prof, table, out = _run(tmp_path, "sine", 2)
+    assert out.status == "completed", out.reason
+    assert (table.peak_err_pct < 1.5).all() and (table.valley_err_pct < 1.5).all()
+    ref = assembly.controller(prof).reference
+    assert ref.cycles.n == 10 and ref.cycles.frequency_hz == 1.0
+
+
+def _biases(compensated: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The mean miss of the peaks and of the valleys (N) in each of three cycles of a 4 Hz
+    sine, and the compensation's corrections after each."""
+    from fatigue_bench.control.layout import S
+    from fatigue_bench.control.record import REC
+    from fatigue_bench.measure.statistics import measured_load_cycles
+
+    prof = apply_checked(load_checked("sine"), {
+        "references.force.waveform.frequency_hz": 4.0,
+        "references.force.waveform.compensation.enabled": compensated}, "--set")  # fmt: skip
+    ctl, bench, m = assembly.controller(prof), SimulatedBench(prof), assembly.measuring(prof, True)
+    misses, corrections = [], []
+    for cycle in (1, 2, 3):
+        rec = np.zeros((ctl.reference.n, REC.size))
+        bench.run_cycle(cycle, ctl, rec)
+        peaks, valleys = measured_load_cycles(rec, ctl.reference, m)
+        misses.append((np.mean(peaks[1:]) - 250.0, np.mean(valleys) - 25.0))
+        corrections.append((ctl.st[S.w_dpeak], ctl.st[S.w_dvalley]))
+    return np.array(misses), np.array(corrections)
+
+
+def test_peak_valley_compensation_takes_the_loops_lag_off_the_peaks_and_valleys():
+    plain, none = _biases(False)
+    assert (none == 0.0).all() and np.abs(plain[1:, 0]).min() > 1.5  # at 4 Hz: 2-3 N over
+    comp, corrections = _biases(True)
+    assert np.abs(comp[1:]).max() < 0.5  # within 0.2 % of the 225 N range
+    # the corrections are the controller's state (carried from cycle to cycle), bounded
+    assert (corrections[:, 0] < -0.5).all() and np.abs(corrections).max() <= 0.2 * 225.0
+
+
+@pytest.mark.parametrize("name", ["square", "triangle"])
+def test_square_and_triangle_loads_run_and_are_measured(tmp_path, name):
+    prof, table, out = _run(tmp_path, str(DATA / f"{name}.yaml"), 1)
+    assert np.isfinite(table.peak_err_pct).all() and np.isfinite(table.valley_err_pct).all()
+    assert (table.peak_err_pct < 10).all() and (table.valley_err_pct < 10).all()
+
+
+def test_a_profile_without_a_waveform_has_no_peak_errors(tmp_path):
+    _, table, _ = _run(tmp_path, "specimen", 1)
+    assert table.peak_err_pct.isna().all() and table.valley_err_pct.isna().all()
