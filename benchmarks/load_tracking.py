@@ -44,7 +44,7 @@ GOALS = {
         "load_mae_n": 2.5,
         "load_max_err_n": 12.5,
         "contact_peak_n": 12.5,
-        "peak_err_pct": 2.0,
+        "plateau_err_pct": 2.0,
     },
     "load-control (rigid)": {
         "load_mae_n": 5.0,
@@ -59,7 +59,7 @@ COLS = [
     "load_mae_n",
     "load_max_err_n",
     "contact_peak_n",
-    "peak_err_pct",
+    "plateau_err_pct",
     "force_mae_n",
     "force_max_err_n",
     "pos_mae_mm",
@@ -84,7 +84,7 @@ def run(args: list[str], cycles: int, out: Path) -> pd.DataFrame:
     ]
     subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False)
     t = pd.read_parquet(out / "cycles.parquet")
-    t["peak_err_pct"] = (t.force_peak_n / 250.0 - 1.0).abs() * 100
+    t["plateau_err_pct"] = (t.force_peak_n / 250.0 - 1.0).abs() * 100
     t["static_abs_mm"] = t[["static_err_fwd_mm", "static_err_bwd_mm"]].abs().max(axis=1)
     return t
 

@@ -334,3 +334,62 @@ def test_an_sn_curve_that_could_be_read_two_ways_is_refused_at_its_line(tmp_path
     r = cli("validate", str(prof))
     assert r.returncode == 2, r.stdout + r.stderr
     assert f"{prof}:4:" in r.stderr and said in r.stderr and "Traceback" not in r.stderr
+
+
+def test_mean_stress_corrections_take_a_cycle_to_the_curves_r():
+    from fatigue_bench.fatigue.counting import equivalent_amplitude as eq
+
+    # S_a = 100 at S_m = 100, S_u = 400: Goodman 100 / 0.75, Gerber 100 / (1 - 1/16),
+    # SWT sqrt(200 x 100), Walker (gamma 0.5: SWT's) and at gamma 1 the amplitude itself
+    assert eq(100.0, 100.0, "goodman", 400.0) == pytest.approx(133.3333333)
+    assert eq(100.0, 100.0, "gerber", 400.0) == pytest.approx(106.6666667)
+    assert eq(100.0, 100.0, "swt") == pytest.approx(np.sqrt(200.0 * 100.0))
+    assert eq(100.0, 100.0, "walker", gamma=0.5) == pytest.approx(eq(100.0, 100.0, "swt"))
+    assert eq(100.0, 100.0, "walker", gamma=1.0) == pytest.approx(100.0)
+    assert eq(100.0, 0.0, "goodman", 400.0) == 100.0  # fully reversed: as it is
+    assert eq(100.0, 400.0, "goodman", 400.0) == np.inf  # a mean at the ultimate breaks it
+    assert eq(100.0, -150.0, "swt") == 0.0  # never in tension: no damage by SWT
+    # a cycle at the curve's own R counts as the curve says, whatever the correction
+    for how, uts in (("goodman", 1500.0), ("gerber", 1500.0), ("swt", 0.0)):
+        curve = SNCurve(125.0, 140.6, 3.0, 0.0, how, uts)
+        assert curve.damage_of(np.array([[0.0, 250.0]])) == pytest.approx(1 / 140.6)
+    # at R = 0.1 (25 to 250 N) SWT finds less damage than from no load, more than reversed
+    swt = SNCurve(125.0, 140.6, 3.0, 0.0, "swt")
+    d_r01 = swt.damage_of(np.array([[25.0, 250.0]]))
+    assert swt.damage_of(np.array([[-112.5, 112.5]])) < d_r01 < 1 / 140.6
+
+
+@pytest.mark.parametrize(
+    "curve, said",
+    [
+        ("{amplitude_n: 125, cycles: 600, exponent: 3, r_ratio: 0, mean_stress: goodman}",
+         "it needs specimen.ultimate_strength_mpa and specimen.area_mm2"),
+        ("{amplitude_n: 125, cycles: 600, exponent: 3, r_ratio: 0, mean_stress: walker}",
+         "walker_gamma goes with mean_stress: walker"),
+    ],
+)
+def test_a_correction_without_what_it_needs_is_refused(tmp_path, curve, said):
+    prof = tmp_path / "c.yaml"
+    prof.write_text(f"extends: specimen\nname: c\nspecimen:\n  sn_curve: {curve}\n")
+    r = cli("validate", str(prof))
+    assert r.returncode == 2 and said in r.stderr, r.stderr
+
+
+def test_an_sn_study_with_a_correction_fits_the_corrected_amplitudes_and_says_so():
+    from fatigue_bench.fatigue.sn_study import sn_study
+
+    s, n, failed = _synthetic(seed=5, per_level=6)
+    table = pd.DataFrame({
+        "end": np.where(failed, "specimen-failure", "run-out"), "end_cycle": n,
+        "load_amplitude_n_mean": s, "stress_amplitude_mpa_mean": np.nan,
+        "load_mean_n_mean": s * 11 / 9, "load_r_ratio_mean": 0.1,
+    })  # fmt: skip
+    base = {"bench": {"structure": {"kind": "specimen"}},
+            "specimen": {"sn_curve": {"mean_stress": "swt"}}}  # fmt: skip
+    study = sn_study(table, base)
+    assert study.correction == "swt (amplitudes taken to R = -1)"
+    # R = 0.1: S_max = 2 S_a / 0.9, so SWT's amplitude is S_a sqrt(2 / 0.9), for every one
+    np.testing.assert_allclose(study.amplitude, s * np.sqrt(2 / 0.9))
+    assert study.fits[0].exponent == pytest.approx(
+        sn_study(table, {"bench": {"structure": {"kind": "specimen"}}}).fits[0].exponent)
+    assert study.record()["mean_stress_correction"].startswith("swt")

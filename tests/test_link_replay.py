@@ -29,8 +29,8 @@ ENV_KEY = {P.KEY_ENV: KEY}
 ROOT = Path(__file__).parent.parent
 
 
-def _emulator(env):
-    proc = start("emulate", LINK, "--listen", "127.0.0.1:0", env=env)
+def _emulator(env, *args):
+    proc = start("emulate", LINK, "--listen", "127.0.0.1:0", *args, env=env)
     line = proc.stdout.readline()
     assert line.startswith("listening on"), proc.stderr.read()
     return proc, int(line.rsplit(":", 1)[1])
@@ -54,11 +54,11 @@ def _stop(proxy: subprocess.Popen) -> None:
 
 
 @contextlib.contextmanager
-def _attacked(tmp_path: Path):
+def _attacked(tmp_path: Path, *emulator_args):
     """A keyed emulator behind the replaying attacker: ``(plant, proxy, port, log)``, the
     ``--plant`` that reaches the device through the attacker, the attacker's process, the
     device's own port and the attacker's log."""
-    emu, port = _emulator(ENV_KEY)
+    emu, port = _emulator(ENV_KEY, *emulator_args)
     log = tmp_path / "wire.log"
     proxy, via = _replayer(port, log)
     try:
@@ -87,7 +87,9 @@ def _sessions(records, key: bytes) -> dict[int, P.Link]:
 
 def test_keyed_device_executed_campaigns_complete_with_everything_replayed(tmp_path):
     env = ENV_KEY
-    with _attacked(tmp_path) as (plant, proxy, port, log):
+    # every datagram passes through the attacker, a Python process a loaded machine stalls
+    # now and then: the watchdog at 500 periods, as for every test not about it
+    with _attacked(tmp_path, "--watchdog-periods", "500") as (plant, proxy, port, log):
         for name in ("first", "second"):  # the second session meets the first's replays too
             r = cli("run", LINK, "--plant", plant, "--cycles", "2", "--out",
                     str(tmp_path / name), "--no-report", env=env)  # fmt: skip

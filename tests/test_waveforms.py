@@ -120,3 +120,14 @@ def test_square_and_triangle_loads_run_and_are_measured(tmp_path, name):
 def test_a_profile_without_a_waveform_has_no_peak_errors(tmp_path):
     _, table, _ = _run(tmp_path, "specimen", 1)
     assert table.peak_err_pct.isna().all() and table.valley_err_pct.isna().all()
+
+
+def test_validate_says_when_the_load_cycles_cannot_be_compensated(capsys):
+    from .test_profiles import run_cli
+
+    code, out = run_cli(["validate", "sine", "--set",
+                         "references.switch.strategy=desired-position"], capsys)  # fmt: skip
+    assert code == 0 and "run as planned, uncompensated" in out
+    assert "10 sine load cycles at 1 Hz down to 25 N" in out
+    code, out = run_cli(["validate", "sine"], capsys)
+    assert code == 0 and "uncompensated" not in out

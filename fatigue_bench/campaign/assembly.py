@@ -120,9 +120,12 @@ def sn_curve(profile: Profile) -> SNCurve | None:
     spec = profile.specimen.sn_curve
     if spec is None:
         return None
-    if spec.amplitude_n is not None:
-        return SNCurve(spec.amplitude_n, spec.cycles, spec.exponent)
-    return SNCurve(spec.amplitude_mpa * profile.specimen.area_mm2, spec.cycles, spec.exponent)
+    area = profile.specimen.area_mm2
+    amp = spec.amplitude_n if spec.amplitude_n is not None else spec.amplitude_mpa * area
+    uts = profile.specimen.ultimate_strength_mpa
+    ultimate = uts * area if uts is not None and area is not None else 0.0  # MPa mm^2 = N
+    return SNCurve(amp, spec.cycles, spec.exponent, spec.r_ratio, spec.mean_stress, ultimate,
+                   spec.walker_gamma or 0.5)  # fmt: skip
 
 
 # --- what each layer says it cannot run, and what is worth a word ---------------------
@@ -184,7 +187,21 @@ def profile_notes(profile: Profile, valve: bool = False) -> list[str]:
         + plant
         + duration_notes(cfg, profile.campaign.cycles)
         + limit_notes(profile)
+        + _compensation_note(profile)
     )
+
+
+def _compensation_note(profile: Profile) -> list[str]:
+    """Peak-valley compensation acts on a load phase that starts at the sensed contact."""
+    w = profile.references.force.waveform
+    timed = (profile.references.switch.strategy in ("soft-landing", "contact")
+             and profile.control.force.feedback == "load-cell")  # fmt: skip
+    if w is None or not w.compensation.enabled or timed:
+        return []
+    return ["references.force.waveform.compensation: the load cycles run as planned, "
+            "uncompensated: compensation acts on a load phase that starts at the sensed "
+            "contact (switch.strategy soft-landing or contact, with control.force.feedback "
+            "load-cell)"]  # fmt: skip
 
 
 def limit_notes(profile: Profile) -> list[str]:

@@ -70,8 +70,9 @@ class CycleLoop:
         closed = self.rainflow.add(load)
         if self.sn_curve is None:
             return float("nan")
-        self.state.miner_closed += self.sn_curve.damage(np.abs(closed[:, 1] - closed[:, 0]))
-        return self.state.miner_closed + self.sn_curve.damage(self.rainflow.residue_ranges(), 0.5)
+        curve = self.sn_curve
+        self.state.miner_closed += curve.damage_of(closed)
+        return self.state.miner_closed + curve.damage_of(self.rainflow.residue_cycles(), 0.5)
 
     def loop_state(self) -> LoopState:
         """The loop's own state after the last cycle (a copy)."""

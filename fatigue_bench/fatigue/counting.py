@@ -93,26 +93,77 @@ class RainflowCounter:
         """The ranges of the residue's open cycles (each counts as half a cycle)."""
         return np.abs(np.diff(self.residue))
 
+    def residue_cycles(self) -> np.ndarray:
+        """The residue's open cycles as ``(k, 2)`` from / to (each half a cycle)."""
+        return np.column_stack([self.residue[:-1], self.residue[1:]])
+
+
+def equivalent_amplitude(amplitude, mean, correction: str = "none", ultimate: float = 0.0,
+                         gamma: float = 0.5) -> np.ndarray:  # fmt: skip
+    """The fully reversed (R = -1) amplitude as damaging as ``amplitude`` at ``mean``
+    (loads or stresses, ``ultimate`` in the same unit): Goodman ``S_a / (1 - S_m / S_u)``,
+    Gerber ``S_a / (1 - (S_m / S_u)^2)``, Smith-Watson-Topper ``sqrt(S_max S_a)``, Walker
+    ``S_max^(1 - gamma) S_a^gamma``; ``none`` leaves the amplitude as it is. A cycle at or
+    beyond the ultimate (Goodman, Gerber), or never in tension (SWT, Walker: S_max <= 0),
+    is infinitely and not at all damaging respectively."""
+    a = np.asarray(amplitude, dtype=float)
+    m = np.asarray(mean, dtype=float)
+    if correction == "none":
+        return a
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if correction in ("goodman", "gerber"):
+            x = m / ultimate  # Gerber's parabola: a compressive mean harms as a tensile one
+            share = x if correction == "goodman" else x * x
+            return np.where(share < 1.0, a / (1.0 - share), np.inf)
+        top = m + a
+        if correction == "swt":
+            return np.where(top > 0.0, np.sqrt(np.clip(top, 0.0, None) * a), 0.0)
+        if correction == "walker":
+            return np.where(top > 0.0, np.clip(top, 0.0, None) ** (1.0 - gamma) * a**gamma, 0.0)
+    raise ValueError(f"unknown mean-stress correction {correction!r}")
+
 
 @dataclass(frozen=True)
 class SNCurve:
     """Basquin's curve: ``N = reference_cycles (S / reference_amplitude) ** -exponent``
-    cycles to failure at amplitude ``S`` (a load in N, or a stress in MPa)."""
+    cycles to failure at amplitude ``S`` (a load in N, or a stress in MPa), at the curve's
+    own R ratio; a cycle at another mean is brought to the curve's by the mean-stress
+    ``correction`` (:func:`equivalent_amplitude`: both the cycle and the curve's reference
+    are taken to R = -1, so that a cycle at the curve's own R counts as the curve says)."""
 
     reference_amplitude: float
     reference_cycles: float
     exponent: float
+    r_ratio: float = -1.0
+    correction: str = "none"
+    ultimate: float = 0.0  # in the amplitude's unit (Goodman, Gerber)
+    gamma: float = 0.5  # Walker's exponent
 
     def cycles_to_failure(self, amplitude: np.ndarray) -> np.ndarray:
         a = np.asarray(amplitude, dtype=float)
         with np.errstate(divide="ignore"):
             return self.reference_cycles * (a / self.reference_amplitude) ** -self.exponent
 
-    def damage(self, ranges: np.ndarray, counts: np.ndarray | float = 1.0) -> float:
-        """Miner's sum of ``counts`` cycles of the given ranges (amplitude = range / 2;
-        no mean-stress correction)."""
+    def _reference_equivalent(self) -> float:
+        a, r = self.reference_amplitude, self.r_ratio
+        mean = a * (1.0 + r) / (1.0 - r)  # S_max = 2 a / (1 - R), S_m = S_max - a
+        return float(equivalent_amplitude(a, mean, self.correction, self.ultimate, self.gamma))
+
+    def damage(self, ranges: np.ndarray, counts: np.ndarray | float = 1.0,
+               means: np.ndarray | None = None) -> float:  # fmt: skip
+        """Miner's sum of ``counts`` cycles of the given ranges (amplitude = range / 2) at
+        ``means`` (the curve's own mean when None, or without a correction)."""
         r = np.asarray(ranges, dtype=float)
         if r.size == 0:
             return 0.0
         n = np.broadcast_to(np.asarray(counts, dtype=float), r.shape)
-        return float(np.sum(n / self.cycles_to_failure(0.5 * r)))
+        amp = 0.5 * r
+        if self.correction != "none" and means is not None:
+            eq = equivalent_amplitude(amp, means, self.correction, self.ultimate, self.gamma)
+            amp = eq * (self.reference_amplitude / self._reference_equivalent())
+        return float(np.sum(n / self.cycles_to_failure(amp)))
+
+    def damage_of(self, cycles: np.ndarray, counts: float = 1.0) -> float:
+        """Miner's sum of ``(k, 2)`` cycles given by their turning points (from, to)."""
+        c = np.asarray(cycles, dtype=float).reshape(-1, 2)
+        return self.damage(np.abs(c[:, 1] - c[:, 0]), counts, c.mean(axis=1))

@@ -133,8 +133,11 @@ def damage_fields(c: SNCurveSpec | None, statistics: dict) -> dict:
         return {"sn_curve": NOT_STATED, "miner_sum": None}
     s_ref = f"{c.amplitude_n:g} N" if c.amplitude_n is not None else f"{c.amplitude_mpa:g} MPa"
     r = _agg(statistics, "load_r_ratio")
-    note = ("" if r is None or abs(r - c.r_ratio) <= 0.05 else
-            f"; the test ran at R = {r:.2f}, no mean-stress correction")  # fmt: skip
+    if c.mean_stress != "none":
+        note = f"; other means brought to it by {c.mean_stress}"
+    else:
+        note = ("" if r is None or abs(r - c.r_ratio) <= 0.05 else
+                f"; the test ran at R = {r:.2f}, no mean-stress correction")  # fmt: skip
     return {
         "sn_curve": f"N = {c.cycles:g} (S / {s_ref})^-{c.exponent:g} at R = {c.r_ratio:g}{note}",
         "miner_sum": _agg(statistics, "miner_damage", "max"),

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ..plant.specimen import cycles_to_failure
+from .counting import equivalent_amplitude
 from .sn_fit import SNFit, fit_e739, fit_mle
 
 
@@ -98,7 +99,10 @@ def sn_study(table: pd.DataFrame, base: dict) -> SNStudy | None:
     stress = bool(rows["stress_amplitude_mpa_mean"].notna().all())
     col = "stress_amplitude_mpa_mean" if stress else "load_amplitude_n_mean"
     amplitude = rows[col].to_numpy(float)
-    life = rows["end_cycle"].to_numpy(float)
+    amplitude, correction = _corrected(amplitude, rows, base, stress)
+    # a life in load cycles: each campaign cycle of a waveform carries several
+    wave = (base.get("references", {}).get("force", {}) or {}).get("waveform") or {}
+    life = rows["end_cycle"].to_numpy(float) * float(wave.get("cycles") or 1)
     failed = (rows["end"] == "specimen-failure").to_numpy()
     fits, why = [], ""
     try:
@@ -111,8 +115,25 @@ def sn_study(table: pd.DataFrame, base: dict) -> SNStudy | None:
     ids = [str(s) if isinstance(s, str) and s != "not stated" else str(v)
            for s, v in zip(sid, vid, strict=True)]  # fmt: skip
     miner = rows["miner_sum"].to_numpy(float) if "miner_sum" in rows else None
-    return SNStudy(amplitude, life, failed, "MPa" if stress else "N", fits,
-                   _truth(base, stress, r), why, ids, miner, r)  # fmt: skip
+    truth = _truth(base, stress, r) if correction == "none" else None
+    return SNStudy(amplitude, life, failed, "MPa" if stress else "N", fits, truth, why, ids,
+                   miner, r, correction)  # fmt: skip
+
+
+def _corrected(amplitude: np.ndarray, rows: pd.DataFrame, base: dict, stress: bool
+               ) -> tuple[np.ndarray, str]:  # fmt: skip
+    """The amplitudes taken to R = -1 by the base profile's mean-stress correction (its
+    S-N curve's ``mean_stress``), and the correction's name ("none": as measured)."""
+    sp = base.get("specimen", {}) or {}
+    curve = sp.get("sn_curve") or {}
+    how = curve.get("mean_stress") or "none"
+    if how == "none" or "load_mean_n_mean" not in rows:
+        return amplitude, "none"
+    area = float(sp.get("area_mm2") or 1.0)
+    mean = rows["load_mean_n_mean"].to_numpy(float) / (area if stress else 1.0)
+    ultimate = float(sp.get("ultimate_strength_mpa") or 0.0) * (1.0 if stress else area)
+    eq = equivalent_amplitude(amplitude, mean, how, ultimate, curve.get("walker_gamma") or 0.5)
+    return eq, f"{how} (amplitudes taken to R = -1)"
 
 
 def fit_rows(study: SNStudy) -> list[dict]:

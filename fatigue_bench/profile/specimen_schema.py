@@ -11,6 +11,8 @@ Every number carries its unit in its key's name, so that no value can be read tw
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import ValidationInfo, field_validator, model_validator
 
 from .fields import Section, _f, printable
@@ -34,6 +36,12 @@ class SNCurveSpec(Section):
         ..., "The R ratio (valley / peak) the curve holds at: -1 fully reversed, 0 from no load",
         ge=-1e3, le=1e3,
     )  # fmt: skip
+    mean_stress: Literal["none", "goodman", "gerber", "swt", "walker"] = _f(
+        "none", "The mean-stress correction that brings a cycle at another mean to the curve's "
+        "R (goodman and gerber need specimen.ultimate_strength_mpa and area_mm2)",
+    )  # fmt: skip
+    walker_gamma: float | None = _f(None, "Walker's exponent gamma (mean_stress: walker)", gt=0,
+                                    le=1)  # fmt: skip
 
     @model_validator(mode="before")
     @classmethod
@@ -52,6 +60,8 @@ class SNCurveSpec(Section):
             raise ValueError("give exactly one of amplitude_n (N) and amplitude_mpa (MPa)")
         if self.r_ratio == 1.0:
             raise ValueError("r_ratio 1 is a static load, not a fatigue curve")
+        if (self.mean_stress == "walker") != (self.walker_gamma is not None):
+            raise ValueError("walker_gamma goes with mean_stress: walker, and it needs it")
         return self
 
 
@@ -114,6 +124,14 @@ class Specimen(Section):
             raise ValueError(
                 "amplitude_mpa is a stress: it needs specimen.area_mm2 (the cross-section "
                 "that turns the load into a stress), or give the curve as amplitude_n"
+            )
+        if v is not None and v.mean_stress in ("goodman", "gerber") and (
+            info.data.get("ultimate_strength_mpa") is None or info.data.get("area_mm2") is None
+        ):
+            raise ValueError(
+                f"mean_stress: {v.mean_stress} weighs the mean against the ultimate strength: "
+                "it needs specimen.ultimate_strength_mpa and specimen.area_mm2 (or use swt "
+                "or walker, which need neither)"
             )
         return v
 

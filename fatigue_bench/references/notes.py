@@ -34,6 +34,7 @@ def duration_notes(cfg: CycleConfig, cycles: int) -> list[str]:
         return []
     move = DoubleS(pos.start_m, pos.end_m, pos.v_max_m_s, pos.a_max_m_s2, pos.j_max_m_s3)
     force = frc.wait_s + frc.ramp_up_s + frc.hold_s + frc.ramp_down_s
+    force += frc.waveform.duration_s() if frc.waveform is not None else 0.0
     cycle = pos.rest_before_s + 2 * move.duration_s + force + pos.rest_after_s
     campaign = cycle * cycles
     return [

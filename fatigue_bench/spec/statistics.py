@@ -81,11 +81,11 @@ STATISTICS: dict[str, Statistic] = {
     ),
     "force_valley_n": Statistic("N", "Smallest measured force of the force phase"),
     "peak_err_pct": Statistic(
-        "%", "Largest |measured - target| peak of the cycle's load cycles, in % of the "
+        "%", "Largest miss of a load cycle's measured peak from its target, in % of the "
         "target range (peak - valley); NaN without a waveform"
     ),
     "valley_err_pct": Statistic(
-        "%", "Largest |measured - target| valley of the cycle's load cycles, in % of the "
+        "%", "Largest miss of a load cycle's measured valley from its target, in % of the "
         "target range"
     ),
     "pos_peak_mm": Statistic("mm", "Largest measured position of the cycle"),

@@ -1,0 +1,123 @@
+"""The loads a fatigue lab runs, against the goals of issue 31 (printed, never asserted).
+
+A sine at R = 0.1 between 25 and 250 N on the `specimen` card (the bundled `sine`
+profile: the carriage lands, ramps to the peak, runs its load cycles, releases), on the
+simulated bench, at each frequency with and without the peak-valley compensation:
+
+* the load cycles it takes until every later peak and valley is within 1 % of its
+  target (% of the 225 N range), counted over the campaign's load cycles in order;
+* the worst miss after that, and the share of load cycles beyond 1 %.
+
+The highest frequency where the compensated test settles within 10 load cycles and
+holds is printed with the goal. `--long N` runs N load cycles at that frequency (the
+goal: 10,000 held within 1 %). Goals this code does not reach yet (block programmes,
+variable-amplitude histories, a test of 10^6 load cycles in contact) are printed as
+such.
+
+    python benchmarks/waveforms.py                 # 0.5-5 Hz, 60 load cycles each
+    python benchmarks/waveforms.py --long 10000    # and 10,000 at the best frequency
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import fatigue_bench  # noqa: E402
+
+fatigue_bench.configure_cache()
+
+from fatigue_bench.campaign import assembly  # noqa: E402
+from fatigue_bench.campaign.inputs import apply_checked, load_checked  # noqa: E402
+from fatigue_bench.control.record import REC  # noqa: E402
+from fatigue_bench.measure.load_cycles import errors_pct  # noqa: E402
+from fatigue_bench.measure.statistics import measured_load_cycles  # noqa: E402
+from fatigue_bench.sim.simulated import SimulatedBench  # noqa: E402
+
+FREQUENCIES = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
+TOLERANCE_PCT = 1.0
+SETTLE_GOAL = 10
+
+
+def misses(frequency_hz: float, load_cycles: int, compensated: bool, per_approach: int = 10
+           ) -> np.ndarray:  # fmt: skip
+    """Each load cycle's worse miss (peak or valley, % of the range), in order."""
+    prof = apply_checked(load_checked("sine"), {
+        "references.force.waveform.frequency_hz": frequency_hz,
+        "references.force.waveform.cycles": per_approach,
+        "references.force.waveform.compensation.enabled": compensated}, "benchmark")  # fmt: skip
+    ctl, bench = assembly.controller(prof), SimulatedBench(prof)
+    m = assembly.measuring(prof, True)
+    out = []
+    for cycle in range(1, int(np.ceil(load_cycles / per_approach)) + 1):
+        rec = np.zeros((ctl.reference.n, REC.size))
+        bench.run_cycle(cycle, ctl, rec)
+        peaks, valleys = measured_load_cycles(rec, ctl.reference, m)
+        e_peak, e_valley = errors_pct(peaks, valleys, m.targets)
+        # load cycle i: from peak i through valley i to peak i + 1
+        out += list(np.maximum(np.abs(e_valley), np.abs(e_peak[1:])))
+    return np.array(out[:load_cycles])
+
+
+def settled_after(miss: np.ndarray) -> int | None:
+    """Load cycles until every later one is within the tolerance (None: never)."""
+    bad = np.flatnonzero(miss > TOLERANCE_PCT)
+    if bad.size == 0:
+        return 0
+    return None if bad[-1] == miss.size - 1 else int(bad[-1] + 1)
+
+
+def sweep(load_cycles: int) -> float | None:
+    print(f"sine at R = 0.1, 25-250 N, on the specimen card (simulated), {load_cycles} load "
+          f"cycles, 10 per approach; misses in % of the 225 N range")  # fmt: skip
+    print(f"  {'f (Hz)':>6}  {'compensation':>12}  {'settled after':>13}  {'worst after':>11}  "
+          f"{'beyond 1 %':>10}  {'wall (s)':>8}")  # fmt: skip
+    best = None
+    for f in FREQUENCIES:
+        for comp in (False, True):
+            t0 = time.perf_counter()
+            miss = misses(f, load_cycles, comp)
+            wall = time.perf_counter() - t0
+            n = settled_after(miss)
+            worst = float(miss[n:].max()) if n is not None and n < miss.size else float("nan")
+            shown = "never" if n is None else f"{n} cycles"
+            print(f"  {f:>6g}  {'on' if comp else 'off':>12}  {shown:>13}  {worst:>10.2f}%  "
+                  f"{np.mean(miss > TOLERANCE_PCT):>9.1%}  {wall:>8.1f}")  # fmt: skip
+            if comp and n is not None and n <= SETTLE_GOAL:
+                best = f
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cycles", type=int, default=60, help="load cycles at each frequency")
+    ap.add_argument("--long", type=int, default=0, help="load cycles at the best frequency")
+    args = ap.parse_args()
+    best = sweep(args.cycles)
+    print(f"goal: within 1 % after at most {SETTLE_GOAL} load cycles of compensation: "
+          + (f"holds up to {best:g} Hz on this card" if best else "held at no frequency"))
+    if args.long and best:
+        t0 = time.perf_counter()
+        miss = misses(best, args.long, True)
+        beyond = np.flatnonzero(miss > TOLERANCE_PCT)
+        print(f"goal: {args.long} load cycles at {best:g} Hz held within 1 %: "
+              f"{beyond.size} beyond 1 % (worst {miss.max():.2f} %, at load cycles "
+              f"{', '.join(str(k + 1) for k in beyond[:12])}), the 99.9th percentile "
+              f"{np.percentile(miss, 99.9):.2f} %, median {np.median(miss):.2f} %; "
+              f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
+    for goal in ("a two-level block programme: each block's peaks within 1 % from its fifth "
+                 "load cycle", "a variable-amplitude history of 10,000 turning points: "
+                 "rainflow damage (m = 5) of the measured load within 2 % of the commanded",
+                 "10^6 load cycles in contact: the journal flat in memory and resume time"):
+        print(f"goal: {goal}: not built yet")
+
+
+if __name__ == "__main__":
+    main()
