@@ -20,6 +20,7 @@ from fatigue_bench.measure.statistics import load_cycle, loop_energy
 from fatigue_bench.sim.simulated import SimulatedBench
 
 from .support.cli import cli
+from .test_profiles import run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -328,12 +329,12 @@ def test_the_bundled_sn_studys_top_level_meets_its_limits_to_the_specimens_failu
         ("{amplitude_n: 125, cycles: 600, exponent: 3}", "r_ratio"),
     ],
 )
-def test_an_sn_curve_that_could_be_read_two_ways_is_refused_at_its_line(tmp_path, curve, said):
+def test_an_sn_curve_that_could_be_read_two_ways_is_refused_at_its_line(tmp_path, capsys, curve,
+                                                                        said):  # fmt: skip
     prof = tmp_path / "curve.yaml"
     prof.write_text(f"extends: specimen\nname: curve\nspecimen:\n  sn_curve: {curve}\n")
-    r = cli("validate", str(prof))
-    assert r.returncode == 2, r.stdout + r.stderr
-    assert f"{prof}:4:" in r.stderr and said in r.stderr and "Traceback" not in r.stderr
+    code, out = run_cli(["validate", str(prof)], capsys)  # an exception would raise here
+    assert code == 2 and f"{prof}:4:" in out and said in out, out
 
 
 def test_mean_stress_corrections_take_a_cycle_to_the_curves_r():
@@ -368,11 +369,11 @@ def test_mean_stress_corrections_take_a_cycle_to_the_curves_r():
          "walker_gamma goes with mean_stress: walker"),
     ],
 )
-def test_a_correction_without_what_it_needs_is_refused(tmp_path, curve, said):
+def test_a_correction_without_what_it_needs_is_refused(tmp_path, capsys, curve, said):
     prof = tmp_path / "c.yaml"
     prof.write_text(f"extends: specimen\nname: c\nspecimen:\n  sn_curve: {curve}\n")
-    r = cli("validate", str(prof))
-    assert r.returncode == 2 and said in r.stderr, r.stderr
+    code, out = run_cli(["validate", str(prof)], capsys)
+    assert code == 2 and said in out, out
 
 
 def test_an_sn_study_with_a_correction_fits_the_corrected_amplitudes_and_says_so():

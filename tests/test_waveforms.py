@@ -17,8 +17,6 @@ from fatigue_bench.control.load_law import wave_shape
 from fatigue_bench.references.waveform import load_cycles, unit_shape
 from fatigue_bench.sim.simulated import SimulatedBench
 
-from .support.cli import cli
-
 DATA = Path(__file__).parent / "data"
 
 
@@ -58,12 +56,15 @@ def test_load_cycles_meet_each_commanded_peak_and_valley_and_stay_continuous():
         ("{frequency_hz: 1, cycles: 2, min_n: 300}", "must lie from 0 N"),
     ],
 )
-def test_a_waveform_said_wrong_is_refused_with_what_would_do(tmp_path, waveform, said):
+def test_a_waveform_said_wrong_is_refused_with_what_would_do(tmp_path, capsys, waveform, said):
+    from .test_profiles import run_cli
+
     prof = tmp_path / "w.yaml"
     prof.write_text(f"extends: specimen\nname: w\nreferences:\n  force:\n"
                     f"    waveform: {waveform}\n")  # fmt: skip
-    r = cli("validate", str(prof))
-    assert r.returncode == 2 and said in r.stderr and "Traceback" not in r.stderr, r.stderr
+    code, out = run_cli(["validate", str(prof)], capsys)  # an exception would raise here
+    # at the waveform's line, or at the force section's for a valley against the plateau
+    assert code == 2 and said in out and (f"{prof}:5:" in out or f"{prof}:4:" in out), out
 
 
 def _run(tmp_path, profile, cycles: int, **changes):
