@@ -12,6 +12,7 @@ references:
     waveform: {shape: sine, frequency_hz: 1.0, cycles: 10, r_ratio: 0.1}
 campaign:
   cycles: 20
+  worst_statistic: peak_err_pct   # the cycle whose peaks strayed furthest is traced
 acceptance:
   load_mae_n: null          # a load that moves this fast lags its reference: the peaks judge
   load_max_err_n: null
