@@ -79,6 +79,16 @@ def test_a_sine_test_meets_its_peaks_and_valleys(tmp_path):
     assert (table.peak_err_pct < 1.5).all() and (table.valley_err_pct < 1.5).all()
     ref = assembly.controller(prof).reference
     assert ref.cycles.n == 10 and ref.cycles.frequency_hz == 1.0
+    # the record gives the load cycles' own peak, valley and R, not the whole cycle's
+    import json
+
+    record = json.loads((out.folder / "summary.json").read_text())["test_record"]
+    assert record["load_cycles"] == 20 and record["load_frequency_hz"] == 1.0
+    assert record["load_peak_n"] == pytest.approx(250.0, abs=2.5)
+    assert record["load_valley_n"] == pytest.approx(25.0, abs=2.5)
+    assert record["r_ratio"] == pytest.approx(0.1, abs=0.01)
+    assert record["load_tolerance"] == "peak_err_pct <= 1.5 %"
+    assert "10 sine load cycles at 1 Hz between 250 and 25 N" in record["waveform"]
 
 
 def _biases(compensated: bool) -> tuple[np.ndarray, np.ndarray]:

@@ -83,9 +83,16 @@ def load_fields(area: float | None, statistics: dict) -> dict:
         "load_mean_n": _agg(statistics, "load_mean_n"),
         "load_amplitude_n": _agg(statistics, "load_amplitude_n"),
     }
-    stresses = {f"stress_{k[5:-2]}_mpa": (v / area if area and v is not None else None)
+    r = _agg(statistics, "load_r_ratio")
+    peak, valley = _agg(statistics, "load_cycle_peak_n"), _agg(statistics, "load_cycle_valley_n")
+    if peak is not None and valley is not None:  # a waveform: its load cycles, not the cycle's
+        loads.update(load_peak_n=peak, load_valley_n=valley, load_mean_n=0.5 * (peak + valley),
+                     load_amplitude_n=0.5 * (peak - valley))  # fmt: skip
+        r = valley / peak if peak else None
+    stresses = {f"stress_{k[5:-2]}_mpa": (v / area if v is not None else None) if area
+                else NOT_STATED
                 for k, v in loads.items() if k not in ("load_peak_n", "load_valley_n")}  # fmt: skip
-    return {**loads, "r_ratio": _agg(statistics, "load_r_ratio"), **stresses}
+    return {**loads, "r_ratio": r, **stresses}
 
 
 def strayed_fields(acceptance: dict[str, Limit], statistics: dict, verdict: dict,
@@ -169,13 +176,13 @@ LABELS = {
     "runout_cycles": "Run-out at (cycles)",
     "control_mode": "Control mode",
     "waveform": "Waveform",
-    "frequency_hz": "Frequency (Hz)",
+    "frequency_hz": "Campaign cycles per second (Hz)",
     "load_frequency_hz": "Load cycles' frequency (Hz)",
     "load_cycles": "Load cycles applied",
     "load_max_n": "Largest load, measured (N)",
     "load_min_n": "Smallest load of the force phases, measured (N)",
-    "load_peak_n": "Peak load, measured mean (N)",
-    "load_valley_n": "Valley load, measured mean (N)",
+    "load_peak_n": "Peak load, measured mean (N; of the load cycles with a waveform)",
+    "load_valley_n": "Valley load, measured mean (N; of the load cycles with a waveform)",
     "load_mean_n": "Mean load, measured (N)",
     "load_amplitude_n": "Load amplitude, measured (N)",
     "r_ratio": "R ratio (valley / peak), measured",

@@ -208,12 +208,14 @@ def measured_load_cycles(rec: np.ndarray, ref: CycleReference, m: Measuring,
 def _peak_errors(rec: np.ndarray, ref: CycleReference, m: Measuring, k_ramp: int) -> dict:
     """The largest miss of a load cycle's peak and of its valley (% of the target range):
     every peak but the first (the end of the hold, before the first load cycle)."""
+    names = ("peak_err_pct", "valley_err_pct", "load_cycle_peak_n", "load_cycle_valley_n")
     if m.targets is None or ref.cycles is None:
-        return {"peak_err_pct": float("nan"), "valley_err_pct": float("nan")}
+        return dict.fromkeys(names, float("nan"))
     peaks, valleys = measured_load_cycles(rec, ref, m, k_ramp)
     e_peak, e_valley = errors_pct(peaks, valleys, m.targets)
-    return {"peak_err_pct": float(np.nanmax(np.abs(e_peak[1:]))),
-            "valley_err_pct": float(np.nanmax(np.abs(e_valley)))}  # fmt: skip
+    values = (np.nanmax(np.abs(e_peak[1:])), np.nanmax(np.abs(e_valley)),
+              np.nanmean(peaks[1:]) + ref.base_n, np.nanmean(valleys) + ref.base_n)  # fmt: skip
+    return {k: float(v) for k, v in zip(names, values, strict=True)}
 
 
 def _declared(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict:

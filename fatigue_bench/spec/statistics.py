@@ -88,6 +88,10 @@ STATISTICS: dict[str, Statistic] = {
         "%", "Largest miss of a load cycle's measured valley from its target, in % of the "
         "target range"
     ),
+    "load_cycle_peak_n": Statistic(
+        "N", "Mean measured peak of the cycle's load cycles; NaN without a waveform"
+    ),
+    "load_cycle_valley_n": Statistic("N", "Mean measured valley of the cycle's load cycles"),
     "pos_peak_mm": Statistic("mm", "Largest measured position of the cycle"),
     "pos_valley_mm": Statistic("mm", "Smallest measured position of the cycle"),
     "load_mean_n": Statistic(

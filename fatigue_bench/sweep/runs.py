@@ -234,6 +234,10 @@ def _row(folder: Path, row: dict) -> dict:
     for name in FATIGUE_COLUMNS:
         row[f"{name}_mean"] = summary.statistics.get(name, {}).get("mean")
     record = summary.test_record or {}
+    if record.get("load_frequency_hz"):  # a waveform: the load cycles' amplitude, mean, R
+        row["load_amplitude_n_mean"], row["load_mean_n_mean"] = (
+            record.get("load_amplitude_n"), record.get("load_mean_n"))  # fmt: skip
+        row["load_r_ratio_mean"] = record.get("r_ratio")
     row["specimen_id"], row["miner_sum"] = record.get("specimen_id"), record.get("miner_sum")
     # can the plant follow the moves, as far as the card the controller was designed on
     # knows it (the identified one, on an identified design)
