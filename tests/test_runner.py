@@ -331,3 +331,28 @@ def test_on_end_runs_the_labs_command_with_the_runs_end_in_its_environment(tmp_p
     failing = cli("run", "smoke", "--cycles", "1", "--out", str(tmp_path / "f"), "--no-report",
                   "--quiet", *strict, "--on-end", say)  # fmt: skip
     assert failing.returncode == 1 and told.read_text() == "pos_mae_mm 1\n"
+
+
+def test_a_run_started_by_an_earlier_version_is_refused_as_such_and_an_edit_as_an_edit(
+    reference_run,
+):
+    from fatigue_bench.campaign.inputs import load_checked
+    from fatigue_bench.campaign.session import refuse_changes
+    from fatigue_bench.profile.errors import InputError
+    from fatigue_bench.store.rundir import RunFolder
+
+    folder = RunFolder.open(reference_run)
+    profile = load_checked(str(folder.profile_path))
+    manifest = folder.read_manifest(sealed=True)
+    refuse_changes(reference_run, manifest, profile)  # as it was sealed: goes on
+    manifest.seal.profile_sha256 = "0" * 64
+    older = manifest.model_copy(deep=True)
+    for key in ("machine.id", "machine.load_cell"):  # keys an earlier version did not have
+        older.resolved_profile.pop(key)
+    with pytest.raises(InputError, match="started by an earlier fatigue-bench, whose profiles "
+                                         "had no machine.id, machine.load_cell"):  # fmt: skip
+        refuse_changes(reference_run, older, profile)
+    edited = manifest.model_copy(deep=True)
+    edited.resolved_profile["campaign.seed"] = 99
+    with pytest.raises(InputError, match="was changed since the run started"):
+        refuse_changes(reference_run, edited, profile)

@@ -177,6 +177,14 @@ def refuse_changes(path: Path, manifest: Manifest, profile: Profile) -> None:
         return
     was, now = manifest.resolved_profile, sealed_profile(profile)
     changed = sorted(k for k in set(was) | set(now) if was.get(k) != now.get(k))
+    if changed and all(k not in was for k in changed):  # keys a later version added
+        raise InputError.single(
+            str(path / "profile.yaml"),
+            f"was started by an earlier fatigue-bench, whose profiles had no "
+            f"{', '.join(changed[:6])}{' ...' if len(changed) > 6 else ''}: a resume goes on "
+            "with the version that started the run, so that every cycle is computed the same "
+            "way; install that version to resume it, or start a new run",
+        )
     detail = "; ".join(f"{k}: {was.get(k)!r} -> {now.get(k)!r}" for k in changed[:8])
     raise InputError.single(
         str(path / "profile.yaml"),
