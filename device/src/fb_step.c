@@ -256,6 +256,7 @@ static double table(const double *c, int at, double f) {
     return c[at + i] * (1.0 - w) + c[at + i + 1] * w;
 }
 
+/* references/waveform.py:wave_shape */
 static void wave_shape(double kind, double phase, double edge, double *s, double *ds) {
     double a, lo, hi;
     if (kind == 1.0) { /* sine */

@@ -138,7 +138,5 @@ R, C, S = REF.index, CONST.index, STATE.index
 
 MODE_POSITION, MODE_FORCE = 0.0, 1.0
 LAW_PRESSURES, LAW_LOAD_CELL = 0.0, 1.0
-#: the load cycles' shapes (``pf_wave``)
-WAVES = {"sine": 1.0, "triangle": 2.0, "square": 3.0}
 #: points of the force tables (the inner force loop's gains along the force)
 FORCE_TABLE = 21

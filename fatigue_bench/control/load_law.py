@@ -30,6 +30,7 @@ from numba import njit
 
 from ..plant.model import eq7_force
 from ..plant.sensors import M_F
+from ..references import waveform
 from .layout import FORCE_TABLE, C, S
 
 
@@ -46,25 +47,8 @@ def _table(c, at: int, f: float) -> float:
     return c[at + i] * (1.0 - w) + c[at + i + 1] * w
 
 
-@njit(cache=True, forceinline=True)
-def wave_shape(kind: float, phase: float, edge: float) -> tuple[float, float]:
-    """A load cycle's shape ``s`` and ``ds/dphase`` at ``phase`` (0 .. 1 from one peak to
-    the next): 1 at the peaks, 0 at the valley (``references/waveform.py``'s shapes)."""
-    if kind == 1.0:  # sine
-        a = 2.0 * math.pi * phase
-        return 0.5 * (1.0 + math.cos(a)), -math.pi * math.sin(a)
-    if kind == 2.0:  # triangle
-        return (1.0 - 2.0 * phase, -2.0) if phase < 0.5 else (2.0 * phase - 1.0, 2.0)
-    lo, hi = 0.25 - 0.5 * edge, 0.75 - 0.5 * edge  # square: straight edges
-    if phase < lo:
-        return 1.0, 0.0
-    if phase < lo + edge:
-        return 1.0 - (phase - lo) / edge, -1.0 / edge
-    if phase < hi:
-        return 0.0, 0.0
-    if phase < hi + edge:
-        return (phase - hi) / edge, 1.0 / edge
-    return 1.0, 0.0
+#: the load cycle's shape, compiled from its one home
+wave_shape = njit(cache=True, forceinline=True)(waveform.wave_shape)
 
 
 @njit(cache=True, forceinline=True)

@@ -9,10 +9,11 @@ import numpy as np
 from ..plant.model import pneumatic_offset
 from ..plant.params import BenchParams
 from ..references.cycle import CycleReference
+from ..references.waveform import WAVES
 from .config import ControlConfig
 from .design import ControllerDesign
 from .force_reference import ForceStateReference
-from .layout import CONST, LAW_LOAD_CELL, LAW_PRESSURES, REF, WAVES, C, R
+from .layout import CONST, LAW_LOAD_CELL, LAW_PRESSURES, REF, C, R
 from .load_design import FRICTION_LEAD_S, HANDOVER_S, force_table, load_gains
 from .strategy_table import strategy_code
 

@@ -11,21 +11,41 @@ stays continuous however the compensation moves them.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+#: the shapes' codes (the controller's constant ``pf_wave``; 0: none)
+WAVES = {"sine": 1.0, "triangle": 2.0, "square": 3.0}
+
+
+def wave_shape(kind: float, phase: float, edge: float) -> tuple[float, float]:
+    """A load cycle's shape ``s`` and ``ds/dphase`` at ``phase`` (0 .. 1 from one peak to
+    the next): 1 at the peaks, 0 at the valley; ``kind`` one of :data:`WAVES`, ``edge`` a
+    square's edges in shares of the period. The cycle's references draw it in Python, the
+    controller step's load phase compiled (``control/load_law.py``; the C step repeats it,
+    bit for bit): one home for both."""
+    if kind == 1.0:  # sine
+        a = 2.0 * math.pi * phase
+        return 0.5 * (1.0 + math.cos(a)), -math.pi * math.sin(a)
+    if kind == 2.0:  # triangle
+        return (1.0 - 2.0 * phase, -2.0) if phase < 0.5 else (2.0 * phase - 1.0, 2.0)
+    lo, hi = 0.25 - 0.5 * edge, 0.75 - 0.5 * edge  # square: straight edges
+    if phase < lo:
+        return 1.0, 0.0
+    if phase < lo + edge:
+        return 1.0 - (phase - lo) / edge, -1.0 / edge
+    if phase < hi:
+        return 0.0, 0.0
+    if phase < hi + edge:
+        return (phase - hi) / edge, 1.0 / edge
+    return 1.0, 0.0
 
 
 def unit_shape(shape: str, phase: np.ndarray, edge: float = 0.0) -> np.ndarray:
-    """The shape over the phase (0 .. 1 from one peak to the next): 1 at 0 and 1, 0 at 1/2.
-    ``edge``: a square's edges in shares of the period."""
-    phase = np.mod(phase, 1.0)
-    if shape == "sine":
-        return 0.5 * (1.0 + np.cos(2.0 * np.pi * phase))
-    if shape == "triangle":
-        return np.abs(2.0 * phase - 1.0)
-    # square: 1 around the peak, 0 around the valley, straight edges centred on 1/4, 3/4
-    down = np.clip((phase - (0.25 - edge / 2)) / edge, 0.0, 1.0)
-    up = np.clip((phase - (0.75 - edge / 2)) / edge, 0.0, 1.0)
-    return 1.0 - down + up
+    """:func:`wave_shape` over an array of phases (any real: taken modulo 1)."""
+    kind = WAVES[shape]
+    return np.array([wave_shape(kind, x, edge)[0] for x in np.mod(phase, 1.0)])
 
 
 def load_cycles(t_s: np.ndarray, shape: str, frequency_hz: float, peaks: np.ndarray,
