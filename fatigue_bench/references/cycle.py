@@ -18,8 +18,8 @@ from .waveform import load_cycles
 
 @dataclass(frozen=True)
 class LoadCycles:
-    """The load cycles of a force phase: their shape and rate, and the peaks (``n + 1``)
-    and valleys (``n``) commanded, in N above the baseline."""
+    """The load cycles of a force phase: their shape and rate, and their peaks (``n + 1``)
+    and valleys (``n``), in N above the baseline."""
 
     shape: str
     frequency_hz: float
@@ -35,10 +35,6 @@ class LoadCycles:
     def duration_s(self) -> float:
         return self.n / self.frequency_hz
 
-    def commanded(self, peaks: np.ndarray, valleys: np.ndarray) -> LoadCycles:
-        return LoadCycles(self.shape, self.frequency_hz, np.asarray(peaks, float),
-                          np.asarray(valleys, float), self.edge_s)  # fmt: skip
-
 
 def force_profile(
     t_s: np.ndarray,
@@ -52,7 +48,7 @@ def force_profile(
 ) -> np.ndarray:
     """Desired force (N) at ``t_s`` seconds after the switch to force control: the wait,
     the ramp up, the hold at the plateau, the load ``cycles`` if any (from the first
-    commanded peak to the last), the ramp down."""
+    peak to the last), the ramp down."""
     t1 = wait_s
     t2 = t1 + ramp_up_s
     t3 = t2 + hold_s
@@ -69,6 +65,13 @@ def force_profile(
     after = t > t_end
     f[after] = np.interp(t[after], [t_end, t_end + ramp_down_s], [last, 0.0])
     return base_n + f
+
+
+def force_phase_s(force) -> float:
+    """How long a profile's force phase lasts (s): the wait, the ramps, the hold and the
+    load cycles."""
+    waves = force.waveform.duration_s() if force.waveform is not None else 0.0
+    return force.wait_s + force.ramp_up_s + force.hold_s + waves + force.ramp_down_s
 
 
 def load_cycles_of(force) -> LoadCycles | None:
@@ -129,11 +132,9 @@ def _motion(fwd: DoubleS, bwd: DoubleS, t: np.ndarray, t0_fwd: float, t0_bwd: fl
     return tuple(np.where(back, b, f) for f, b in zip(forward, backward, strict=True))
 
 
-def build_cycle(cfg: CycleConfig, bp: BenchParams, cycles: LoadCycles | None = None
-                ) -> CycleReference:  # fmt: skip
+def build_cycle(cfg: CycleConfig, bp: BenchParams) -> CycleReference:
     """Sample the references of one cycle at its control period (``bp``: the bench's card,
-    for the force baseline; ``cycles``: the load cycles as commanded, by default at the
-    profile's targets)."""
+    for the force baseline)."""
     dt = cfg.dt
     pos, frc = cfg.position, cfg.force
     thr = cfg.switch.threshold_m
@@ -145,10 +146,8 @@ def build_cycle(cfg: CycleConfig, bp: BenchParams, cycles: LoadCycles | None = N
     k_fwd1 = k_fwd0 + int(np.ceil(t_move / dt))
     y_fwd = fwd.sample(np.arange(k_fwd0, k_fwd1 + 1) * dt - pos.rest_before_s)[0]
     k_sw = k_fwd0 + int(np.argmax(y_fwd >= thr - 1e-12))
-    cycles = cycles if cycles is not None else load_cycles_of(frc)
-    force_len = frc.wait_s + frc.ramp_up_s + frc.hold_s + frc.ramp_down_s + (
-        cycles.duration_s if cycles is not None else 0.0)  # fmt: skip
-    k_fend = k_sw + int(round(force_len / dt))
+    cycles = load_cycles_of(frc)
+    k_fend = k_sw + int(round(force_phase_s(frc) / dt))
     k_bwd0 = max(k_fend, k_fwd1)
     k_bwd1 = k_bwd0 + int(np.ceil(t_move / dt))
     n = k_bwd1 + int(round(pos.rest_after_s / dt)) + 1

@@ -5,6 +5,7 @@ unit."""
 from __future__ import annotations
 
 from .config import CycleConfig
+from .cycle import force_phase_s
 from .motion import DoubleS
 
 #: a single rest, wait, ramp or hold longer than this is worth a word (s)
@@ -33,9 +34,7 @@ def duration_notes(cfg: CycleConfig, cycles: int) -> list[str]:
     if not long:
         return []
     move = DoubleS(pos.start_m, pos.end_m, pos.v_max_m_s, pos.a_max_m_s2, pos.j_max_m_s3)
-    force = frc.wait_s + frc.ramp_up_s + frc.hold_s + frc.ramp_down_s
-    force += frc.waveform.duration_s() if frc.waveform is not None else 0.0
-    cycle = pos.rest_before_s + 2 * move.duration_s + force + pos.rest_after_s
+    cycle = pos.rest_before_s + 2 * move.duration_s + force_phase_s(frc) + pos.rest_after_s
     campaign = cycle * cycles
     return [
         f"{key} = {value:g} s: durations are in seconds, so a cycle lasts about "

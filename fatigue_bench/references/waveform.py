@@ -1,6 +1,7 @@
 """Constant-amplitude load cycles: the desired load of ``N`` sine, triangle or square load
-cycles, each from a peak down to a valley and back, whose peaks and valleys may each be
-commanded apart (peak-valley compensation moves them; ``control/amplitude.py``).
+cycles, each from a peak down to a valley and back, each peak and valley its own value
+(the profile's are all alike; the peak-valley compensation moves the commanded ones in
+the controller step, ``control/load_law.py:compensate``).
 
 Peak ``i`` (of ``N + 1``) is at ``i / f``, valley ``i`` (of ``N``) at ``(i + 1/2) / f``.
 Between them the load is ``V(t) + (P(t) - V(t)) s(phase)``, where ``P`` and ``V`` run
