@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from ..profile.schema import Limit
+from ..profile.schema import Limit, limit_text
 from ..profile.specimen_schema import Machine, SNCurveSpec, Specimen
 
 NOT_STATED = "not stated"
@@ -108,8 +108,7 @@ def strayed_fields(acceptance: dict[str, Limit], statistics: dict, verdict: dict
     failing = (verdict.get("limits", {}).get(judged) or {}).get("failing_cycles", 0)
     unit = "%" if judged.endswith("_pct") else "N"
     return {
-        "load_tolerance": f"{judged} <= {lim.max:g} {unit}" if lim.max is not None
-        else f"{judged} >= {lim.min:g} {unit}",
+        "load_tolerance": f"{judged} {limit_text(lim.min, lim.max)} {unit}",
         "cycles_beyond_tolerance_pct": 100.0 * failing / done if done else None,
         "load_error_worst_n": worst,
     }
