@@ -20,10 +20,6 @@ references:
     approach_lead_m: 1.0e-5
     contact_detect_n: 5.0
 control:
-  # The soft landing creeps at 0.5 mm/s on a 10 um encoder: the closed loop amplifies any
-  # integration error until an encoder count flips, so the free motion takes 10 RK4 steps
-  # a period (converged: 30 give the same cycle to 1 nm; tests/test_load_control.py)
-  substeps: 10
   force:
     feedback: load-cell
     bandwidth_hz: 80       # the inner (pressure) force loop, faster than the specimen's 17 Hz mode

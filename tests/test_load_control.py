@@ -137,22 +137,25 @@ def test_the_papers_column_is_for_the_papers_benchmark_only():
 
 
 @pytest.mark.slow
-def test_a_load_controlled_cycle_matches_a_tight_solve_ivp_loop():
-    """The first cycle of the load-controlled specimen, the kernel against LSODA with
-    located stiction events between the same samples (same controller, sensors, noise):
-    the statistics of the load and of the position within the tolerances of the paper's
-    benchmark."""
+@pytest.mark.parametrize("name", ["specimen", "load-control"])
+def test_a_load_controlled_cycle_matches_a_tight_solve_ivp_loop(name):
+    """The first cycle of a soft-landing profile, as bundled (one RK4 step a period in
+    free motion), the kernel against LSODA with located stiction events between the same
+    samples (same controller, sensors, noise): the statistics of the load and of the
+    position within the tolerances of the paper's benchmark, the landing's speed and
+    contact peak within 2 % (measured: 0.01 % and 0.3 % at most)."""
     from fatigue_bench.campaign.assembly import measuring
     from fatigue_bench.measure.statistics import cycle_statistics
     from fatigue_bench.sim.simulated import SimulatedBench
 
     from .support.reference_loop import reference_cycle
 
-    prof = load_checked("specimen")
+    prof = load_checked(name)
     ours = simulate(prof, 1)[0].iloc[0]
     bench, controller = SimulatedBench(prof), assembly.controller(prof)
-    # at rtol 1e-8 the reference itself drifts 27 nm from a tighter one within 0.8 s, and
-    # the creep on a 10 um encoder turns such a drift into another landing
+    # the creep on a 10 um encoder turns a drift of nanometres into another landing: at
+    # rtol 1e-9 the reference itself lands on the specimen 2.6 % slower than at 1e-10,
+    # where 1e-11 agrees with it to 0.01 %
     rec = reference_cycle(bench, controller, 1, rtol=1e-10)
     theirs = cycle_statistics(rec, controller.reference, measuring(prof, bench.knows_truth))
     tol = {
@@ -162,13 +165,16 @@ def test_a_load_controlled_cycle_matches_a_tight_solve_ivp_loop():
         "static_err_bwd_mm": 0.005,
         "load_mae_n": 0.2,
         "load_max_err_n": 1.0,
-        "impact_speed_mm_s": 0.1,
-        "contact_peak_n": 1.0,
         "force_peak_n": 1.0,
-        "u_max_v": 0.05,
+        # the largest command is a maximum over a signal with the encoder's counts in
+        # it: on the rigid structure even ten RK4 steps a period give 7.279 V against
+        # the reference's 7.373 V
+        "u_max_v": 0.05 if name == "specimen" else 0.15,
     }
     for key, atol in tol.items():
         assert ours[key] == pytest.approx(theirs[key], abs=atol), key
+    for key in ("impact_speed_mm_s", "contact_peak_n"):
+        assert ours[key] == pytest.approx(theirs[key], rel=0.02), key
 
 
 def _ageing(follow: bool, cycles: int):

@@ -128,10 +128,56 @@ def test_fixed_step_against_solve_ivp(bp, friction):
     dy = np.abs(fx[:, X_Y] - ref[:, X_Y]).max()
     dp = np.abs(fx[:, :2] - ref[:, :2]).max()
     # At the default step (one RK4 step a period in free motion, the contacts and stick
-    # and slip stepping on their own): measured 0.56 um and 4.9 Pa without dry friction,
-    # 0.57 um and 4.4 Pa with it (the integrator before: 5.3 um and 61 Pa at 3 substeps)
-    assert dy < 2e-6, f"position deviation {dy * 1e3:.4f} mm"
-    assert dp < 25.0, f"pressure deviation {dp:.0f} Pa"
+    # and slip stepping on their own): measured 0.03 um and 0.3 Pa without dry friction,
+    # 0.16 um and 2.0 Pa with it (before the spool's motion within a step was integrated
+    # in closed form: 0.56 um and 4.9 Pa; the integrator before that: 5.3 um and 61 Pa)
+    assert dy < 0.4e-6, f"position deviation {dy * 1e3:.4f} mm"
+    assert dp < 4.0, f"pressure deviation {dp:.1f} Pa"
+
+
+def test_a_command_new_every_period_against_solve_ivp(bp):
+    """The closed loop's command changes every period, so the spool rings within every
+    period and crosses its null and turns back within one: one RK4 step a period, with
+    what its stages miss of the spool added in closed form and the step ended at a turn
+    across the null, follows Radau at rtol 1e-10 to a third of a nanometre and 4 mPa
+    (measured; without the two, 61 nm and 0.87 Pa)."""
+    k = np.arange(400)
+    u = 1.5 * np.sin(2 * np.pi * k / 60) + 0.4 * np.random.default_rng(7).standard_normal(k.size)
+    x0 = rest_state(bp, 0.0)
+    ref = reference_response(x0, u, bp.to_array(), DT, rtol=1e-10)
+    fx = run_fixed(bp, x0, u)
+    assert np.ptp(ref[:, X_Y]) > 0.01  # the carriage moves to and fro, sticking at times
+    assert np.abs(fx[:, X_Y] - ref[:, X_Y]).max() < 3e-9
+    assert np.abs(fx[:, :2] - ref[:, :2]).max() < 0.04
+
+
+def test_the_spools_closed_forms_against_its_numerical_motion(bp):
+    """``spool_integrals`` and ``spool_turn`` against the spool integrated numerically."""
+    from scipy.integrate import cumulative_trapezoid
+
+    from fatigue_bench.plant.params import P_VZ
+    from fatigue_bench.plant.spool import spool_after, spool_integrals, spool_turn
+    from fatigue_bench.plant.spool import valve_transition as transition
+
+    p = bp.to_array()
+    for z in (0.7, 1.0, 1.6):  # ringing, critical, overdamped
+        q = p.copy()
+        q[P_VZ] = z
+        for e0, de0 in ((0.8, -2500.0), (-0.3, 900.0), (0.5, 0.0)):
+            t = np.linspace(0.0, 2e-3, 20001)
+            e = np.array([spool_after(e0, de0, 0.0, transition(ti, q))[0] for ti in t])
+            de = np.array([spool_after(e0, de0, 0.0, transition(ti, q))[1] for ti in t])
+            j1 = cumulative_trapezoid(e, t, initial=0.0)
+            j2 = cumulative_trapezoid(j1, t, initial=0.0)
+            j3 = cumulative_trapezoid(j2, t, initial=0.0)
+            got = spool_integrals(e0, de0, e[-1], de[-1], t[-1], q)
+            np.testing.assert_allclose(got, (j1[-1], j2[-1], j3[-1]), rtol=1e-6, atol=1e-15)
+            sign = np.sign(de[1:])  # from the first instant after the start
+            turns = np.flatnonzero(sign[1:] != sign[:-1])
+            if turns.size:
+                assert spool_turn(e0, de0, q) == pytest.approx(t[turns[0] + 2], abs=2e-7)
+            else:  # none within the window (at critical or over-damping, none at all)
+                assert spool_turn(e0, de0, q) > t[-1], (z, e0, de0)
 
 
 def test_carriage_stays_stuck_until_force_beats_static_friction(bp):

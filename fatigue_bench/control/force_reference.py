@@ -32,13 +32,13 @@ def _zero_dynamics(pn, f, df, base, p):
     # S_P dp_P/dt - S_N dp_N/dt increases with u: bisect for the force rate
     for _ in range(80):
         mid = 0.5 * (lo + hi)
-        dpp, dpn, _, _ = chamber_rates(mid, pp, pn, y, v, p)
+        dpp, dpn = chamber_rates(mid, pp, pn, y, v, p)[:2]
         if sp * dpp - sn * dpn < df:
             lo = mid
         else:
             hi = mid
     u = 0.5 * (lo + hi)
-    _, dpn, _, _ = chamber_rates(u, pp, pn, y, v, p)
+    dpn = chamber_rates(u, pp, pn, y, v, p)[1]
     return dpn, u, pp
 
 

@@ -51,7 +51,7 @@ def filter_pressures(st, meas, c, p_nom) -> None:
     dt = c[C.dt]
     fp, fn, jp, jn = chamber_rates(
         st[S.u_prev], st[S.p_p_hat], st[S.p_n_hat], st[S.y_hat], st[S.v_hat], p_nom
-    )
+    )[:4]
     # one linearly implicit Euler step of each chamber
     pp = st[S.p_p_hat] + dt * fp / (1.0 - dt * jp)
     pnn = st[S.p_n_hat] + dt * fn / (1.0 - dt * jn)

@@ -64,11 +64,14 @@ def mass_flow(c: float, p1: float, p2: float, p) -> tuple[float, float, float]:
 
 
 @njit(cache=True, forceinline=True)
-def chamber_flow(u: float, pc: float, p) -> tuple[float, float]:
+def chamber_flow(u: float, pc: float, p) -> tuple[float, float, float, float]:
     """Mass flow into a chamber at ``pc`` from its valve at opening ``u`` (V).
 
-    Returns ``(q, dq/dpc)``. ``u > 0`` opens supply -> chamber, ``u < 0``
-    chamber -> exhaust; leaks act at every opening.
+    Returns ``(q, dq/dpc, m_supply, m_exhaust)``: the last two are each port's flow per
+    unit of its conductance (kg/s per m3/(s Pa); 0 for a port of no conductance), so that
+    ``C_max / u_max`` times one is the slope of ``q`` in ``u`` on that port's side (the
+    flow is affine in the opening on each side of the null). ``u > 0`` opens supply ->
+    chamber, ``u < 0`` chamber -> exhaust; leaks act at every opening.
     """
     umax = p[P_UMAX]
     uc = min(max(u, -umax), umax)
@@ -76,7 +79,9 @@ def chamber_flow(u: float, pc: float, p) -> tuple[float, float]:
     c_out = p[P_CLOUT] + p[P_CMAX] * max(-uc, 0.0) / umax
     m_in, _, dmin_dpc = mass_flow(c_in, p[P_PS], pc, p)
     m_out, dmout_dpc, _ = mass_flow(c_out, pc, p[P_PATM], p)
-    return m_in - m_out, dmin_dpc - dmout_dpc
+    unit_in = m_in / c_in if c_in > 0.0 else 0.0
+    unit_out = m_out / c_out if c_out > 0.0 else 0.0
+    return m_in - m_out, dmin_dpc - dmout_dpc, unit_in, unit_out
 
 
 @njit(cache=True)

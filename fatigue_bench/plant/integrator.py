@@ -7,6 +7,10 @@ per control period. Within the period the command is held, and:
 - **The valve lag is exact.** The spool is a linear second-order lag driven by a
   constant command: its state at any time of the period is the closed-form solution
   (a 2x2 transition matrix, :mod:`.spool`), evaluated at the Runge-Kutta stage times.
+  What those three instants miss of a spool that moves within the step is added in
+  closed form, and a step ends where the spool turns back across its null or a limit
+  (:mod:`.spool_step`): the closed loop's command changes every period, so its spool
+  rings within every period.
 - **Stiction is a constraint.** The carriage is either stuck (``v = 0`` exactly, ``y``
   fixed, the friction force whatever balances the applied force) or sliding in one
   direction (the Stribeck friction against that direction, for every stage of a step).
@@ -59,9 +63,12 @@ from .params import (
     P_L,
     P_UMAX,
     P_VDYN,
+    P_VW,
+    P_VZ,
     P_YS,
 )
 from .spool import spool_after, spool_crossing, valve_transition
+from .spool_step import spool_doubles_back, spool_gains, spool_missed
 
 #: Step of a carriage sliding in a contact, as a fraction of the contact's period over 2 pi:
 #: RK4 at h omega = 0.2 keeps a bounce's amplitude to 1e-6 a step.
@@ -92,20 +99,22 @@ SPOOL_EVENTS = 7
 
 @njit(cache=True, forceinline=True)
 def _rhs(pp, pn, v, y, xv, mode, touch, p):
-    """``(dp_P, dp_N, dv, dy, d(dp_P)/dp_P, d(dp_N)/dp_N)`` with the spool at ``xv``, in a
-    friction mode (``0`` stuck, ``+1`` / ``-1`` sliding forwards / backwards) and a contact
-    mode ``touch`` (:func:`_touching`): each mode's forces are smooth, so that no RK4 stage
-    feels a contact the step has not reached, or one it has left."""
-    d_pp, d_pn, jp, jn = chamber_rates(xv, pp, pn, y, v, p)
+    """``(dp_P, dp_N, dv, dy)`` with the spool at ``xv``, in a friction mode (``0`` stuck,
+    ``+1`` / ``-1`` sliding forwards / backwards) and a contact mode ``touch``
+    (:func:`_touching`), then the chamber equations' partials and slopes (``chamber_rates``):
+    each mode's forces are smooth, so that no RK4 stage feels a contact the step has not
+    reached, or one it has left."""
+    d_pp, d_pn, jp, jn, s_pi, s_po, s_ni, s_no = chamber_rates(xv, pp, pn, y, v, p)
     if mode == STUCK:
-        return d_pp, d_pn, 0.0, 0.0, jp, jn
+        return d_pp, d_pn, 0.0, 0.0, jp, jn, s_pi, s_po, s_ni, s_no
     f_app = pneumatic_force(pp, pn, p) - p[P_FV] * v
     if touch & 1:
         f_app -= structure_spring(y, v, p)
     if touch & 6:
         upper, lower = stop_springs(y, v, p)
         f_app -= upper if touch & 2 else lower
-    return d_pp, d_pn, (f_app - mode * sliding_friction(v, p)) * p[P_INVM], v, jp, jn
+    dv = (f_app - mode * sliding_friction(v, p)) * p[P_INVM]
+    return d_pp, d_pn, dv, v, jp, jn, s_pi, s_po, s_ni, s_no
 
 
 @njit(cache=True, forceinline=True)
@@ -138,7 +147,7 @@ def _rk4(pp, pn, v, y, xvm, xv1, mode, touch, p, h, k1):
 
 
 @njit(cache=True, forceinline=True)
-def _trial(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free):
+def _trial(st, uc, mode, touch, p, h, k1, gains, vdyn, a_free, h_free):
     """The state ``(p_P, p_N, v, y, x_v, dx_v)`` after a step ``h`` from ``st``
     (``a_free``: the spool's transition over half the free step ``h_free``)."""
     umax = p[P_UMAX]
@@ -151,9 +160,12 @@ def _trial(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free):
         f1 = min(max(x1, -umax), umax)
     else:
         x1, d1 = st[4], st[5]
-        fm = f1 = uc
+        xm = fm = f1 = uc
     r = _rk4(st[0], st[1], st[2], st[3], fm, f1, mode, touch, p, h, k1)
-    return r[0], r[1], r[2], r[3], x1, d1
+    if not vdyn or abs(xm) >= umax:  # the flow does not follow the spool in this step
+        return r[0], r[1], r[2], r[3], x1, d1
+    c = spool_missed(st, uc, fm, f1, x1, d1, gains, p, h)
+    return r[0] + c[0], r[1] + c[1], r[2] + c[2], r[3] + c[3], x1, d1
 
 
 @njit(cache=True, forceinline=True)
@@ -220,7 +232,7 @@ def _n_crossed(a, b) -> int:
 
 
 @njit(cache=True, forceinline=True)
-def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end, g_end):
+def _locate(st, uc, mode, touch, p, h, k1, gains, vdyn, a_free, h_free, g_start, end, g_end):
     """The earliest event of a step ``h`` from ``st`` that ended at ``end`` (event values
     ``g_end``) with an event fired: the step ``tau`` just past it (to ``TAU_TOL``), the
     state there and its event values.
@@ -237,7 +249,7 @@ def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end, g
         # on it alone; one trial step checks that nothing else fired before it
         level = (0.0, p[P_UMAX], -p[P_UMAX])[i - SPOOL_EVENTS]
         t0, t1 = spool_crossing(st[4] - uc, st[5], uc - level, h, p, TAU_TOL, EVENT_ITERATIONS)
-        trial = _trial(st, uc, mode, touch, p, t1, k1, vdyn, a_free, h_free)
+        trial = _trial(st, uc, mode, touch, p, t1, k1, gains, vdyn, a_free, h_free)
         g = _event_values(trial, mode, p)
         if _crossed(g_start, g, i) and _n_crossed(g_start, g) == 1:
             return t1, trial, g
@@ -254,7 +266,7 @@ def _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g_start, end, g
         tau = hi - b * (hi - lo) / (b - a) if a != b else 0.5 * (lo + hi)
         if not (lo < tau < hi):
             tau = 0.5 * (lo + hi)
-        trial = _trial(st, uc, mode, touch, p, tau, k1, vdyn, a_free, h_free)
+        trial = _trial(st, uc, mode, touch, p, tau, k1, gains, vdyn, a_free, h_free)
         g = _event_values(trial, mode, p)
         j = _first_crossed(g_start, g, g_lo, lo, tau)
         if j >= 0:
@@ -296,6 +308,23 @@ def _mode_of(pp, pn, v, y, p) -> float:
 
 
 @njit(cache=True, forceinline=True)
+def _step(v: float, k1, mode: float, touch: int, h: float, w_structure: float, w_stop: float):
+    """The step from a state of velocity ``v`` and first stage ``k1``, at most ``h``: the
+    pressure equations bound it by their time constant, and a carriage sliding in a
+    contact by the contact's rate (its ringing resolved, or only RK4 kept stable on it)."""
+    stiff = max(-k1[4], -k1[5], 0.0)
+    if stiff * h > PRESSURE_H_LAMBDA:
+        h = PRESSURE_H_LAMBDA / stiff
+    if mode != STUCK and touch:
+        w = w_structure if touch & 1 else w_stop
+        ring = math.sqrt(v * v + (k1[2] / w) ** 2)
+        h_c = (CONTACT_H_OMEGA if ring > RING_SPEED else QUIET_H_OMEGA) / w
+        if h > h_c:
+            h = h_c
+    return h
+
+
+@njit(cache=True, forceinline=True)
 def advance(x, u: float, p, dt: float, substeps: int) -> float:
     """Advance the plant state ``x`` by one control period ``dt`` under a held command ``u``.
 
@@ -307,6 +336,8 @@ def advance(x, u: float, p, dt: float, substeps: int) -> float:
     uc = min(max(u, -umax), umax)
     vdyn = p[P_VDYN] > 0.0
     h_free = dt / substeps
+    if vdyn and p[P_VZ] < 1.0:  # at most one turn of a ringing spool a step (spool_turn)
+        h_free = min(h_free, math.pi / (p[P_VW] * math.sqrt(1.0 - p[P_VZ] * p[P_VZ])))
     a_free = valve_transition(0.5 * h_free, p)
     w_structure = _contact_omega(p[P_KS], p[P_CS], p)
     w_stop = _contact_omega(p[P_KSTOP], p[P_CSTOP], p)
@@ -322,22 +353,20 @@ def advance(x, u: float, p, dt: float, substeps: int) -> float:
         f_xv = min(max(st[4], -umax), umax) if vdyn else uc
         touch = _touching(st[3], st[2], p)
         k1 = _rhs(st[0], st[1], st[2], st[3], f_xv, mode, touch, p)
-        h = min(h_free, dt - t)
-        stiff = max(-k1[4], -k1[5], 0.0)
-        if stiff * h > PRESSURE_H_LAMBDA:
-            h = PRESSURE_H_LAMBDA / stiff
-        if mode != STUCK and touch:
-            # sliding in a contact: resolve its ringing, or only keep RK4 stable on it
-            w = w_structure if touch & 1 else w_stop
-            ring = math.sqrt(st[2] * st[2] + (k1[2] / w) ** 2)
-            h_c = (CONTACT_H_OMEGA if ring > RING_SPEED else QUIET_H_OMEGA) / w
-            if h > h_c:
-                h = h_c
-        end = _trial(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free)
+        gains = spool_gains(st, uc, mode != STUCK, k1, p) if vdyn else (0.0, 0.0, 0.0)
+        h = _step(st[2], k1, mode, touch, min(h_free, dt - t), w_structure, w_stop)
+        end = _trial(st, uc, mode, touch, p, h, k1, gains, vdyn, a_free, h_free)
+        if vdyn:
+            t_turn = spool_doubles_back(st, uc, end[4], h, p)
+            if t_turn < h:
+                h = t_turn
+                end = _trial(st, uc, mode, touch, p, h, k1, gains, vdyn, a_free, h_free)
         g0 = _event_values(st, mode, p)
         g1 = _event_values(end, mode, p)
         if _first_crossed(g0, g1, g0, 0.0, h) >= 0:
-            h, end, g1 = _locate(st, uc, mode, touch, p, h, k1, vdyn, a_free, h_free, g0, end, g1)
+            h, end, g1 = _locate(
+                st, uc, mode, touch, p, h, k1, gains, vdyn, a_free, h_free, g0, end, g1
+            )
             if mode != STUCK and _crossed(g0, g1, 0):
                 # the velocity reached zero: the next step chooses stuck or reversing
                 end = (end[0], end[1], 0.0, end[3], end[4], end[5])

@@ -34,7 +34,7 @@ def zero_flow_pressure(bp: BenchParams, u: float) -> float:
 def flow_partials(bp: BenchParams, u: float, pc: float) -> tuple[float, float]:
     """``(C_p, G_u)`` of one chamber's valve: ``-dq/dp`` (kg/(s Pa)) and ``dq/du`` (kg/(s V))."""
     arr = bp.to_array()
-    _, dq_dp = chamber_flow(u, pc, arr)
+    dq_dp = chamber_flow(u, pc, arr)[1]
     if u == 0.0:
         g = 0.5 * (chamber_flow_du(0.0, pc, arr, 1.0) + chamber_flow_du(0.0, pc, arr, -1.0))
     else:

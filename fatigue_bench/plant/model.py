@@ -14,6 +14,7 @@ from numba import njit
 
 from .flow import chamber_flow
 from .params import (
+    P_CMAX,
     P_CS,
     P_CSTOP,
     P_FC,
@@ -155,18 +156,26 @@ def volumes(y: float, p) -> tuple[float, float]:
 
 @njit(cache=True, forceinline=True)
 def chamber_rates(u: float, pp: float, pn: float, y: float, v: float, p):
-    """The chamber equations (the pressure rates, Pa/s) and their partials in the
-    pressures, ``(dp_P, dp_N, d(dp_P)/dp_P, d(dp_N)/dp_N)``, for the valve opening ``u``
-    (V; chamber N's valve sees ``-u``), at position ``y`` and velocity ``v``."""
+    """The chamber equations (the pressure rates, Pa/s), their partials in the pressures
+    and their slopes in the opening, for the valve opening ``u`` (V; chamber N's valve
+    sees ``-u``), at position ``y`` and velocity ``v``: ``(dp_P, dp_N, d(dp_P)/dp_P,
+    d(dp_N)/dp_N, s_P+, s_P-, s_N+, s_N-)``, where ``s_P+`` is ``d(dp_P)/du`` with chamber
+    P's supply port open (``u > 0``), ``s_P-`` with its exhaust port open, and ``s_N+`` and
+    ``s_N-`` the same of chamber N in its own opening (``-u``)."""
     vp, vn = volumes(y, p)
     krt, k = p[P_KRT], p[P_K]
-    qp, dqp = chamber_flow(u, pp, p)
-    qn, dqn = chamber_flow(-u, pn, p)
+    qp, dqp, in_p, out_p = chamber_flow(u, pp, p)
+    qn, dqn, in_n, out_n = chamber_flow(-u, pn, p)
+    g = krt * p[P_CMAX] / p[P_UMAX]
     return (
         (krt * qp - k * p[P_SP] * pp * v) / vp,
         (krt * qn + k * p[P_SN] * pn * v) / vn,
         (krt * dqp - k * p[P_SP] * v) / vp,
         (krt * dqn + k * p[P_SN] * v) / vn,
+        g * in_p / vp,
+        g * out_p / vp,
+        g * in_n / vn,
+        g * out_n / vn,
     )
 
 
@@ -188,7 +197,7 @@ def rates(pp, pn, v, y, xv_s, xvd, u, p):
         xv = uc
         d_xv = 0.0
         d_xvd = 0.0
-    d_pp, d_pn, _, _ = chamber_rates(xv, pp, pn, y, v, p)
+    d_pp, d_pn = chamber_rates(xv, pp, pn, y, v, p)[:2]
     f_app = applied_force_s(pp, pn, v, y, p)
     d_v = (f_app - dry_friction(v, f_app, p)) * p[P_INVM]
     return d_pp, d_pn, d_v, v, d_xv, d_xvd

@@ -40,6 +40,43 @@ def spool_after(e0, de0, uc, a):
     return uc + a[0] * e0 + a[1] * de0, a[2] * e0 + a[3] * de0
 
 
+@njit(cache=True, forceinline=True)
+def spool_integrals(e0, de0, eh, deh, h, p) -> tuple[float, float, float]:
+    """The first three repeated integrals over ``[0, h]`` of the spool's error ``e``, from
+    its state at both ends: ``(int e, int int e, int int int e)`` (V s, V s2, V s3).
+
+    Exact, from the lag's own equation ``e'' + 2 z w e' + w^2 e = 0`` integrated once,
+    twice and three times from 0 (no quadrature: the spool moves within a period)."""
+    w2, zw2 = p[P_VW] * p[P_VW], 2.0 * p[P_VZ] * p[P_VW]
+    j1 = -((deh - de0) + zw2 * (eh - e0)) / w2
+    j2 = -((eh - e0 - de0 * h) + zw2 * (j1 - e0 * h)) / w2
+    j3 = -((j1 - e0 * h - 0.5 * de0 * h * h) + zw2 * (j2 - 0.5 * e0 * h * h)) / w2
+    return j1, j2, j3
+
+
+@njit(cache=True, forceinline=True)
+def spool_turn(e0: float, de0: float, p) -> float:
+    """When the spool next turns back (its rate's next zero, s from now) under a held
+    command, from its error ``(e0, de0)``; ``inf`` when it never does. Between two turns
+    the opening is monotonic, so a level it crosses twice within a step lies beyond the
+    opening at a turn inside the step."""
+    w, z = p[P_VW], p[P_VZ]
+    sig = z * w
+    # de(t) = exp(-sig t) (de0 c(t) - (w^2 e0 + sig de0) s(t)), as in valve_transition
+    num, den = de0, w * w * e0 + sig * de0
+    if z < 1.0:
+        wd = w * math.sqrt(1.0 - z * z)
+        t = math.atan2(num * wd, den) / wd
+        return t if t > 0.0 else t + math.pi / wd
+    if den == 0.0:
+        return math.inf
+    r = num / den  # tanh(kap t) / kap, or t at critical damping
+    if z > 1.0:
+        kap = w * math.sqrt(z * z - 1.0)
+        return math.atanh(r * kap) / kap if 0.0 < r * kap < 1.0 else math.inf
+    return r if r > 0.0 else math.inf
+
+
 @njit(cache=True)
 def spool_crossing(
     e0: float, de0: float, offset: float, h: float, p, tol: float, iterations: int
