@@ -12,7 +12,6 @@ not blow up near a valley of 0 N.
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from ..references.cycle import CycleReference, LoadCycles
 from ..references.waveform import peak_instants
@@ -24,6 +23,10 @@ def smoothed(load: np.ndarray, period_samples: float) -> np.ndarray:
     window = min(SMOOTH_SAMPLES, int(period_samples / 10)) | 1  # odd
     if window < 5 or load.size < window:
         return load
+    # here, not at the top: scipy.signal imports scipy.stats, 1.3 s that every run paid
+    # before its first cycle; only a profile with load cycles needs it
+    from scipy.signal import savgol_filter
+
     return savgol_filter(load, window, 3)
 
 
