@@ -296,3 +296,40 @@ def test_a_plain_plateau_sweep_of_a_specimen_is_ranked_by_the_load_and_is_no_sn_
     assert code in (0, 1), text
     assert "S-N" not in text and "E739" not in text, text
     assert json.loads((out / "sweep.json").read_text())["metric"] == "load_max_err_n_max"
+
+
+def _started(tag: int) -> tuple[int, float]:
+    time.sleep(0.01)
+    return tag, time.time()
+
+
+def test_the_costliest_variants_start_first_on_the_local_pool():
+    """On one worker the variants start in the order of their expected cost, the costliest
+    first: dask's local scheduler breaks ties between ready tasks by key, and a variant's
+    key is its rank (a dask that ordered otherwise would fail here, not idle a worker)."""
+    from fatigue_bench.sweep.workers import on_processes
+
+    costs = [3.0, 500.0, 41.0, 500.0, 7.0, 120.0]
+    rows = on_processes(_started, [(i,) for i in range(6)], costs, 1, lambda row: None)
+    assert [tag for tag, _ in rows] == list(range(6))  # each row in its variant's place
+    started = [tag for tag, _ in sorted(rows, key=lambda r: r[1])]
+    assert started == [1, 3, 5, 2, 4, 0]  # ties: the one listed first
+
+
+def test_a_variants_expected_cycles_follow_its_specimens_life():
+    from fatigue_bench.campaign.inputs import load_checked
+    from fatigue_bench.plant.specimen import cycles_to_failure
+    from fatigue_bench.profile.loader import plain
+    from fatigue_bench.sweep.workers import expected_cycles
+
+    base = plain(load_checked("sn-specimen"))
+    law = base["bench"]["structure"]["damage"]
+    at_300 = cycles_to_failure(300.0, law["reference_force_n"], law["reference_cycles"],
+                               law["exponent"], 1.0 - law["failure_stiffness_ratio"])  # fmt: skip
+    top = expected_cycles(base, 500, {"references.force.plateau_n": 300.0})
+    assert top == pytest.approx(at_300 + 1.0) and top < 100
+    longer = {"references.force.plateau_n": 300.0, "bench.structure.damage.reference_cycles":
+              10 * law["reference_cycles"]}  # fmt: skip
+    assert expected_cycles(base, 500, longer) > top
+    assert expected_cycles(base, 500, {"references.force.plateau_n": 150.0}) == 500.0
+    assert expected_cycles(plain(load_checked("brun2000")), 40, {}) == 40.0

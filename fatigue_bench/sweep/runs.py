@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import sys
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -33,6 +32,7 @@ from ..spec.statistics import HEADLINE
 from ..store.files import atomic_writer, write_json_atomic
 from ..store.rundir import RunFolder
 from .values import ARMS, Dispersion, as_dispersion, check_arm
+from .workers import expected_cycles, on_cluster, on_processes
 
 DONE = ("completed", "failed-acceptance")
 INTERRUPTED = "interrupted"
@@ -256,61 +256,6 @@ def _card_of(data: dict):
     return assembly.cycle_config(prof), assembly.bench_card(prof)
 
 
-def _local(args: list[tuple], n_workers: int, notify: Callable[[dict], None]) -> list[dict]:
-    """Run the variants on dask's process scheduler on this machine; SIGINT or SIGTERM is
-    passed on to the workers (each ends its variant after the cycle in progress)."""
-    import dask
-    from dask.callbacks import Callback
-
-    tasks = [dask.delayed(run_variant, pure=False)(*a) for a in args]
-    keys = {t.key for t in tasks}
-
-    def posttask(key, result, dsk, state, worker_id):
-        if key in keys:
-            notify(result)
-
-    # one variant a chunk: each is a long task (dask batches 6 by default); on Linux the
-    # workers fork from this process, so they start with the package already imported
-    context = "fork" if sys.platform.startswith("linux") else "spawn"
-    config = dask.config.set({"multiprocessing.context": context})
-    with children.forwarding_stops(), config, Callback(posttask=posttask):
-        return list(
-            dask.compute(
-                *tasks,
-                scheduler="processes",
-                num_workers=n_workers,
-                chunksize=1,
-                initializer=children.start_worker,
-            )
-        )
-
-
-def _cluster(args: list[tuple], scheduler: str, notify: Callable[[dict], None]) -> list[dict]:
-    """Run the variants on a dask.distributed cluster; Ctrl-C or SIGTERM cancels what has
-    not begun (what a worker has begun, it finishes)."""
-    from distributed import Client, as_completed
-
-    try:
-        client = Client(scheduler, timeout="10s")
-    except OSError as exc:
-        raise InputError.single(
-            "--scheduler",
-            f"no dask scheduler answers at {scheduler} ({exc}); start one with "
-            "'dask scheduler' and workers with "
-            "'dask worker ADDRESS --preload fatigue_bench._cache'",
-        ) from None
-
-    with children.sigterm_as_interrupt(), client:
-        futures = client.map(lambda a: run_variant(*a), args, pure=False)
-        try:
-            for future in as_completed(futures):
-                notify(future.result())
-        except KeyboardInterrupt:
-            client.cancel(futures)
-            raise
-        return client.gather(futures)
-
-
 def execute(
     sweep_dir: Path,
     spec: SweepSpec,
@@ -327,10 +272,11 @@ def execute(
     """
     notify = on_variant or (lambda row: None)
     args = [(str(sweep_dir), spec.base, spec.cycles, v) for v in spec.variants]
+    costs = [expected_cycles(spec.base, spec.cycles, v["params"]) for v in spec.variants]
     if scheduler == "processes":
-        rows = _local(args, n_workers, notify)
+        rows = on_processes(run_variant, args, costs, n_workers, notify)
     elif scheduler.startswith(("tcp://", "tls://")):
-        rows = _cluster(args, scheduler, notify)
+        rows = on_cluster(run_variant, args, costs, scheduler, notify)
     else:
         raise InputError.single(
             "--scheduler",
