@@ -196,8 +196,12 @@ def print_study(trees: dict, caches: dict, tmp: Path) -> None:
                            env=tree_env(code, caches[k]), cwd=code, capture_output=True,
                            text=True)  # fmt: skip
         spent = time.perf_counter() - t0
-        fits = [ln.strip() for ln in r.stdout.splitlines() if "m =" in ln or "Miner" in ln]
-        print(f"   {k:8} {spent:6.1f} s (rc {r.returncode})  " + " | ".join(fits[:3]))
+        keep = ("ASTM E739", "maximum likelihood", "Miner's sum")
+        fits = [" ".join(ln.split()) for ln in r.stdout.splitlines() if ln.strip().startswith(keep)
+                or "fail their acceptance" in ln]  # fmt: skip
+        print(f"   {k:8} {spent:6.1f} s (rc {r.returncode})")
+        for line in fits:
+            print(f"      {line}")
 
 
 def main() -> None:
