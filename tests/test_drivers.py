@@ -138,11 +138,16 @@ def test_a_driver_bench_holds_in_its_safe_state_and_is_homed_again(site, plant, 
     run = start("run", LINK, "--cycles", "2", "--plant", f"plantdaq:{plant}", "--out", str(out),
                 "--no-report", "--quiet", "--set", "campaign.hold=safe-state",
                 env={"PYTHONPATH": str(site)})  # fmt: skip
-    deadline = time.time() + 120
-    while not (out / "manifest.json").exists() and time.time() < deadline:
-        time.sleep(0.05)
-    _hold_a_while(out, run, 1.0, capsys)
-    run.communicate(timeout=180)
+    try:
+        deadline = time.time() + 120
+        while not (out / "manifest.json").exists() and time.time() < deadline:
+            time.sleep(0.05)
+        _hold_a_while(out, run, 1.0, capsys)
+        run.communicate(timeout=180)
+    finally:  # however the test ends, no run is left behind for a later test to meet
+        if run.poll() is None:
+            run.kill()
+        run.communicate(timeout=60)
     assert run.returncode in (0, 1)
     (p,) = _pauses(out)
     assert p["mode"] == "safe-state" and "homing" in p and "refused" not in p

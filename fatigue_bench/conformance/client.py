@@ -142,10 +142,15 @@ class Client:
         return s
 
     def command(self, seq: int, flags: int, u: float, session: int | None = None) -> bytes:
-        data = self.link.command(self.session if session is None else session,
-                                 P.Command(seq, flags, u))  # fmt: skip
+        """Send the command frame of ``seq``; its bytes (to replay)."""
+        data = self.sealed(seq, flags, u, session)
         self.send(data)
         return data
+
+    def sealed(self, seq: int, flags: int, u: float, session: int | None = None) -> bytes:
+        """The bytes of a command frame of this session (or ``session``), not sent."""
+        return self.link.command(self.session if session is None else session,
+                                 P.Command(seq, flags, u))  # fmt: skip
 
     def answer(self, flags: int, u: float, frames: int) -> list[P.Sensor]:
         """Answer ``frames`` sensor frames (the newest each time) with the same command."""

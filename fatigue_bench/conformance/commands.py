@@ -295,7 +295,9 @@ def late_counted(t: Target):
 def old_session_frames(t: Target):
     c = _session(t)
     s = c.enable(0.0)
-    old = [c.command(s.seq + i, P.FL_ENABLE | P.FL_ESTOP, 0.0) for i in range(1, 4)] if s else []
+    # sealed in this session, never sent in it: on a loaded host the device would have
+    # obeyed them here already (its frames of those samples out before they were built)
+    old = [c.sealed(s.seq + i, P.FL_ENABLE | P.FL_ESTOP, 0.0) for i in range(1, 4)] if s else []
     c.bye()
     time.sleep(0.02)
     if not c.open():
