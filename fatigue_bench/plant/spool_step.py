@@ -43,7 +43,7 @@ def spool_gains(st, uc: float, sliding: bool, k1, p):
     gains ``d(dp_P/dt)/dx_v`` and ``d(dp_N/dt)/dx_v`` (Pa/(V s)), and the acceleration's
     (m/(V s3); zero unless ``sliding``), on the side of the null the spool is on or heads to (a
     step ends at the null: the side holds for the step), from the first stage ``k1``."""
-    side = st[4] if st[4] != 0.0 else uc - st[4]
+    side = st[4] if st[4] != 0.0 else uc  # at the null: the side it heads to
     if side > 0.0:  # P's supply port open, N's exhaust (N's valve sees -x_v)
         g_p, g_n = k1[6], -k1[9]
     else:
@@ -70,15 +70,16 @@ def spool_doubles_back(st, uc: float, x1: float, h: float, p) -> float:
     reach2 = math.inf
     if z < 1.0:
         reach2 = e0 * e0 + (de0 + z * w * e0) ** 2 / (w * w * (1.0 - z * z))
+    t, x_turn = math.inf, x0  # the turn, found at the first kink that calls for it
     for level in (0.0, umax, -umax):
-        if (x0 - level) * (x1 - level) > 0.0 and de0 * (level - x0) > 0.0:
-            if (level - uc) ** 2 <= reach2:
-                t = spool_turn(e0, de0, p)
-                if t >= h:
-                    return h
-                x_turn = spool_after(e0, de0, uc, valve_transition(t, p))[0]
-                for kink in (0.0, umax, -umax):
-                    if (x0 - kink) * (x1 - kink) > 0.0 and (x_turn - kink) * (x0 - kink) < 0.0:
-                        return t
+        heads = (x0 - level) * (x1 - level) > 0.0 and de0 * (level - x0) > 0.0
+        if not heads or (level - uc) ** 2 > reach2:
+            continue
+        if t == math.inf:
+            t = spool_turn(e0, de0, p)
+            if t >= h:
                 return h
+            x_turn = spool_after(e0, de0, uc, valve_transition(t, p))[0]
+        if (x_turn - level) * (x0 - level) < 0.0:
+            return t
     return h

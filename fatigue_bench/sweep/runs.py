@@ -31,18 +31,11 @@ from ..sim.simulated import SimulatedBench
 from ..spec.statistics import HEADLINE
 from ..store.files import atomic_writer, write_json_atomic
 from ..store.rundir import RunFolder
-from .values import ARMS, Dispersion, as_dispersion, check_arm
+from .values import ARMS, Dispersion, as_dispersion, check_arm, dotted
 from .workers import expected_cycles, on_cluster, on_processes
 
 DONE = ("completed", "failed-acceptance")
 INTERRUPTED = "interrupted"
-
-
-def _base_value(data: dict, key: str):
-    node = data
-    for part in key.split("."):
-        node = node[part]
-    return node
 
 
 def build_variants(
@@ -63,7 +56,7 @@ def build_variants(
         # every key must exist (one error lists all the wrong ones, with "did you mean")
         apply_checked(
             prof,
-            {k: _base_value(data, k) if _has(data, k) else None for k in [*vary, *disperse]},
+            {k: dotted(data, k, None) for k in [*vary, *disperse]},
             label,
         )
     laws = {key: as_dispersion(how) for key, how in disperse.items()}
@@ -77,7 +70,7 @@ def build_variants(
                 data = lookups[arm.get("profile")]
                 params = {**arm, **point}
                 for key, z in drawn.items():
-                    params[key] = laws[key].apply(point.get(key, _base_value(data, key)), z)
+                    params[key] = laws[key].apply(point.get(key, dotted(data, key)), z)
                 variants.append({"id": f"v{len(variants) + 1:04d}", "params": params,
                                  "draw": len(variants) // len(arm_points)})  # fmt: skip
     return variants
@@ -106,14 +99,6 @@ def _arm_profiles(base: Profile, arms: dict[str, list], label: str) -> dict:
 
 def without_arms(params: dict) -> dict:
     return {k: v for k, v in params.items() if k not in ARMS}
-
-
-def _has(data: dict, key: str) -> bool:
-    try:
-        _base_value(data, key)
-        return True
-    except (KeyError, TypeError):
-        return False
 
 
 @dataclass

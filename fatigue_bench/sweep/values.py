@@ -133,3 +133,19 @@ def parse_dispersion(text: str) -> Dispersion:
     if not 0 < x < 100:
         raise InputError.single("--disperse", f"'{text}': X must be between 0 and 100")
     return Dispersion("uniform", x / 100)
+
+
+_MISSING = object()
+
+
+def dotted(data: dict, key: str, default=_MISSING):
+    """The value of a dotted profile key (``bench.mass_kg``) in a profile's plain data;
+    ``default`` when the data has no such key (a KeyError when no default is given)."""
+    node = data
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            if default is _MISSING:
+                raise KeyError(key)
+            return default
+        node = node[part]
+    return node

@@ -15,18 +15,12 @@ from collections.abc import Callable
 from .. import children
 from ..plant.specimen import cycles_to_failure
 from ..profile.errors import InputError
+from .values import dotted
 
 
 def _value(base: dict, params: dict, key: str):
     """A dotted profile key of a variant: its own value, else the base profile's."""
-    if key in params:
-        return params[key]
-    node = base
-    for part in key.split("."):
-        if not isinstance(node, dict) or part not in node:
-            return None
-        node = node[part]
-    return node
+    return params[key] if key in params else dotted(base, key, None)
 
 
 def expected_cycles(base: dict, cycles: int, params: dict) -> float:
