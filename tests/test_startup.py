@@ -35,3 +35,39 @@ def test_the_quick_commands_load_nothing_heavy(args):
     assert not loaded & set(COMPILED), args
     if args == ["--help"]:  # (a command's help: typer itself looks for pydantic types)
         assert "pydantic" not in loaded  # no profile is read to print the help
+
+
+FIRST_CYCLE = """
+import json, sys
+import fatigue_bench
+fatigue_bench.configure_cache()
+from fatigue_bench.campaign import loop
+seen = []
+run_cycle = loop.CycleLoop.run_cycle
+
+
+def spy(self, n):
+    if not seen:  # what the run loaded before its first cycle
+        seen.append(sorted(sys.modules))
+    return run_cycle(self, n)
+
+
+loop.CycleLoop.run_cycle = spy
+from fatigue_bench.cli.app import main
+try:
+    main(sys.argv[1:])
+except SystemExit:
+    pass
+print(json.dumps(seen[0]), file=sys.stderr)
+"""
+
+
+@pytest.mark.parametrize("profile", ["smoke", "sine"])
+def test_a_run_reaches_its_first_cycle_without_pandas_or_pyarrow(profile, tmp_path):
+    """The tables and traces are written after a cycle: their libraries are imported then."""
+    r = subprocess.run([sys.executable, "-c", FIRST_CYCLE, "run", profile, "--cycles", "1",
+                        "--no-report", "--quiet", "--out", str(tmp_path / "run")],
+                       capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 0, r.stdout + r.stderr
+    loaded = {m.split(".")[0] for m in json.loads(r.stderr.strip().splitlines()[-1])}
+    assert not loaded & {"pandas", "pyarrow", "matplotlib", "dask"}, loaded

@@ -9,13 +9,16 @@ there (``judged_cycles`` says on how many cycles they were).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from ..profile.schema import Limit
 from ..spec.statistics import BY_ORIGIN
 from ..store.summary import badness
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 _BENCH = frozenset(BY_ORIGIN["bench"])
 

@@ -12,10 +12,9 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import pyarrow.parquet as pq
-
 from ..plant.specimen import failure_reason
 from ..profile.schema import Profile
+from ..store.arrow import arrow
 from ..store.journal import Journal
 from ..store.record import End, Manifest, Summary, Worst
 from ..store.rundir import RunFolder, utc_now
@@ -152,7 +151,7 @@ def finalize(
     try:
         done = journal.write_table(folder.parquet_path)
         columns = ["cycle", *profile.acceptance]
-        table = pq.read_table(folder.parquet_path, columns=columns).to_pandas()
+        table = arrow()[1].read_table(folder.parquet_path, columns=columns).to_pandas()
         ver = verdict(table, profile.acceptance)
         end, status, reason = _ending(journal, profile, planned, done, status, reason)
         if status == COMPLETED and not ver["passed"]:

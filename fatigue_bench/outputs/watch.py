@@ -14,9 +14,9 @@ import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 from rich.console import Group
 from rich.table import Table
 from rich.text import Text
@@ -28,6 +28,9 @@ from ..spec.statistics import STATISTICS
 from ..store.hold_request import held_now, held_seconds
 from ..store.record import Manifest
 from ..store.rundir import RunFolder
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: the trends shown, in this order, when the run has them (the load on the specimen first)
 TRENDS = ("load_mae_n", "contact_peak_n", "force_peak_n", "pos_mae_mm", "force_mae_n",
@@ -47,7 +50,7 @@ class WatchState:
     done: int = 0
     rate: float = math.nan  # cycles per second of this session
     limits: dict[str, Limit] = field(default_factory=dict)
-    table: pd.DataFrame = field(default_factory=pd.DataFrame)
+    table: pd.DataFrame = field(default_factory=lambda: _empty_table())
     failing: int = 0
     breaches: list[tuple[int, str, float, str]] = field(default_factory=list)
     held: dict | None = None  # the hold the run is in now (fatigue-bench pause)
@@ -126,6 +129,12 @@ def read_state(folder: Path, before: WatchState | None = None, live: bool = Fals
     s.breaches = sorted(s.breaches)[-3:]
     s.live = _live(folder) if live else None
     return s
+
+
+def _empty_table() -> pd.DataFrame:
+    import pandas as pd  # here: the run's display imports this module before its first cycle
+
+    return pd.DataFrame()
 
 
 def _live(folder: Path) -> pd.DataFrame | None:

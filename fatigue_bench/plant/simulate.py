@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import pandas as pd
 from numba import njit
 
 from .integrator import advance
@@ -11,6 +12,9 @@ from .linear import force_point, zero_flow_pressure
 from .model import contact_force
 from .params import N_STATE, X_PN, X_PP, X_V, X_XV, X_Y, BenchParams
 from .sensors import N_MEAS, SensorParams, measure, noise_stream
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 COLUMNS = [
     "t_s",
@@ -91,6 +95,8 @@ def simulate_open_loop(
     out = np.empty((len(u_seq), len(COLUMNS)))
     noise = noise_stream(seed, 0, len(u_seq))
     _open_loop(x, u_seq, bp.to_array(), sensors.to_array(), noise, dt, substeps, out)
+    import pandas as pd  # here: a run's bench imports this module before its first cycle
+
     return pd.DataFrame(out, columns=COLUMNS)
 
 

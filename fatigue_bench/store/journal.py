@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import os
 import re
+from functools import cache
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from . import csv_mirror
+from .arrow import arrow
 from .files import atomic_writer, fsync_dir, not_a_link, open_append, truncate
 from .journal_records import (
     COLUMNS,
@@ -57,7 +57,12 @@ __all__ = [
 ]
 
 _PART = re.compile(r"^part-(\d{8})-(\d{8})\.parquet$")
-_SCHEMA = pa.schema([(c, pa.int64() if c == "cycle" else pa.float64()) for c in COLUMNS])
+
+
+@cache
+def _schema():
+    pa, _ = arrow()
+    return pa.schema([(c, pa.int64() if c == "cycle" else pa.float64()) for c in COLUMNS])
 
 
 class Journal:
@@ -245,6 +250,7 @@ class Journal:
         rows = np.vstack(self._tail)
         first = int(rows[0, 0])
         table = _table(rows)
+        _, pq = arrow()
         durable = self.durable
         with atomic_writer(self.parts / f"part-{first:08d}-{cycle:08d}.parquet", durable) as f:
             pq.write_table(table, f, compression="zstd")
@@ -269,6 +275,7 @@ class Journal:
 
     # --- the table -------------------------------------------------------------------
     def _part_batches(self):
+        pa, pq = arrow()
         for a, b in self._part_ranges():
             path = self.parts / f"part-{a:08d}-{b:08d}.parquet"
             try:
@@ -278,7 +285,7 @@ class Journal:
             cyc = t.column("cycle").to_numpy()
             if t.num_rows != b - a + 1 or cyc[0] != a or cyc[-1] != b:
                 raise JournalDamaged.single(str(path), f"does not hold cycles {a}-{b}")
-            yield t.select(COLUMNS).cast(_SCHEMA)
+            yield t.select(COLUMNS).cast(_schema())
 
     def all_rows(self):
         """Every completed row, in order, part by part (memory: one part)."""
@@ -289,9 +296,9 @@ class Journal:
     def write_table(self, path: Path) -> int:
         """Every completed row into one parquet file (streamed part by part: memory stays
         that of a part); returns the number of rows."""
-        n = 0
+        n, (_, pq) = 0, arrow()
         with atomic_writer(path) as f:
-            with pq.ParquetWriter(f, _SCHEMA, compression="zstd") as w:
+            with pq.ParquetWriter(f, _schema(), compression="zstd") as w:
                 for t in self._part_batches():
                     w.write_table(t)
                     n += t.num_rows
@@ -309,16 +316,17 @@ class Journal:
             if not ranges:
                 return None
             a, b = ranges[-1]
-            t = pq.read_table(self.parts / f"part-{a:08d}-{b:08d}.parquet")
+            t = arrow()[1].read_table(self.parts / f"part-{a:08d}-{b:08d}.parquet")
             row = np.array([t.column(c)[-1].as_py() for c in COLUMNS], dtype=float)
         return dict(zip(COLUMNS, row.tolist(), strict=True))
 
 
-def _table(rows: np.ndarray) -> pa.Table:
+def _table(rows: np.ndarray):
+    pa, schema = arrow()[0], _schema()
     arrays = [
         pa.array(
-            rows[:, i].astype(np.int64) if c == "cycle" else rows[:, i], type=_SCHEMA.field(c).type
+            rows[:, i].astype(np.int64) if c == "cycle" else rows[:, i], type=schema.field(c).type
         )
         for i, c in enumerate(COLUMNS)
     ]
-    return pa.Table.from_arrays(arrays, schema=_SCHEMA)
+    return pa.Table.from_arrays(arrays, schema=schema)

@@ -13,14 +13,16 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import pandas as pd
 import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from ..profile.errors import InputError
 from ..profile.schema import Limit
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 #: the files of a run folder, by what they hold
 MANIFEST, PROFILE, SUMMARY = "manifest.json", "profile.yaml", "summary.json"
@@ -200,6 +202,8 @@ class RunRecord:
     def table(self, columns: list[str] | None = None) -> pd.DataFrame:
         """The per-cycle table: ``cycles.parquet`` once the run is finished, else the
         rows completed so far (``cycles.csv``; empty when there is none yet)."""
+        import pandas as pd  # here: a run imports this module before its first cycle
+
         if (self.path / TABLE).is_file() and self.summary is not None:
             return pd.read_parquet(self.path / TABLE, columns=columns)
         mirror = self.path / MIRROR
@@ -219,6 +223,8 @@ class RunRecord:
         return sorted(int(s) for s in found if s.isdigit())
 
     def trace(self, cycle: int, columns: list[str] | None = None) -> pd.DataFrame:
+        import pandas as pd
+
         return pd.read_parquet(self.trace_path(cycle), columns=columns)
 
 

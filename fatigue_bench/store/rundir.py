@@ -20,14 +20,13 @@ from __future__ import annotations
 import re
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from ..profile.errors import InputError
 from . import record as R
+from .arrow import arrow
 from .files import (
     FolderLock,
     atomic_writer,
@@ -39,11 +38,9 @@ from .files import (
     writer_of,
 )
 
-# pyarrow's long operations install a SIGINT/SIGTERM handler of their own and raise
-# ArrowCancelled when a signal arrives: a Ctrl-C during the final write would then lose
-# the run's summary. Stop signals belong to the runner, which finishes the cycle in
-# progress and writes everything before it stops.
-pa.enable_signal_handlers(False)
+if TYPE_CHECKING:
+    import pandas as pd
+
 
 #: the trace of the last cycle that watch draws (traces/live.parquet, replaced)
 LIVE = "live"
@@ -221,6 +218,7 @@ class RunFolder:
 
     def write_trace_named(self, stem: str, columns: dict[str, np.ndarray]) -> Path:
         path = self.traces / f"{stem}.parquet"
+        pa, pq = arrow()
         with atomic_writer(path, fsync=False) as f:
             pq.write_table(pa.table(columns), f, compression="zstd")
         return path
@@ -231,6 +229,8 @@ class RunFolder:
                                              **columns})  # fmt: skip
 
     def read_live(self) -> pd.DataFrame | None:
+        import pandas as pd  # here: a run imports this module before its first cycle
+
         path = self.traces / f"{LIVE}.parquet"
         return pd.read_parquet(path) if path.is_file() else None
 

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
-import pyarrow.parquet as pq
 
 from ..spec.statistics import STATISTICS
+from .arrow import arrow
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 PERCENTILES = (50, 95, 99)
 
@@ -69,7 +72,7 @@ def aggregates(table: pd.DataFrame, limits: dict | None = None) -> dict:
 def aggregates_of_file(path: Path, limits: dict | None = None) -> dict:
     """:func:`aggregates` of a cycles.parquet, read one column at a time."""
     limits = limits or {}
-    pf = pq.ParquetFile(path)
+    pf = arrow()[1].ParquetFile(path)
     cycles = pf.read(columns=["cycle"]).column(0).to_numpy()
     out = {}
     for name in STATISTICS:
