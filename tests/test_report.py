@@ -10,7 +10,7 @@ import pytest
 
 from fatigue_bench.campaign.inputs import apply_checked, load_checked
 from fatigue_bench.campaign.session import new_run
-from fatigue_bench.outputs.report import build_comparison, build_report
+from fatigue_bench.outputs.report import build_comparison, build_report, load_run
 from fatigue_bench.sim.simulated import SimulatedBench
 
 from .test_profiles import run_cli
@@ -62,8 +62,13 @@ def test_report_is_self_contained_and_names_only_existing_figures(run_dir):
     assert len(imgs) == len(figures)
     # the verdict comes first, then the summary against limits and paper
     assert page.index("class='verdict") < page.index("Summary against the acceptance")
-    for cyc in (1, 4):  # first and last
-        assert f"Cycle {cyc} (" in page
+    # the paper's figures of the worst cycle; the first and the last beside it, compared
+    worst = load_run(run_dir).summary.worst.cycle
+    assert f"Cycle {worst} (" in page and "the paper's figures" in page
+    assert {f"cycle-{worst}-{k}" for k in ("tracking", "errors", "control")} <= set(paths)
+    assert "cycles-compared" in paths and "The report's cycles compared" in page
+    for named in ("1 (first", "4 (last"):
+        assert named in page
     assert "Resolved profile" in page and "Provenance" in page
     md = paths["summary"].read_text()
     assert md.startswith("## fatigue-bench: smoke") and "| pos_mae_mm (mm) |" in md

@@ -1,5 +1,6 @@
-"""Figures of a run: the campaign's trends and distributions, and what every figure shares
-(the style, saving); the paper's three figures of a cycle are in :mod:`.cycle_plots`.
+"""Figures of a run: the campaign's trends, and what every figure shares
+(the style, saving); the paper's three figures of a cycle are in :mod:`.cycle_plots`, the
+report's cycles compared in :mod:`.cycle_compare`.
 
 matplotlib is imported here only, with the Agg backend (no display needed), and
 never inside the hot loop: every figure is drawn from the stored traces and tables.
@@ -50,20 +51,33 @@ def _plt():
     return plt
 
 
-def _save(fig, path: Path, top: float = 1.0) -> Path:
-    """Lay ``fig`` out (below ``top``, a share of its height: room for a figure legend),
-    write it and close it."""
+def _save(fig, path: Path, top: float = 1.0, laid_out: bool = False) -> Path:
+    """Lay ``fig`` out (below ``top``, a share of its height: room for a figure legend;
+    ``laid_out``: its margins are set already, :func:`_grid_margins`), write it and close it."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
-    # tight_layout leaves a placeholder layout engine behind, and savefig then draws the
-    # whole figure once more "for the layout" (its ticks and texts are most of a figure's
-    # cost): the layout is done, so no engine
-    fig.set_layout_engine(None)
+    if not laid_out:
+        fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
+        # tight_layout leaves a placeholder layout engine behind, and savefig then draws
+        # the whole figure once more "for the layout" (its ticks and texts are most of a
+        # figure's cost): the layout is done, so no engine
+        fig.set_layout_engine(None)
     fig.savefig(path, dpi=DPI)
     import matplotlib.pyplot as plt
 
     plt.close(fig)
     return path
+
+
+def _grid_margins(fig, rows: int, title_lines: int) -> None:
+    """Margins in inches for a grid of like panels in ``rows``, each with a title above it
+    and its tick labels at its left, under a suptitle of ``title_lines``: tight_layout
+    would measure every tick label of every panel, twice, more than half of the cost of a
+    figure of twelve panels."""
+    w, h = fig.get_size_inches()
+    top, bottom, gap = 0.3 + 0.19 * title_lines, 0.55, 0.42
+    panel = (h - top - bottom - gap * (rows - 1)) / rows
+    fig.subplots_adjust(left=0.7 / w, right=1.0 - 0.25 / w, bottom=bottom / h, top=1.0 - top / h,
+                        wspace=0.28, hspace=gap / panel)  # fmt: skip
 
 
 #: statistics drawn against the cycle number: every one of the per-cycle table
@@ -175,47 +189,19 @@ def trends_figure(table: pd.DataFrame, limits: dict, path: Path,
     fig.suptitle(
         f"{title or 'Per-cycle statistics against the cycle number'}: {verdict}\n(red "
         "dashes: acceptance limits; crosses: the cycles that break that limit)",
-        y=1.0,
+        y=1.0 - 0.08 / fig.get_size_inches()[1],
     )
-    return _save(fig, path)
-
-
-DISTRIBUTIONS = (
-    "pos_mae_mm",
-    "pos_max_err_mm",
-    "force_mae_n",
-    "force_max_err_n",
-    "load_max_err_n",
-    "impact_speed_mm_s",
-)
-
-
-def distributions_figure(table: pd.DataFrame, limits: dict, path: Path) -> Path:
-    plt = _plt()
-    fig, axes = plt.subplots(2, 3, figsize=(11, 5.2))
-    for ax, name in zip(axes.ravel(), [s for s in DISTRIBUTIONS if s in table], strict=False):
-        val = table[name].to_numpy(dtype=float)
-        val = val[np.isfinite(val)]
-        ax.hist(val, bins=min(40, max(5, len(val) // 5)), color=COLORS["meas"], alpha=0.85)
-        lim = limits.get(name, {})
-        _limit_lines(ax, lim, horizontal=False)
-        ax.set_title(f"{name} ({STATISTICS[name].unit})", loc="left")
-        ax.set_ylabel("cycles")
-        if lim:
-            ax.legend(loc="best", fontsize=7)
-    fig.suptitle("Distributions of the per-cycle errors", y=1.0)
-    return _save(fig, path)
+    _grid_margins(fig, nrow, 2)
+    return _save(fig, path, laid_out=True)
 
 
 def campaign_jobs(table: pd.DataFrame, limits: dict, out_dir: Path) -> dict[str, Job]:
-    """The jobs (:mod:`.drawing`) that draw the campaign's trends and error distributions;
+    """The jobs (:mod:`.drawing`) that draw the campaign's trends;
     ``limits`` maps a statistic to ``{"min": ..., "max": ...}`` (plain dicts)."""
     main, more = trend_groups(table, limits)
     jobs: dict[str, Job] = {
         "trends": (trends_figure, (table, limits, out_dir / "campaign-trends.png", main,
                                    "What the profile judges, and the load on the structure")),
-        "distributions": (distributions_figure,
-                          (table, limits, out_dir / "campaign-distributions.png")),
     }  # fmt: skip
     fatigue = fatigue_group(table, main)
     if fatigue:

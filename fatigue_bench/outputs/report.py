@@ -11,7 +11,7 @@ import html
 from pathlib import Path
 
 from ..spec.statistics import PAPER, STATISTICS, shown
-from . import cycle_plots, plots
+from . import cycle_compare, cycle_plots, plots
 from .comparison import build_comparison
 from .drawing import Job, Progress, draw
 from .page import _fmt, _img, _limit_text, _page
@@ -143,21 +143,34 @@ PROVENANCE = (
 )
 
 
-def _cycle_sections(run: RunData, cycle_figs: dict[int, dict[str, Path]]) -> list[str]:
+def cycle_roles(run: RunData, cycles: list[int]) -> dict[int, str]:
+    """What each of ``cycles`` is to the campaign: first, last, worst (or requested)."""
     worst = run.summary.worst.cycle if run.summary.worst else 0
-    parts = []
-    for c, f in cycle_figs.items():
-        roles = (
-            ("first", c == 1),
-            ("last", c == run.summary.completed_cycles),
-            ("worst", c == worst),
-        )
-        role = " and ".join(r for r, ok in roles if ok) or "requested"
+    out = {}
+    for c in cycles:
+        roles = (("first", c == 1), ("last", c == run.summary.completed_cycles),
+                 ("worst", c == worst))  # fmt: skip
+        out[c] = " and ".join(r for r, ok in roles if ok) or "requested"
+    return out
+
+
+def _cycle_sections(run: RunData, featured: int, figs: dict[str, Path], roles: dict[int, str],
+                    compared: Path | None) -> list[str]:  # fmt: skip
+    """The featured cycle's paper figures, then the report's cycles compared."""
+    c = featured
+    parts = [
+        f"<h2>Cycle {c} ({roles[c]}): the paper's figures</h2>",
+        _img(figs["tracking"], f"Cycle {c}: position and force tracking"),
+        _img(figs["errors"], f"Cycle {c}: tracking errors"),
+        _img(figs["control"], f"Cycle {c}: control signal"),
+    ]
+    if compared is not None:
+        named = ", ".join(f"{n} ({r})" for n, r in roles.items())
         parts += [
-            f"<h2>Cycle {c} ({role})</h2>",
-            _img(f["tracking"], f"Cycle {c}: position and force tracking"),
-            _img(f["errors"], f"Cycle {c}: tracking errors"),
-            _img(f["control"], f"Cycle {c}: control signal"),
+            "<h2>The report's cycles compared</h2>",
+            f"<p>Cycles {html.escape(named)} on the same axes. The paper's three figures of "
+            "any traced cycle: <code>fatigue-bench plot RUN_DIR --cycle N</code>.</p>",
+            _img(compared, "The report's cycles compared: errors and command"),
         ]
     return parts
 
@@ -209,7 +222,6 @@ def _campaign_figures(figs: dict) -> list[str]:
         return ["<p>No cycle was completed: there is nothing to plot.</p>"]
     out = [
         _img(figs["trends"], "What the profile judges, and the load on the structure"),
-        _img(figs["distributions"], "Distributions of the per-cycle errors"),
     ]
     if "fatigue" in figs:
         out.append(_img(figs["fatigue"], "Fatigue quantities per cycle"))
@@ -262,15 +274,21 @@ def build_report(
         jobs |= {f"campaign-{k}": job for k, job in
                  plots.campaign_jobs(run.table, run.limits, fig_dir).items()}  # fmt: skip
     cycles = report_cycles(run)
-    for c in cycles:
-        trace = run.record.trace(c)
-        drawn = cycle_plots.cycle_jobs(trace, c, fig_dir, _u_max(run), run.contact_label)
-        jobs |= {f"cycle-{c}-{k}": job for k, job in drawn.items()}
+    featured, roles = 0, cycle_roles(run, cycles)
+    if cycles:
+        worst = run.summary.worst.cycle if run.summary.worst else 0
+        featured = cycle_compare.featured_cycle(cycles, worst, run.summary.completed_cycles)
+        traces = {c: run.record.trace(c) for c in cycles}
+        drawn = cycle_plots.cycle_jobs(traces[featured], featured, fig_dir, _u_max(run),
+                                       run.contact_label)  # fmt: skip
+        jobs |= {f"cycle-{k}": job for k, job in drawn.items()}
+        if len(cycles) > 1:
+            jobs["compare"] = (cycle_compare.compare_figure, (
+                traces, roles, fig_dir / "cycles-compared.png", _u_max(run)))  # fmt: skip
     jobs |= _fatigue_jobs(run, run_dir, fig_dir, cycles)
     drawn = draw(jobs, progress)  # side by side (drawing.py)
     figs = {k.removeprefix("campaign-"): v for k, v in drawn.items() if k.startswith("campaign-")}
-    kinds = cycle_plots.CYCLE_FIGURES
-    cycle_figs = {c: {k: drawn[f"cycle-{c}-{k}"] for k in kinds} for c in cycles}
+    paper = {k: drawn[f"cycle-{k}"] for k in cycle_plots.CYCLE_FIGURES} if cycles else {}
     title = f"fatigue-bench report: {run.manifest.profile}"
     parts = [
         f"<h1>{html.escape(title)}</h1>",
@@ -285,7 +303,7 @@ def build_report(
         "structure feels.</p>",
         "<h2>The campaign</h2>",
         *_campaign_figures(figs),
-        *_cycle_sections(run, cycle_figs),
+        *(_cycle_sections(run, featured, paper, roles, drawn.get("compare")) if cycles else []),
         _provenance(run.manifest.dump()),
         "<h2>Resolved profile</h2><pre>" + html.escape(run.profile_text) + "</pre>",
     ]
@@ -297,7 +315,8 @@ def build_report(
         "report": report,
         "summary": md,
         **{f"campaign-{k}": v for k, v in figs.items()},
-        **{f"cycle-{c}-{k}": v for c, f in cycle_figs.items() for k, v in f.items()},
+        **{f"cycle-{featured}-{k}": v for k, v in paper.items()},
+        **({"cycles-compared": drawn["compare"]} if "compare" in drawn else {}),
     }
 
 
