@@ -27,10 +27,10 @@ def simulate(
 ) -> None:
     """Open-loop response to a held voltage sequence, from rest, chambers at u = 0 equilibrium."""
     from ..campaign.inputs import load_checked
-    from ..outputs.input_csv import read_voltage_csv
     from ..plant.params import BenchParams
     from ..plant.sensors import SensorParams
     from ..plant.simulate import hold_input, simulate_open_loop
+    from ..profile.input_csv import read_voltage_csv
 
     if out.is_dir():
         raise InputError.single(str(out), "is a directory; give the output CSV file name")

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..profile.errors import InputError, Problem
-from ..profile.yaml_source import read_text
+from .errors import InputError, Problem
+from .yaml_source import read_text
 
 #: the largest voltage sequence read (about three million samples)
 MAX_CSV_BYTES = 64 * 1024 * 1024
