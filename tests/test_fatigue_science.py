@@ -16,10 +16,10 @@ from fatigue_bench.campaign.inputs import apply_checked, load_checked
 from fatigue_bench.campaign.session import new_run, resume_run
 from fatigue_bench.fatigue.counting import RainflowCounter, SNCurve
 from fatigue_bench.fatigue.sn_fit import fit_e739, fit_mle
-from fatigue_bench.measure.statistics import load_cycle, loop_energy
 from fatigue_bench.sim.simulated import SimulatedBench
 
 from .support.cli import cli
+from .support.statistics_reference import load_cycle, loop_energy
 from .test_profiles import run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -394,3 +394,27 @@ def test_an_sn_study_with_a_correction_fits_the_corrected_amplitudes_and_says_so
     assert study.fits[0].exponent == pytest.approx(
         sn_study(table, {"bench": {"structure": {"kind": "specimen"}}}).fits[0].exponent)
     assert study.record()["mean_stress_correction"].startswith("swt")
+
+
+def test_a_cycles_classified_turning_points_compiled_equal_numpys():
+    """The one-pass reduction each cycle's load gets before it is counted, against the
+    numpy steps it replaces: noise, plateaus, runs, loads beyond the classes."""
+    from fatigue_bench.fatigue.counting import class_bounds, class_width, classified, turning_points
+    from fatigue_bench.fatigue.turning import classified_turning_points
+
+    rng = np.random.default_rng(5)
+    low, high = -150.0, 1500.0
+    width = class_width(low, high, 1000)
+    t = np.linspace(0.0, 6.0, 6000)
+    histories = [
+        rng.normal(0.0, 400.0, 3000),
+        np.clip(250.0 * np.sin(t * 4.0), 0.0, None) + rng.normal(0.0, 0.6, t.size),
+        np.repeat(rng.uniform(-300.0, 1800.0, 50), 20),  # plateaus, beyond the classes too
+        np.zeros(10),
+        np.array([3.0]),
+        np.array([]),
+    ]
+    for h in histories:
+        ours = classified_turning_points(h, width, *class_bounds(low, high, width))
+        theirs = turning_points(classified(h, low, high, 1000))
+        assert ours.tolist() == theirs.tolist()

@@ -43,9 +43,8 @@ class CycleLoop:
         """Cycle ``n`` on the bench; its statistics, every column filled once (the record
         of the cycle stays in :attr:`record` until the next one)."""
         extras = self.bench.run_cycle(n, self.controller, self.record)
-        # the statistics read whole signals: a column-major copy makes each contiguous
-        rec = np.asfortranarray(self.record)
-        stats = cycle_statistics(rec, self.controller.reference, self.measuring)
+        rec, ref = self.record, self.controller.reference
+        stats = cycle_statistics(rec, ref, self.measuring)
         stats["cycle"] = n
         ref_cycle = self.profile.campaign.reference_cycle
         if n == ref_cycle:
@@ -55,7 +54,7 @@ class CycleLoop:
         if n >= ref_cycle and math.isfinite(ref_k) and ref_k > 0:
             ratio = stats["stiffness_n_mm"] / ref_k
         stats["stiffness_ratio"] = ratio
-        stats["miner_damage"] = self._count(load_signal(rec, self.measuring))
+        stats["miner_damage"] = self._count(load_signal(rec, self.measuring, ref))
         unknown = set(extras) - set(BY_ORIGIN["bench"])
         if unknown:
             raise ValueError(f"the bench returned statistics it does not own: {sorted(unknown)}")

@@ -55,7 +55,12 @@ def classified(history: np.ndarray, low: float, high: float, classes: int) -> np
     class, with no offset); values beyond ``low`` or ``high`` go to the end classes."""
     width = class_width(low, high, classes)
     k = np.rint(np.asarray(history, dtype=float) / width)
-    return k.clip(np.ceil(low / width - 0.5), np.floor(high / width + 0.5)) * width
+    return k.clip(*class_bounds(low, high, width)) * width
+
+
+def class_bounds(low: float, high: float, width: float) -> tuple[float, float]:
+    """The lowest and highest class (``k`` of the midpoint ``k * width``) of the range."""
+    return float(np.ceil(low / width - 0.5)), float(np.floor(high / width + 0.5))
 
 
 @dataclass
@@ -75,8 +80,12 @@ class RainflowCounter:
         """Count a cycle's load ``history``: the cycles it closes, ``(n, 2)`` from / to."""
         import fatpack
 
-        new = classified(history, self.low, self.high, self.classes)
-        seq = turning_points(np.concatenate([self.residue, turning_points(new)]))
+        from .turning import classified_turning_points
+
+        width = class_width(self.low, self.high, self.classes)
+        new = classified_turning_points(np.ascontiguousarray(history, dtype=float), width,
+                                        *class_bounds(self.low, self.high, width))  # fmt: skip
+        seq = turning_points(np.concatenate([self.residue, new]))
         if seq.size < 4:
             self.residue = seq
             return np.zeros((0, 2))

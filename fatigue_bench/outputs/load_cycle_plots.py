@@ -39,7 +39,7 @@ def load_cycles_figure(trace: pd.DataFrame, cycle: int, run_dir: Path, path: Pat
     fig, (ax, ax2) = plt.subplots(2, 1, figsize=(10, 6.4), gridspec_kw={"height_ratios": [2, 1]})
     t = trace["t_s"].to_numpy()
     ax.plot(t, trace["f_ref_n"], lw=0.9, color="0.55", label="reference tracked")
-    ax.plot(t, load_signal(rec, m), lw=0.8, color="C0", label="load, measured")
+    ax.plot(t, load_signal(rec, m, ref), lw=0.8, color="C0", label="load, measured")
     for level, name in ((target.peaks[0], "target peak"), (target.valleys[0], "target valley")):
         ax.axhline(level + ref.base_n, ls="--", lw=0.8, color="C3", label=name)
     late = ramp_start(rec, ref) - ref.k_switch_force - ref.k_ramp_offset  # re-timed on contact
