@@ -19,7 +19,8 @@ _PACKAGE = Path(__file__).resolve().parent
 
 
 #: the sub-packages that hold compiled (numba) code or what it calls
-COMPILED = ("plant", "control", "references", "campaign", "sim", "link", "emulator")
+COMPILED = ("plant", "control", "references", "campaign", "sim", "link", "emulator", "measure",
+            "fatigue")
 
 
 def source_hash() -> str:
