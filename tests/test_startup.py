@@ -59,15 +59,20 @@ try:
 except SystemExit:
     pass
 print(json.dumps(seen[0]), file=sys.stderr)
+print(json.dumps(sorted(sys.modules)), file=sys.stderr)
 """
 
 
 @pytest.mark.parametrize("profile", ["smoke", "sine"])
 def test_a_run_reaches_its_first_cycle_without_pandas_or_pyarrow(profile, tmp_path):
-    """The tables and traces are written after a cycle: their libraries are imported then."""
+    """The tables and traces are written after a cycle: pyarrow is imported then, and
+    pandas not at all by a run without its report (pyarrow would import it for its
+    arrays and its dataset reader: the store builds and reads tables from buffers)."""
     r = subprocess.run([sys.executable, "-c", FIRST_CYCLE, "run", profile, "--cycles", "1",
                         "--no-report", "--quiet", "--out", str(tmp_path / "run")],
                        capture_output=True, text=True, timeout=300)  # fmt: skip
     assert r.returncode == 0, r.stdout + r.stderr
-    loaded = {m.split(".")[0] for m in json.loads(r.stderr.strip().splitlines()[-1])}
+    first, end = (json.loads(line) for line in r.stderr.strip().splitlines()[-2:])
+    loaded = {m.split(".")[0] for m in first}
     assert not loaded & {"pandas", "pyarrow", "matplotlib", "dask"}, loaded
+    assert "pyarrow" in end and not {m.split(".")[0] for m in end} & {"pandas", "matplotlib"}

@@ -48,16 +48,17 @@ def cycle_violations(stats: dict, limits: dict[str, Limit]) -> list[Violation]:
     ]
 
 
-def verdict(table: pd.DataFrame, limits: dict[str, Limit]) -> dict:
-    """Per limit: how many cycles fail it and which; overall pass/fail.
+def verdict(table: pd.DataFrame | dict[str, np.ndarray], limits: dict[str, Limit]) -> dict:
+    """Per limit: how many cycles fail it and which; overall pass/fail (``table``: the
+    per-cycle table, or its columns ``cycle`` and those judged).
 
     ``judged`` is False when the profile has no acceptance limit: nothing was judged,
     which is not the same as every cycle passing."""
     per_limit = {}
-    failing = np.zeros(len(table), dtype=bool)
-    cycles_all = table["cycle"].to_numpy(dtype=np.int64) if len(table) else np.zeros(0, int)
+    cycles_all = np.asarray(table["cycle"], dtype=np.int64)
+    failing = np.zeros(cycles_all.size, dtype=bool)
     for name, lim in limits.items():
-        col = table[name].to_numpy(dtype=float)
+        col = np.asarray(table[name], dtype=float)
         bad = breaks(name, lim, col)
         failing |= bad
         cycles = cycles_all[bad]

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from ..plant.specimen import failure_reason
 from ..profile.schema import Profile
-from ..store.arrow import arrow
+from ..store.arrow import columns_of
 from ..store.journal import Journal
 from ..store.record import End, Manifest, Summary, Worst
 from ..store.rundir import RunFolder, utc_now
@@ -151,7 +151,7 @@ def finalize(
     try:
         done = journal.write_table(folder.parquet_path)
         columns = ["cycle", *profile.acceptance]
-        table = arrow()[1].read_table(folder.parquet_path, columns=columns).to_pandas()
+        table = columns_of(folder.parquet_path, columns)
         ver = verdict(table, profile.acceptance)
         end, status, reason = _ending(journal, profile, planned, done, status, reason)
         if status == COMPLETED and not ver["passed"]:

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from . import csv_mirror
-from .arrow import arrow
+from .arrow import arrow, table_of
 from .files import atomic_writer, fsync_dir, not_a_link, open_append, truncate
 from .journal_records import (
     COLUMNS,
@@ -322,11 +322,5 @@ class Journal:
 
 
 def _table(rows: np.ndarray):
-    pa, schema = arrow()[0], _schema()
-    arrays = [
-        pa.array(
-            rows[:, i].astype(np.int64) if c == "cycle" else rows[:, i], type=schema.field(c).type
-        )
-        for i, c in enumerate(COLUMNS)
-    ]
-    return pa.Table.from_arrays(arrays, schema=schema)
+    return table_of({c: rows[:, i].astype(np.int64) if c == "cycle" else rows[:, i]
+                     for i, c in enumerate(COLUMNS)})  # fmt: skip

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..profile.errors import InputError
 from . import record as R
-from .arrow import arrow
+from .arrow import arrow, table_of
 from .files import (
     FolderLock,
     atomic_writer,
@@ -218,9 +218,8 @@ class RunFolder:
 
     def write_trace_named(self, stem: str, columns: dict[str, np.ndarray]) -> Path:
         path = self.traces / f"{stem}.parquet"
-        pa, pq = arrow()
         with atomic_writer(path, fsync=False) as f:
-            pq.write_table(pa.table(columns), f, compression="zstd")
+            arrow()[1].write_table(table_of(columns), f, compression="zstd")
         return path
 
     def write_live(self, cycle: int, columns: dict[str, np.ndarray]) -> Path:

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..spec.statistics import STATISTICS
-from .arrow import arrow
+from .arrow import arrow, column_of
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -73,11 +73,11 @@ def aggregates_of_file(path: Path, limits: dict | None = None) -> dict:
     """:func:`aggregates` of a cycles.parquet, read one column at a time."""
     limits = limits or {}
     pf = arrow()[1].ParquetFile(path)
-    cycles = pf.read(columns=["cycle"]).column(0).to_numpy()
+    cycles = column_of(pf.read(columns=["cycle"]), "cycle")
     out = {}
     for name in STATISTICS:
         if name == "cycle" or name not in pf.schema_arrow.names:
             continue
-        col = pf.read(columns=[name]).column(0).to_numpy().astype(float)
+        col = column_of(pf.read(columns=[name]), name).astype(float)
         out[name] = column_aggregates(name, col, cycles, limits.get(name))
     return out
