@@ -113,7 +113,7 @@ def test_a_driver_that_raises_or_blocks_ends_the_run_safe_with_the_data_kept(
 ):
     env = {"PYTHONPATH": str(site)}
     out = tmp_path / "run"
-    # the homing move and one cycle (5,400 samples) pass; the second cycle breaks
+    # the homing move and one cycle (3,500 samples) pass; the second or third breaks
     r = cli("run", LINK, "--cycles", "3", "--plant", f"faulty:{how}:9000:{plant}", "--out",
             str(out), "--no-report", env=env)  # fmt: skip
     assert r.returncode == 3, r.stdout + r.stderr

@@ -44,7 +44,7 @@ def a_job(ctl, rows=None, take_state=True):
 
 
 def test_a_job_is_assembled_from_its_chunks_in_any_order_and_checked(ctl):
-    job = a_job(ctl, ctl.refs)  # a whole cycle: 4300 rows
+    job = a_job(ctl, ctl.refs)  # a whole cycle: 3500 rows
     link = P.Link(None)
     frames = job.frames(link, 7, 3)
     assert len(frames) == -(-job.words.size // P.JOB_WORDS) and len(frames[0]) < 1472

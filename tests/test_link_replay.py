@@ -88,8 +88,12 @@ def _sessions(records, key: bytes) -> dict[int, P.Link]:
 def test_keyed_device_executed_campaigns_complete_with_everything_replayed(tmp_path):
     env = ENV_KEY
     # every datagram passes through the attacker, a Python process a loaded machine stalls
-    # now and then: the watchdog at 500 periods, as for every test not about it
-    with _attacked(tmp_path, "--watchdog-periods", "500") as (plant, proxy, port, log):
+    # now and then: the watchdog at 500 periods, as for every test not about it, and the
+    # device-executed session's own watchdog, the heartbeat's, too (at its 100 periods a
+    # stalled proxy tripped it once in a full suite on a loaded machine)
+    with _attacked(tmp_path, "--watchdog-periods", "500", "--heartbeat-periods", "500") as (
+        plant, proxy, port, log
+    ):
         for name in ("first", "second"):  # the second session meets the first's replays too
             r = cli("run", LINK, "--plant", plant, "--cycles", "2", "--out",
                     str(tmp_path / name), "--no-report", env=env)  # fmt: skip

@@ -105,12 +105,14 @@ def run(
         from ..sim.aside import compile_aside
 
         compile_aside()
-    from .run_flow import draw_report, open_session, run_session, write_junit_for
+    from .run_flow import draw_report, open_session, preload_report, run_session, write_junit_for
 
     command = shlex.join(["fatigue-bench", *sys.argv[1:]])
     session, prof = open_session(
         profile, cycles, out, seed, resume, plant, settings, command, identify
     )
+    if prof.outputs.report and not no_report:
+        preload_report()
     old = {
         s: signal.signal(s, lambda *_: _STOP.update(flag=True))
         for s in (signal.SIGINT, signal.SIGTERM)

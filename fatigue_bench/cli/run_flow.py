@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 
 from rich.markup import escape
@@ -85,12 +86,41 @@ def run_session(session: Session, prof: Profile, quiet: bool, should_stop):
     return outcome
 
 
+def preload_report() -> threading.Thread:
+    """The report's libraries (pandas, matplotlib, about a second) imported on a thread
+    while the campaign runs: the cycle kernel releases the GIL (``sim/kernel.py``), so on
+    a second core they are there when the last cycle ends. A failure here is left for
+    the report itself to meet and say. The thread is not a daemon: the interpreter waits
+    for it before it exits, never finalizing in the middle of an import."""
+
+    def load() -> None:
+        try:
+            from ..outputs import report  # noqa: F401
+            from ..outputs.plots import _plt
+
+            _plt()
+        except Exception:  # noqa: BLE001,S110  (draw_report imports them again, and says)
+            pass
+
+    thread = threading.Thread(target=load, name="preload-report")
+    thread.start()
+    _PRELOAD["thread"] = thread
+    return thread
+
+
+#: the thread of :func:`preload_report`, joined before the report forks its workers
+_PRELOAD: dict[str, threading.Thread | None] = {"thread": None}
+
+
 def draw_report(folder: Path, interrupted: bool = False) -> None:
     import typer
 
     again = " again" if interrupted else ""
     try:  # the line first, inside: a Ctrl-C the moment it shows still skips the report cleanly
         err_console.print(f"  drawing the report (Ctrl-C{again} to skip it)", highlight=False)
+        preload, _PRELOAD["thread"] = _PRELOAD["thread"], None
+        if preload is not None:  # a fork while it imports would copy a held import lock
+            preload.join()
         from ..outputs.report import build_report
 
         said: list[str] = []

@@ -25,9 +25,10 @@ from .aside import take_aside
 ASIDE_TIMEOUT_S = 120.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def run_cycle(x, st, p, s, c, p_nom, refs, noise, dt, substeps, rec) -> None:
-    """Run one cycle in place on ``x`` (plant) and ``st`` (controller), filling ``rec``.
+    """Run one cycle in place on ``x`` (plant) and ``st`` (controller), filling ``rec``
+    (without the GIL: a thread of the process may import meanwhile, ``run_flow.preload_report``).
 
     Parameters
     ----------
