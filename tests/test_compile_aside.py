@@ -18,7 +18,7 @@ import fatigue_bench.sim.aside as aside
 import fatigue_bench.sim.kernel as kernel
 from fatigue_bench.campaign.inputs import load_checked
 from fatigue_bench.campaign.loop import CycleLoop
-from fatigue_bench.plant.sensors import N_MEAS
+from fatigue_bench.plant.sensors import noise_generator
 from fatigue_bench.sim.simulated import SimulatedBench
 
 COLD = """
@@ -47,10 +47,10 @@ def _args(prof_name: str = "smoke"):
     prof = load_checked(prof_name)
     loop = CycleLoop(prof, SimulatedBench(prof))
     c, ref = loop.controller, loop.controller.reference
-    noise = np.zeros((ref.n, N_MEAS))
+    rng = noise_generator(prof.campaign.seed, 1)
     rec = np.zeros_like(loop.record)
     x = loop.bench.x.copy()
-    return (x, c.st.copy(), loop.bench._p, loop.bench._s, c.c, c.p_nom, c.refs, noise, ref.dt,
+    return (x, c.st.copy(), loop.bench._p, loop.bench._s, c.c, c.p_nom, c.refs, rng, ref.dt,
             prof.control.substeps, rec)  # fmt: skip
 
 

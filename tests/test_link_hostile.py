@@ -46,14 +46,19 @@ def ctl():
     return assembly.controller(load_checked(LINK))
 
 
-def a_job(ctl, n=50):
+def a_job(ctl, n=50, rows=None):
     limits = limit_values(load_checked(LINK).safety)
-    return Job(limits, ctl.c, ctl.p_nom, ctl.st, ctl.refs[:n], True)
+    rows = ctl.refs[:n] if rows is None else rows
+    return Job(limits, ctl.c, ctl.p_nom, ctl.st, rows, True)
 
 
 def running(ctl, heartbeat=100):
+    """A device running a job of 5000 periods at rest: the first row of the cycle held,
+    so that the fixed measurement ``MEAS`` never strays from the reference (the job would
+    stop on its own following-error limit once the cycle's move began)."""
     d = Device(heartbeat=heartbeat, key=KEY)
-    assert d.load(a_job(ctl, 5000)).payload == (READY, 0)
+    rest = np.repeat(ctl.refs[:1], 5000, axis=0)
+    assert d.load(a_job(ctl, rows=rest)).payload == (READY, 0)
     d.beat()
     return d
 

@@ -75,10 +75,16 @@ class SensorParams:
         )
 
 
+def noise_generator(seed: int, cycle: int) -> np.random.Generator:
+    """The generator of cycle ``cycle``'s sensor noise: standard normal draws, ``N_MEAS``
+    a sample in the order of the readings (the cycle kernel draws them one sample at a
+    time, compiled; numba's PCG64 gives the very numbers numpy's does)."""
+    return np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, cycle])))
+
+
 def noise_stream(seed: int, cycle: int, n_samples: int) -> np.ndarray:
-    """Standard normal draws for one cycle, shape (n_samples, N_MEAS)."""
-    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([seed, cycle])))
-    return rng.standard_normal((n_samples, N_MEAS))
+    """The same draws as an array, shape (n_samples, N_MEAS)."""
+    return noise_generator(seed, cycle).standard_normal((n_samples, N_MEAS))
 
 
 @njit(cache=True, forceinline=True)

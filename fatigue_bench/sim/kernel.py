@@ -26,7 +26,7 @@ ASIDE_TIMEOUT_S = 120.0
 
 
 @njit(cache=True, nogil=True)
-def run_cycle(x, st, p, s, c, p_nom, refs, noise, dt, substeps, rec) -> None:
+def run_cycle(x, st, p, s, c, p_nom, refs, rng, dt, substeps, rec) -> None:
     """Run one cycle in place on ``x`` (plant) and ``st`` (controller), filling ``rec``
     (without the GIL: a thread of the process may import meanwhile, ``run_flow.preload_report``).
 
@@ -37,12 +37,15 @@ def run_cycle(x, st, p, s, c, p_nom, refs, noise, dt, substeps, rec) -> None:
     p, s, c : plant, sensor and controller constants
     p_nom : the nominal plant parameters the controller's model uses
     refs : ndarray, shape (n, REF.size), references and scheduled gains
-    noise : ndarray, shape (n, N_MEAS), standard normal draws of this cycle
+    rng : the cycle's noise generator (``sensors.noise_generator``), ``N_MEAS`` standard
+        normal draws a sample, drawn here
     rec : ndarray, shape (n, REC.size), output
     """
-    meas = np.zeros(N_MEAS)
+    meas, noise = np.zeros(N_MEAS), np.empty(N_MEAS)
     for k in range(refs.shape[0]):
-        measure(x, p, s, noise[k], meas)
+        for j in range(N_MEAS):
+            noise[j] = rng.standard_normal()
+        measure(x, p, s, noise, meas)
         u = controller_step(st, meas, refs[k], c, p_nom)
         row = rec[k]
         record_truth(row, x, p)

@@ -17,7 +17,7 @@ from ..campaign.backend import Bench
 from ..control.controller import Controller
 from ..control.record import K
 from ..plant.params import N_STATE, P_KS
-from ..plant.sensors import noise_stream
+from ..plant.sensors import noise_generator
 from ..plant.simulate import held_state
 from ..profile.schema import Profile
 from .aside import compile_aside
@@ -76,7 +76,7 @@ class SimulatedBench(Bench):
     # --- a cycle -----------------------------------------------------------------
     def run_cycle(self, cycle: int, controller: Controller, record: np.ndarray) -> dict:
         ref = controller.reference
-        noise = noise_stream(self.profile.campaign.seed, cycle, ref.n)
+        rng = noise_generator(self.profile.campaign.seed, cycle)
         args = (
             self.x,
             controller.st,
@@ -85,7 +85,7 @@ class SimulatedBench(Bench):
             controller.c,
             controller.p_nom,
             controller.refs,
-            noise,
+            rng,
             ref.dt,
             self.profile.control.substeps,
             record,
