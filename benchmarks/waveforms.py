@@ -10,9 +10,11 @@ simulated bench, at each frequency with and without the peak-valley compensation
 
 The highest frequency where the compensated test settles within 10 load cycles and
 holds is printed with the goal. `--long N` runs N load cycles at that frequency (the
-goal: 10,000 held within 1 %). Goals this code does not reach yet (block programmes,
-variable-amplitude histories, a test of 10^6 load cycles in contact) are printed as
-such.
+goal: 10,000 held within 1 %). The bundled `blocks` programme (250-25 N and 150-15 N,
+five load cycles each, twice per approach) gives each block's worst peak and valley from
+its fifth load cycle on (`--blocks N` approaches, at each of `--block-hz`). Goals this
+code does not reach yet (variable-amplitude histories, a test of 10^6 load cycles in
+contact) are printed as such.
 
     python benchmarks/waveforms.py                 # 0.5-5 Hz, 60 load cycles each
     python benchmarks/waveforms.py --long 10000    # and 10,000 at the best frequency
@@ -37,7 +39,7 @@ fatigue_bench.configure_cache()
 from fatigue_bench.campaign import assembly  # noqa: E402
 from fatigue_bench.campaign.inputs import apply_checked, load_checked  # noqa: E402
 from fatigue_bench.control.record import REC  # noqa: E402
-from fatigue_bench.measure.load_cycles import errors_pct  # noqa: E402
+from fatigue_bench.measure.load_cycles import errors_pct, settled  # noqa: E402
 from fatigue_bench.measure.statistics import measured_load_cycles  # noqa: E402
 from fatigue_bench.sim.simulated import SimulatedBench  # noqa: E402
 
@@ -95,11 +97,65 @@ def sweep(load_cycles: int) -> float | None:
     return best
 
 
+def block_misses(approaches: int, frequency_hz: float) -> dict:
+    """Per block of the bundled `blocks` programme: every peak's and valley's miss (% of
+    the block's range) over ``approaches`` approaches, all and from its fifth load cycle."""
+    prof = apply_checked(load_checked("blocks"), {
+        "references.force.waveform.frequency_hz": frequency_hz}, "benchmark")  # fmt: skip
+    ctl, bench = assembly.controller(prof), SimulatedBench(prof)
+    m = assembly.measuring(prof, True)
+    tg = m.targets
+    late_p, late_v = settled(tg)
+    peak_block = np.r_[-1, tg.block]  # peak i ends load cycle i - 1; peak 0: the hold's
+    out = {b: {"peaks": [], "peaks_settled": [], "valleys": [], "valleys_settled": []}
+           for b in range(tg.n_blocks)}  # fmt: skip
+    for cycle in range(1, approaches + 1):
+        rec = np.zeros((ctl.reference.n, REC.size))
+        bench.run_cycle(cycle, ctl, rec)
+        e_p, e_v = errors_pct(*measured_load_cycles(rec, ctl.reference, m), tg)
+        for b, o in out.items():
+            o["peaks"] += list(np.abs(e_p[peak_block == b]))
+            o["peaks_settled"] += list(np.abs(e_p[(peak_block == b) & late_p]))
+            o["valleys"] += list(np.abs(e_v[tg.block == b]))
+            o["valleys_settled"] += list(np.abs(e_v[(tg.block == b) & late_v]))
+    levels = {b: (tg.peaks[1:][tg.block == b][0], tg.valleys[tg.block == b][0]) for b in out}
+    return {"levels": levels, "misses": {b: {k: np.array(v) for k, v in o.items()}
+                                         for b, o in out.items()}}  # fmt: skip
+
+
+def blocks(approaches: int, frequencies: list[float]) -> None:
+    print(f"block programme `blocks` (5 load cycles at each level, twice per approach), "
+          f"{approaches} approaches; misses in % of each block's range")  # fmt: skip
+    print(f"  {'f (Hz)':>6}  {'block':>12}  {'peaks: all':>10}  {'from 5th':>8}  "
+          f"{'beyond 1 %':>10}  {'valleys: all':>12}  {'from 5th':>8}")  # fmt: skip
+    verdicts = []
+    for f in frequencies:
+        r = block_misses(approaches, f)
+        ok = True
+        for b, o in r["misses"].items():
+            hi, lo = r["levels"][b]
+            late = o["peaks_settled"]
+            ok &= bool(late.max() <= TOLERANCE_PCT)
+            print(f"  {f:>6g}  {f'{hi:g}-{lo:g} N':>12}  {o['peaks'].max():>9.2f}%  "
+                  f"{late.max():>7.2f}%  {np.mean(late > TOLERANCE_PCT):>9.1%}  "
+                  f"{o['valleys'].max():>11.2f}%  {o['valleys_settled'].max():>7.2f}%")  # fmt: skip
+        verdicts.append((f, ok))
+    held = [f for f, ok in verdicts if ok]
+    print("goal: a two-level block programme, each block's peaks within 1 % from its fifth "
+          "load cycle: " + (f"met at {', '.join(f'{f:g}' for f in held)} Hz" if held else "MISSED")
+          + ("" if len(held) == len(verdicts) else
+             f" (missed at {', '.join(f'{f:g}' for f, ok in verdicts if not ok)} Hz)"))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cycles", type=int, default=60, help="load cycles at each frequency")
     ap.add_argument("--long", type=int, default=0, help="load cycles at the best frequency")
+    ap.add_argument("--blocks", type=int, default=10, help="approaches of the block programme")
+    ap.add_argument("--block-hz", type=float, nargs="+", default=[1.0, 2.0],
+                    help="the block programme's frequencies")  # fmt: skip
     args = ap.parse_args()
+    blocks(args.blocks, args.block_hz)
     best = sweep(args.cycles)
     print(f"goal: within 1 % after at most {SETTLE_GOAL} load cycles of compensation: "
           + (f"holds up to {best:g} Hz on this card" if best else "held at no frequency"))
@@ -112,8 +168,7 @@ def main() -> None:
               f"{', '.join(str(k + 1) for k in beyond[:12])}), the 99.9th percentile "
               f"{np.percentile(miss, 99.9):.2f} %, median {np.median(miss):.2f} %; "
               f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
-    for goal in ("a two-level block programme: each block's peaks within 1 % from its fifth "
-                 "load cycle", "a variable-amplitude history of 10,000 turning points: "
+    for goal in ("a variable-amplitude history of 10,000 turning points: "
                  "rainflow damage (m = 5) of the measured load within 2 % of the commanded",
                  "10^6 load cycles in contact: the journal flat in memory and resume time"):
         print(f"goal: {goal}: not built yet")

@@ -9,7 +9,7 @@ import yaml
 
 from fatigue_bench.campaign.inputs import load_checked as load_profile
 from fatigue_bench.cli.app import main
-from fatigue_bench.outputs.profile_reference import END, START, profile_reference_markdown
+from fatigue_bench.cli.profile_reference import END, START, profile_reference_markdown
 from fatigue_bench.profile import InputError, bundled_profiles, dump_profile
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -79,7 +79,7 @@ def test_readme_profile_reference_is_current():
     generated = text[text.index(START) : text.index(END) + len(END)]
     assert generated == profile_reference_markdown(), (
         "docs/profile-reference.md is stale: run "
-        "python -m fatigue_bench.outputs.profile_reference docs/profile-reference.md"
+        "python -m fatigue_bench.cli.profile_reference docs/profile-reference.md"
     )
 
 

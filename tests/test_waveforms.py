@@ -142,3 +142,91 @@ def test_validate_says_when_the_load_cycles_cannot_be_compensated(capsys):
     assert "10 sine load cycles at 1 Hz down to 25 N" in out
     code, out = run_cli(["validate", "sine"], capsys)
     assert code == 0 and "uncompensated" not in out
+
+
+def test_a_block_programme_draws_each_block_at_its_levels_and_changes_them_continuously():
+    from fatigue_bench.references.cycle import load_cycles_of
+
+    prof = load_checked(str(DATA / "blocks.yaml"))
+    target = load_cycles_of(prof.references.force)
+    assert target.n == 12 and target.block.tolist() == [0, 0, 0, 1, 1, 1] * 2
+    assert target.index_in_block().tolist() == [0, 1, 2] * 4
+    # load cycle i ends at its block's peak; peak 0 is the plateau, the first block's
+    assert target.peaks.tolist() == [250.0] * 4 + [150.0] * 3 + [250.0] * 3 + [150.0] * 3
+    assert target.valleys.tolist() == [25.0] * 3 + [15.0] * 3 + [25.0] * 3 + [15.0] * 3
+    t = np.linspace(0.0, target.duration_s, 60001)
+    f = load_cycles(t, "sine", 2.0, target.peaks, target.valleys)
+    assert np.max(np.abs(np.diff(f))) < 0.15  # continuous (the 2 Hz sine moves 0.141 N a step)
+    k = lambda s: int(round(s / target.duration_s * 60000))  # noqa: E731
+    assert f[k(1.75)] == pytest.approx(15.0) and f[k(2.0)] == pytest.approx(150.0)
+    assert f[k(3.5)] == pytest.approx(250.0) and f[k(3.25)] == pytest.approx(25.0)
+
+
+def test_the_compiled_load_phase_follows_the_programme_and_corrects_each_block_apart():
+    """The step's load phase (``load_phase_reference``) is the references' programme, and
+    the compensation moves the peak and valley of the block whose window closed only."""
+    from fatigue_bench.control.layout import BLOCKS, C, S
+    from fatigue_bench.control.load_law import block_of, load_phase_reference
+    from fatigue_bench.control.step import new_state
+    from fatigue_bench.references.cycle import load_cycles_of
+
+    prof = load_checked(str(DATA / "blocks.yaml"))
+    ctl = assembly.controller(prof)
+    c, st = ctl.c, new_state()
+    assert [block_of(c, float(i)) for i in range(13)] == [0, 0, 0, 1, 1, 1] * 2 + [0]
+    st[S.f_start] = c[C.pf_base]
+    target = load_cycles_of(prof.references.force)
+    j0 = c[C.pf_up] + c[C.pf_hold]
+    js = j0 + np.arange(0, int(12 * c[C.pf_period]) + 1)
+    ours = np.array([load_phase_reference(st, c, j)[0] for j in js]) - c[C.pf_base]
+    theirs = load_cycles(np.arange(js.size) * c[C.dt], "sine", 2.0, target.peaks,
+                         target.valleys)  # fmt: skip
+    np.testing.assert_allclose(ours, theirs, atol=1e-9)
+    # a correction of block 1's peak moves its peaks and nothing of block 0
+    st[S.w_dpeak + 1] = 3.0
+    moved = np.array([load_phase_reference(st, c, j)[0] for j in js]) - c[C.pf_base] - ours
+    period = int(c[C.pf_period])
+    # (peak i ends load cycle i - 1: peaks 4-6 and 10-12 are block 1's)
+    for i, by in ((3, 0.0), (4, 3.0), (6, 3.0), (7, 0.0), (9, 0.0), (10, 3.0), (12, 3.0)):
+        assert moved[i * period] == pytest.approx(by), i
+    assert moved[int(7.5 * period)] == 0.0 and moved[int(4.5 * period)] == 0.0  # valleys
+    assert BLOCKS == 8 and st.size == len(new_state())
+
+
+def test_a_block_programme_meets_each_blocks_peaks_once_settled(tmp_path):
+    prof, table, out = _run(tmp_path, "blocks", 2)
+    assert out.status == "completed", out.reason
+    assert (table.peak_settled_err_pct < 1.0).all() and (table.valley_settled_err_pct < 1.5).all()
+    # the settled misses leave out each block's first four: never larger than all of them
+    assert (table.peak_settled_err_pct <= table.peak_err_pct).all()
+    import json
+
+    record = json.loads((out.folder / "summary.json").read_text())["test_record"]
+    assert record["load_cycles"] == 40
+    assert "a programme of 2 blocks (5 at 250-25 N, 5 at 150-15 N), run 2 times" in (
+        record["waveform"])
+
+
+@pytest.mark.parametrize(
+    "waveform, said",
+    [
+        ("{frequency_hz: 1, cycles: 2, r_ratio: 0.1, blocks: [{cycles: 2, max_n: 250, "
+         "r_ratio: 0.1}]}", "take out cycles, r_ratio"),
+        ("{frequency_hz: 1, blocks: [{cycles: 2, max_n: 200, r_ratio: 0.1}]}",
+         "starts at its first block's peak (200 N)"),
+        ("{frequency_hz: 1, blocks: [{cycles: 2, max_n: 250}]}", "give the valley one way"),
+        ("{frequency_hz: 1, blocks: [{cycles: 2, r_ratio: 0.1}]}", "give the block's peak"),
+        ("{frequency_hz: 1, blocks: [{cycles: 2, max_n: 250, min_n: 260}]}", "below its peak"),
+        ("{frequency_hz: 1, cycles: 2, r_ratio: 0.1, repeat: 2}", "repeat is a block"),
+        ("{frequency_hz: 1, blocks: [" + ", ".join(["{cycles: 1, max_n: 250, r_ratio: 0}"] * 9)
+         + "]}", "at most 8 items"),
+    ],
+)
+def test_a_block_programme_said_wrong_is_refused(tmp_path, capsys, waveform, said):
+    from .test_profiles import run_cli
+
+    prof = tmp_path / "b.yaml"
+    prof.write_text(f"extends: specimen\nname: b\nreferences:\n  force:\n"
+                    f"    waveform: {waveform}\n")  # fmt: skip
+    code, out = run_cli(["validate", str(prof)], capsys)
+    assert code == 2 and said in out and str(prof) in out, out

@@ -4,7 +4,7 @@
 #ifndef FB_LAYOUT_H
 #define FB_LAYOUT_H
 
-/* controller_constants/v1/149/37a0286fd79a */
+/* controller_constants/v1/181/5b8ce622ee3c */
 enum {
     C_dt = 0,
     C_w2 = 1,
@@ -59,15 +59,19 @@ enum {
     C_pf_wave = 141,
     C_pf_period = 142,
     C_pf_cycles = 143,
-    C_pf_valley = 144,
-    C_pf_edge = 145,
-    C_pf_gain = 146,
-    C_pf_limit = 147,
-    C_pf_alpha = 148,
-    C_SIZE = 149
+    C_pf_edge = 144,
+    C_pf_blocks = 145,
+    C_pf_round = 146,
+    C_pb_cycles = 147, /* 8 words */
+    C_pb_peak = 155, /* 8 words */
+    C_pb_valley = 163, /* 8 words */
+    C_pb_limit = 171, /* 8 words */
+    C_pf_gain = 179,
+    C_pf_alpha = 180,
+    C_SIZE = 181
 };
 
-/* controller_state/v1/31/34a03a88fd8b */
+/* controller_state/v1/45/44993a9f0026 */
 enum {
     S_y_hat = 0,
     S_v_hat = 1,
@@ -98,9 +102,9 @@ enum {
     S_w_half = 26,
     S_w_extreme = 27,
     S_w_load = 28,
-    S_w_dpeak = 29,
-    S_w_dvalley = 30,
-    S_SIZE = 31
+    S_w_dpeak = 29, /* 8 words */
+    S_w_dvalley = 37, /* 8 words */
+    S_SIZE = 45
 };
 
 /* reference_row/v1/14/dd6e03cd6bd6 */
@@ -182,7 +186,7 @@ enum {
     L_SIZE = 5
 };
 
-#define FB_LAYOUT_ID 1473690046
+#define FB_LAYOUT_ID 2928275892u
 #define FB_FORCE_TABLE 21
 #define FB_MODE_POSITION 0.0
 #define FB_MODE_FORCE 1.0
@@ -245,7 +249,7 @@ enum {
 #define FB_SIZE_CHALLENGE 40
 #define FB_SIZE_HEARTBEAT 28
 #define FB_HISTORY 65536
-#define FB_MAX_ROWS 299577
+#define FB_MAX_ROWS 299574
 #define FB_TAKE_STATE 1
 #define FB_READY 0
 #define FB_INCOMPLETE 1

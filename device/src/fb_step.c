@@ -295,13 +295,30 @@ static void wave_shape(double kind, double phase, double edge, double *s, double
     }
 }
 
+/* control/load_law.py:block_of */
+static int block_of(const double *c, double i) {
+    double r = fmod(i, c[C_pf_round]);
+    int n = (int)c[C_pf_blocks], b;
+    for (b = 0; b < n - 1; b++) {
+        r -= c[C_pb_cycles + b];
+        if (r < 0.0) return b;
+    }
+    return n - 1;
+}
+
+static double commanded_peak(const double *st, const double *c, int b) {
+    return c[C_pf_base] + c[C_pb_peak + b] + st[S_w_dpeak + b];
+}
+
 static void load_phase_reference(const double *st, const double *c, double j, double *f_d,
                                  double *fdot) {
     double dt = c[C_dt];
-    double base = c[C_pf_base], top = c[C_pf_base] + c[C_pf_plateau] + st[S_w_dpeak];
+    double base = c[C_pf_base];
     double up = c[C_pf_up], hold = c[C_pf_hold], down = c[C_pf_down];
+    double top = c[C_pf_wave] > 0.0 ? commanded_peak(st, c, 0) : base + c[C_pf_plateau];
     double f0 = st[S_f_start];
-    double period, x, s, ds, valley;
+    double period, n, x, i, s, ds, valley, hi;
+    int b, last;
     if (j <= up) {
         *f_d = f0 + (top - f0) * j / up;
         *fdot = (top - f0) / (up * dt);
@@ -315,15 +332,24 @@ static void load_phase_reference(const double *st, const double *c, double j, do
     j -= up + hold;
     if (c[C_pf_wave] > 0.0) {
         period = c[C_pf_period];
-        if (j <= c[C_pf_cycles] * period) {
+        n = c[C_pf_cycles];
+        last = block_of(c, n - 1.0);
+        if (j <= n * period) {
             x = j / period;
-            wave_shape(c[C_pf_wave], x - floor(x), c[C_pf_edge], &s, &ds);
-            valley = base + c[C_pf_valley] + st[S_w_dvalley];
-            *f_d = valley + (top - valley) * s;
-            *fdot = (top - valley) * ds / (period * dt);
+            i = floor(x);
+            wave_shape(c[C_pf_wave], x - i, c[C_pf_edge], &s, &ds);
+            b = block_of(c, py_min(i, n - 1.0));
+            valley = base + c[C_pb_valley + b] + st[S_w_dvalley + b];
+            if (x - i < 0.5) /* down from the peak before (at i = n: the last peak itself) */
+                hi = i >= 1.0 ? commanded_peak(st, c, block_of(c, i - 1.0)) : top;
+            else
+                hi = commanded_peak(st, c, b);
+            *f_d = valley + (hi - valley) * s;
+            *fdot = (hi - valley) * ds / (period * dt);
             return;
         }
-        j -= c[C_pf_cycles] * period;
+        j -= n * period;
+        top = commanded_peak(st, c, last);
     }
     if (j <= down) {
         *f_d = top - (top - base) * j / down;
@@ -337,6 +363,7 @@ static void load_phase_reference(const double *st, const double *c, double j, do
 /* compensate */
 static void compensate(double *st, const double *meas, const double *c, double j) {
     double x, load, window, last, e, d;
+    int b;
     if (j == 0.0) {
         st[S_w_half] = -1.0;
         st[S_w_load] = meas[M_load] - c[C_pf_base];
@@ -354,12 +381,14 @@ static void compensate(double *st, const double *meas, const double *c, double j
         return;
     }
     e = st[S_w_extreme];
-    if (e == e && last >= 2.0 && fmod(last, 2.0) == 0.0) {
-        d = st[S_w_dpeak] + c[C_pf_gain] * (c[C_pf_plateau] - e);
-        st[S_w_dpeak] = py_min(py_max(d, -c[C_pf_limit]), c[C_pf_limit]);
+    if (e == e && last >= 2.0 && fmod(last, 2.0) == 0.0) { /* peak i ends load cycle i - 1 */
+        b = block_of(c, last / 2.0 - 1.0);
+        d = st[S_w_dpeak + b] + c[C_pf_gain] * (c[C_pb_peak + b] - e);
+        st[S_w_dpeak + b] = py_min(py_max(d, -c[C_pb_limit + b]), c[C_pb_limit + b]);
     } else if (e == e && last >= 1.0 && fmod(last, 2.0) == 1.0) {
-        d = st[S_w_dvalley] + c[C_pf_gain] * (c[C_pf_valley] - e);
-        st[S_w_dvalley] = py_min(py_max(d, -c[C_pf_limit]), c[C_pf_limit]);
+        b = block_of(c, (last - 1.0) / 2.0);
+        d = st[S_w_dvalley + b] + c[C_pf_gain] * (c[C_pb_valley + b] - e);
+        st[S_w_dvalley + b] = py_min(py_max(d, -c[C_pb_limit + b]), c[C_pb_limit + b]);
     }
     st[S_w_half] = window;
     st[S_w_extreme] = load;

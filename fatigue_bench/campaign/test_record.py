@@ -26,8 +26,12 @@ def _waveform(p: Profile) -> str:
     if w is None:
         return (f"a trapezoidal load between position moves: {ramp}ramp down "
                 f"{f.ramp_down_s:g} s")  # fmt: skip
-    valley = w.valley_n(f.plateau_n)
     comp = "peak-valley compensated" if w.compensation.enabled else "not compensated"
+    if w.blocks is not None:
+        return (f"{w.total_cycles()} {w.shape} load cycles at {w.frequency_hz:g} Hz in "
+                f"{w.programme_text()} ({comp}) between position moves: {ramp}the load "
+                f"cycles, ramp down {f.ramp_down_s:g} s")  # fmt: skip
+    valley = w.valley_n(f.plateau_n)
     return (f"{w.cycles} {w.shape} load cycles at {w.frequency_hz:g} Hz between {f.plateau_n:g} "
             f"and {valley:g} N (R = {valley / f.plateau_n:.3g}, {comp}) between position "
             f"moves: {ramp}the load cycles, ramp down {f.ramp_down_s:g} s")  # fmt: skip
@@ -43,7 +47,7 @@ def test_record(profile: Profile, statistics: dict, verdict: dict, end: dict, do
         "waveform": _waveform(profile),
         "frequency_hz": 1.0 / cycle_s,
         "load_frequency_hz": w.frequency_hz if (w := profile.references.force.waveform) else None,
-        "load_cycles": done * w.cycles if w else done,
+        "load_cycles": done * w.total_cycles() if w else done,
         **fields.load_fields(sp.area_mm2, statistics),
         **fields.strayed_fields(profile.acceptance, statistics, verdict, done),
         **fields.date_fields(sessions),

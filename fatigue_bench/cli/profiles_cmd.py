@@ -18,6 +18,9 @@ def _load_cycles(frc) -> str:
     w = frc.waveform
     if w is None:
         return ""
+    if w.blocks is not None:
+        return (f" with {w.total_cycles()} {w.shape} load cycles at {w.frequency_hz:g} Hz in "
+                f"{w.programme_text()}")  # fmt: skip
     return (f" with {w.cycles} {w.shape} load cycles at {w.frequency_hz:g} Hz down to "
             f"{w.valley_n(frc.plateau_n):g} N")  # fmt: skip
 

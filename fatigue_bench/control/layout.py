@@ -8,6 +8,7 @@ compared with the named constants below.
 
 from __future__ import annotations
 
+from ..profile.force_schema import MAX_BLOCKS as BLOCKS
 from ..spec.layout import Field, Layout
 
 REF = Layout(
@@ -81,17 +82,23 @@ CONST = Layout(
         Field("ft_kf", "force table: gain K_F of the force-error pole (V/N)", 21),
         Field("ft_inv_bf", "force table: 1/b_F, the command per force rate (V s/N)", 21),
         Field("pf_base", "load phase: the baseline force of Eq. 7 (N)"),
-        Field("pf_plateau", "load phase: the plateau above the baseline (N)"),
+        Field("pf_plateau", "load phase: the plateau above the baseline (N; a block "
+              "programme's first peak)"),
         Field("pf_up", "load phase: samples of the ramp up"),
         Field("pf_hold", "load phase: samples of the hold"),
         Field("pf_down", "load phase: samples of the ramp down"),
         Field("pf_wave", "load phase: the load cycles' shape after the hold (WAVE_*; 0: none)"),
         Field("pf_period", "load phase: samples of a load cycle"),
-        Field("pf_cycles", "load phase: load cycles after the hold"),
-        Field("pf_valley", "load phase: the load cycles' valley above the baseline (N)"),
+        Field("pf_cycles", "load phase: load cycles after the hold (every block, repeated)"),
         Field("pf_edge", "load phase: a square's edges, in shares of a load cycle"),
+        Field("pf_blocks", "load phase: blocks of the programme (1: constant amplitude)"),
+        Field("pf_round", "load phase: load cycles of one run through the blocks"),
+        Field("pb_cycles", "each block: its load cycles", BLOCKS),
+        Field("pb_peak", "each block: its peak above the baseline (N)", BLOCKS),
+        Field("pb_valley", "each block: its valley above the baseline (N)", BLOCKS),
+        Field("pb_limit", "each block: the largest correction of its peak or valley (N)",
+              BLOCKS),
         Field("pf_gain", "peak-valley compensation: share of a miss corrected (0: off)"),
-        Field("pf_limit", "peak-valley compensation: the largest correction (N)"),
         Field("pf_alpha", "peak-valley compensation: the load's low-pass, per sample"),
     ],
 )
@@ -129,8 +136,10 @@ STATE = Layout(
         Field("w_half", "compensation: the window the load is in (2i: peak i, 2i+1: valley i)"),
         Field("w_extreme", "compensation: the window's extreme load so far (N)"),
         Field("w_load", "compensation: the load low-passed (N)"),
-        Field("w_dpeak", "compensation: the correction of the commanded peak (N)"),
-        Field("w_dvalley", "compensation: the correction of the commanded valley (N)"),
+        Field("w_dpeak", "compensation: the correction of each block's commanded peak (N)",
+              BLOCKS),
+        Field("w_dvalley", "compensation: the correction of each block's commanded valley "
+              "(N)", BLOCKS),
     ],
 )
 

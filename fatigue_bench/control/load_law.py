@@ -52,14 +52,35 @@ wave_shape = njit(cache=True, forceinline=True)(waveform.wave_shape)
 
 
 @njit(cache=True, forceinline=True)
+def block_of(c, i: float) -> int:
+    """The block of load cycle ``i`` (0, 1, ...): the blocks in order, repeated."""
+    r = i % c[C.pf_round]
+    n = int(c[C.pf_blocks])
+    for b in range(n - 1):
+        r -= c[C.pb_cycles + b]
+        if r < 0.0:
+            return b
+    return n - 1
+
+
+@njit(cache=True, forceinline=True)
+def commanded_peak(st, c, b: int) -> float:
+    """Block ``b``'s peak as commanded: its target and its correction (N, baseline in)."""
+    return c[C.pf_base] + c[C.pb_peak + b] + st[S.w_dpeak + b]
+
+
+@njit(cache=True, forceinline=True)
 def load_phase_reference(st, c, j: float) -> tuple[float, float]:
     """The load reference ``(F_d, dF_d/dt)`` of a load phase that began at a sensed contact:
     from the load sensed then, a ramp up to the plateau, the hold, the load cycles if the
     profile has any, a ramp down to the baseline (the profile's ramp_up_s, hold_s,
-    waveform, ramp_down_s), ``j`` samples in."""
+    waveform, ramp_down_s), ``j`` samples in. Load cycle ``i`` runs from the peak before
+    it (its block's, or the block's before; the plateau before the first) down to its
+    block's valley and up to its block's peak (``references/waveform.py``)."""
     dt = c[C.dt]
-    base, top = c[C.pf_base], c[C.pf_base] + c[C.pf_plateau] + st[S.w_dpeak]
+    base = c[C.pf_base]
     up, hold, down = c[C.pf_up], c[C.pf_hold], c[C.pf_down]
+    top = commanded_peak(st, c, 0) if c[C.pf_wave] > 0.0 else base + c[C.pf_plateau]
     f0 = st[S.f_start]
     if j <= up:
         return f0 + (top - f0) * j / up, (top - f0) / (up * dt)
@@ -67,13 +88,21 @@ def load_phase_reference(st, c, j: float) -> tuple[float, float]:
         return top, 0.0
     j -= up + hold
     if c[C.pf_wave] > 0.0:
-        period = c[C.pf_period]
-        if j <= c[C.pf_cycles] * period:
+        period, n = c[C.pf_period], c[C.pf_cycles]
+        last = block_of(c, n - 1.0)
+        if j <= n * period:
             x = j / period
-            s, ds = wave_shape(c[C.pf_wave], x - math.floor(x), c[C.pf_edge])
-            valley = base + c[C.pf_valley] + st[S.w_dvalley]
-            return valley + (top - valley) * s, (top - valley) * ds / (period * dt)
-        j -= c[C.pf_cycles] * period
+            i = math.floor(x)
+            s, ds = wave_shape(c[C.pf_wave], x - i, c[C.pf_edge])
+            b = block_of(c, min(i, n - 1.0))
+            valley = base + c[C.pb_valley + b] + st[S.w_dvalley + b]
+            if x - i < 0.5:  # down from the peak before (at i = n: the last peak itself)
+                hi = commanded_peak(st, c, block_of(c, i - 1.0)) if i >= 1.0 else top
+            else:
+                hi = commanded_peak(st, c, b)
+            return valley + (hi - valley) * s, (hi - valley) * ds / (period * dt)
+        j -= n * period
+        top = commanded_peak(st, c, last)
     if j <= down:
         return top - (top - base) * j / down, -(top - base) / (down * dt)
     return base, 0.0
@@ -85,8 +114,9 @@ def compensate(st, meas, c, j: float) -> None:
     extreme over each window (peak ``i``: a quarter of a load cycle either side of its
     instant; valley ``i`` likewise; the load low-passed over a 200th of a load cycle,
     which keeps the load cell's noise off the extremes), and at the window's end the
-    commanded peak (valley) corrected by ``pf_gain`` of what that extreme missed its
-    target by, within ``pf_limit``. The corrections carry over from cycle to cycle (the state)."""
+    commanded peak (valley) of its block corrected by ``pf_gain`` of what that extreme
+    missed its target by, within the block's ``pb_limit``. The corrections carry over
+    from cycle to cycle (the state), one per block: a block met again starts from its own."""
     if j == 0.0:
         st[S.w_half] = -1.0
         st[S.w_load] = meas[M_F] - c[C.pf_base]
@@ -104,12 +134,14 @@ def compensate(st, meas, c, j: float) -> None:
         st[S.w_extreme] = max(e, load) if window % 2.0 == 0.0 else min(e, load)
         return
     e = st[S.w_extreme]
-    if e == e and last >= 2.0 and last % 2.0 == 0.0:  # a peak closed (peak 0: the hold's end)
-        d = st[S.w_dpeak] + c[C.pf_gain] * (c[C.pf_plateau] - e)
-        st[S.w_dpeak] = min(max(d, -c[C.pf_limit]), c[C.pf_limit])
-    elif e == e and last >= 1.0 and last % 2.0 == 1.0:  # a valley closed
-        d = st[S.w_dvalley] + c[C.pf_gain] * (c[C.pf_valley] - e)
-        st[S.w_dvalley] = min(max(d, -c[C.pf_limit]), c[C.pf_limit])
+    if e == e and last >= 2.0 and last % 2.0 == 0.0:  # peak i closed (peak 0: the hold's end)
+        b = block_of(c, last / 2.0 - 1.0)  # the peak ends load cycle i - 1
+        d = st[S.w_dpeak + b] + c[C.pf_gain] * (c[C.pb_peak + b] - e)
+        st[S.w_dpeak + b] = min(max(d, -c[C.pb_limit + b]), c[C.pb_limit + b])
+    elif e == e and last >= 1.0 and last % 2.0 == 1.0:  # valley i closed
+        b = block_of(c, (last - 1.0) / 2.0)
+        d = st[S.w_dvalley + b] + c[C.pf_gain] * (c[C.pb_valley + b] - e)
+        st[S.w_dvalley + b] = min(max(d, -c[C.pb_limit + b]), c[C.pb_limit + b])
     st[S.w_half] = window
     st[S.w_extreme] = load
 

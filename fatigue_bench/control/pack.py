@@ -80,13 +80,16 @@ def _load_constants(c: np.ndarray, cfg: ControlConfig, bp: BenchParams) -> None:
     c[C.pf_down] = max(1, round(frc.ramp_down_s / dt))
     w = frc.waveform
     if w is not None:
-        c[C.pf_wave], c[C.pf_cycles] = WAVES[w.shape], w.cycles
+        c[C.pf_wave], c[C.pf_cycles] = WAVES[w.shape], w.total_cycles()
         c[C.pf_period] = 1.0 / (w.frequency_hz * dt)
-        c[C.pf_valley] = w.valley_n(frc.plateau_n)
         c[C.pf_edge] = (w.edge_s or 0.0) * w.frequency_hz
+        levels = w.levels(frc.plateau_n)
+        c[C.pf_blocks], c[C.pf_round] = len(levels), sum(n for n, _, _ in levels)
         comp = w.compensation
         c[C.pf_gain] = comp.gain if comp.enabled else 0.0
-        c[C.pf_limit] = comp.limit_pct / 100.0 * (frc.plateau_n - c[C.pf_valley])
+        for b, (n, peak, valley) in enumerate(levels):
+            c[C.pb_cycles + b], c[C.pb_peak + b], c[C.pb_valley + b] = n, peak, valley
+            c[C.pb_limit + b] = comp.limit_pct / 100.0 * (peak - valley)
         # the load's noise off its extremes: a low-pass of a 200th of a load cycle, which
         # takes 0.05 % off the load's amplitude
         tau = 1.0 / (COMP_FILTER * w.frequency_hz)

@@ -56,6 +56,16 @@ def peaks_and_valleys(load: np.ndarray, ref: CycleReference, shift_s: float = 0.
 
 def errors_pct(peaks: np.ndarray, valleys: np.ndarray, target: LoadCycles
                ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """Each peak's and valley's miss of its target, in % of the target range."""
-    span = float(target.peaks[0] - target.valleys[0])
-    return 100.0 * (peaks - target.peaks) / span, 100.0 * (valleys - target.valleys) / span
+    """Each peak's and valley's miss of its target, in % of the target range of its load
+    cycle's block (peak ``i`` ends load cycle ``i - 1``; peak 0, the hold's end, is the
+    first block's)."""
+    span = target.peaks[1:] - target.valleys
+    return (100.0 * (peaks - target.peaks) / np.r_[span[0], span],
+            100.0 * (valleys - target.valleys) / span)  # fmt: skip
+
+
+def settled(target: LoadCycles) -> tuple[np.ndarray, np.ndarray]:
+    """Which peaks and valleys count once the compensation had ``target.settle`` load
+    cycles of each block's run to settle (peak 0, the hold's end, never)."""
+    later = target.index_in_block() >= target.settle
+    return np.r_[False, later], later

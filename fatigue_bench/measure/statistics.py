@@ -16,7 +16,7 @@ from ..control.record import REC_NAMES
 from ..references.cycle import CycleReference, LoadCycles
 from ..spec.statistics import COMPUTED
 from . import cycle_scalars as compiled
-from .load_cycles import errors_pct, peaks_and_valleys
+from .load_cycles import errors_pct, peaks_and_valleys, settled
 
 STATIC_WINDOW_S = 0.1
 IMPACT_WINDOW_S = 0.2
@@ -90,14 +90,22 @@ def measured_load_cycles(rec: np.ndarray, ref: CycleReference, m: Measuring,
 
 def _peak_errors(rec: np.ndarray, ref: CycleReference, m: Measuring, c: np.ndarray) -> dict:
     """The largest miss of a load cycle's peak and of its valley (% of the target range):
-    every peak but the first (the end of the hold, before the first load cycle)."""
-    names = ("peak_err_pct", "valley_err_pct", "load_cycle_peak_n", "load_cycle_valley_n")
+    every peak but the first (the end of the hold, before the first load cycle), and
+    those each block's run gives after its settling load cycles."""
+    names = ("peak_err_pct", "valley_err_pct", "load_cycle_peak_n", "load_cycle_valley_n",
+             "peak_settled_err_pct", "valley_settled_err_pct")  # fmt: skip
     if m.targets is None or ref.cycles is None:
         return dict.fromkeys(names, float("nan"))
     peaks, valleys = measured_load_cycles(rec, ref, m, int(compiled.ramp_start(rec, c)))
     e_peak, e_valley = errors_pct(peaks, valleys, m.targets)
-    values = (np.nanmax(np.abs(e_peak[1:])), np.nanmax(np.abs(e_valley)),
-              np.nanmean(peaks[1:]) + ref.base_n, np.nanmean(valleys) + ref.base_n)  # fmt: skip
+    late_peak, late_valley = settled(m.targets)
+
+    def worst(e: np.ndarray) -> float:
+        return float(np.nanmax(np.abs(e))) if np.isfinite(e).any() else float("nan")
+
+    values = (worst(e_peak[1:]), worst(e_valley), np.nanmean(peaks[1:]) + ref.base_n,
+              np.nanmean(valleys) + ref.base_n, worst(e_peak[late_peak]),
+              worst(e_valley[late_valley]))  # fmt: skip
     return {k: float(v) for k, v in zip(names, values, strict=True)}
 
 

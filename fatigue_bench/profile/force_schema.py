@@ -1,12 +1,16 @@
 """The force phase: the paper's ramp-plateau, and on it a constant-amplitude load (sine,
-triangle or square load cycles between the plateau, the peak, and a valley) with
+triangle or square load cycles between the plateau, the peak, and a valley) or a block
+programme (blocks of such load cycles, each at its own peak and valley, repeated), with
 peak-valley compensation.
 
 The force phase is then: the wait, the ramp up to the plateau, the hold there, the load
 cycles (each from the peak down to the valley and back), the ramp down. The peak is the
 plateau (``references.force.plateau_n``): one number says it; the valley is given by one
 of ``min_n``, ``r_ratio`` or ``amplitude_n`` (or ``mean_n`` with ``amplitude_n``, whose
-peak must then be the plateau).
+peak must then be the plateau). A block programme states each block's peak (``max_n``,
+or ``mean_n`` + ``amplitude_n``) and valley the same ways; the plateau is its first
+block's peak, and a block's load cycle runs from the peak before it down to the block's
+valley and up to the block's peak.
 """
 
 from __future__ import annotations
@@ -16,6 +20,31 @@ from typing import Literal
 from pydantic import model_validator
 
 from .fields import Section, _f
+
+#: the most blocks a programme holds (the controller's constants hold each block's levels)
+MAX_BLOCKS = 8
+
+
+def _valley(m, peak_n: float) -> float:
+    """The valley (N above the baseline) said by ``m``'s one of ``min_n``, ``r_ratio``,
+    ``amplitude_n``, of load cycles peaking at ``peak_n``."""
+    if m.min_n is not None:
+        return m.min_n
+    if m.r_ratio is not None:
+        return m.r_ratio * peak_n
+    return peak_n - 2.0 * m.amplitude_n
+
+
+def _one_valley_given(m, peak_where: str) -> None:
+    given = [k for k in ("min_n", "r_ratio", "amplitude_n") if getattr(m, k) is not None]
+    if m.mean_n is not None and m.amplitude_n is None:
+        raise ValueError("mean_n needs amplitude_n (the peak is mean_n + amplitude_n)")
+    if len(given) != 1:
+        raise ValueError(
+            f"give the valley one way: min_n, r_ratio or amplitude_n (the peak is "
+            f"{peak_where}); given: {', '.join(given) or 'none'} "
+            "(one inherited through extends is taken out with null: r_ratio: null)"
+        )
 
 
 class Compensation(Section):
@@ -28,35 +57,89 @@ class Compensation(Section):
         20.0, "The most the command may move from its target, in % of the load range", gt=0,
         le=100,
     )  # fmt: skip
+    settle_cycles: int = _f(
+        4, "Load cycles each block's run is given to settle before peak_settled_err_pct and "
+        "valley_settled_err_pct judge its peaks and valleys", ge=0, le=1_000_000,
+    )  # fmt: skip
 
 
-class Waveform(Section):
-    """Constant-amplitude load cycles at the plateau, ``cycles`` of them each approach."""
+class Levels(Section):
+    """The ways a lab says a valley (and, with ``mean_n``, the peak)."""
 
-    shape: Literal["sine", "triangle", "square"] = _f("sine", "The load cycle's shape")
-    frequency_hz: float = _f(..., "Load cycles per second", gt=0, le=200)
-    cycles: int = _f(..., "Load cycles per approach (per campaign cycle)", ge=1, le=1_000_000)
     min_n: float | None = _f(None, "The valley (N above the baseline), or give r_ratio or "
                              "amplitude_n", ge=-1e6, le=1e6)  # fmt: skip
-    r_ratio: float | None = _f(None, "Valley / peak (the peak: the plateau)", ge=-1, lt=1)
+    r_ratio: float | None = _f(None, "Valley / peak", ge=-1, lt=1)
     amplitude_n: float | None = _f(None, "(peak - valley) / 2 (N)", gt=0, le=1e6)
     mean_n: float | None = _f(None, "(peak + valley) / 2 (N), with amplitude_n", ge=-1e6,
                               le=1e6)  # fmt: skip
+
+
+class Block(Levels):
+    """A block of a programme: ``cycles`` load cycles at one peak and one valley."""
+
+    cycles: int = _f(..., "Load cycles of the block", ge=1, le=1_000_000)
+    max_n: float | None = _f(None, "The block's peak (N above the baseline), or give mean_n "
+                             "and amplitude_n", gt=0, le=1e6)  # fmt: skip
+
+    @model_validator(mode="after")
+    def _levels(self):
+        if (self.max_n is None) == (self.mean_n is None):
+            raise ValueError("give the block's peak one way: max_n, or mean_n with "
+                             "amplitude_n")  # fmt: skip
+        if self.mean_n is not None:
+            if self.min_n is not None or self.r_ratio is not None:
+                raise ValueError("with mean_n and amplitude_n the valley is said: take out "
+                                 "min_n and r_ratio")  # fmt: skip
+        else:
+            _one_valley_given(self, "max_n")
+        if not 0.0 <= self.valley_n() < self.peak_n():
+            raise ValueError(f"the block's valley ({self.valley_n():g} N) must lie from 0 N "
+                             f"(the bench pushes: below it the carriage leaves the "
+                             f"structure) to below its peak ({self.peak_n():g} N)")  # fmt: skip
+        return self
+
+    def peak_n(self) -> float:
+        return self.max_n if self.max_n is not None else self.mean_n + self.amplitude_n
+
+    def valley_n(self) -> float:
+        return _valley(self, self.peak_n())
+
+
+class Waveform(Levels):
+    """Load cycles at the plateau after the hold: constant amplitude, ``cycles`` of them each
+    approach, or a block programme (``blocks``, run ``repeat`` times)."""
+
+    shape: Literal["sine", "triangle", "square"] = _f("sine", "The load cycle's shape")
+    frequency_hz: float = _f(..., "Load cycles per second", gt=0, le=200)
+    cycles: int | None = _f(None, "Load cycles per approach (per campaign cycle); with blocks, "
+                            "each block says its own", ge=1, le=1_000_000)  # fmt: skip
     edge_s: float | None = _f(None, "A square's edges: the time from one level to the other",
                               gt=0, le=10)  # fmt: skip
+    blocks: list[Block] | None = _f(
+        None, f"A block programme: up to {MAX_BLOCKS} blocks of load cycles, each at its own "
+        "peak and valley, in this order (instead of cycles and one valley)", min_length=1,
+        max_length=MAX_BLOCKS,
+    )  # fmt: skip
+    repeat: int = _f(1, "With blocks: how many times the programme runs each approach", ge=1,
+                     le=100_000)  # fmt: skip
     compensation: Compensation = Compensation()
 
     @model_validator(mode="after")
     def _one_valley(self):
-        given = [k for k in ("min_n", "r_ratio", "amplitude_n") if getattr(self, k) is not None]
-        if self.mean_n is not None and self.amplitude_n is None:
-            raise ValueError("mean_n needs amplitude_n (the peak is mean_n + amplitude_n)")
-        if len(given) != 1:
-            raise ValueError(
-                "give the valley one way: min_n, r_ratio or amplitude_n (the peak is the "
-                f"plateau, references.force.plateau_n); given: {', '.join(given) or 'none'} "
-                "(one inherited through extends is taken out with null: r_ratio: null)"
-            )
+        if self.blocks is None:
+            if self.cycles is None:
+                raise ValueError("give the load cycles per approach (cycles), or a block "
+                                 "programme (blocks)")  # fmt: skip
+            if self.repeat != 1:
+                raise ValueError("repeat is a block programme's: give blocks, or drop repeat")
+            _one_valley_given(self, "the plateau, references.force.plateau_n")
+        else:
+            said = [k for k in ("cycles", "min_n", "r_ratio", "amplitude_n", "mean_n")
+                    if getattr(self, k) is not None]  # fmt: skip
+            if said:
+                raise ValueError(f"with blocks, each block says its own cycles, peak and "
+                                 f"valley: take out {', '.join(said)} (null, if inherited "
+                                 f"through extends)")  # fmt: skip
         if self.shape == "square" and self.edge_s is None:
             raise ValueError("a square load needs edge_s, the time of its edges")
         if self.edge_s is not None and self.edge_s > 0.5 / self.frequency_hz:
@@ -65,15 +148,36 @@ class Waveform(Section):
         return self
 
     def valley_n(self, peak_n: float) -> float:
-        """The valley (N above the baseline) of load cycles peaking at ``peak_n``."""
-        if self.min_n is not None:
-            return self.min_n
-        if self.r_ratio is not None:
-            return self.r_ratio * peak_n
-        return peak_n - 2.0 * self.amplitude_n
+        """The valley (N above the baseline) of constant-amplitude load cycles peaking at
+        ``peak_n`` (a block programme's: its first block's)."""
+        if self.blocks is not None:
+            return self.blocks[0].valley_n()
+        return _valley(self, peak_n)
+
+    def levels(self, plateau_n: float) -> list[tuple[int, float, float]]:
+        """``(cycles, peak, valley)`` of each block, in N above the baseline (constant
+        amplitude: one block at the plateau)."""
+        if self.blocks is None:
+            return [(self.cycles, plateau_n, _valley(self, plateau_n))]
+        return [(b.cycles, b.peak_n(), b.valley_n()) for b in self.blocks]
+
+    def total_cycles(self) -> int:
+        """The load cycles of one approach (a programme's blocks, repeated)."""
+        if self.blocks is None:
+            return self.cycles
+        return self.repeat * sum(b.cycles for b in self.blocks)
 
     def duration_s(self) -> float:
-        return self.cycles / self.frequency_hz
+        return self.total_cycles() / self.frequency_hz
+
+    def programme_text(self) -> str:
+        """A block programme said in a line ("2 blocks, 5 at 250-25 N, 5 at 150-15 N, run 3
+        times"), or "" at constant amplitude."""
+        if self.blocks is None:
+            return ""
+        said = ", ".join(f"{n} at {p:g}-{v:g} N" for n, p, v in self.levels(0.0))
+        times = f", run {self.repeat} times" if self.repeat > 1 else ""
+        return f"a programme of {len(self.blocks)} blocks ({said}){times}"
 
 
 class ForceReference(Section):
@@ -96,6 +200,13 @@ class ForceReference(Section):
             raise ValueError(f"the waveform's peak, mean_n + amplitude_n = "
                              f"{w.mean_n + w.amplitude_n:g} N, is the plateau: set plateau_n "
                              f"to it (it is {self.plateau_n:g} N)")  # fmt: skip
+        if w.blocks is not None:
+            first = w.blocks[0].peak_n()
+            if abs(first - self.plateau_n) > 1e-9:
+                raise ValueError(f"a block programme starts at its first block's peak "
+                                 f"({first:g} N): set plateau_n to it (it is "
+                                 f"{self.plateau_n:g} N)")  # fmt: skip
+            return self
         valley = w.valley_n(self.plateau_n)
         if not 0.0 <= valley < self.plateau_n:
             raise ValueError(f"the waveform's valley ({valley:g} N) must lie from 0 N (the "

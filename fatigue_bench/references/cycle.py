@@ -18,14 +18,34 @@ from .waveform import load_cycles
 
 @dataclass(frozen=True)
 class LoadCycles:
-    """The load cycles of a force phase: their shape and rate, and their peaks (``n + 1``)
-    and valleys (``n``), in N above the baseline."""
+    """The load cycles of a force phase: their shape and rate, their peaks (``n + 1``) and
+    valleys (``n``), in N above the baseline, and the block each load cycle belongs to
+    (a block programme's index; 0 throughout at constant amplitude). Load cycle ``i``
+    runs from peak ``i`` to valley ``i`` and peak ``i + 1``: its block's peak is
+    ``peaks[i + 1]``."""
 
     shape: str
     frequency_hz: float
     peaks: np.ndarray
     valleys: np.ndarray
     edge_s: float | None = None
+    block: np.ndarray | None = None
+    #: the load cycles each block's run is given before its settled misses count
+    settle: int = 0
+
+    def __post_init__(self):
+        if self.block is None:
+            object.__setattr__(self, "block", np.zeros(len(self.valleys), dtype=int))
+
+    @property
+    def n_blocks(self) -> int:
+        return int(self.block.max()) + 1 if self.block.size else 0
+
+    def index_in_block(self) -> np.ndarray:
+        """Each load cycle's count within its block's run (0 at a block's first)."""
+        start = np.flatnonzero(np.r_[True, self.block[1:] != self.block[:-1]])
+        runs = np.diff(np.r_[start, self.block.size])
+        return np.arange(self.block.size) - np.repeat(start, runs)
 
     @property
     def n(self) -> int:
@@ -79,9 +99,12 @@ def load_cycles_of(force) -> LoadCycles | None:
     w = force.waveform
     if w is None:
         return None
-    valley = w.valley_n(force.plateau_n)
-    return LoadCycles(w.shape, w.frequency_hz, np.full(w.cycles + 1, force.plateau_n),
-                      np.full(w.cycles, valley), w.edge_s)  # fmt: skip
+    levels = w.levels(force.plateau_n)
+    block = np.tile(np.repeat(np.arange(len(levels)), [n for n, _, _ in levels]), w.repeat)
+    peak = np.array([p for _, p, _ in levels])[block]
+    valley = np.array([v for _, _, v in levels])[block]
+    return LoadCycles(w.shape, w.frequency_hz, np.r_[force.plateau_n, peak], valley, w.edge_s,
+                      block, w.compensation.settle_cycles)  # fmt: skip
 
 
 @dataclass(frozen=True)

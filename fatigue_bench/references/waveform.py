@@ -4,10 +4,11 @@ cycles, each from a peak down to a valley and back, each peak and valley its own
 the controller step, ``control/load_law.py:compensate``).
 
 Peak ``i`` (of ``N + 1``) is at ``i / f``, valley ``i`` (of ``N``) at ``(i + 1/2) / f``.
-Between them the load is ``V(t) + (P(t) - V(t)) s(phase)``, where ``P`` and ``V`` run
-linearly from one commanded peak (valley) to the next and ``s`` is the shape, 1 at the
-peak and 0 at the valley: with equal peaks and valleys it is the plain waveform, and it
-stays continuous however the compensation moves them.
+Load cycle ``i`` runs from peak ``i`` down to valley ``i`` and up to peak ``i + 1``: the
+load is ``V_i + (P - V_i) s(phase)``, ``P`` peak ``i`` on the way down and peak ``i + 1`` on
+the way up, ``s`` the shape, 1 at the peaks and 0 at the valley. With equal peaks and
+valleys it is the plain waveform; a block programme's levels change at a block's first
+load cycle, continuously (from the last block's peak down to the new valley).
 """
 
 from __future__ import annotations
@@ -52,13 +53,15 @@ def unit_shape(shape: str, phase: np.ndarray, edge: float = 0.0) -> np.ndarray:
 def load_cycles(t_s: np.ndarray, shape: str, frequency_hz: float, peaks: np.ndarray,
                 valleys: np.ndarray, edge_s: float | None = None) -> np.ndarray:  # fmt: skip
     """The load at ``t_s`` seconds into the load cycles (``len(valleys)`` of them)."""
+    peaks, valleys = np.asarray(peaks, dtype=float), np.asarray(valleys, dtype=float)
     n = len(valleys)
     period = 1.0 / frequency_hz
-    t = np.clip(np.asarray(t_s, dtype=float), 0.0, n * period)
-    top = np.interp(t, np.arange(n + 1) * period, peaks)
-    bottom = np.interp(t, (np.arange(n) + 0.5) * period, valleys)
+    x = np.clip(np.asarray(t_s, dtype=float), 0.0, n * period) / period
+    i = np.minimum(np.floor(x).astype(int), n - 1)
+    phase = x - i  # 0 .. 1 within load cycle i (1 at the last peak)
+    top = np.where(phase < 0.5, peaks[i], peaks[i + 1])
     edge = 0.0 if edge_s is None else edge_s / period
-    return bottom + (top - bottom) * unit_shape(shape, t / period, edge)
+    return valleys[i] + (top - valleys[i]) * unit_shape(shape, phase, edge)
 
 
 def peak_instants(n: int, frequency_hz: float) -> tuple[np.ndarray, np.ndarray]:

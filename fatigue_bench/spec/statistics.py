@@ -92,6 +92,14 @@ STATISTICS: dict[str, Statistic] = {
         "N", "Mean measured peak of the cycle's load cycles; NaN without a waveform"
     ),
     "load_cycle_valley_n": Statistic("N", "Mean measured valley of the cycle's load cycles"),
+    "peak_settled_err_pct": Statistic(
+        "%", "Largest miss of a peak from its target (% of its block's range) once each "
+        "block's run has had its settling load cycles (compensation.settle_cycles); NaN "
+        "without a waveform or before any has settled"
+    ),
+    "valley_settled_err_pct": Statistic(
+        "%", "Largest miss of a valley from its target, once each block's run has settled"
+    ),
     "pos_peak_mm": Statistic("mm", "Largest measured position of the cycle"),
     "pos_valley_mm": Statistic("mm", "Smallest measured position of the cycle"),
     "load_mean_n": Statistic(

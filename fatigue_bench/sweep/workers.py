@@ -40,7 +40,9 @@ def expected_cycles(base: dict, cycles: int, params: dict) -> float:
                              float(damage["reference_cycles"]), float(damage["exponent"]),
                              1.0 - float(damage["failure_stiffness_ratio"]))  # fmt: skip
     wave = _value(base, params, "references.force.waveform") or {}
-    per_approach = float(wave.get("cycles") or 1)
+    blocks = wave.get("blocks") or []
+    per_approach = float(wave.get("cycles") or 1) if not blocks else float(
+        int(wave.get("repeat") or 1) * sum(int(b.get("cycles", 1)) for b in blocks))
     return float(min(cycles, life / per_approach + 1.0))
 
 

@@ -1,6 +1,6 @@
 """Generate the profile reference from the schema (a test keeps them in step).
 
-``python -m fatigue_bench.outputs.profile_reference docs/profile-reference.md``
+``python -m fatigue_bench.cli.profile_reference docs/profile-reference.md``
 rewrites the part of that page between the two markers.
 """
 
@@ -30,11 +30,26 @@ def _type_name(ann) -> str:
     if origin is typing.Literal:
         return " \\| ".join(f"`{a}`" for a in typing.get_args(ann))
     if origin is list:
-        return "list of int"
+        if _list_section(ann) is not None:
+            return "list of sections"
+        (item,) = typing.get_args(ann)
+        if typing.get_origin(item) is typing.Annotated:
+            item = typing.get_args(item)[0]
+        return f"list of {getattr(item, '__name__', item)}"
     args = [a for a in typing.get_args(ann) if a is not type(None)]
     if origin is not None and len(args) < len(typing.get_args(ann)):  # X | None
         return " or ".join(_type_name(a) for a in args) + ", optional"
     return getattr(ann, "__name__", str(ann))
+
+
+def _list_section(ann) -> type[BaseModel] | None:
+    """The section a list (optional or not) holds, or None."""
+    for a in (ann, *typing.get_args(ann)):
+        if typing.get_origin(a) is list:
+            (item,) = typing.get_args(a)
+            if isinstance(item, type) and issubclass(item, BaseModel):
+                return item
+    return None
 
 
 def _range(info) -> str:
@@ -70,6 +85,9 @@ def _rows(model: type[BaseModel], prefix: str):
         if isinstance(info.default, float):
             default = f"`{info.default:.6g}`"
         yield f"| `{key}` | {kind} | {default} | {_range(info)} | {info.description} |"
+        item = _list_section(ann)
+        if item is not None:  # each item's keys
+            yield from _rows(item, key + "[].")
 
 
 def profile_reference_markdown() -> str:
