@@ -12,9 +12,11 @@ The highest frequency where the compensated test settles within 10 load cycles a
 holds is printed with the goal. `--long N` runs N load cycles at that frequency (the
 goal: 10,000 held within 1 %). The bundled `blocks` programme (250-25 N and 150-15 N,
 five load cycles each, twice per approach) gives each block's worst peak and valley from
-its fifth load cycle on (`--blocks N` approaches, at each of `--block-hz`). Goals this
-code does not reach yet (variable-amplitude histories, a test of 10^6 load cycles in
-contact) are printed as such.
+its fifth load cycle on (`--blocks N` approaches, at each of `--block-hz`). The bundled
+`history` runs its 10,000 turning points (500 approaches of 20) and the rainflow count of
+the measured load over them is held against the commanded history's, in damage at m = 5
+(`--history N` approaches; 0 skips it). Goals this code does not reach yet (a test of
+10^6 load cycles in contact) are printed as such.
 
     python benchmarks/waveforms.py                 # 0.5-5 Hz, 60 load cycles each
     python benchmarks/waveforms.py --long 10000    # and 10,000 at the best frequency
@@ -25,6 +27,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -39,8 +42,17 @@ fatigue_bench.configure_cache()
 from fatigue_bench.campaign import assembly  # noqa: E402
 from fatigue_bench.campaign.inputs import apply_checked, load_checked  # noqa: E402
 from fatigue_bench.control.record import REC  # noqa: E402
-from fatigue_bench.measure.load_cycles import errors_pct, settled  # noqa: E402
-from fatigue_bench.measure.statistics import measured_load_cycles  # noqa: E402
+from fatigue_bench.fatigue.counting import RainflowCounter  # noqa: E402
+from fatigue_bench.measure.load_cycles import (  # noqa: E402
+    errors_pct,
+    history_window,
+    settled,
+)
+from fatigue_bench.measure.statistics import (  # noqa: E402
+    load_signal,
+    measured_load_cycles,
+    ramp_start,
+)
 from fatigue_bench.sim.simulated import SimulatedBench  # noqa: E402
 
 FREQUENCIES = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
@@ -147,6 +159,54 @@ def blocks(approaches: int, frequencies: list[float]) -> None:
              f" (missed at {', '.join(f'{f:g}' for f, ok in verdicts if not ok)} Hz)"))
 
 
+def _damage(counter: RainflowCounter, closed: list, m: float) -> float:
+    """``sum n S^m`` of a streamed count: its closed cycles and its residue as halves."""
+    closed = np.vstack(closed) if closed else np.zeros((0, 2))
+    ranges = np.abs(closed[:, 1] - closed[:, 0])
+    return float(np.sum(ranges**m) + 0.5 * np.sum(counter.residue_ranges() ** m))
+
+
+def history(approaches: int) -> None:
+    """The bundled `history` for ``approaches`` approaches: the rainflow count of the
+    measured load over every approach's turning points, streamed, against the count of
+    the commanded turning points, in damage at the history's exponent."""
+    prof = load_checked("history")
+    h = prof.references.force.waveform.history
+    ctl, bench = assembly.controller(prof), SimulatedBench(prof)
+    m = assembly.measuring(prof, True)
+    span = max(h.points_n) - min(h.points_n)
+    # both counted in 1 N classes (a smaller swing is not a cycle)
+    counters = [RainflowCounter(0.0, 1.2 * span, int(np.ceil(1.2 * span))) for _ in range(2)]
+    closed: list[list] = [[], []]
+    worst_tp = []
+    t0 = time.perf_counter()
+    for cycle in range(1, approaches + 1):
+        ctl.prepare(cycle)
+        m = replace(m, targets=ctl.reference.cycles)
+        rec = np.zeros((ctl.reference.n, REC.size))
+        bench.run_cycle(cycle, ctl, rec)
+        ref = ctl.reference
+        shift = (ramp_start(rec, ref) - ref.k_switch_force - ref.k_ramp_offset) * ref.dt
+        measured, commanded = history_window(load_signal(rec, m, ref), ref, shift)
+        for i, seq in enumerate((measured, commanded)):
+            closed[i].append(counters[i].add(seq))
+        e_p, e_v = errors_pct(*measured_load_cycles(rec, ref, m), m.targets)
+        worst_tp.append(max(np.nanmax(np.abs(e_p[1:])), np.nanmax(np.abs(e_v))))
+    d_meas, d_cmd = (_damage(counters[i], closed[i], h.damage_exponent) for i in (0, 1))
+    err = 100.0 * (d_meas - d_cmd) / d_cmd
+    points = approaches * h.per_approach
+    print(f"variable-amplitude history `history` ({len(h.points_n)} turning points, "
+          f"{h.per_approach} per approach, 1 Hz): {approaches} approaches, {points} turning "
+          f"points, {time.perf_counter() - t0:.0f} s")  # fmt: skip
+    print(f"  rainflow damage (m = {h.damage_exponent:g}) of the measured load against the "
+          f"commanded history's: {err:+.2f} %; turning points' worst miss {max(worst_tp):.2f} % "
+          f"of the {span:g} N range (median of the approaches' worst "
+          f"{np.median(worst_tp):.2f} %)")  # fmt: skip
+    print(f"goal: a variable-amplitude history of 10,000 turning points, rainflow damage "
+          f"(m = 5) within 2 % of the commanded: {'met' if abs(err) <= 2.0 else 'MISSED'} "
+          f"({err:+.2f} % over {points} turning points)")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cycles", type=int, default=60, help="load cycles at each frequency")
@@ -154,7 +214,10 @@ def main() -> None:
     ap.add_argument("--blocks", type=int, default=10, help="approaches of the block programme")
     ap.add_argument("--block-hz", type=float, nargs="+", default=[1.0, 2.0],
                     help="the block programme's frequencies")  # fmt: skip
+    ap.add_argument("--history", type=int, default=500, help="approaches of the history")
     args = ap.parse_args()
+    if args.history:
+        history(args.history)
     blocks(args.blocks, args.block_hz)
     best = sweep(args.cycles)
     print(f"goal: within 1 % after at most {SETTLE_GOAL} load cycles of compensation: "
@@ -168,9 +231,7 @@ def main() -> None:
               f"{', '.join(str(k + 1) for k in beyond[:12])}), the 99.9th percentile "
               f"{np.percentile(miss, 99.9):.2f} %, median {np.median(miss):.2f} %; "
               f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
-    for goal in ("a variable-amplitude history of 10,000 turning points: "
-                 "rainflow damage (m = 5) of the measured load within 2 % of the commanded",
-                 "10^6 load cycles in contact: the journal flat in memory and resume time"):
+    for goal in ("10^6 load cycles in contact: the journal flat in memory and resume time",):
         print(f"goal: {goal}: not built yet")
 
 

@@ -9,8 +9,9 @@ import pytest
 
 from fatigue_bench.campaign import assembly
 from fatigue_bench.campaign.session import profile_hash, sealed_profile
+from fatigue_bench.profile.dump import dump_profile
 from fatigue_bench.profile.errors import InputError
-from fatigue_bench.profile.loader import apply_overrides, dump_profile, load_profile
+from fatigue_bench.profile.loader import apply_overrides, load_profile
 from fatigue_bench.sim.served import ServedPlant
 from fatigue_bench.sim.simulated import SimulatedBench
 from fatigue_bench.sweep.runs import build_variants

@@ -4,6 +4,7 @@ valleys, and the peak-valley compensation on the simulated bench."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -162,6 +163,20 @@ def test_a_block_programme_draws_each_block_at_its_levels_and_changes_them_conti
     assert f[k(3.5)] == pytest.approx(250.0) and f[k(3.25)] == pytest.approx(25.0)
 
 
+def _step_drawn_as_referenced(c, st, target) -> tuple[np.ndarray, np.ndarray]:
+    """The step's load phase over the load cycles (samples in, N above the baseline),
+    checked equal to the references' drawing of ``target`` (a 2 Hz sine)."""
+    from fatigue_bench.control.layout import C
+    from fatigue_bench.control.load_law import load_phase_reference
+
+    js = c[C.pf_up] + c[C.pf_hold] + np.arange(0, int(target.n * c[C.pf_period]) + 1)
+    ours = np.array([load_phase_reference(st, c, j)[0] for j in js]) - c[C.pf_base]
+    theirs = load_cycles(np.arange(js.size) * c[C.dt], "sine", 2.0, target.peaks,
+                         target.valleys)  # fmt: skip
+    np.testing.assert_allclose(ours, theirs, atol=1e-9)
+    return js, ours
+
+
 def test_the_compiled_load_phase_follows_the_programme_and_corrects_each_block_apart():
     """The step's load phase (``load_phase_reference``) is the references' programme, and
     the compensation moves the peak and valley of the block whose window closed only."""
@@ -175,13 +190,7 @@ def test_the_compiled_load_phase_follows_the_programme_and_corrects_each_block_a
     c, st = ctl.c, new_state()
     assert [block_of(c, float(i)) for i in range(13)] == [0, 0, 0, 1, 1, 1] * 2 + [0]
     st[S.f_start] = c[C.pf_base]
-    target = load_cycles_of(prof.references.force)
-    j0 = c[C.pf_up] + c[C.pf_hold]
-    js = j0 + np.arange(0, int(12 * c[C.pf_period]) + 1)
-    ours = np.array([load_phase_reference(st, c, j)[0] for j in js]) - c[C.pf_base]
-    theirs = load_cycles(np.arange(js.size) * c[C.dt], "sine", 2.0, target.peaks,
-                         target.valleys)  # fmt: skip
-    np.testing.assert_allclose(ours, theirs, atol=1e-9)
+    js, ours = _step_drawn_as_referenced(c, st, load_cycles_of(prof.references.force))
     # a correction of block 1's peak moves its peaks and nothing of block 0
     st[S.w_dpeak + 1] = 3.0
     moved = np.array([load_phase_reference(st, c, j)[0] for j in js]) - c[C.pf_base] - ours
@@ -230,3 +239,137 @@ def test_a_block_programme_said_wrong_is_refused(tmp_path, capsys, waveform, sai
                     f"    waveform: {waveform}\n")  # fmt: skip
     code, out = run_cli(["validate", str(prof)], capsys)
     assert code == 2 and said in out and str(prof) in out, out
+
+
+def test_a_history_loop_alternates_from_a_valley_and_drops_what_does_not_reverse():
+    from fatigue_bench.profile.history_file import history_loop
+
+    # 100 -> 150 does not reverse (150 continues the rise to 200); the repeat merges
+    got = history_loop(np.array([200.0, 50.0, 100.0, 150.0, 150.0, 180.0, 20.0, 120.0]))
+    # around the loop 120 lies between 20 and 200: only 50, 180, 20, 200 reverse
+    assert got.tolist() == [50.0, 180.0, 20.0, 200.0]  # from a valley
+    assert history_loop(np.array([10.0, 20.0, 30.0])).tolist() == [10.0, 30.0]  # via the wrap
+    assert history_loop(np.array([10.0, 10.0, 10.0])).size == 0  # nothing reverses
+
+
+def test_a_time_series_is_read_to_its_reversals_and_a_bad_file_is_refused_at_its_line(
+        tmp_path, capsys):  # fmt: skip
+    from fatigue_bench.profile.history_file import read_history
+
+    from .test_profiles import run_cli
+
+    t = np.arange(0.0, 4.0, 0.001)
+    load = 130.0 + 100.0 * np.sin(2 * np.pi * t) * np.where(t < 2.0, 1.0, 0.5)
+    series = tmp_path / "series.csv"
+    rows = "".join(f"{a:.3f},{b:.4f}\n" for a, b in zip(t, load, strict=True))
+    series.write_text("t_s,load_n\n" + rows)
+    points = read_history(series, str(series), "time-series", 200)
+    # two sine cycles between 30 and 230 N, two between 80 and 180 N: eight reversals
+    assert points.size == 8 and points[0] < points[1]
+    assert sorted(set(np.round(points).tolist())) == [30.0, 80.0, 180.0, 230.0]
+    for body, said, line in [
+        ("load_n\n20\n-5\n200\n", "below 0 N", 3),
+        ("load_n\n20\nlots\n200\n", "is not 1 finite number", 3),
+        ("load\n20\n200\n", "missing column(s) load_n", 1),
+        ("load_n\n20\n20\n", "no load reversal", 1),
+    ]:
+        (tmp_path / "h.csv").write_text(body)
+        prof = tmp_path / "p.yaml"
+        prof.write_text("extends: sine\nreferences:\n  force:\n    waveform:\n      cycles: null\n"
+                        "      r_ratio: null\n      history: {file: h.csv}\n")  # fmt: skip
+        code, out = run_cli(["validate", str(prof)], capsys)
+        assert code == 2 and said in out and f"h.csv:{line}:" in out, out
+    prof.write_text(prof.read_text().replace("h.csv", "gone.csv"))
+    code, out = run_cli(["validate", str(prof)], capsys)
+    assert code == 2 and "does not exist" in out and f"{prof}:7:" in out, out
+
+
+def test_each_approach_runs_the_historys_next_turning_points_in_the_step_as_drawn(tmp_path):
+    from fatigue_bench.control.step import new_state
+
+    prof = load_checked(str(DATA / "history.yaml"))
+    h = prof.references.force.waveform.history
+    assert len(h.points_n) == 12 and h.points_n[0] == 20.0 and len(h.sha256) == 64
+    assert h.segment(1) == [30.0, 250.0, 80.0, 120.0, 20.0, 240.0, 60.0, 180.0]  # wraps
+    assert h.segment(2) == [10.0, 200.0, 100.0, 150.0, 30.0, 250.0, 80.0, 120.0]
+    assert h.approaches() == 2
+    ctl = assembly.controller(prof)
+    for n in (1, 2, 3):
+        ctl.prepare(n)
+        target = ctl.reference.cycles
+        seg = h.segment(n - 1)
+        assert target.valleys.tolist() == seg[0::2] and target.peaks.tolist() == [250.0, *seg[1::2]]
+        _step_drawn_as_referenced(ctl.c, new_state(), target)
+
+
+def test_a_history_runs_meets_its_turning_points_and_its_damage_and_keeps_them(tmp_path):
+    import shutil
+
+    src = tmp_path / "src"
+    src.mkdir()
+    for f in ("history.yaml", "history.csv"):
+        shutil.copy(DATA / f, src / f)
+    # at 1 Hz (at 2 Hz the 10 -> 200 N swing saturates the valve for a few samples)
+    prof, table, out = _run(tmp_path, str(src / "history.yaml"), 3,
+                            **{"references.force.waveform.frequency_hz": 1.0})  # fmt: skip
+    assert out.status == "completed", out.reason
+    assert (table.peak_err_pct < 2.0).all() and (table.valley_err_pct < 2.0).all()
+    assert np.isfinite(table.history_damage_err_pct).all()
+    assert (table.history_damage_err_pct.abs() < 10.0).all()
+
+    # the run folder holds the history itself: it loads with the file gone
+    (src / "history.csv").unlink()
+    again = load_checked(str(out.folder / "profile.yaml"))
+    assert again.references.force.waveform.history.points_n == (
+        prof.references.force.waveform.history.points_n)
+
+
+def test_a_history_said_wrong_is_refused(tmp_path, capsys):
+    from .test_profiles import run_cli
+
+    prof = tmp_path / "h.yaml"
+    for history, said in [
+        ("{points_n: [20, 200], per_approach: 3}", "must be even"),
+        ("{points_n: [20, 200, 100]}", "alternate around the loop"),
+        ("{per_approach: 4}", "give the history"),
+        ("{points_n: [20, 300]}", "at least the history's largest load, 300 N"),
+    ]:
+        prof.write_text("extends: sine\nreferences:\n  force:\n    waveform:\n      cycles: null\n"
+                        f"      r_ratio: null\n      history: {history}\n")  # fmt: skip
+        code, out = run_cli(["validate", str(prof)], capsys)
+        assert code == 2 and said in out and str(prof) in out, out
+    prof.write_text("extends: sine\nreferences:\n  force:\n    waveform:\n      cycles: 2\n"
+                    "      history: {points_n: [20, 200]}\n")  # fmt: skip
+    code, out = run_cli(["validate", str(prof)], capsys)
+    assert code == 2 and "take out cycles, r_ratio" in out, out
+
+
+def test_a_historys_compensation_learns_the_share_of_each_swing_the_load_falls_short_by():
+    """On the bundled history at 1 Hz the load loop's lag shortens the swings by 0.8 N on
+    average; the compensation learns a share of the swing to add to each peak's and
+    valley's command (one for the peaks, one for the valleys), and the shortfall goes."""
+    from fatigue_bench.control.layout import S
+    from fatigue_bench.control.record import REC
+    from fatigue_bench.measure.statistics import measured_load_cycles
+
+    def run(compensated: bool) -> tuple[float, np.ndarray]:
+        prof = apply_checked(load_checked("history"), {
+            "references.force.waveform.compensation.enabled": compensated}, "--set")  # fmt: skip
+        ctl, bench = assembly.controller(prof), SimulatedBench(prof)
+        m0 = assembly.measuring(prof, True)
+        short = []
+        for cycle in range(1, 21):
+            ctl.prepare(cycle)
+            m = replace(m0, targets=ctl.reference.cycles)
+            rec = np.zeros((ctl.reference.n, REC.size))
+            bench.run_cycle(cycle, ctl, rec)
+            peaks, valleys = measured_load_cycles(rec, ctl.reference, m)
+            if cycle > 10:  # how far each turning point fell short along its swing (N)
+                short += list(np.r_[m.targets.peaks[1:] - peaks[1:], valleys - m.targets.valleys])
+        return float(np.mean(short)), ctl.st[[S.w_gain_peak, S.w_gain_valley]]
+
+    plain, none = run(False)
+    comp, gains = run(True)
+    assert (none == 0.0).all() and plain > 0.5
+    assert (gains > 0.0).all() and (gains < 0.05).all()  # a share of the swing
+    assert abs(comp) < 0.2 * plain

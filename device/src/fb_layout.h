@@ -4,7 +4,7 @@
 #ifndef FB_LAYOUT_H
 #define FB_LAYOUT_H
 
-/* controller_constants/v1/181/5b8ce622ee3c */
+/* controller_constants/v1/246/9e553d647475 */
 enum {
     C_dt = 0,
     C_w2 = 1,
@@ -66,12 +66,14 @@ enum {
     C_pb_peak = 155, /* 8 words */
     C_pb_valley = 163, /* 8 words */
     C_pb_limit = 171, /* 8 words */
-    C_pf_gain = 179,
-    C_pf_alpha = 180,
-    C_SIZE = 181
+    C_pf_points = 179,
+    C_pv_level = 180, /* 64 words */
+    C_pf_gain = 244,
+    C_pf_alpha = 245,
+    C_SIZE = 246
 };
 
-/* controller_state/v1/45/44993a9f0026 */
+/* controller_state/v1/47/26c56556dcb2 */
 enum {
     S_y_hat = 0,
     S_v_hat = 1,
@@ -104,7 +106,9 @@ enum {
     S_w_load = 28,
     S_w_dpeak = 29, /* 8 words */
     S_w_dvalley = 37, /* 8 words */
-    S_SIZE = 45
+    S_w_gain_peak = 45,
+    S_w_gain_valley = 46,
+    S_SIZE = 47
 };
 
 /* reference_row/v1/14/dd6e03cd6bd6 */
@@ -186,7 +190,7 @@ enum {
     L_SIZE = 5
 };
 
-#define FB_LAYOUT_ID 2928275892u
+#define FB_LAYOUT_ID 546087597
 #define FB_FORCE_TABLE 21
 #define FB_MODE_POSITION 0.0
 #define FB_MODE_FORCE 1.0
@@ -249,7 +253,7 @@ enum {
 #define FB_SIZE_CHALLENGE 40
 #define FB_SIZE_HEARTBEAT 28
 #define FB_HISTORY 65536
-#define FB_MAX_ROWS 299574
+#define FB_MAX_ROWS 299569
 #define FB_TAKE_STATE 1
 #define FB_READY 0
 #define FB_INCOMPLETE 1

@@ -310,6 +310,37 @@ static double commanded_peak(const double *st, const double *c, int b) {
     return c[C_pf_base] + c[C_pb_peak + b] + st[S_w_dpeak + b];
 }
 
+/* control/load_law.py:history_point */
+static double history_point(const double *c, int k) {
+    return k >= 0 ? c[C_pv_level + k] : c[C_pf_plateau];
+}
+
+static double history_peak(const double *st, const double *c, int k, double top) {
+    double a;
+    if (k < 0) return top;
+    a = c[C_pv_level + k];
+    return c[C_pf_base] + a + st[S_w_gain_peak] * (a - history_point(c, k - 1));
+}
+
+/* control/load_law.py:cycle_levels */
+static void cycle_levels(const double *st, const double *c, double i, double top,
+                         double *before, double *valley, double *after) {
+    double base = c[C_pf_base], v;
+    int k, b;
+    if (c[C_pf_points] > 0.0) {
+        k = (int)(2.0 * i);
+        v = c[C_pv_level + k];
+        *valley = base + v + st[S_w_gain_valley] * (v - history_point(c, k - 1));
+        *before = history_peak(st, c, k - 1, top);
+        *after = history_peak(st, c, k + 1, top);
+        return;
+    }
+    b = block_of(c, i);
+    *before = i >= 1.0 ? commanded_peak(st, c, block_of(c, i - 1.0)) : top;
+    *valley = base + c[C_pb_valley + b] + st[S_w_dvalley + b];
+    *after = commanded_peak(st, c, b);
+}
+
 static void load_phase_reference(const double *st, const double *c, double j, double *f_d,
                                  double *fdot) {
     double dt = c[C_dt];
@@ -317,8 +348,7 @@ static void load_phase_reference(const double *st, const double *c, double j, do
     double up = c[C_pf_up], hold = c[C_pf_hold], down = c[C_pf_down];
     double top = c[C_pf_wave] > 0.0 ? commanded_peak(st, c, 0) : base + c[C_pf_plateau];
     double f0 = st[S_f_start];
-    double period, n, x, i, s, ds, valley, hi;
-    int b, last;
+    double period, n, x, i, s, ds, before, valley, after, hi;
     if (j <= up) {
         *f_d = f0 + (top - f0) * j / up;
         *fdot = (top - f0) / (up * dt);
@@ -333,23 +363,20 @@ static void load_phase_reference(const double *st, const double *c, double j, do
     if (c[C_pf_wave] > 0.0) {
         period = c[C_pf_period];
         n = c[C_pf_cycles];
-        last = block_of(c, n - 1.0);
         if (j <= n * period) {
             x = j / period;
             i = floor(x);
             wave_shape(c[C_pf_wave], x - i, c[C_pf_edge], &s, &ds);
-            b = block_of(c, py_min(i, n - 1.0));
-            valley = base + c[C_pb_valley + b] + st[S_w_dvalley + b];
-            if (x - i < 0.5) /* down from the peak before (at i = n: the last peak itself) */
-                hi = i >= 1.0 ? commanded_peak(st, c, block_of(c, i - 1.0)) : top;
-            else
-                hi = commanded_peak(st, c, b);
+            cycle_levels(st, c, py_min(i, n - 1.0), top, &before, &valley, &after);
+            /* down from the peak before (at i = n: the last peak itself), up to the next */
+            hi = (x - i < 0.5 && i < n) ? before : after;
             *f_d = valley + (hi - valley) * s;
             *fdot = (hi - valley) * ds / (period * dt);
             return;
         }
         j -= n * period;
-        top = commanded_peak(st, c, last);
+        cycle_levels(st, c, n - 1.0, top, &before, &valley, &after);
+        top = after;
     }
     if (j <= down) {
         *f_d = top - (top - base) * j / down;
@@ -358,6 +385,17 @@ static void load_phase_reference(const double *st, const double *c, double j, do
         *f_d = base;
         *fdot = 0.0;
     }
+}
+
+/* control/load_law.py:adapt_history */
+static void adapt_history(double *st, const double *c, int k, double e) {
+    double target = c[C_pv_level + k];
+    double swing = target - history_point(c, k - 1), g;
+    int at;
+    if (fabs(swing) < 0.05 * c[C_pf_plateau]) return;
+    at = k % 2 == 1 ? S_w_gain_peak : S_w_gain_valley;
+    g = st[at] + c[C_pf_gain] * (target - e) / swing;
+    st[at] = py_min(py_max(g, -c[C_pb_limit]), c[C_pb_limit]);
 }
 
 /* compensate */
@@ -381,7 +419,9 @@ static void compensate(double *st, const double *meas, const double *c, double j
         return;
     }
     e = st[S_w_extreme];
-    if (e == e && last >= 2.0 && fmod(last, 2.0) == 0.0) { /* peak i ends load cycle i - 1 */
+    if (c[C_pf_points] > 0.0) {
+        if (e == e && last >= 1.0) adapt_history(st, c, (int)last - 1, e);
+    } else if (e == e && last >= 2.0 && fmod(last, 2.0) == 0.0) { /* peak i ends cycle i - 1 */
         b = block_of(c, last / 2.0 - 1.0);
         d = st[S_w_dpeak + b] + c[C_pf_gain] * (c[C_pb_peak + b] - e);
         st[S_w_dpeak + b] = py_min(py_max(d, -c[C_pb_limit + b]), c[C_pb_limit + b]);

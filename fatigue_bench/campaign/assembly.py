@@ -9,6 +9,7 @@ profile field changes this module and the schema, nothing else.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from ..control.checks import check_control
@@ -81,13 +82,19 @@ def controller(profile: Profile, bench: BenchParams | None = None) -> Controller
     return Controller(control_config(profile), bench or bench_card(profile))
 
 
-def cycle_reference(profile: Profile) -> CycleReference:
-    return build_cycle(cycle_config(profile), bench_card(profile))
+def cycle_reference(profile: Profile, cycle: int = 1) -> CycleReference:
+    """The references of cycle ``cycle`` (a history's load cycles are its approach's)."""
+    ref = build_cycle(cycle_config(profile), bench_card(profile))
+    w = profile.references.force.waveform
+    if w is not None and w.history is not None:
+        ref = replace(ref, cycles=load_cycles_of(profile.references.force, cycle - 1))
+    return ref
 
 
-def measuring(profile: Profile, knows_truth: bool) -> Measuring:
-    """How a cycle is measured: the valve's range, the plateau, the sensors' resolution,
-    and whether the bench knows the true contact force (a simulation does)."""
+def measuring(profile: Profile, knows_truth: bool, cycle: int = 1) -> Measuring:
+    """How cycle ``cycle`` is measured: the valve's range, the plateau, the sensors'
+    resolution, whether the bench knows the true contact force (a simulation does), the
+    load cycles' targets (a history's: its approach's)."""
     from ..measure.statistics import Measuring
 
     sens = profile.bench.sensors
@@ -98,7 +105,7 @@ def measuring(profile: Profile, knows_truth: bool) -> Measuring:
         load_cell=sens.load_cell,
         truth=knows_truth,
         load_floor_n=max(5.0 * sens.load_cell_noise_n, 1.0),
-        targets=load_cycles_of(profile.references.force),
+        targets=load_cycles_of(profile.references.force, cycle - 1),
     )
 
 

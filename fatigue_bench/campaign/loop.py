@@ -10,7 +10,7 @@ adds judging, traces and the journal.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -42,6 +42,9 @@ class CycleLoop:
     def run_cycle(self, n: int) -> dict:
         """Cycle ``n`` on the bench; its statistics, every column filled once (the record
         of the cycle stays in :attr:`record` until the next one)."""
+        self.controller.prepare(n)
+        if self.controller.history is not None:  # this approach's turning points
+            self.measuring = replace(self.measuring, targets=self.controller.reference.cycles)
         extras = self.bench.run_cycle(n, self.controller, self.record)
         rec, ref = self.record, self.controller.reference
         stats = cycle_statistics(rec, ref, self.measuring)

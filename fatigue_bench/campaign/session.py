@@ -20,9 +20,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import __version__
+from ..profile.dump import dump_profile
 from ..profile.errors import InputError
 from ..profile.fields import flatten
-from ..profile.loader import dump_profile, plain
+from ..profile.loader import plain
 from ..profile.schema import MAX_CYCLES, Profile
 from ..store.journal import Journal
 from ..store.record import Manifest, Seal, SessionEntry

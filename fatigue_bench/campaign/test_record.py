@@ -19,24 +19,6 @@ def _control_mode(p: Profile) -> str:
             f"({p.references.switch.strategy})")  # fmt: skip
 
 
-def _waveform(p: Profile) -> str:
-    f = p.references.force
-    ramp = (f"ramp up {f.ramp_up_s:g} s, hold {f.plateau_n:g} N for {f.hold_s:g} s, ")
-    w = f.waveform
-    if w is None:
-        return (f"a trapezoidal load between position moves: {ramp}ramp down "
-                f"{f.ramp_down_s:g} s")  # fmt: skip
-    comp = "peak-valley compensated" if w.compensation.enabled else "not compensated"
-    if w.blocks is not None:
-        return (f"{w.total_cycles()} {w.shape} load cycles at {w.frequency_hz:g} Hz in "
-                f"{w.programme_text()} ({comp}) between position moves: {ramp}the load "
-                f"cycles, ramp down {f.ramp_down_s:g} s")  # fmt: skip
-    valley = w.valley_n(f.plateau_n)
-    return (f"{w.cycles} {w.shape} load cycles at {w.frequency_hz:g} Hz between {f.plateau_n:g} "
-            f"and {valley:g} N (R = {valley / f.plateau_n:.3g}, {comp}) between position "
-            f"moves: {ramp}the load cycles, ramp down {f.ramp_down_s:g} s")  # fmt: skip
-
-
 def test_record(profile: Profile, statistics: dict, verdict: dict, end: dict, done: int,
                 status: str, cycle_s: float, sessions: list) -> dict:  # fmt: skip
     """The record's fields, each a value or ``"not stated"`` (units in the names)."""
@@ -44,10 +26,11 @@ def test_record(profile: Profile, statistics: dict, verdict: dict, end: dict, do
     return {
         **fields.specimen_fields(sp, profile.machine),
         "control_mode": _control_mode(profile),
-        "waveform": _waveform(profile),
+        "waveform": fields.waveform_text(profile.references.force),
         "frequency_hz": 1.0 / cycle_s,
         "load_frequency_hz": w.frequency_hz if (w := profile.references.force.waveform) else None,
         "load_cycles": done * w.total_cycles() if w else done,
+        **fields.history_fields(profile.references.force, done),
         **fields.load_fields(sp.area_mm2, statistics),
         **fields.strayed_fields(profile.acceptance, statistics, verdict, done),
         **fields.date_fields(sessions),

@@ -18,7 +18,7 @@ def _load_cycles(frc) -> str:
     w = frc.waveform
     if w is None:
         return ""
-    if w.blocks is not None:
+    if w.blocks is not None or w.history is not None:
         return (f" with {w.total_cycles()} {w.shape} load cycles at {w.frequency_hz:g} Hz in "
                 f"{w.programme_text()}")  # fmt: skip
     return (f" with {w.cycles} {w.shape} load cycles at {w.frequency_hz:g} Hz down to "
@@ -73,7 +73,7 @@ def show(
 ) -> None:
     """Print the fully resolved profile (and any --set keys) as YAML, every default filled in."""
     from ..campaign.inputs import load_for_run
-    from ..profile.loader import dump_profile
+    from ..profile.dump import dump_profile
 
     prof = load_for_run(profile, parse_settings(settings))
     typer.echo(dump_profile(prof), nl=False)

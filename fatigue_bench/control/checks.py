@@ -34,6 +34,17 @@ def check_control(cfg: ControlConfig) -> list[tuple[str, str]]:
                 "load loop follows: set control.force.feedback: load-cell",
             )
         )
+    w = cfg.cycle.force.waveform
+    timed = name in ("soft-landing", "contact") and cfg.law.force.feedback == "load-cell"
+    if w is not None and w.history is not None and not timed:
+        out.append(
+            (
+                "references.force.waveform.history",
+                "a history runs its next turning points each approach, in the load phase "
+                "that starts at the sensed contact: set references.switch.strategy: "
+                "soft-landing (or contact) with control.force.feedback: load-cell",
+            )
+        )
     c = cfg.law
     if c.sample_period_s > 0.02:
         out.append(

@@ -8,16 +8,18 @@ when learning is on) is in :meth:`snapshot`.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..plant.params import BenchParams
-from ..references.cycle import CycleReference, build_cycle
+from ..references.cycle import CycleReference, build_cycle, load_cycles_of
 from .config import ControlConfig
 from .design import ControllerDesign, design_controller
 from .force_reference import ForceStateReference, force_state_reference
 from .layout import STATE, C, R
 from .learning import learn
-from .pack import controller_constants, reference_rows
+from .pack import controller_constants, history_segment, reference_rows
 from .step import new_state
 
 
@@ -42,6 +44,18 @@ class Controller:
         f = config.law.force
         #: the load loop takes the stiffness each cycle measured (control.force.follow_stiffness)
         self.follows = f.follow_stiffness and f.feedback == "load-cell"
+        w = config.cycle.force.waveform
+        #: a variable-amplitude history, whose next turning points each approach runs
+        self.history = w.history if w is not None else None
+
+    def prepare(self, n: int) -> None:
+        """Before cycle ``n``: a history's turning points for its approach, in the constants
+        the step reads and in the reference's load cycles (the targets it is measured on)."""
+        if self.history is None:
+            return
+        history_segment(self.c, self.history, n - 1)
+        cycles = load_cycles_of(self.config.cycle.force, n - 1)
+        self.reference = replace(self.reference, cycles=cycles)
 
     # --- what carries over from cycle to cycle ----------------------------------
     @property

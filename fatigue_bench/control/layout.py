@@ -8,6 +8,7 @@ compared with the named constants below.
 
 from __future__ import annotations
 
+from ..profile.force_schema import MAX_APPROACH_POINTS as POINTS
 from ..profile.force_schema import MAX_BLOCKS as BLOCKS
 from ..spec.layout import Field, Layout
 
@@ -96,8 +97,11 @@ CONST = Layout(
         Field("pb_cycles", "each block: its load cycles", BLOCKS),
         Field("pb_peak", "each block: its peak above the baseline (N)", BLOCKS),
         Field("pb_valley", "each block: its valley above the baseline (N)", BLOCKS),
-        Field("pb_limit", "each block: the largest correction of its peak or valley (N)",
-              BLOCKS),
+        Field("pb_limit", "each block: the largest correction of its peak or valley (N; a "
+              "history's: the largest share of a swing, in pb_limit[0])", BLOCKS),
+        Field("pf_points", "load phase: a history's turning points this approach (0: none)"),
+        Field("pv_level", "a history's turning points this approach, from a valley (N above "
+              "the baseline)", POINTS),
         Field("pf_gain", "peak-valley compensation: share of a miss corrected (0: off)"),
         Field("pf_alpha", "peak-valley compensation: the load's low-pass, per sample"),
     ],
@@ -140,6 +144,10 @@ STATE = Layout(
               BLOCKS),
         Field("w_dvalley", "compensation: the correction of each block's commanded valley "
               "(N)", BLOCKS),
+        Field("w_gain_peak", "compensation of a history: the share of each swing up to a "
+              "peak added to its command"),
+        Field("w_gain_valley", "compensation of a history: the share of each swing down to a "
+              "valley added to its command"),
     ],
 )
 

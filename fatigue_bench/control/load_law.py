@@ -70,6 +70,40 @@ def commanded_peak(st, c, b: int) -> float:
 
 
 @njit(cache=True, forceinline=True)
+def history_point(c, k: int) -> float:
+    """A history's turning point ``k`` of the approach, as its target (N above the
+    baseline; before the first, the plateau)."""
+    return c[C.pv_level + k] if k >= 0 else c[C.pf_plateau]
+
+
+@njit(cache=True, forceinline=True)
+def history_peak(st, c, k: int, top: float) -> float:
+    """The commanded peak at turning point ``k`` (odd; -1: the plateau, ``top``): its
+    target and the compensation's share of the swing up to it (N, baseline in)."""
+    if k < 0:
+        return top
+    a = c[C.pv_level + k]
+    return c[C.pf_base] + a + st[S.w_gain_peak] * (a - history_point(c, k - 1))
+
+
+@njit(cache=True, forceinline=True)
+def cycle_levels(st, c, i: float, top: float) -> tuple[float, float, float]:
+    """Load cycle ``i``'s levels as commanded (N, baseline in): the peak before it, its
+    valley, its peak; a block programme's with their corrections, or a history's turning
+    points (``pv_level``: valley ``i`` at ``2i``, the peak after it at ``2i + 1``). Before
+    the first load cycle is the plateau, ``top``."""
+    base = c[C.pf_base]
+    if c[C.pf_points] > 0.0:
+        k = int(2.0 * i)
+        v = c[C.pv_level + k]
+        valley = base + v + st[S.w_gain_valley] * (v - history_point(c, k - 1))
+        return history_peak(st, c, k - 1, top), valley, history_peak(st, c, k + 1, top)
+    b = block_of(c, i)
+    before = commanded_peak(st, c, block_of(c, i - 1.0)) if i >= 1.0 else top
+    return before, base + c[C.pb_valley + b] + st[S.w_dvalley + b], commanded_peak(st, c, b)
+
+
+@njit(cache=True, forceinline=True)
 def load_phase_reference(st, c, j: float) -> tuple[float, float]:
     """The load reference ``(F_d, dF_d/dt)`` of a load phase that began at a sensed contact:
     from the load sensed then, a ramp up to the plateau, the hold, the load cycles if the
@@ -89,23 +123,34 @@ def load_phase_reference(st, c, j: float) -> tuple[float, float]:
     j -= up + hold
     if c[C.pf_wave] > 0.0:
         period, n = c[C.pf_period], c[C.pf_cycles]
-        last = block_of(c, n - 1.0)
         if j <= n * period:
             x = j / period
             i = math.floor(x)
             s, ds = wave_shape(c[C.pf_wave], x - i, c[C.pf_edge])
-            b = block_of(c, min(i, n - 1.0))
-            valley = base + c[C.pb_valley + b] + st[S.w_dvalley + b]
-            if x - i < 0.5:  # down from the peak before (at i = n: the last peak itself)
-                hi = commanded_peak(st, c, block_of(c, i - 1.0)) if i >= 1.0 else top
-            else:
-                hi = commanded_peak(st, c, b)
+            before, valley, after = cycle_levels(st, c, min(i, n - 1.0), top)
+            # down from the peak before (at i = n: the last peak itself), up to the next
+            hi = before if x - i < 0.5 and i < n else after
             return valley + (hi - valley) * s, (hi - valley) * ds / (period * dt)
         j -= n * period
-        top = commanded_peak(st, c, last)
+        top = cycle_levels(st, c, n - 1.0, top)[2]
     if j <= down:
         return top - (top - base) * j / down, -(top - base) / (down * dt)
     return base, 0.0
+
+
+@njit(cache=True, forceinline=True)
+def adapt_history(st, c, k: int, e: float) -> None:
+    """A history's compensation at the close of turning point ``k``'s window (``e``: the
+    extreme the load reached there): the share of the swing into a peak (a valley) added
+    to its command moves by ``pf_gain`` of the share the load missed it by, within
+    ``pb_limit[0]``; swings under a twentieth of the plateau teach nothing (noise)."""
+    target = c[C.pv_level + k]
+    swing = target - history_point(c, k - 1)
+    if abs(swing) < 0.05 * c[C.pf_plateau]:
+        return
+    at = S.w_gain_peak if k % 2 == 1 else S.w_gain_valley
+    g = st[at] + c[C.pf_gain] * (target - e) / swing
+    st[at] = min(max(g, -c[C.pb_limit]), c[C.pb_limit])
 
 
 @njit(cache=True, forceinline=True)
@@ -134,7 +179,10 @@ def compensate(st, meas, c, j: float) -> None:
         st[S.w_extreme] = max(e, load) if window % 2.0 == 0.0 else min(e, load)
         return
     e = st[S.w_extreme]
-    if e == e and last >= 2.0 and last % 2.0 == 0.0:  # peak i closed (peak 0: the hold's end)
+    if c[C.pf_points] > 0.0:
+        if e == e and last >= 1.0:
+            adapt_history(st, c, int(last) - 1, e)
+    elif e == e and last >= 2.0 and last % 2.0 == 0.0:  # peak i closed (peak 0: the hold's end)
         b = block_of(c, last / 2.0 - 1.0)  # the peak ends load cycle i - 1
         d = st[S.w_dpeak + b] + c[C.pf_gain] * (c[C.pb_peak + b] - e)
         st[S.w_dpeak + b] = min(max(d, -c[C.pb_limit + b]), c[C.pb_limit + b])

@@ -83,17 +83,31 @@ def _load_constants(c: np.ndarray, cfg: ControlConfig, bp: BenchParams) -> None:
         c[C.pf_wave], c[C.pf_cycles] = WAVES[w.shape], w.total_cycles()
         c[C.pf_period] = 1.0 / (w.frequency_hz * dt)
         c[C.pf_edge] = (w.edge_s or 0.0) * w.frequency_hz
-        levels = w.levels(frc.plateau_n)
-        c[C.pf_blocks], c[C.pf_round] = len(levels), sum(n for n, _, _ in levels)
         comp = w.compensation
         c[C.pf_gain] = comp.gain if comp.enabled else 0.0
+        if w.history is not None:  # one block at the plateau; the points per approach
+            levels = [(1, frc.plateau_n, 0.0)]
+            c[C.pf_points] = w.history.per_approach
+            history_segment(c, w.history, 0)
+        else:
+            levels = w.levels(frc.plateau_n)
+        c[C.pf_blocks], c[C.pf_round] = len(levels), sum(n for n, _, _ in levels)
         for b, (n, peak, valley) in enumerate(levels):
             c[C.pb_cycles + b], c[C.pb_peak + b], c[C.pb_valley + b] = n, peak, valley
             c[C.pb_limit + b] = comp.limit_pct / 100.0 * (peak - valley)
+        if w.history is not None:  # a share of each swing
+            c[C.pb_limit] = comp.limit_pct / 100.0
         # the load's noise off its extremes: a low-pass of a 200th of a load cycle, which
         # takes 0.05 % off the load's amplitude
         tau = 1.0 / (COMP_FILTER * w.frequency_hz)
         c[C.pf_alpha] = dt / (tau + dt)
+
+
+def history_segment(c: np.ndarray, history, approach: int) -> None:
+    """The turning points approach ``approach`` (0, 1, ...) of ``history`` runs, into the
+    constants (``pv_level``)."""
+    seg = history.segment(approach)
+    c[C.pv_level : C.pv_level + len(seg)] = seg
 
 
 def reference_rows(

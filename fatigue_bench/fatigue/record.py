@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+from ..profile.force_schema import ForceReference
 from ..profile.schema import Limit, limit_text
 from ..profile.specimen_schema import Machine, SNCurveSpec, Specimen
 
@@ -151,6 +152,37 @@ def damage_fields(c: SNCurveSpec | None, statistics: dict) -> dict:
 
 
 #: how the report and the terminal label each field
+def waveform_text(f: ForceReference) -> str:
+    """How the force phase loaded the specimen, in a sentence."""
+    ramp = (f"ramp up {f.ramp_up_s:g} s, hold {f.plateau_n:g} N for {f.hold_s:g} s, ")
+    w = f.waveform
+    if w is None:
+        return (f"a trapezoidal load between position moves: {ramp}ramp down "
+                f"{f.ramp_down_s:g} s")  # fmt: skip
+    comp = "peak-valley compensated" if w.compensation.enabled else "not compensated"
+    if w.blocks is not None or w.history is not None:
+        return (f"{w.total_cycles()} {w.shape} load cycles at {w.frequency_hz:g} Hz in "
+                f"{w.programme_text()} ({comp}) between position moves: {ramp}the load "
+                f"cycles, ramp down {f.ramp_down_s:g} s")  # fmt: skip
+    valley = w.valley_n(f.plateau_n)
+    return (f"{w.cycles} {w.shape} load cycles at {w.frequency_hz:g} Hz between {f.plateau_n:g} "
+            f"and {valley:g} N (R = {valley / f.plateau_n:.3g}, {comp}) between position "
+            f"moves: {ramp}the load cycles, ramp down {f.ramp_down_s:g} s")  # fmt: skip
+
+
+def history_fields(f: ForceReference, done: int) -> dict:
+    """A variable-amplitude history's file, its hash and how much of it ran (or nothing)."""
+    w = f.waveform
+    h = w.history if w is not None else None
+    if h is None:
+        return {}
+    ran = done * h.per_approach
+    passes = f" ({ran / len(h.points_n):.3g} passes)" if ran > len(h.points_n) else ""
+    source = f"{h.file} (SHA-256 {h.sha256})" if h.file else "stated in the profile"
+    return {"load_history": f"{source}: {len(h.points_n)} turning points, {ran} run in "
+                            f"{done} approaches of {h.per_approach}{passes}"}  # fmt: skip
+
+
 LABELS = {
     "specimen_id": "Specimen",
     "material": "Material",
@@ -178,6 +210,7 @@ LABELS = {
     "frequency_hz": "Campaign cycles per second (Hz)",
     "load_frequency_hz": "Load cycles' frequency (Hz)",
     "load_cycles": "Load cycles applied",
+    "load_history": "Load history (its file, SHA-256 and the turning points run)",
     "load_max_n": "Largest load, measured (N)",
     "load_min_n": "Smallest load of the force phases, measured (N)",
     "load_peak_n": "Peak load, measured mean (N; of the load cycles with a waveform)",

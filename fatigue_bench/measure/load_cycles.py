@@ -54,12 +54,67 @@ def peaks_and_valleys(load: np.ndarray, ref: CycleReference, shift_s: float = 0.
     return extreme(t_peaks, np.max), extreme(t_valleys, np.min)
 
 
+def _rainflow_damage(seq: np.ndarray, width: float, m: float) -> float:
+    """``sum n S^m`` of the rainflow ranges ``S`` of ``seq`` in classes of ``width`` (its
+    residue's ranges as half cycles, ASTM E1049 5.4.4)."""
+    import fatpack
+
+    from ..fatigue.counting import turning_points
+
+    pts = turning_points(np.rint(np.asarray(seq, dtype=float) / width) * width)
+    if pts.size < 2:
+        return 0.0
+    closed, residue = (fatpack.find_rainflow_cycles(pts) if pts.size >= 4
+                       else (np.zeros((0, 2)), pts))  # fmt: skip
+    closed = np.asarray(closed, dtype=float).reshape(-1, 2)
+    ranges = np.abs(closed[:, 1] - closed[:, 0])
+    half = np.abs(np.diff(np.asarray(residue, dtype=float)))
+    return float(np.sum(ranges**m) + 0.5 * np.sum(half**m))
+
+
+#: a swing smaller than this share of a history's range is not a rainflow cycle
+DAMAGE_CLASS = 1.0 / 200.0
+
+
+def history_window(load: np.ndarray, ref: CycleReference, shift_s: float = 0.0
+                   ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """A history's approach: the load measured over its turning points (N above the
+    baseline, from the hold's end to a quarter of a load cycle past the last turning
+    point, smoothed as for the peaks) and the commanded turning points (the plateau
+    first)."""
+    cycles = ref.cycles
+    period = 1.0 / cycles.frequency_hz
+    s = smoothed(np.asarray(load, dtype=float) - ref.base_n, period / ref.dt)
+    t0 = ref.t_cycles_s + shift_s
+    lo = max(int(np.floor(t0 / ref.dt)), 0)
+    hi = min(int(np.ceil((t0 + cycles.duration_s + period / 4) / ref.dt)) + 1, s.size)
+    commanded = np.empty(2 * cycles.n + 1)
+    commanded[0::2], commanded[1::2] = cycles.peaks, cycles.valleys
+    return s[lo:hi], commanded
+
+
+def damage_error_pct(load: np.ndarray, ref: CycleReference, shift_s: float = 0.0) -> float:
+    """How far the rainflow damage (``sum n S^m`` at the history's exponent) of the load
+    measured over a history's turning points strays from the commanded turning points'
+    (%), both counted in the same classes (:func:`history_window`). NaN without a
+    history."""
+    cycles = ref.cycles
+    if cycles is None or cycles.damage_exponent is None:
+        return float("nan")
+    measured, commanded = history_window(load, ref, shift_s)
+    width, m = cycles.span_n * DAMAGE_CLASS, cycles.damage_exponent
+    want = _rainflow_damage(commanded, width, m)
+    return 100.0 * (_rainflow_damage(measured, width, m) - want) / want
+
+
 def errors_pct(peaks: np.ndarray, valleys: np.ndarray, target: LoadCycles
                ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Each peak's and valley's miss of its target, in % of the target range of its load
     cycle's block (peak ``i`` ends load cycle ``i - 1``; peak 0, the hold's end, is the
-    first block's)."""
+    first block's), or of a history's whole range."""
     span = target.peaks[1:] - target.valleys
+    if target.span_n is not None:
+        span = np.full(target.n, target.span_n)
     return (100.0 * (peaks - target.peaks) / np.r_[span[0], span],
             100.0 * (valleys - target.valleys) / span)  # fmt: skip
 

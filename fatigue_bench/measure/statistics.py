@@ -16,7 +16,7 @@ from ..control.record import REC_NAMES
 from ..references.cycle import CycleReference, LoadCycles
 from ..spec.statistics import COMPUTED
 from . import cycle_scalars as compiled
-from .load_cycles import errors_pct, peaks_and_valleys, settled
+from .load_cycles import damage_error_pct, errors_pct, peaks_and_valleys, settled
 
 STATIC_WINDOW_S = 0.1
 IMPACT_WINDOW_S = 0.2
@@ -93,10 +93,14 @@ def _peak_errors(rec: np.ndarray, ref: CycleReference, m: Measuring, c: np.ndarr
     every peak but the first (the end of the hold, before the first load cycle), and
     those each block's run gives after its settling load cycles."""
     names = ("peak_err_pct", "valley_err_pct", "load_cycle_peak_n", "load_cycle_valley_n",
-             "peak_settled_err_pct", "valley_settled_err_pct")  # fmt: skip
+             "peak_settled_err_pct", "valley_settled_err_pct",
+             "history_damage_err_pct")  # fmt: skip
     if m.targets is None or ref.cycles is None:
         return dict.fromkeys(names, float("nan"))
-    peaks, valleys = measured_load_cycles(rec, ref, m, int(compiled.ramp_start(rec, c)))
+    k_ramp = int(compiled.ramp_start(rec, c))
+    peaks, valleys = measured_load_cycles(rec, ref, m, k_ramp)
+    shift = (k_ramp - ref.k_switch_force - ref.k_ramp_offset) * ref.dt
+    damage = damage_error_pct(load_signal(rec, m, ref), ref, shift)
     e_peak, e_valley = errors_pct(peaks, valleys, m.targets)
     late_peak, late_valley = settled(m.targets)
 
@@ -105,7 +109,7 @@ def _peak_errors(rec: np.ndarray, ref: CycleReference, m: Measuring, c: np.ndarr
 
     values = (worst(e_peak[1:]), worst(e_valley), np.nanmean(peaks[1:]) + ref.base_n,
               np.nanmean(valleys) + ref.base_n, worst(e_peak[late_peak]),
-              worst(e_valley[late_valley]))  # fmt: skip
+              worst(e_valley[late_valley]), damage)  # fmt: skip
     return {k: float(v) for k, v in zip(names, values, strict=True)}
 
 

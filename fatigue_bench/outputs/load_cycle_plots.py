@@ -31,7 +31,7 @@ def load_cycles_figure(trace: pd.DataFrame, cycle: int, run_dir: Path, path: Pat
     from ..measure.statistics import load_signal, measured_load_cycles, ramp_start
 
     prof = load_checked(str(run_dir / "profile.yaml"))
-    ref, m = assembly.cycle_reference(prof), assembly.measuring(prof, truth)
+    ref, m = assembly.cycle_reference(prof, cycle), assembly.measuring(prof, truth, cycle)
     rec = _record(trace)
     peaks, valleys = measured_load_cycles(rec, ref, m)
     target = m.targets
@@ -53,6 +53,11 @@ def load_cycles_figure(trace: pd.DataFrame, cycle: int, run_dir: Path, path: Pat
     ax.grid(True, alpha=0.3)
     ax.set_ylabel("load (N)")
     blocks = f" in {target.n_blocks} blocks" if target.n_blocks > 1 else ""
+    h = prof.references.force.waveform.history
+    if h is not None:
+        first = (cycle - 1) * h.per_approach % len(h.points_n)
+        blocks = (f", turning points {first + 1}-{first + h.per_approach} of a "
+                  f"{len(h.points_n)}-point history")  # fmt: skip
     ax.set_title(f"Cycle {cycle}: {target.n} {target.shape} load cycles at "
                  f"{target.frequency_hz:g} Hz{blocks}", loc="left")  # fmt: skip
     ax.legend(loc="lower right", fontsize=7, ncol=3)
@@ -79,6 +84,10 @@ def _misses(ax, target, e_peak, e_valley, late, lim) -> None:
                  for e, sel in ((e_peak, on_p), (e_peak, on_p & late[0]),
                                 (e_valley, on_v), (e_valley, on_v & late[1]))]  # fmt: skip
         level = f"{target.peaks[i[0]]:g}-{target.valleys[iv[0]]:g} N" if i.size else ""
+        if target.span_n is not None:  # a history's turning points, of its whole range
+            rows.append(f"turning points, in % of the history's {target.span_n:g} N range: "
+                        f"peaks {worst[0]:.2f} %, valleys {worst[2]:.2f} %")  # fmt: skip
+            continue
         rows.append(f"block {b + 1} ({level}): peaks {worst[0]:.2f} %, settled {worst[1]:.2f} %;"
                     f" valleys {worst[2]:.2f} %, settled {worst[3]:.2f} %")  # fmt: skip
     ax.plot(np.arange(1, target.n + 1), e_peak[1:], lw=0.5, color="0.6", zorder=0)
@@ -87,8 +96,9 @@ def _misses(ax, target, e_peak, e_valley, late, lim) -> None:
     if lim is not None and lim.max is not None:
         for s in (-1, 1):
             ax.axhline(s * lim.max, ls="--", lw=0.8, color="C3")
-    ax.set_title("worst miss (^ peaks, v valleys; settled: from load cycle "
-                 f"{target.settle + 1} of each block's run)\n" + "\n".join(rows), loc="left",
+    settle = ("" if target.span_n is not None else
+              f"; settled: from load cycle {target.settle + 1} of each block's run")  # fmt: skip
+    ax.set_title(f"worst miss (^ peaks, v valleys{settle})\n" + "\n".join(rows), loc="left",
                  fontsize=7, family="monospace")  # fmt: skip
     ax.set_xlabel("load cycle")
     ax.set_ylabel("miss (% of range)")

@@ -13,7 +13,7 @@ _HOMES = {
     "Problem": "errors",
     "Profile": "schema",
     "bundled_profiles": "loader",
-    "dump_profile": "loader",
+    "dump_profile": "dump",
     "load_profile": "loader",
     "locate": "loader",
 }

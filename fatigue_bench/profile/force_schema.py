@@ -23,6 +23,8 @@ from .fields import Section, _f
 
 #: the most blocks a programme holds (the controller's constants hold each block's levels)
 MAX_BLOCKS = 8
+#: the most turning points of a history one approach runs (the constants hold them)
+MAX_APPROACH_POINTS = 64
 
 
 def _valley(m, peak_n: float) -> float:
@@ -105,6 +107,56 @@ class Block(Levels):
         return _valley(self, self.peak_n())
 
 
+class History(Section):
+    """A variable-amplitude history: its turning points run in order, ``per_approach`` of
+    them each approach (a loop: after the last, the first again), each half load cycle
+    from one to the next taking ``1 / (2 frequency_hz)`` in the waveform's shape."""
+
+    file: str | None = _f(
+        None, "CSV of the history, relative to the profile: a column load_n of turning "
+        "points, or t_s,load_n of a time series (kind)")  # fmt: skip
+    kind: Literal["turning-points", "time-series"] = _f(
+        "turning-points", "turning-points: every row a peak or a valley; time-series: "
+        "sampled loads, reduced to their reversals")  # fmt: skip
+    classes: int = _f(
+        200, "A time series' load classes for its reversals (fatpack): a swing smaller "
+        "than one class is not a reversal", ge=2, le=100_000)  # fmt: skip
+    per_approach: int = _f(20, f"Turning points each approach runs (even, at most "
+                           f"{MAX_APPROACH_POINTS})", ge=2, le=MAX_APPROACH_POINTS)  # fmt: skip
+    damage_exponent: float = _f(
+        5.0, "The S-N exponent m the measured load's rainflow damage is compared with the "
+        "commanded history's at", gt=0, le=30)  # fmt: skip
+    points_n: list[float] | None = _f(None, "The turning points (N above the baseline), from "
+                                      "a valley: read from file, or stated")  # fmt: skip
+    sha256: str | None = _f(None, "The SHA-256 of the file the points were read from")
+
+    @model_validator(mode="after")
+    def _points(self):
+        if self.per_approach % 2:
+            raise ValueError(f"per_approach ({self.per_approach}) must be even: each approach "
+                             "runs from a valley to a peak, load cycle by load cycle")  # fmt: skip
+        if self.points_n is None:
+            raise ValueError("give the history: file (a CSV, relative to the profile that "
+                             "states it: read when the profile is loaded) or points_n")  # fmt: skip
+        p = self.points_n
+        turns = [(b - a) * (c - b) < 0 for a, b, c in
+                 zip([p[-1], *p[:-1]], p, [*p[1:], p[0]], strict=True)] if p else []  # fmt: skip
+        if len(p) < 2 or len(p) % 2 or any(x < 0 for x in p) or not all(turns):
+            raise ValueError("points_n must be turning points that alternate around the loop "
+                             "from a valley, even in number, from 0 N (a file is reduced to "
+                             "them when read)")  # fmt: skip
+        return self
+
+    def segment(self, approach: int) -> list[float]:
+        """The turning points approach ``approach`` (0, 1, ...) runs."""
+        p, k = self.points_n, self.per_approach
+        return [p[(approach * k + i) % len(p)] for i in range(k)]
+
+    def approaches(self) -> int:
+        """Approaches until the whole history has run once."""
+        return -(-len(self.points_n) // self.per_approach)
+
+
 class Waveform(Levels):
     """Load cycles at the plateau after the hold: constant amplitude, ``cycles`` of them each
     approach, or a block programme (``blocks``, run ``repeat`` times)."""
@@ -122,11 +174,19 @@ class Waveform(Levels):
     )  # fmt: skip
     repeat: int = _f(1, "With blocks: how many times the programme runs each approach", ge=1,
                      le=100_000)  # fmt: skip
+    history: History | None = _f(None, "A variable-amplitude history (instead of cycles or "
+                                 "blocks)")  # fmt: skip
     compensation: Compensation = Compensation()
 
     @model_validator(mode="after")
     def _one_valley(self):
-        if self.blocks is None:
+        if self.history is not None:
+            said = [k for k in ("cycles", "blocks", "min_n", "r_ratio", "amplitude_n", "mean_n")
+                    if getattr(self, k) is not None]  # fmt: skip
+            if said:
+                raise ValueError(f"a history says its own loads: take out {', '.join(said)} "
+                                 f"(null, if inherited through extends)")  # fmt: skip
+        elif self.blocks is None:
             if self.cycles is None:
                 raise ValueError("give the load cycles per approach (cycles), or a block "
                                  "programme (blocks)")  # fmt: skip
@@ -162,7 +222,10 @@ class Waveform(Levels):
         return [(b.cycles, b.peak_n(), b.valley_n()) for b in self.blocks]
 
     def total_cycles(self) -> int:
-        """The load cycles of one approach (a programme's blocks, repeated)."""
+        """The load cycles of one approach (a programme's blocks, repeated; half a
+        history's turning points)."""
+        if self.history is not None:
+            return self.history.per_approach // 2
         if self.blocks is None:
             return self.cycles
         return self.repeat * sum(b.cycles for b in self.blocks)
@@ -172,7 +235,12 @@ class Waveform(Levels):
 
     def programme_text(self) -> str:
         """A block programme said in a line ("2 blocks, 5 at 250-25 N, 5 at 150-15 N, run 3
-        times"), or "" at constant amplitude."""
+        times"), a history likewise, or "" at constant amplitude."""
+        h = self.history
+        if h is not None:
+            p = h.points_n
+            return (f"a variable-amplitude history of {len(p)} turning points ({min(p):g}-"
+                    f"{max(p):g} N), {h.per_approach} per approach")  # fmt: skip
         if self.blocks is None:
             return ""
         said = ", ".join(f"{n} at {p:g}-{v:g} N" for n, p, v in self.levels(0.0))
@@ -195,6 +263,13 @@ class ForceReference(Section):
     def _waveform_within_plateau(self):
         w = self.waveform
         if w is None:
+            return self
+        if w.history is not None:
+            top = max(w.history.points_n)
+            if self.plateau_n < top:
+                raise ValueError(f"a history holds at the plateau before its first valley: "
+                                 f"plateau_n ({self.plateau_n:g} N) must be at least the "
+                                 f"history's largest load, {top:g} N")  # fmt: skip
             return self
         if w.mean_n is not None and abs(w.mean_n + w.amplitude_n - self.plateau_n) > 1e-9:
             raise ValueError(f"the waveform's peak, mean_n + amplitude_n = "

@@ -7,7 +7,6 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import BaseModel, ValidationError
 
 from ..spec.statistics import STATISTICS
@@ -81,8 +80,13 @@ def _parent(spec, path: Path, label: str, chain: tuple[Path, ...], line: int, co
 
 
 def _read_chain(path: Path, label: str, chain: tuple[Path, ...]) -> tuple[dict, Marks]:
-    """Read ``path`` and, recursively, what it extends; merge them, child over parent."""
+    """Read ``path`` and, recursively, what it extends; merge them, child over parent (a
+    history file the profile names is read into it, relative to the profile)."""
     data, marks = yaml_source.load(path, label)
+    if "history" in str(data.get("references", "")):  # numpy only for a history
+        from .history_file import inline_history
+
+        inline_history(data, marks, path, label)
     if "extends" not in data:
         missing = [s for s in REQUIRED_ROOT_SECTIONS if s not in data]
         if missing:
@@ -302,12 +306,6 @@ def _sorted(problems: list[Problem], label: str) -> list[Problem]:
     return sorted(out, key=lambda p: (p.file != label, p.file, p.line, p.column))
 
 
-def dump_profile(profile: Profile) -> str:
-    """The fully resolved profile as YAML (every default filled in; of ``plant:``, the
-    keys it states)."""
-    return yaml.safe_dump(plain(profile), sort_keys=False, width=100)
-
-
 def plain(profile: Profile) -> dict:
     """The profile as plain data that validates back to it: ``plant:`` as stated, or
     left out."""
@@ -346,6 +344,11 @@ def apply_overrides(
         node[parts[-1]] = value
         if parts[0] == "acceptance" and len(parts) == 3:  # an absolute bound set: it wins
             _absolute_wins(data, {parts[1]: {parts[2]: value}})
+        if key.endswith("waveform.history.file"):  # a new history: read it (from here)
+            from .history_file import inline_history
+
+            node.pop("points_n", None)
+            inline_history(data, {}, Path.cwd() / "--set", label)
     if problems:
         raise InputError(problems)
     result, refused, physics = validated(data, checks)

@@ -32,6 +32,10 @@ class LoadCycles:
     block: np.ndarray | None = None
     #: the load cycles each block's run is given before its settled misses count
     settle: int = 0
+    #: the range the misses are in % of (None: each load cycle's block's own)
+    span_n: float | None = None
+    #: a history's: the S-N exponent its rainflow damage is compared at (else None)
+    damage_exponent: float | None = None
 
     def __post_init__(self):
         if self.block is None:
@@ -94,11 +98,18 @@ def force_phase_s(force) -> float:
     return force.wait_s + force.ramp_up_s + force.hold_s + waves + force.ramp_down_s
 
 
-def load_cycles_of(force) -> LoadCycles | None:
-    """The load cycles a profile's force phase asks for, at their targets (or None)."""
+def load_cycles_of(force, approach: int = 0) -> LoadCycles | None:
+    """The load cycles a profile's force phase asks for, at their targets (or None), in
+    approach ``approach`` (0, 1, ...: a history runs its next turning points in each)."""
     w = force.waveform
     if w is None:
         return None
+    if w.history is not None:
+        seg = np.array(w.history.segment(approach))
+        p = w.history.points_n
+        return LoadCycles(w.shape, w.frequency_hz, np.r_[force.plateau_n, seg[1::2]], seg[0::2],
+                          w.edge_s, span_n=max(p) - min(p),
+                          damage_exponent=w.history.damage_exponent)  # fmt: skip
     levels = w.levels(force.plateau_n)
     block = np.tile(np.repeat(np.arange(len(levels)), [n for n, _, _ in levels]), w.repeat)
     peak = np.array([p for _, p, _ in levels])[block]

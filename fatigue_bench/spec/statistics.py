@@ -100,6 +100,12 @@ STATISTICS: dict[str, Statistic] = {
     "valley_settled_err_pct": Statistic(
         "%", "Largest miss of a valley from its target, once each block's run has settled"
     ),
+    "history_damage_err_pct": Statistic(
+        "%", "A variable-amplitude history's: how far the rainflow damage (sum n S^m at "
+        "waveform.history.damage_exponent) of the load measured over the approach's turning "
+        "points strays from that of the commanded ones; NaN without a history",
+        signed=True,
+    ),
     "pos_peak_mm": Statistic("mm", "Largest measured position of the cycle"),
     "pos_valley_mm": Statistic("mm", "Smallest measured position of the cycle"),
     "load_mean_n": Statistic(
