@@ -25,7 +25,9 @@ the measured load over them is held against the commanded history's, in damage a
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -207,6 +209,60 @@ def history(approaches: int) -> None:
           f"({err:+.2f} % over {points} turning points)")  # fmt: skip
 
 
+def _rss_mb() -> float:
+    """This process's resident memory now (MB)."""
+    pages = int(Path("/proc/self/statm").read_text().split()[1])
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+def in_contact(segments: int, per_segment: int, frequency_hz: float) -> None:
+    """The bundled `in-contact` test, ``segments`` segments of ``per_segment`` load cycles
+    at ``frequency_hz``, run through a real run folder: interrupted after 10, 100 and all
+    but one segment and resumed each time; the resident memory and the resume's time at
+    each, the journal on disk at the end."""
+    from fatigue_bench.campaign.session import new_run, resume_run
+
+    prof = apply_checked(load_checked("in-contact"), {
+        "campaign.cycles": segments, "references.force.waveform.cycles": per_segment,
+        "references.force.waveform.frequency_hz": frequency_hz,
+        "campaign.trace_schedule": "none"}, "benchmark")  # fmt: skip
+    stops = [k for k in (10, 100, 1000, segments - 1) if k < segments]
+    folder = Path(tempfile.mkdtemp(prefix="in-contact-")) / "run"
+    print(f"in contact: {segments} segments of {per_segment} load cycles at {frequency_hz:g} "
+          f"Hz ({segments * per_segment:.3g} load cycles), interrupted and resumed after "
+          f"{', '.join(map(str, stops))}")  # fmt: skip
+    print(f"  {'segments':>8}  {'resident (MB)':>13}  {'resume (s)':>10}  {'journal (MB)':>12}  "
+          f"{'wall (s)':>8}")  # fmt: skip
+    t0 = time.perf_counter()
+    session = new_run(prof, SimulatedBench, out=folder)
+    rows = []
+    done = {"cycles": 0}
+
+    def count(progress) -> None:
+        done["cycles"] = progress.done
+
+    for stop in [*stops, segments]:
+        outcome = session.run(lambda stop=stop: done["cycles"] >= stop, count)
+        journal = sum(f.stat().st_size for f in folder.rglob("*") if f.is_file()
+                      and "trace" not in f.name) / 2**20  # fmt: skip
+        if stop == segments:
+            rows.append((stop, _rss_mb(), float("nan"), journal))
+            break
+        t1 = time.perf_counter()
+        session = resume_run(folder, lambda p: load_checked(str(p)), lambda _: SimulatedBench)
+        rows.append((stop, _rss_mb(), time.perf_counter() - t1, journal))
+        print(f"  {stop:>8}  {rows[-1][1]:>13.0f}  {rows[-1][2]:>10.3f}  {journal:>12.1f}  "
+              f"{time.perf_counter() - t0:>8.0f}")  # fmt: skip
+    print(f"  {segments:>8}  {rows[-1][1]:>13.0f}  {'-':>10}  {rows[-1][3]:>12.1f}  "
+          f"{time.perf_counter() - t0:>8.0f}  ({outcome.status}: "
+          f"{outcome.reason or 'every cycle passed'})")  # fmt: skip
+    resumes = [r[2] for r in rows[:-1]]
+    grown = rows[-1][1] - rows[0][1]
+    print(f"goal: {segments * per_segment:.3g} load cycles in contact, the journal flat in memory "
+          f"and resume time: resident memory {rows[0][1]:.0f} -> {rows[-1][1]:.0f} MB "
+          f"({grown:+.0f} MB), resumes {min(resumes):.2f}-{max(resumes):.2f} s")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cycles", type=int, default=60, help="load cycles at each frequency")
@@ -215,10 +271,18 @@ def main() -> None:
     ap.add_argument("--block-hz", type=float, nargs="+", default=[1.0, 2.0],
                     help="the block programme's frequencies")  # fmt: skip
     ap.add_argument("--history", type=int, default=500, help="approaches of the history")
+    ap.add_argument("--contact", type=int, nargs=3, default=[1000, 1000, 4.0],
+                    metavar=("SEGMENTS", "PER_SEGMENT", "HZ"),
+                    help="a test in contact (0 0 0: skip it)")  # fmt: skip
     args = ap.parse_args()
+    if args.contact[0]:
+        in_contact(int(args.contact[0]), int(args.contact[1]), float(args.contact[2]))
     if args.history:
         history(args.history)
-    blocks(args.blocks, args.block_hz)
+    if args.blocks:
+        blocks(args.blocks, args.block_hz)
+    if not args.cycles:
+        return
     best = sweep(args.cycles)
     print(f"goal: within 1 % after at most {SETTLE_GOAL} load cycles of compensation: "
           + (f"holds up to {best:g} Hz on this card" if best else "held at no frequency"))
@@ -231,8 +295,6 @@ def main() -> None:
               f"{', '.join(str(k + 1) for k in beyond[:12])}), the 99.9th percentile "
               f"{np.percentile(miss, 99.9):.2f} %, median {np.median(miss):.2f} %; "
               f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
-    for goal in ("10^6 load cycles in contact: the journal flat in memory and resume time",):
-        print(f"goal: {goal}: not built yet")
 
 
 if __name__ == "__main__":

@@ -8,7 +8,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fatigue_bench.campaign.schedule import traced_cycles
 from fatigue_bench.plant.specimen import (
     damage_increment,
     failure_reason,
@@ -16,6 +15,7 @@ from fatigue_bench.plant.specimen import (
     stiffness,
 )
 from fatigue_bench.profile.loader import load_profile
+from fatigue_bench.store.trace_schedule import traced_cycles
 
 from .test_profiles import run_cli
 

@@ -67,8 +67,9 @@ def specimen(profile: Profile) -> AgeingSpecimen:
 
 
 def cycle_config(profile: Profile) -> CycleConfig:
-    r = profile.references
-    return CycleConfig(r.position, r.force, r.switch, profile.control.sample_period_s)
+    r, c = profile.references, profile.campaign
+    return CycleConfig(r.position, r.force, r.switch, profile.control.sample_period_s,
+                       c.cycles if c.in_contact else 0)  # fmt: skip
 
 
 def control_config(profile: Profile) -> ControlConfig:

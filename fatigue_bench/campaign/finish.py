@@ -150,7 +150,7 @@ def finalize(
     """Write the per-cycle table, the summary and the final manifest; the outcome."""
     try:
         done = journal.write_table(folder.parquet_path)
-        columns = ["cycle", *profile.acceptance]
+        columns = ["cycle", "in_contact_part", *profile.acceptance]
         table = columns_of(folder.parquet_path, columns)
         ver = verdict(table, profile.acceptance)
         end, status, reason = _ending(journal, profile, planned, done, status, reason)

@@ -15,7 +15,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..control.controller import Controller
+from ..control.layout import C
 from ..control.record import REC
+from ..measure.segments import part_of, segment_statistics
 from ..measure.statistics import cycle_statistics, load_signal
 from ..profile.schema import Profile
 from ..spec.statistics import BY_ORIGIN
@@ -42,12 +44,20 @@ class CycleLoop:
     def run_cycle(self, n: int) -> dict:
         """Cycle ``n`` on the bench; its statistics, every column filled once (the record
         of the cycle stays in :attr:`record` until the next one)."""
-        self.controller.prepare(n)
-        if self.controller.history is not None:  # this approach's turning points
-            self.measuring = replace(self.measuring, targets=self.controller.reference.cycles)
-        extras = self.bench.run_cycle(n, self.controller, self.record)
-        rec, ref = self.record, self.controller.reference
-        stats = cycle_statistics(rec, ref, self.measuring)
+        ctl = self.controller
+        ctl.prepare(n)
+        if ctl.history is not None:  # this approach's turning points
+            self.measuring = replace(self.measuring, targets=ctl.reference.cycles)
+        if self.record.shape[0] != ctl.reference.n:  # in contact: the part's length
+            self.record = np.zeros((ctl.reference.n, REC.size))
+        extras = self.bench.run_cycle(n, ctl, self.record)
+        rec, ref = self.record, ctl.reference
+        stats = cycle_statistics(rec, ref, self.measuring, load_cycles=not ctl.parts)
+        stats["in_contact_part"] = 0.0
+        if ctl.parts:
+            part = part_of(n, self.profile.campaign.cycles)
+            stats = segment_statistics(stats, rec, ref, self.measuring, self.profile.references
+                                       .force, part, int(ctl.c[C.pf_cycles]))  # fmt: skip
         stats["cycle"] = n
         ref_cycle = self.profile.campaign.reference_cycle
         if n == ref_cycle:

@@ -24,6 +24,7 @@ from ..store.hold_request import asked, release
 from ..store.journal import COLUMNS, Journal, JournalLayout
 from ..store.record import Manifest
 from ..store.rundir import RunFolder
+from ..store.trace_schedule import traced_cycles
 from .acceptance import cycle_violations
 from .backend import BenchBackend, BenchStop
 from .finish import (
@@ -38,7 +39,6 @@ from .finish import (
 )
 from .hold import hold_here
 from .loop import CycleLoop
-from .schedule import traced_cycles
 from .state import HEAD, CampaignState
 
 

@@ -117,6 +117,11 @@ def new_run(
 ) -> Session:
     """A new campaign of ``profile``: the bench is reached first, then the folder is made."""
     bench = bench_factory(profile)
+    if profile.campaign.in_contact and bench.kind != "simulated":
+        bench.close()
+        raise InputError.single("campaign.in_contact", f"a test in contact runs on the "
+                                f"simulated bench only (here: {bench.kind}): a device's jobs "
+                                "are whole cycles, each from rest to rest")  # fmt: skip
     try:
         bench.warm_up()  # first: a simulated bench may compile aside meanwhile
         controller = assembly.controller(profile)
@@ -264,6 +269,10 @@ def _resume(folder, load, bench_factory_for, plant, cycles, command) -> Session:
     refuse_changes(path, manifest, profile)
     planned = profile.campaign.cycles if cycles is None else cycles
     check_cycles("--cycles", planned)
+    if profile.campaign.in_contact and planned != profile.campaign.cycles:
+        raise InputError.single("--cycles", f"{planned}: a test in contact releases at its "
+                                f"planned cycle ({profile.campaign.cycles}); resume it "
+                                "without --cycles")  # fmt: skip
     bench = bench_factory_for(plant)(profile)
     try:
         bench.warm_up()

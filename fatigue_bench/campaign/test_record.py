@@ -26,7 +26,7 @@ def test_record(profile: Profile, statistics: dict, verdict: dict, end: dict, do
     return {
         **fields.specimen_fields(sp, profile.machine),
         "control_mode": _control_mode(profile),
-        "waveform": fields.waveform_text(profile.references.force),
+        "waveform": fields.waveform_text(profile.references.force, profile.campaign.in_contact),
         "frequency_hz": 1.0 / cycle_s,
         "load_frequency_hz": w.frequency_hz if (w := profile.references.force.waveform) else None,
         "load_cycles": done * w.total_cycles() if w else done,

@@ -49,7 +49,8 @@ def validate(
         s = prof.bench.structure
         console.print(
             f"[green]ok[/] {escape(str(spec))}: '{escape(prof.name)}', "
-            f"{prof.campaign.cycles} cycles, "
+            f"{prof.campaign.cycles} cycles"
+            f"{' in one contact (a segment each)' if prof.campaign.in_contact else ''}, "
             f"move {pos.start_m * 1e3:+.1f} -> {pos.end_m * 1e3:+.1f} mm "
             f"in {move.duration_s:.3f} s, "
             f"plateau {frc.plateau_n:g} N{_load_cycles(frc)} on a {s.kind} structure at "

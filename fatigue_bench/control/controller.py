@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..plant.params import BenchParams
-from ..references.cycle import CycleReference, build_cycle, load_cycles_of
+from ..references.cycle import CycleReference, build_cycle, in_contact_parts, load_cycles_of
 from .config import ControlConfig
 from .design import ControllerDesign, design_controller
 from .force_reference import ForceStateReference, force_state_reference
@@ -47,10 +47,21 @@ class Controller:
         w = config.cycle.force.waveform
         #: a variable-amplitude history, whose next turning points each approach runs
         self.history = w.history if w is not None else None
+        #: a test in contact: its first, between and last cycles' references and rows
+        self.parts: list[tuple[CycleReference, np.ndarray]] = []
+        if config.cycle.in_contact_cycles:
+            for ref in in_contact_parts(config.cycle, self.bench):
+                fsr = force_state_reference(self.bench, ref)
+                self.parts.append((ref, reference_rows(ref, fsr, self.design)))
 
     def prepare(self, n: int) -> None:
-        """Before cycle ``n``: a history's turning points for its approach, in the constants
-        the step reads and in the reference's load cycles (the targets it is measured on)."""
+        """Before cycle ``n``: in contact, the part of the test it is (the landing, a
+        segment between, the release); a history's turning points for its approach, in
+        the constants the step reads and in the reference's load cycles (the targets it
+        is measured on)."""
+        if self.parts:
+            last = self.config.cycle.in_contact_cycles
+            self.reference, self.refs = self.parts[0 if n == 1 else 2 if n >= last else 1]
         if self.history is None:
             return
         history_segment(self.c, self.history, n - 1)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..plant.model import pneumatic_offset
 from ..plant.params import BenchParams
-from ..references.cycle import CycleReference
+from ..references.cycle import CycleReference, load_phase_samples
 from ..references.waveform import WAVES
 from .config import ControlConfig
 from .design import ControllerDesign
@@ -75,13 +75,13 @@ def _load_constants(c: np.ndarray, cfg: ControlConfig, bp: BenchParams) -> None:
     frc, dt = cfg.cycle.force, cfg.law.sample_period_s
     c[C.pf_base] = bp.stop_area_m2 * bp.atmospheric_pressure_pa
     c[C.pf_plateau] = frc.plateau_n
-    c[C.pf_up] = max(1, round(frc.ramp_up_s / dt))
-    c[C.pf_hold] = round(frc.hold_s / dt)
-    c[C.pf_down] = max(1, round(frc.ramp_down_s / dt))
+    c[C.pf_up], c[C.pf_hold], c[C.pf_down], period = load_phase_samples(frc, dt)
     w = frc.waveform
     if w is not None:
-        c[C.pf_wave], c[C.pf_cycles] = WAVES[w.shape], w.total_cycles()
-        c[C.pf_period] = 1.0 / (w.frequency_hz * dt)
+        # in contact, the load cycles of every segment run on in one load phase
+        segments = max(cfg.cycle.in_contact_cycles, 1)
+        c[C.pf_wave], c[C.pf_cycles] = WAVES[w.shape], w.total_cycles() * segments
+        c[C.pf_period] = period
         c[C.pf_edge] = (w.edge_s or 0.0) * w.frequency_hz
         comp = w.compensation
         c[C.pf_gain] = comp.gain if comp.enabled else 0.0

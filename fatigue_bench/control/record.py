@@ -46,6 +46,8 @@ REC = Layout(
         ),
         Field("u_feedback_v", "feedback part of the acting law's command (V)", kind="controller"),
         Field("f_ref_n", "the force reference it tracked (N)", kind="controller"),
+        Field("load_k", "samples since the load phase began at the sensed contact (-1: none)",
+              kind="controller"),
     ],
 )
 K = REC.index
@@ -70,6 +72,7 @@ def record_sample(row, meas, u: float, st, c) -> None:
     row[K.u_offset_v] = st[S.u_offset]
     row[K.u_feedback_v] = st[S.u_feedback]
     row[K.f_ref_n] = st[S.f_ref]
+    row[K.load_k] = st[S.load_k]
 
 
 @njit(cache=True, forceinline=True)

@@ -152,8 +152,12 @@ def damage_fields(c: SNCurveSpec | None, statistics: dict) -> dict:
 
 
 #: how the report and the terminal label each field
-def waveform_text(f: ForceReference) -> str:
-    """How the force phase loaded the specimen, in a sentence."""
+def waveform_text(f: ForceReference, in_contact: bool = False) -> str:
+    """How the force phase loaded the specimen, in a sentence (``in_contact``: a test that
+    landed once and released at its end)."""
+    if in_contact:
+        return waveform_text(f).replace("between position moves", "in one contact (landed "
+                                        "in the first cycle, released in the last)")  # fmt: skip
     ramp = (f"ramp up {f.ramp_up_s:g} s, hold {f.plateau_n:g} N for {f.hold_s:g} s, ")
     w = f.waveform
     if w is None:

@@ -70,13 +70,17 @@ def load_signal(rec: np.ndarray, m: Measuring, ref: CycleReference) -> np.ndarra
     return compiled.loads(np.ascontiguousarray(rec), constants(ref, m))[0]
 
 
-def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict:
+def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring,
+                     load_cycles: bool = True) -> dict:  # fmt: skip
     """The ``record`` statistics of one cycle (every column of that origin): those of
-    ``cycle_scalars.SCALARS`` compiled, the load cycles' peaks and the plug-ins' here."""
+    ``cycle_scalars.SCALARS`` compiled, the load cycles' peaks (unless ``load_cycles`` is
+    False: a window of a test in contact measures them itself) and the plug-ins' here."""
     rec = np.ascontiguousarray(rec)
     c = constants(ref, m)
     out = dict(zip(compiled.SCALARS, compiled.scalars(rec, ref.y_d, c).tolist(), strict=True))
-    return {**out, **_peak_errors(rec, ref, m, c), **_declared(rec, ref, m)}
+    if load_cycles:
+        out |= load_cycle_statistics(rec, ref, m)
+    return {**out, **_declared(rec, ref, m)}
 
 
 def measured_load_cycles(rec: np.ndarray, ref: CycleReference, m: Measuring,
@@ -88,19 +92,23 @@ def measured_load_cycles(rec: np.ndarray, ref: CycleReference, m: Measuring,
     return peaks_and_valleys(load_signal(rec, m, ref), ref, shift)
 
 
-def _peak_errors(rec: np.ndarray, ref: CycleReference, m: Measuring, c: np.ndarray) -> dict:
+def load_cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring,
+                          shift_s: float | None = None) -> dict:  # fmt: skip
     """The largest miss of a load cycle's peak and of its valley (% of the target range):
     every peak but the first (the end of the hold, before the first load cycle), and
-    those each block's run gives after its settling load cycles."""
+    those each block's run gives after its settling load cycles. ``shift_s``: how much
+    later than ``ref`` says the load cycles ran (default: from the ramp's start)."""
     names = ("peak_err_pct", "valley_err_pct", "load_cycle_peak_n", "load_cycle_valley_n",
              "peak_settled_err_pct", "valley_settled_err_pct",
              "history_damage_err_pct")  # fmt: skip
     if m.targets is None or ref.cycles is None:
         return dict.fromkeys(names, float("nan"))
-    k_ramp = int(compiled.ramp_start(rec, c))
-    peaks, valleys = measured_load_cycles(rec, ref, m, k_ramp)
-    shift = (k_ramp - ref.k_switch_force - ref.k_ramp_offset) * ref.dt
-    damage = damage_error_pct(load_signal(rec, m, ref), ref, shift)
+    if shift_s is None:
+        k_ramp = int(compiled.ramp_start(rec, constants(ref, m)))
+        shift_s = (k_ramp - ref.k_switch_force - ref.k_ramp_offset) * ref.dt
+    load = load_signal(rec, m, ref)
+    peaks, valleys = peaks_and_valleys(load, ref, shift_s)
+    damage = damage_error_pct(load, ref, shift_s)
     e_peak, e_valley = errors_pct(peaks, valleys, m.targets)
     late_peak, late_valley = settled(m.targets)
 

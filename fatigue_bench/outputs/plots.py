@@ -94,7 +94,8 @@ def _breaks(table: pd.DataFrame, limits: dict) -> np.ndarray:
     for name, lim in limits.items():
         if lim.get("min") is not None or lim.get("max") is not None:
             limit = Limit(min=lim.get("min"), max=lim.get("max"))
-            bad |= breaks(name, limit, table[name].to_numpy(dtype=float))
+            part = table["in_contact_part"] if "in_contact_part" in table else None
+            bad |= breaks(name, limit, table[name].to_numpy(dtype=float), part)
     return bad
 
 

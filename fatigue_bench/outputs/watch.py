@@ -120,7 +120,7 @@ def read_state(folder: Path, before: WatchState | None = None, live: bool = Fals
         if name not in s.table:
             continue
         values = s.table[name].to_numpy(dtype=float)
-        hit = breaks(name, lim, values)
+        hit = breaks(name, lim, values, s.table.get("in_contact_part"))
         bad |= hit
         for i in np.flatnonzero(hit)[-3:]:
             cycle = int(s.table["cycle"].iloc[i])

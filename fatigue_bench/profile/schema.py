@@ -214,6 +214,11 @@ class Campaign(Section):
         "the end of the cycle) or safe-state (the bench in its safe state, homed again "
         "before the next cycle)",
     )
+    in_contact: bool = _f(
+        False, "Stay in contact for the whole test: the approach in cycle 1, the release "
+        "in the last; every cycle is one segment of the waveform's load cycles (a classic "
+        "force-controlled fatigue test: millions of load cycles, a journal entry a segment)",
+    )  # fmt: skip
 
 
 class Safety(Section):

@@ -6,7 +6,7 @@ so the arrays are computed once per campaign.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -96,6 +96,27 @@ def force_phase_s(force) -> float:
     load cycles."""
     waves = force.waveform.duration_s() if force.waveform is not None else 0.0
     return force.wait_s + force.ramp_up_s + force.hold_s + waves + force.ramp_down_s
+
+
+def load_phase_samples(force, dt: float) -> tuple[int, int, int, float]:
+    """The load phase in control periods, as the controller step counts it from the
+    sensed contact: the ramp up, the hold, the ramp down, and a load cycle (not whole)."""
+    w = force.waveform
+    period = 1.0 / (w.frequency_hz * dt) if w is not None else float("nan")
+    return (max(1, round(force.ramp_up_s / dt)), round(force.hold_s / dt),
+            max(1, round(force.ramp_down_s / dt)), period)  # fmt: skip
+
+
+def load_cycles_range(force, first: int, count: int) -> LoadCycles:
+    """Load cycles ``first`` .. ``first + count - 1`` of a test that stays in contact (its
+    load cycles counted from the landing on, every segment the same programme)."""
+    one = load_cycles_of(force)
+    i = first + np.arange(count)
+    block = one.block[i % one.n]
+    level_p = one.peaks[1:][i % one.n]
+    before = force.plateau_n if first == 0 else one.peaks[1:][(first - 1) % one.n]
+    return replace(one, peaks=np.r_[before, level_p], valleys=one.valleys[i % one.n],
+                   block=block)  # fmt: skip
 
 
 def load_cycles_of(force, approach: int = 0) -> LoadCycles | None:
@@ -215,3 +236,39 @@ def build_cycle(cfg: CycleConfig, bp: BenchParams) -> CycleReference:
         cycles,
         k_sw * dt + frc.wait_s + frc.ramp_up_s + frc.hold_s,
     )
+
+
+def _part(ref: CycleReference, lo: int, hi: int, **changes) -> CycleReference:
+    """Samples ``lo:hi`` of ``ref`` as a cycle of their own (``changes``: its indices)."""
+    cut = {k: getattr(ref, k)[lo:hi].copy() for k in ("y_d", "v_d", "a_d", "j_d", "f_d",
+                                                      "want_force")}  # fmt: skip
+    n = hi - lo
+    return replace(ref, t=np.arange(n) * ref.dt, **cut, **changes)
+
+
+def in_contact_parts(cfg: CycleConfig, bp: BenchParams
+                     ) -> tuple[CycleReference, CycleReference, CycleReference]:  # fmt: skip
+    """The three cycles of a test that stays in contact: the first (the rest, the move,
+    the landing, the ramp, the hold and a segment of load cycles, in contact at its end),
+    one between (a segment, the carriage held at the end of the move, force control
+    throughout) and the last (a segment, the ramp down, the move back, the rest). A
+    segment lasts the waveform's load cycles of one approach; the load cycles themselves
+    run on in the controller step, from the sensed contact of the first cycle on."""
+    whole = build_cycle(cfg, bp)
+    dt, frc = cfg.dt, cfg.force
+    seg = int(round(frc.waveform.duration_s() / dt))
+    k_waves = whole.k_switch_force + int(round((frc.wait_s + frc.ramp_up_s + frc.hold_s) / dt))
+    never = (-1, -1)  # no move in this part
+    first = _part(whole, 0, k_waves + seg, k_backward=never, k_force_end=k_waves + seg,
+                  k_switch_position=k_waves + seg)  # fmt: skip
+    first.want_force[whole.k_switch_force :] = True
+    middle = _part(whole, k_waves, k_waves + seg, k_forward=never, k_backward=never,
+                   k_switch_force=0, k_force_end=seg, k_switch_position=seg, k_ramp_offset=0,
+                   t_cycles_s=0.0)  # fmt: skip
+    middle.want_force[:] = True
+    kb0, kb1 = whole.k_backward
+    last = _part(whole, k_waves, whole.n, k_forward=never, k_backward=(kb0 - k_waves,
+                 kb1 - k_waves), k_switch_force=0, k_force_end=whole.k_force_end - k_waves,
+                 k_switch_position=whole.k_switch_position - k_waves, k_ramp_offset=0,
+                 t_cycles_s=0.0)  # fmt: skip
+    return first, middle, last

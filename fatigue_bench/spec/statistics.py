@@ -136,6 +136,11 @@ STATISTICS: dict[str, Statistic] = {
         "of the plateau (NaN when the encoder cannot see a deflection: below 5 encoder "
         "steps, or a fit that explains less than 90 % of the force's variance)",
     ),
+    "in_contact_part": Statistic(
+        "-", "A test in contact: which window the cycle is (1 the landing's, 2 between, 3 the "
+        "release's; 0 a cycle that lands and releases): a statistic its window cannot have "
+        "(spec.statistics.NOT_IN_PART) is NaN there and not judged", "runner"
+    ),
     "stiffness_ratio": Statistic(
         "-", "stiffness_n_mm against that of the reference cycle", "runner"
     ),
@@ -211,6 +216,17 @@ def _plugins() -> None:
 
 
 _plugins()
+
+#: what each window of a test in contact cannot measure (``in_contact_part`` 1, 2, 3): no
+#: landing but in the first, no move's end but in the first (forward) and last (backward),
+#: no switch of its own between
+NOT_IN_PART = {
+    1: ("static_err_bwd_mm", "t_switch_position_s"),
+    2: ("pos_mae_mm", "pos_max_err_mm", "static_err_fwd_mm", "static_err_bwd_mm",
+        "impact_speed_mm_s", "contact_peak_n", "t_switch_force_s", "t_switch_position_s",
+        "track_du_max_v"),
+    3: ("static_err_fwd_mm", "impact_speed_mm_s", "contact_peak_n", "t_switch_force_s"),
+}  # fmt: skip
 
 #: the columns each origin fills
 BY_ORIGIN: dict[str, tuple[str, ...]] = {
