@@ -89,7 +89,6 @@ def _draw_errors(ax1, ax2, trace: pd.DataFrame, cycle: int, contact: str = TRUE_
         f"Cycle {cycle}: tracking errors (paper Fig. 6): position under position "
         "control, force under force control"
     )
-    ax1.legend(loc="upper right")
     true_err = np.where(force, fd - trace["contact_force_n"], np.nan)
     ax2.plot(
         t,
@@ -104,7 +103,11 @@ def _draw_errors(ax1, ax2, trace: pd.DataFrame, cycle: int, contact: str = TRUE_
     ax2.set_ylim(low, high)
     off_scale(ax2, t, true_err, low, high, COLORS["true"])
     mark_largest(ax1, t, np.where(~force, err_y, np.nan), "mm", COLORS["fail"])
-    ax1.legend(loc="upper right")
+    if force.all():  # a window of a test in contact: no position control in it
+        ax1.text(0.5, 0.5, "no position control in this cycle (a window of a test in "
+                 "contact)", transform=ax1.transAxes, ha="center", color="0.4")  # fmt: skip
+    else:
+        ax1.legend(loc="upper right")
     mark_largest(ax2, t, np.where(force, fd - trace["force_est_n"], np.nan), "N", COLORS["fail"])
     ax2.set_ylabel("force error (N)")
     ax2.legend(loc="upper right")
