@@ -30,14 +30,20 @@ class Controller:
     def __init__(self, config: ControlConfig, bench: BenchParams):
         self.config = config
         self.bench = bench
-        self.reference: CycleReference = build_cycle(config.cycle, self.bench)
-        self.force_reference: ForceStateReference = force_state_reference(
-            self.bench, self.reference
-        )
         self.design: ControllerDesign = design_controller(config, self.bench)
-        #: the constants, the reference rows and the nominal model the step reads
+        #: a test in contact: its first, between and last cycles' references and rows
+        self.parts = [self._part(ref) for ref in in_contact_parts(config.cycle, bench)
+                      ] if config.cycle.in_contact_cycles else []  # fmt: skip
+        if self.parts:
+            self.reference, self.force_reference, self.refs = self.parts[0]
+        else:
+            self.reference: CycleReference = build_cycle(config.cycle, self.bench)
+            self.force_reference: ForceStateReference = force_state_reference(
+                self.bench, self.reference
+            )
+            self.refs = reference_rows(self.reference, self.force_reference, self.design)
+        #: the constants and the nominal model the step reads
         self.c = controller_constants(config, self.bench, self.design)
-        self.refs = reference_rows(self.reference, self.force_reference, self.design)
         self.p_nom = self.bench.to_array()
         self.st = new_state()
         self.learns = config.law.learning.enabled
@@ -47,12 +53,15 @@ class Controller:
         w = config.cycle.force.waveform
         #: a variable-amplitude history, whose next turning points each approach runs
         self.history = w.history if w is not None else None
-        #: a test in contact: its first, between and last cycles' references and rows
-        self.parts: list[tuple[CycleReference, np.ndarray]] = []
-        if config.cycle.in_contact_cycles:
-            for ref in in_contact_parts(config.cycle, self.bench):
-                fsr = force_state_reference(self.bench, ref)
-                self.parts.append((ref, reference_rows(ref, fsr, self.design)))
+
+    def _part(self, ref: CycleReference) -> tuple:
+        """A window of a test in contact: its reference, no Eq. 6-8 trajectory (its load
+        loop follows none, and a segment of hours would take minutes to integrate: NaN in
+        the traces, 0 in the rows), its rows."""
+        fsr = ForceStateReference(*(np.full(ref.n, np.nan) for _ in range(3)))
+        rows = reference_rows(ref, fsr, self.design)
+        rows[:, [R.p_pd, R.p_nd, R.u_d]] = 0.0
+        return ref, fsr, rows
 
     def prepare(self, n: int) -> None:
         """Before cycle ``n``: in contact, the part of the test it is (the landing, a
@@ -61,7 +70,8 @@ class Controller:
         is measured on)."""
         if self.parts:
             last = self.config.cycle.in_contact_cycles
-            self.reference, self.refs = self.parts[0 if n == 1 else 2 if n >= last else 1]
+            part = self.parts[0 if n == 1 else 2 if n >= last else 1]
+            self.reference, self.force_reference, self.refs = part
         if self.history is None:
             return
         history_segment(self.c, self.history, n - 1)
