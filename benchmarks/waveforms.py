@@ -243,8 +243,10 @@ def in_contact(segments: int, per_segment: int, frequency_hz: float) -> None:
 
     for stop in [*stops, segments]:
         outcome = session.run(lambda stop=stop: done["cycles"] >= stop, count)
+        # the journal, its parts, the table, the summary: all but the traces (the worst
+        # cycle's, a segment long)
         journal = sum(f.stat().st_size for f in folder.rglob("*") if f.is_file()
-                      and "trace" not in f.name) / 2**20  # fmt: skip
+                      and "traces" not in f.relative_to(folder).parts) / 2**20  # fmt: skip
         if stop == segments:
             rows.append((stop, _rss_mb(), float("nan"), journal))
             break
