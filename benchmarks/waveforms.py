@@ -25,6 +25,7 @@ the measured load over them is held against the commanded history's, in damage a
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import sys
 import tempfile
@@ -219,7 +220,7 @@ def in_contact(segments: int, per_segment: int, frequency_hz: float) -> None:
     """The bundled `in-contact` test, ``segments`` segments of ``per_segment`` load cycles
     at ``frequency_hz``, run through a real run folder: interrupted after 10, 100 and all
     but one segment and resumed each time; the resident memory and the resume's time at
-    each, the journal on disk at the end."""
+    each (the run's, before the resume), the run folder but its traces on disk."""
     from fatigue_bench.campaign.session import new_run, resume_run
 
     prof = apply_checked(load_checked("in-contact"), {
@@ -234,7 +235,7 @@ def in_contact(segments: int, per_segment: int, frequency_hz: float) -> None:
     print(f"  {'segments':>8}  {'resident (MB)':>13}  {'resume (s)':>10}  {'journal (MB)':>12}  "
           f"{'wall (s)':>8}")  # fmt: skip
     t0 = time.perf_counter()
-    session = new_run(prof, SimulatedBench, out=folder)
+    sessions = [new_run(prof, SimulatedBench, out=folder)]
     rows = []
     done = {"cycles": 0}
 
@@ -242,17 +243,21 @@ def in_contact(segments: int, per_segment: int, frequency_hz: float) -> None:
         done["cycles"] = progress.done
 
     for stop in [*stops, segments]:
-        outcome = session.run(lambda stop=stop: done["cycles"] >= stop, count)
+        outcome = sessions[0].run(lambda stop=stop: done["cycles"] >= stop, count)
         # the journal, its parts, the table, the summary: all but the traces (the worst
         # cycle's, a segment long)
         journal = sum(f.stat().st_size for f in folder.rglob("*") if f.is_file()
                       and "traces" not in f.relative_to(folder).parts) / 2**20  # fmt: skip
+        resident = _rss_mb()  # the run's, before the resume builds its own controller
         if stop == segments:
-            rows.append((stop, _rss_mb(), float("nan"), journal))
+            rows.append((stop, resident, float("nan"), journal))
             break
+        sessions.clear()  # the last session goes before the next is built
+        gc.collect()
         t1 = time.perf_counter()
-        session = resume_run(folder, lambda p: load_checked(str(p)), lambda _: SimulatedBench)
-        rows.append((stop, _rss_mb(), time.perf_counter() - t1, journal))
+        sessions.append(resume_run(folder, lambda p: load_checked(str(p)),
+                                   lambda _: SimulatedBench))  # fmt: skip
+        rows.append((stop, resident, time.perf_counter() - t1, journal))
         print(f"  {stop:>8}  {rows[-1][1]:>13.0f}  {rows[-1][2]:>10.3f}  {journal:>12.1f}  "
               f"{time.perf_counter() - t0:>8.0f}")  # fmt: skip
     print(f"  {segments:>8}  {rows[-1][1]:>13.0f}  {'-':>10}  {rows[-1][3]:>12.1f}  "
