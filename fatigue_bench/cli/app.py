@@ -111,6 +111,7 @@ def _register() -> None:
         emulate_cmd,
         hold_cmd,
         identify_cmd,
+        inspect_cmd,
         profiles_cmd,
         report_cmd,
         run_cmd,

@@ -45,9 +45,18 @@ def summary_rows(run: RunData) -> list[dict]:
     return rows
 
 
+def _test_record(run: RunData) -> dict:
+    """The run's test record and what the inspection of its specimen found, if stated
+    (``fatigue-bench inspect``)."""
+    from ..store.inspection import read_inspection
+
+    record = run.summary.test_record
+    return {**record, **read_inspection(run.path)} if record else record
+
+
 def _record_html(run: RunData) -> str:
     """The test record (the standards' fields), the report's opening."""
-    record = run.summary.test_record
+    record = _test_record(run)
     if not record:
         return ""
     rows = "".join(
@@ -371,7 +380,7 @@ def summary_markdown(run: RunData) -> str:
 def _record_markdown(run: RunData) -> list[str]:
     """The test record, after the verdict and the statistics (a CI job summary's reader
     wants the verdict first)."""
-    record = run.summary.test_record
+    record = _test_record(run)
     if not record:
         return []
     rows = [f"| {label} | {text.replace('|', '/')} |" for label, text in _record_rows(record)]
