@@ -20,4 +20,4 @@ campaign:
 acceptance:
   peak_err_pct: {max: 1.5}
   valley_err_pct: {max: 1.5}
-  history_damage_err_pct: {min: -10, max: 10}   # an approach's 10 load cycles
+  history_damage_err_pct: {min: -15, max: 15}   # 10 load cycles at m = 5: the worst of 500 approaches +9.2 %
