@@ -52,9 +52,9 @@ from fatigue_bench.measure.load_cycles import (  # noqa: E402
     settled,
 )
 from fatigue_bench.measure.statistics import (  # noqa: E402
+    load_shift_s,
     load_signal,
     measured_load_cycles,
-    ramp_start,
 )
 from fatigue_bench.sim.simulated import SimulatedBench  # noqa: E402
 
@@ -189,8 +189,8 @@ def history(approaches: int) -> None:
         rec = np.zeros((ctl.reference.n, REC.size))
         bench.run_cycle(cycle, ctl, rec)
         ref = ctl.reference
-        shift = (ramp_start(rec, ref) - ref.k_switch_force - ref.k_ramp_offset) * ref.dt
-        measured, commanded = history_window(load_signal(rec, m, ref), ref, shift)
+        measured, commanded = history_window(load_signal(rec, m, ref), ref,
+                                             load_shift_s(rec, ref))  # fmt: skip
         for i, seq in enumerate((measured, commanded)):
             closed[i].append(counters[i].add(seq))
         e_p, e_v = errors_pct(*measured_load_cycles(rec, ref, m), m.targets)

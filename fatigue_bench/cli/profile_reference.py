@@ -13,7 +13,7 @@ from pathlib import Path
 from pydantic import BaseModel
 
 from ..control.strategy_table import STRATEGIES
-from ..profile.fields import section_of
+from ..profile.fields import bounds_of, section_of
 from ..profile.relative_limits import PLATEAU_RELATIVE
 from ..profile.schema import Profile
 from ..spec.statistics import STATISTICS
@@ -53,13 +53,7 @@ def _list_section(ann) -> type[BaseModel] | None:
 
 
 def _range(info) -> str:
-    parts = []
-    for meta in info.metadata:
-        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
-            val = getattr(meta, attr, None)
-            if val is not None:
-                parts.append(f"{sym} {val:g}" if isinstance(val, float) else f"{sym} {val}")
-    return ", ".join(parts)
+    return ", ".join(bounds_of(info))
 
 
 def _rows(model: type[BaseModel], prefix: str):

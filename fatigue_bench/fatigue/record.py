@@ -155,23 +155,21 @@ def damage_fields(c: SNCurveSpec | None, statistics: dict) -> dict:
 def waveform_text(f: ForceReference, in_contact: bool = False) -> str:
     """How the force phase loaded the specimen, in a sentence (``in_contact``: a test that
     landed once and released at its end)."""
-    if in_contact:
-        return waveform_text(f).replace("between position moves", "in one contact (landed "
-                                        "in the first cycle, released in the last)")  # fmt: skip
+    where = ("in one contact (landed in the first cycle, released in the last)" if in_contact
+             else "between position moves")  # fmt: skip
     ramp = (f"ramp up {f.ramp_up_s:g} s, hold {f.plateau_n:g} N for {f.hold_s:g} s, ")
     w = f.waveform
     if w is None:
-        return (f"a trapezoidal load between position moves: {ramp}ramp down "
-                f"{f.ramp_down_s:g} s")  # fmt: skip
+        return f"a trapezoidal load {where}: {ramp}ramp down {f.ramp_down_s:g} s"
     comp = "peak-valley compensated" if w.compensation.enabled else "not compensated"
     if w.blocks is not None or w.history is not None:
         return (f"{w.total_cycles()} {w.shape} load cycles at {w.frequency_hz:g} Hz in "
-                f"{w.programme_text()} ({comp}) between position moves: {ramp}the load "
-                f"cycles, ramp down {f.ramp_down_s:g} s")  # fmt: skip
+                f"{w.programme_text()} ({comp}) {where}: {ramp}the load cycles, ramp down "
+                f"{f.ramp_down_s:g} s")  # fmt: skip
     valley = w.valley_n(f.plateau_n)
     return (f"{w.cycles} {w.shape} load cycles at {w.frequency_hz:g} Hz between {f.plateau_n:g} "
-            f"and {valley:g} N (R = {valley / f.plateau_n:.3g}, {comp}) between position "
-            f"moves: {ramp}the load cycles, ramp down {f.ramp_down_s:g} s")  # fmt: skip
+            f"and {valley:g} N (R = {valley / f.plateau_n:.3g}, {comp}) {where}: {ramp}the "
+            f"load cycles, ramp down {f.ramp_down_s:g} s")  # fmt: skip
 
 
 def history_fields(f: ForceReference, done: int) -> dict:

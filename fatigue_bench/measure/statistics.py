@@ -83,13 +83,17 @@ def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring,
     return {**out, **_declared(rec, ref, m)}
 
 
-def measured_load_cycles(rec: np.ndarray, ref: CycleReference, m: Measuring,
-                         k_ramp: int | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def load_shift_s(rec: np.ndarray, ref: CycleReference) -> float:
+    """How much later than ``ref`` schedules it the load phase ran (s): the force ramp
+    re-timed on the sensed contact starts when the contact came."""
+    return (ramp_start(rec, ref) - ref.k_switch_force - ref.k_ramp_offset) * ref.dt
+
+
+def measured_load_cycles(rec: np.ndarray, ref: CycleReference, m: Measuring
+                         ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """The measured peaks and valleys of the cycle's load cycles, where the controller
-    tracked them (the force ramp re-timed on contact starts later than scheduled)."""
-    k_ramp = ramp_start(rec, ref) if k_ramp is None else k_ramp
-    shift = (k_ramp - ref.k_switch_force - ref.k_ramp_offset) * ref.dt
-    return peaks_and_valleys(load_signal(rec, m, ref), ref, shift)
+    tracked them (:func:`load_shift_s`)."""
+    return peaks_and_valleys(load_signal(rec, m, ref), ref, load_shift_s(rec, ref))
 
 
 def load_cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring,
@@ -104,8 +108,7 @@ def load_cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring,
     if m.targets is None or ref.cycles is None:
         return dict.fromkeys(names, float("nan"))
     if shift_s is None:
-        k_ramp = int(compiled.ramp_start(rec, constants(ref, m)))
-        shift_s = (k_ramp - ref.k_switch_force - ref.k_ramp_offset) * ref.dt
+        shift_s = load_shift_s(rec, ref)
     load = load_signal(rec, m, ref)
     peaks, valleys = peaks_and_valleys(load, ref, shift_s)
     damage = damage_error_pct(load, ref, shift_s)

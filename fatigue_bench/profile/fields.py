@@ -42,6 +42,17 @@ def _f(default, description: str, **limits):
     return Field(default, description=description, **limits)
 
 
+def bounds_of(info) -> list[str]:
+    """A field's bounds as text (``["> 0", "<= 3600"]``), from its pydantic metadata."""
+    out = []
+    for meta in info.metadata:
+        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+            val = getattr(meta, attr, None)
+            if val is not None:
+                out.append(f"{sym} {val:g}" if isinstance(val, float) else f"{sym} {val}")
+    return out
+
+
 def deep_merge(base: dict, over: dict) -> dict:
     """``over`` on top of ``base``, mapping by mapping; a key set to ``null`` in ``over`` is
     taken out (a setting goes back to its default; an inherited acceptance limit is gone)."""

@@ -12,7 +12,7 @@ from pydantic import BaseModel, ValidationError
 from ..spec.statistics import STATISTICS
 from . import yaml_source
 from .errors import InputError, Problem
-from .fields import deep_merge, section_of
+from .fields import bounds_of, deep_merge, section_of
 from .physics import Check, validated
 from .schema import REQUIRED_ROOT_SECTIONS, Limit, Profile
 from .yaml_source import Key, Marks
@@ -185,12 +185,7 @@ def _describe_valid(loc: Key) -> str:
     info = parent.model_fields.get(loc[-1])
     if info is None or section_of(info.annotation) is not None:
         return ""
-    bounds = []
-    for meta in info.metadata:
-        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
-            val = getattr(meta, attr, None)
-            if val is not None:
-                bounds.append(f"{sym} {val:g}" if isinstance(val, float) else f"{sym} {val}")
+    bounds = bounds_of(info)
     ann = getattr(info.annotation, "__name__", str(info.annotation))
     unit = unit_of(loc[-1])
     what = f"{ann} in {unit}" if unit else ann
