@@ -71,13 +71,6 @@ def test_the_c_device_holds_every_obligation(plant, key_file, tmp_path):
         print(r.stdout)
         rc, _, err = dev.stop()
     assert rc == 0 and not any(w in err for w in SANITIZER_WORDS), err
-    broken = [x.strip() for x in r.stdout.splitlines() if "BROKEN" in x]
-    if broken and broken == [b for b in broken if b.startswith("S1 ")]:
-        # the simulated plant is a process of its own that paces the device's every period
-        # (in Python, at the device's priority on two cores): its pace is not the device's.
-        # Known: with both at SCHED_FIFO the period stretched to 1.42 ms once (S1 broken);
-        # without real-time priority, on a loaded machine, too
-        pytest.skip(f"the simulated plant's pace, not the device's: {broken[0]}")
     _all_held(r, tmp_path / "j.xml")
 
 

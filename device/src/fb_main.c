@@ -18,11 +18,12 @@
 #include <errno.h>
 #include <netdb.h>
 #include <netinet/in.h>
-#include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
+#include <sys/select.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -241,13 +242,18 @@ static void drain(link_io *io, uint64_t k) {
     }
 }
 
+/* wait for a datagram until until_ns at most: pselect's timeout is in nanoseconds (poll's
+ * whole milliseconds would sleep past a deadline within the period, by up to 1 ms) */
 static int wait_readable(int fd, int64_t until_ns) {
-    struct pollfd p;
+    fd_set r;
+    struct timespec ts;
     int64_t left = until_ns - fb_clock_now_ns();
     if (left <= 0) return 0;
-    p.fd = fd;
-    p.events = POLLIN;
-    return poll(&p, 1, (int)((left + 999999) / 1000000)) > 0;
+    FD_ZERO(&r);
+    FD_SET(fd, &r);
+    ts.tv_sec = (time_t)(left / 1000000000);
+    ts.tv_nsec = (long)(left % 1000000000);
+    return pselect(fd + 1, &r, NULL, NULL, &ts, NULL) > 0;
 }
 
 /* until the period has its command (or a stop, or a disable), or until the deadline */
