@@ -12,6 +12,12 @@ load. Prints, for each device, the cycles completed and lost, the late commands 
 device's overruns: a command applied later than 0.8 T after its sample) in all and in the
 worst cycle, and the device's period jitter p99 (median and worst cycle) and maximum,
 then the goals (issue 29): 0 late commands and 0 lost cycles through the C device.
+
+Beside the C device's campaign, over the same minutes, ``benchmarks/stall_probe.c`` runs at
+the device's priority with nothing to do but 20 us of work a period: its stalls of more
+than 0.8 T are the machine's own floor under the device's late commands (a virtual
+machine's hypervisor takes its vCPUs away now and then; /proc/stat's steal time is printed
+too).
 """
 
 from __future__ import annotations
@@ -55,22 +61,50 @@ def campaign(url: str, cycles: int, out: Path) -> tuple[pd.DataFrame, int, float
     return df, r.returncode, time.time() - t0
 
 
-def through_c_device(tmp: Path, cycles: int) -> tuple[pd.DataFrame, int, float, str]:
+def _steal_s() -> float:
+    """The CPU time the hypervisor has taken from this machine's vCPUs so far (s)."""
+    try:
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return float("nan")
+
+
+def start_probe(tmp: Path) -> subprocess.Popen:
+    exe = tmp / "stall_probe"
+    subprocess.run([build.compiler(), *build.FLAGS, "-o", str(exe),
+                    str(ROOT / "benchmarks" / "stall_probe.c")], check=True)  # fmt: skip
+    proc, _ = _start([str(exe)], "probing")
+    return proc
+
+
+def stop_probe(proc: subprocess.Popen) -> dict:
+    """The probe's figures: periods, stalled, worst_us, woke_late, worst_wake_us."""
+    proc.terminate()
+    out, _ = proc.communicate(timeout=30)
+    words = out.split()
+    return {words[i]: float(words[i + 1]) for i in range(0, len(words) - 1, 2)}
+
+
+def through_c_device(tmp: Path, cycles: int) -> tuple[pd.DataFrame, int, float, str, dict]:
     exe = build.build("fbdevice")
     sock = tmp / "plant.sock"
     plant, _ = _start([*CLI, "emulate", str(PROFILE), "--serve-plant", str(sock)], "serving")
     dev, line = _start([str(exe), "--plant", str(sock), "--listen", "127.0.0.1:0",
                         "--watchdog-periods", "500"], "listening on")  # fmt: skip
     realtime = dev.stdout.readline().strip()
+    probe, steal = start_probe(tmp), _steal_s()
     try:
         url = f"udp://{line.rsplit(' ', 1)[1]}?executes=device"
         df, rc, wall = campaign(url, cycles, tmp / "c-device")
     finally:
+        floor = stop_probe(probe)
+        floor["steal_s"] = _steal_s() - steal
         dev.terminate()
         dev.communicate(timeout=30)
         plant.terminate()
         plant.communicate(timeout=30)
-    return df, rc, wall, realtime
+    return df, rc, wall, realtime, floor
 
 
 def through_emulator(tmp: Path, cycles: int) -> tuple[pd.DataFrame, int, float, str]:
@@ -141,10 +175,23 @@ def main() -> int:
             f"C device / emulator: jitter p99 x{got['p99_med'] / ref['p99_med']:.2f} (medians), "
             f"max x{got['max'] / ref['max']:.2f}"
         )
+    floor = c[4]
+    periods = max(floor.get("periods", 0.0), 1.0)
+    print(
+        f"the machine's own floor over the same minutes (stall_probe.c at the device's "
+        f"priority, 20 us of work a period): {floor.get('stalled', 0):.0f} of {periods:.0f} "
+        f"periods stalled past 0.8 T ({1e6 * floor.get('stalled', 0) / periods:.1f} per "
+        f"million; the C device: {1e6 * got['late'] / max(len(c[0]) * 5400, 1):.1f}), worst "
+        f"{floor.get('worst_us', 0) / 1000:.2f} ms; woke past 0.8 T "
+        f"{floor.get('woke_late', 0):.0f} times, worst {floor.get('worst_wake_us', 0) / 1000:.1f}"
+        f" ms; the hypervisor's steal {floor['steal_s']:.1f} s of CPU"
+    )
     ok = got["cycles"] == o.cycles and got["late"] == 0 and got["lost"] == 0
     print(
         f"goal: {o.cycles} cycles through the C device, 0 late commands and 0 lost cycles: "
         f"{'MET' if ok else 'MISSED'} ({got['late']} late, {got['lost']} lost)"
+        + ("" if ok or not floor.get("stalled") else
+           "; this machine stalls a bare real-time loop as often, so 0 cannot be had here")
     )
     return 0 if ok else 1
 
