@@ -8,18 +8,20 @@ simulated bench, at each frequency with and without the peak-valley compensation
   target (% of the 225 N range), counted over the campaign's load cycles in order;
 * the worst miss after that, and the share of load cycles beyond 1 %.
 
-The highest frequency where the compensated test settles within 10 load cycles and
-holds is printed with the goal. `--long N` runs N load cycles at that frequency (the
-goal: 10,000 held within 1 %). The bundled `blocks` programme (250-25 N and 150-15 N,
-five load cycles each, twice per approach) gives each block's worst peak and valley from
-its fifth load cycle on (`--blocks N` approaches, at each of `--block-hz`). The bundled
-`history` runs its 10,000 turning points (500 approaches of 20) and the rainflow count of
-the measured load over them is held against the commanded history's, in damage at m = 5
-(`--history N` approaches; 0 skips it). Goals this code does not reach yet (a test of
-10^6 load cycles in contact) are printed as such.
+The highest frequency where the compensated test settles within 10 load cycles and holds
+is printed with the goal. `--long N` runs N load cycles at that frequency, and at each
+lower one until N hold within 1 % after the first 10 (the goal: 10,000; the highest
+frequency that holds them is printed). The bundled `blocks` programme (250-25 N and
+150-15 N, five load cycles each, twice per approach) gives each block's worst peak and
+valley from its fifth load cycle on (`--blocks N` approaches, at each of `--block-hz`:
+0.5, 0.75, 1 and 2 Hz). The bundled `history` runs its 10,000 turning points (500
+approaches of 20) and the rainflow count of the measured load over them is held against
+the commanded history's, in damage at m = 5 (`--history N` approaches; 0 skips it).
+`--contact SEGMENTS PER_SEGMENT HZ` runs the bundled `in-contact` test (10^6 load cycles
+by default), interrupted and resumed, for the journal's memory and resume time.
 
     python benchmarks/waveforms.py                 # 0.5-5 Hz, 60 load cycles each
-    python benchmarks/waveforms.py --long 10000    # and 10,000 at the best frequency
+    python benchmarks/waveforms.py --long 10000    # and 10,000 from the best frequency down
 """
 
 from __future__ import annotations
@@ -58,7 +60,7 @@ from fatigue_bench.measure.statistics import (  # noqa: E402
 )
 from fatigue_bench.sim.simulated import SimulatedBench  # noqa: E402
 
-FREQUENCIES = (0.5, 1.0, 2.0, 3.0, 4.0, 5.0)
+FREQUENCIES = (0.5, 0.75, 1.0, 2.0, 3.0, 4.0, 5.0)
 TOLERANCE_PCT = 1.0
 SETTLE_GOAL = 10
 
@@ -275,7 +277,7 @@ def main() -> None:
     ap.add_argument("--cycles", type=int, default=60, help="load cycles at each frequency")
     ap.add_argument("--long", type=int, default=0, help="load cycles at the best frequency")
     ap.add_argument("--blocks", type=int, default=10, help="approaches of the block programme")
-    ap.add_argument("--block-hz", type=float, nargs="+", default=[1.0, 2.0],
+    ap.add_argument("--block-hz", type=float, nargs="+", default=[0.5, 0.75, 1.0, 2.0],
                     help="the block programme's frequencies")  # fmt: skip
     ap.add_argument("--history", type=int, default=500, help="approaches of the history")
     ap.add_argument("--contact", type=int, nargs=3, default=[1000, 1000, 4.0],
@@ -294,15 +296,29 @@ def main() -> None:
     print(f"goal: within 1 % after at most {SETTLE_GOAL} load cycles of compensation: "
           + (f"holds up to {best:g} Hz on this card" if best else "held at no frequency"))
     if args.long and best:
-        t0 = time.perf_counter()
-        miss = misses(best, args.long, True)
-        beyond = np.flatnonzero(miss > TOLERANCE_PCT)
-        print(f"goal: {args.long} load cycles at {best:g} Hz held within 1 %: "
-              f"{beyond.size} beyond 1 % (worst {miss.max():.2f} %, at load cycles "
-              f"{', '.join(str(k + 1) for k in beyond[:12])}), the 99.9th percentile "
-              f"{np.percentile(miss, 99.9):.2f} %, median {np.median(miss):.2f} %; "
-              f"{time.perf_counter() - t0:.0f} s")  # fmt: skip
+        long_run(args.long, [f for f in FREQUENCIES if f <= best][::-1])
 
+
+def long_run(load_cycles: int, frequencies: list[float]) -> None:
+    """``load_cycles`` at each of ``frequencies`` (the highest first) until one holds them
+    all within 1 %: the highest frequency at which the sine goal holds."""
+    held = None
+    for f in frequencies:
+        t0 = time.perf_counter()
+        miss = misses(f, load_cycles, True)
+        beyond = np.flatnonzero(miss[SETTLE_GOAL:] > TOLERANCE_PCT) + SETTLE_GOAL
+        print(f"  {load_cycles} load cycles at {f:g} Hz: {beyond.size} beyond 1 % after the "
+              f"first {SETTLE_GOAL} (worst {miss[SETTLE_GOAL:].max():.2f} %"
+              + (f", at load cycles {', '.join(str(k + 1) for k in beyond[:12])}" if beyond.size
+                 else "")
+              + f"), the 99.9th percentile {np.percentile(miss, 99.9):.2f} %, median "
+              f"{np.median(miss):.2f} %; {time.perf_counter() - t0:.0f} s")  # fmt: skip
+        if beyond.size == 0:
+            held = f
+            break
+    print(f"goal: {load_cycles} load cycles held within 1 % after at most {SETTLE_GOAL} of "
+          "compensation: " + (f"met at {held:g} Hz, the highest of the frequencies tried that "
+                              "holds it" if held else "MISSED at every frequency tried"))
 
 if __name__ == "__main__":
     main()
