@@ -19,6 +19,8 @@ approaches of 20) and the rainflow count of the measured load over them is held 
 the commanded history's, in damage at m = 5 (`--history N` approaches; 0 skips it).
 `--contact SEGMENTS PER_SEGMENT HZ` runs the bundled `in-contact` test (10^6 load cycles
 by default), interrupted and resumed, for the journal's memory and resume time.
+`--stiction 25 35 45` runs 3000 load cycles at 1 Hz on plants of those static frictions
+(what bounds the frequency below the valve's).
 
     python benchmarks/waveforms.py                 # 0.5-5 Hz, 60 load cycles each
     python benchmarks/waveforms.py --long 10000    # and 10,000 from the best frequency down
@@ -65,13 +67,15 @@ TOLERANCE_PCT = 1.0
 SETTLE_GOAL = 10
 
 
-def misses(frequency_hz: float, load_cycles: int, compensated: bool, per_approach: int = 10
-           ) -> np.ndarray:  # fmt: skip
-    """Each load cycle's worse miss (peak or valley, % of the range), in order."""
+def misses(frequency_hz: float, load_cycles: int, compensated: bool, per_approach: int = 10,
+           plant: dict | None = None) -> np.ndarray:  # fmt: skip
+    """Each load cycle's worse miss (peak or valley, % of the range), in order (``plant``:
+    ``plant.*`` keys of the bench the simulation runs, the controller keeping the card)."""
     prof = apply_checked(load_checked("sine"), {
         "references.force.waveform.frequency_hz": frequency_hz,
         "references.force.waveform.cycles": per_approach,
-        "references.force.waveform.compensation.enabled": compensated}, "benchmark")  # fmt: skip
+        "references.force.waveform.compensation.enabled": compensated, **(plant or {})},
+        "benchmark")  # fmt: skip
     ctl, bench = assembly.controller(prof), SimulatedBench(prof)
     m = assembly.measuring(prof, True)
     out = []
@@ -83,6 +87,19 @@ def misses(frequency_hz: float, load_cycles: int, compensated: bool, per_approac
         # load cycle i: from peak i through valley i to peak i + 1
         out += list(np.maximum(np.abs(e_valley), np.abs(e_peak[1:])))
     return np.array(out[:load_cycles])
+
+
+def stiction(frequency_hz: float, load_cycles: int, static_n: list[float]) -> None:
+    """What bounds the frequency below the valve's: ``load_cycles`` at ``frequency_hz`` on
+    plants whose static friction is each of ``static_n`` (the controller on the card)."""
+    print(f"the sine at {frequency_hz:g} Hz, {load_cycles} load cycles, on plants of another "
+          "static friction (the controller designed on the card's 35 N, Coulomb 25 N):")
+    for fs in static_n:
+        miss = misses(frequency_hz, load_cycles, True, plant={"plant.friction.static_n": fs})
+        late = miss[SETTLE_GOAL:]
+        print(f"  static friction {fs:g} N: {int((late > TOLERANCE_PCT).sum())} beyond 1 % after "
+              f"the first {SETTLE_GOAL} (worst {late.max():.2f} %), the 99th percentile "
+              f"{np.percentile(miss, 99):.2f} %, median {np.median(miss):.2f} %")  # fmt: skip
 
 
 def settled_after(miss: np.ndarray) -> int | None:
@@ -283,7 +300,11 @@ def main() -> None:
     ap.add_argument("--contact", type=int, nargs=3, default=[1000, 1000, 4.0],
                     metavar=("SEGMENTS", "PER_SEGMENT", "HZ"),
                     help="a test in contact (0 0 0: skip it)")  # fmt: skip
+    ap.add_argument("--stiction", type=float, nargs="*", default=[],
+                    help="static frictions (N) of plants to run 3000 load cycles at 1 Hz on")
     args = ap.parse_args()
+    if args.stiction:
+        stiction(1.0, 3000, args.stiction)
     if args.contact[0]:
         in_contact(int(args.contact[0]), int(args.contact[1]), float(args.contact[2]))
     if args.history:
