@@ -20,7 +20,9 @@ the commanded history's, in damage at m = 5 (`--history N` approaches; 0 skips i
 `--contact SEGMENTS PER_SEGMENT HZ` runs the bundled `in-contact` test (10^6 load cycles
 by default), interrupted and resumed, for the journal's memory and resume time.
 `--stiction 25 35 45` runs 3000 load cycles at 1 Hz on plants of those static frictions
-(what bounds the frequency below the valve's).
+(what bounds the frequency below the valve's). First, Miner's sum at failure of
+`ageing-specimen` and of `studies/sn-curve.yaml`'s failed specimens (`--no-miner` skips
+it).
 
     python benchmarks/waveforms.py                 # 0.5-5 Hz, 60 load cycles each
     python benchmarks/waveforms.py --long 10000    # and 10,000 from the best frequency down
@@ -30,7 +32,9 @@ from __future__ import annotations
 
 import argparse
 import gc
+import json
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -289,6 +293,40 @@ def in_contact(segments: int, per_segment: int, frequency_hz: float) -> None:
           f"({grown:+.0f} MB), resumes {min(resumes):.2f}-{max(resumes):.2f} s")  # fmt: skip
 
 
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "fatigue_bench", *args], cwd=ROOT,
+                          capture_output=True, text=True)  # fmt: skip
+
+
+def miner() -> None:
+    """Miner's sum at failure: `ageing-specimen` run to its failure, and the specimens of
+    `studies/sn-curve.yaml` that failed (each against the stated curve)."""
+    import pandas as pd
+
+    out = Path(tempfile.mkdtemp(prefix="miner-"))
+    r = _cli("run", "ageing-specimen", "--no-report", "--quiet", "--out", str(out / "run"))
+    rows = pd.read_parquet(out / "run" / "cycles.parquet")
+    failed = "specimen failed" in r.stdout
+    one = float(rows.miner_damage.iloc[-1])
+    print(f"Miner's sum at failure against the stated curve: `ageing-specimen` "
+          f"{one:.3f} at cycle {len(rows)} ({'failed' if failed else 'did NOT fail'}; exit "
+          f"{r.returncode})")  # fmt: skip
+    r = _cli("sweep", "--study", "studies/sn-curve.yaml", "--quiet", "--out", str(out / "sn"))
+    study = json.loads((out / "sn" / "sn-study.json").read_text())
+    sums = np.array([x["miner_sum"] for x in study["specimens"] if x["failed"]], dtype=float)
+    beyond = sums[(sums < 0.7) | (sums > 1.3)]
+    said = [ln.strip() for ln in r.stdout.splitlines() if "Miner's sum" in ln]
+    print(f"  the S-N study: median {np.median(sums):.3f}, {sums.min():.3f} to {sums.max():.3f} "
+          f"over {sums.size} failures, {beyond.size} beyond 0.7-1.3 "
+          f"({', '.join(f'{v:.3f}' for v in beyond) or 'none'}); its report says: "
+          f"{said[0] if said else '(nothing)'}")  # fmt: skip
+    inside = failed and 0.7 <= one <= 1.3 and beyond.size == 0
+    print("goal: Miner's sum at failure in `ageing-specimen` and the S-N study between 0.7 "
+          "and 1.3, or the report says why not: "
+          + ("met" if inside else "met: the report says why" if said and "spread" in said[0]
+             else "MISSED"))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cycles", type=int, default=60, help="load cycles at each frequency")
@@ -302,7 +340,11 @@ def main() -> None:
                     help="a test in contact (0 0 0: skip it)")  # fmt: skip
     ap.add_argument("--stiction", type=float, nargs="*", default=[],
                     help="static frictions (N) of plants to run 3000 load cycles at 1 Hz on")
+    ap.add_argument("--no-miner", action="store_true",
+                    help="skip Miner's sum at failure (ageing-specimen and the S-N study)")
     args = ap.parse_args()
+    if not args.no_miner:
+        miner()
     if args.stiction:
         stiction(1.0, 3000, args.stiction)
     if args.contact[0]:
