@@ -196,3 +196,42 @@ def test_both_benches_age_the_specimen_by_the_same_contacts():
     )
     off = AgeingSpecimen(False, *law)
     assert not off.feel(f) and off.damage == 0.0 and off.stiffness_n_m == 2.0e5
+
+
+def test_load_cycles_within_a_contact_age_the_specimen_as_they_close():
+    """A waveform's load cycles within one contact count by rainflow as they close, each
+    a cycle of its range; the residue at the release (rest -> peak -> rest) is one cycle
+    of the peak; a ripple below the hysteresis is no cycle. Both benches, any batch cut,
+    and a snapshot taken mid-contact carry on alike."""
+    from fatigue_bench.plant.specimen import AgeingSpecimen, next_damage
+
+    law = (2.0e5, 250.0, 600.0, 3.0)
+
+    def through(*levels: float) -> np.ndarray:
+        pairs = zip(levels, levels[1:], strict=False)
+        return np.concatenate([np.linspace(a, b, 101)[1:] for a, b in pairs])
+
+    f = np.r_[0.0, through(0.0, 250.0, 25.0, 250.0, 25.0, 250.0, 0.0), 0.0, 0.0]
+    want = 0.0
+    for r in (225.0, 225.0, 250.0):  # two load cycles as they close, then the residue
+        want = next_damage(r, want, *law[1:])
+    one = AgeingSpecimen(True, *law)
+    assert one.feel(f) and one.damage == want
+    part = AgeingSpecimen(True, *law)
+    part.feel(f[:150])  # the ramp and the first peak: nothing closed yet
+    assert part.damage == 0.0 and part.peak == 250.0
+    part.feel(f[150:350])  # the first valley and the next peak: one load cycle closed
+    assert part.damage == next_damage(225.0, 0.0, *law[1:])
+    resumed = AgeingSpecimen(True, *law)
+    resumed.restore(part.snapshot())
+    resumed.feel(f[350:])
+    sample = AgeingSpecimen(True, *law)
+    for x in f:
+        sample.feel_one(x)
+    assert resumed.damage == sample.damage == want
+    # the load loop's ripple, +-2 N, is no load cycle: one cycle of the contact's peak
+    t = np.arange(2000) * 1e-3
+    plateau = 250.0 + 2.0 * np.sin(2 * np.pi * 37 * t)
+    plain = AgeingSpecimen(True, *law)
+    plain.feel(np.r_[0.0, through(0.0, 250.0), plateau, through(250.0, 0.0), 0.0])
+    assert plain.damage == next_damage(float(plateau.max()), 0.0, *law[1:])

@@ -112,3 +112,26 @@ def test_a_test_in_contact_needs_load_cycles_and_the_simulated_bench(tmp_path, c
     with pytest.raises(InputError, match="simulated bench only"):
         new_run(_profile(), Remote, out=tmp_path / "remote")
     assert Remote.closed and not (tmp_path / "remote").exists()
+
+
+def test_a_specimen_ages_while_it_stays_in_contact_and_its_failure_ends_the_test(tmp_path):
+    """The damage law counts the load cycles within the contact as they close: the
+    specimen ages window after window without a release, each window measures the
+    stiffness it has (from its load cycles), and the failure criterion ends the test in
+    contact."""
+    law = {"bench.structure.damage.enabled": True,
+           "bench.structure.damage.reference_force_n": 250.0,
+           "bench.structure.damage.reference_cycles": 3000.0,
+           "bench.structure.damage.exponent": 3.0}  # fmt: skip
+    prof = _profile(**{"campaign.cycles": 40, "references.force.waveform.cycles": 40, **law})
+    out = new_run(prof, SimulatedBench, out=tmp_path / "run").run()
+    rows = pd.read_parquet(tmp_path / "run" / "cycles.parquet")
+    assert out.status == "completed", out.reason
+    assert "specimen failed: stiffness down to" in out.reason
+    assert 10 < len(rows) < 40  # failed in contact, before the planned release
+    assert (rows.in_contact_part.iloc[1:] == 2.0).all()
+    assert (np.diff(rows.damage) > 0).all() and rows.damage.iloc[0] > 0.0
+    # each window measures the stiffness its specimen had (the plant's, set at the
+    # window's start from the damage before it): within 2 %
+    true_k = 200.0 * (1.0 - np.r_[0.0, rows.damage.to_numpy()[:-1]])
+    np.testing.assert_allclose(rows.stiffness_n_mm[:-1], true_k[:-1], rtol=0.02)

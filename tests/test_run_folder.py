@@ -21,6 +21,7 @@ from fatigue_bench.campaign.session import new_run, resume_run
 from fatigue_bench.campaign.state import HEAD
 from fatigue_bench.control.layout import STATE
 from fatigue_bench.plant.params import N_STATE
+from fatigue_bench.plant.specimen import AgeingSpecimen
 from fatigue_bench.profile.errors import InputError
 from fatigue_bench.sim.simulated import SimulatedBench
 from fatigue_bench.store import journal as J
@@ -28,8 +29,9 @@ from fatigue_bench.store import journal_records as JR
 
 CYCLES = 25
 #: the smoke profile's journal: the controller's state, the simulated plant's
-#: the simulated bench's: the controller's state; damage, a contact's peak and the plant's state
-LAYOUT = J.JournalLayout(STATE.size, 2 + N_STATE, HEAD)
+#: the simulated bench's: the controller's state; the specimen's (its damage, a contact in
+#: progress) and the plant's state
+LAYOUT = J.JournalLayout(STATE.size, AgeingSpecimen.SNAPSHOT_SIZE + N_STATE, HEAD)
 
 
 @pytest.fixture(autouse=True)

@@ -88,13 +88,27 @@ def cycles_to_failure(
 
 #: a touch below this share of the reference force is not a load cycle
 OMISSION = 1e-3
+#: a swing of the contact force below this share of the reference force is no turning
+#: point (the load loop's ripple, a few newtons, is not a load cycle)
+HYSTERESIS = 0.05
+#: the turning points a contact in progress keeps (rainflow's residue; a constant
+#: amplitude or a block programme keeps four or five)
+RESIDUE = 32
 
 
 class AgeingSpecimen:
-    """The specimen as both benches age it: each load cycle (a contact, from its start to
-    its release) adds the damage of its peak contact force, and the stiffness falls for
-    what follows. The simulated bench feels a cycle's record at once (:meth:`feel`), the
-    emulator each period (:meth:`feel_one`): the same contacts, the same damage.
+    """The specimen as both benches age it, by the load cycles of its contact force.
+
+    A contact from rest to rest is a load cycle of its peak, as the law says. The load
+    cycles within a contact (a waveform's, a test that stays in contact) are counted by
+    rainflow as they close, from the force's turning points (:mod:`.turns`): each adds
+    the damage of a cycle of its range, so that a specimen ages while it stays in
+    contact. At the release what is left (the residue: from rest to the contact's peak
+    and back, and any turning point not closed) counts, each swing as half a cycle of its
+    range; a plain contact, 0 -> peak -> 0, is exactly one cycle of its peak. The stiffness
+    falls for what follows. The simulated bench feels a cycle's record at once
+    (:meth:`feel`), the emulator each period (:meth:`feel_one`): the same events, the
+    same damage.
 
     A touch whose peak stays below :data:`OMISSION` of the reference force is not a load
     cycle (the omission level of fatigue counting: the carriage grazing the specimen as it
@@ -102,59 +116,97 @@ class AgeingSpecimen:
 
     ``on`` False (a rigid structure, or the damage law off): nothing ever changes."""
 
+    #: the snapshot: damage, the turning points' state, how many kept, the points kept
+    SNAPSHOT_SIZE = 1 + 3 + 1 + RESIDUE
+
     def __init__(self, on: bool, k0_n_m: float, reference_force_n: float,
                  reference_cycles: float, exponent: float):  # fmt: skip
         self.on, self.k0 = on, k0_n_m
         self.law = (reference_force_n, reference_cycles, exponent)
         self.damage = 0.0
-        self.peak = 0.0  # of the contact in progress (0: none)
+        self.state = np.zeros(3)  # in contact, rising, candidate (plant/turns.py)
+        self.points: list[float] = []  # the contact's residue of turning points
+        self._buf = (np.zeros(2), np.zeros(2, dtype=np.int64))
 
     @property
     def stiffness_n_m(self) -> float:
         return stiffness(self.k0, self.damage) if self.on else self.k0
 
+    @property
+    def peak(self) -> float:
+        """The peak of the contact in progress so far (0: none)."""
+        if not self.state[0]:
+            return 0.0
+        return max(self.points + [self.state[2]])
+
+    def _cycle(self, range_n: float) -> None:
+        self.damage = next_damage(range_n, self.damage, *self.law)
+
+    def _close(self) -> bool:
+        """Rainflow's four-point rule on the residue: the load cycles it closes."""
+        s, closed = self.points, False
+        while len(s) >= 4:
+            a, b, c, d = s[-4:]
+            inner = abs(b - c)
+            if inner <= abs(a - b) and inner <= abs(c - d) or len(s) > RESIDUE:
+                self._cycle(inner)  # (past RESIDUE points: the newest pair, closed or not)
+                del s[-3:-1]
+                closed = True
+            else:
+                break
+        return closed
+
     def _released(self) -> bool:
-        """The contact in progress has ended: whether it was a load cycle."""
-        peak, self.peak = self.peak, 0.0
-        if peak < OMISSION * self.law[0]:
+        """The contact in progress has ended: whether its residue was a load cycle."""
+        self.points.append(0.0)
+        if max(self.points) < OMISSION * self.law[0]:
+            self.points = []
             return False
-        self.damage = next_damage(peak, self.damage, *self.law)
+        self._close()
+        s, self.points = self.points, []
+        if len(s) == 3:  # from rest to its peak and back: one cycle of its peak
+            self._cycle(s[1])
+            return True
+        before = self.damage
+        swings = np.abs(np.diff(s))
+        halves = sum(damage_increment(float(x), before, *self.law) for x in swings)
+        self.damage = min(1.0, before + 0.5 * halves)
         return True
+
+    def feel(self, forces_n) -> bool:
+        """The contact force of consecutive samples; whether a load cycle ended (the
+        damage grew)."""
+        if not self.on:
+            return False
+        from .turns import RELEASE, START, turns
+
+        f = np.ascontiguousarray(forces_n, dtype=float)
+        if f.size * 2 > self._buf[0].size:
+            self._buf = (np.zeros(2 * f.size), np.zeros(2 * f.size, dtype=np.int64))
+        values, kinds = self._buf
+        n = turns(f, self.state, HYSTERESIS * self.law[0], values, kinds)
+        ended = False
+        for i in range(n):
+            if kinds[i] == START:
+                self.points = [0.0]
+            elif kinds[i] == RELEASE:
+                ended |= self._released()
+            else:
+                self.points.append(float(values[i]))
+                ended |= self._close()
+        return ended
 
     def feel_one(self, force_n: float) -> bool:
         """One sample of the contact force; whether a load cycle ended (the damage grew)."""
-        if not self.on:
-            return False
-        if force_n > 0.0:
-            self.peak = max(self.peak, force_n)
-            return False
-        if self.peak > 0.0:
-            return self._released()
-        return False
-
-    def feel(self, forces_n) -> bool:
-        """The contact force of consecutive samples (what :meth:`feel_one` does to each of
-        them); whether a load cycle ended."""
-        if not self.on:
-            return False
-        f = np.asarray(forces_n, dtype=float)
-        on = f > 0.0
-        ended, i, n = False, 0, f.size
-        while i < n:
-            if on[i]:
-                off = np.flatnonzero(~on[i:])
-                j = i + int(off[0]) if off.size else n
-                self.peak = max(self.peak, float(f[i:j].max()))
-            else:
-                if self.peak > 0.0:
-                    ended |= self._released()
-                more = np.flatnonzero(on[i:])
-                j = i + int(more[0]) if more.size else n
-            i = j
-        return ended
+        return self.feel((force_n,)) if self.on else False
 
     def snapshot(self) -> list[float]:
-        return [self.damage, self.peak]
+        kept = self.points[-RESIDUE:]
+        return [self.damage, *self.state, float(len(kept)), *kept,
+                *[0.0] * (RESIDUE - len(kept))]
 
-    def restore(self, damage: float, peak: float) -> None:
-        self.damage, self.peak = float(damage), float(peak)
+    def restore(self, snap) -> None:
+        snap = [float(x) for x in snap]
+        self.damage = snap[0]
+        self.state = np.array(snap[1:4])
+        self.points = snap[5 : 5 + int(snap[4])]

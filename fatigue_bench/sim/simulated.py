@@ -19,6 +19,7 @@ from ..control.record import K
 from ..plant.params import N_STATE, P_KS
 from ..plant.sensors import noise_generator
 from ..plant.simulate import held_state
+from ..plant.specimen import AgeingSpecimen
 from ..profile.schema import Profile
 from .aside import compile_aside
 from .kernel import join_aside, run_cycle
@@ -48,17 +49,18 @@ class SimulatedBench(Bench):
     # --- what carries over ---------------------------------------------------------
     @property
     def snapshot_size(self) -> int:
-        return 2 + N_STATE
+        return AgeingSpecimen.SNAPSHOT_SIZE + N_STATE
 
     def snapshot(self) -> np.ndarray:
-        """``[damage, peak of a contact in progress, x...]``."""
+        """``[the specimen's (its damage, a contact in progress), x...]``."""
         return np.concatenate([self.specimen.snapshot(), self.x])
 
     def restore(self, snap: np.ndarray) -> None:
         snap = np.asarray(snap, dtype=float)
-        self.specimen.restore(snap[0], snap[1])
+        n = AgeingSpecimen.SNAPSHOT_SIZE
+        self.specimen.restore(snap[:n])
         self._p[P_KS] = self.specimen.stiffness_n_m
-        self.x = snap[2 : 2 + N_STATE].copy()
+        self.x = snap[n : n + N_STATE].copy()
 
     @property
     def damage(self) -> float:
