@@ -127,6 +127,7 @@ class AgeingSpecimen:
         self.state = np.zeros(3)  # in contact, rising, candidate (plant/turns.py)
         self.points: list[float] = []  # the contact's residue of turning points
         self._buf = (np.zeros(2), np.zeros(2, dtype=np.int64))
+        self._one = np.zeros(1)  # the emulator's sample
 
     @property
     def stiffness_n_m(self) -> float:
@@ -198,7 +199,10 @@ class AgeingSpecimen:
 
     def feel_one(self, force_n: float) -> bool:
         """One sample of the contact force; whether a load cycle ended (the damage grew)."""
-        return self.feel((force_n,)) if self.on else False
+        if not self.on:
+            return False
+        self._one[0] = force_n
+        return self.feel(self._one)
 
     def snapshot(self) -> list[float]:
         kept = self.points[-RESIDUE:]
