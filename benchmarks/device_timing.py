@@ -126,12 +126,15 @@ def line(name: str, df: pd.DataFrame, asked: int, rc: int, wall: float) -> dict:
         return {"cycles": 0, "lost": asked, "late": float("nan")}
     done = len(df)
     out = {"cycles": done, "lost": asked - done, "late": int(df.late_commands.sum()),
-           "late_worst": int(df.late_commands.max()), "lost_frames": int(df.lost_frames.sum()),
+           "late_worst": int(df.late_commands.max()),
+           "late_cycles": int((df.late_commands > 0).sum()),
+           "lost_frames": int(df.lost_frames.sum()),
            "p99_med": df.jitter_p99_us.median(), "p99_worst": df.jitter_p99_us.max(),
            "max": df.jitter_max_us.max()}  # fmt: skip
     print(
         f"{name:<16} {done:5d}/{asked:<5d} exit {rc}  lost cycles {out['lost']:3d}  "
-        f"late {out['late']:4d} (worst cycle {out['late_worst']})  lost frames "
+        f"late {out['late']:4d} in {out['late_cycles']} cycles (worst cycle "
+        f"{out['late_worst']})  lost frames "
         f"{out['lost_frames']:3d}  jitter p99 {out['p99_med']:5.0f} us median, "
         f"{out['p99_worst']:5.0f} us worst cycle; max {out['max']:6.0f} us  "
         f"({wall / 60:.1f} min)"
