@@ -121,9 +121,9 @@ def test_a_specimen_ages_while_it_stays_in_contact_and_its_failure_ends_the_test
     contact."""
     law = {"bench.structure.damage.enabled": True,
            "bench.structure.damage.reference_force_n": 250.0,
-           "bench.structure.damage.reference_cycles": 3000.0,
+           "bench.structure.damage.reference_cycles": 1500.0,
            "bench.structure.damage.exponent": 3.0}  # fmt: skip
-    prof = _profile(**{"campaign.cycles": 40, "references.force.waveform.cycles": 40, **law})
+    prof = _profile(**{"campaign.cycles": 40, "references.force.waveform.cycles": 20, **law})
     out = new_run(prof, SimulatedBench, out=tmp_path / "run").run()
     rows = pd.read_parquet(tmp_path / "run" / "cycles.parquet")
     assert out.status == "completed", out.reason
