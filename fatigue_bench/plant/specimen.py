@@ -165,12 +165,10 @@ class AgeingSpecimen:
             return False
         self._close()
         s, self.points = self.points, []
-        if len(s) == 3:  # from rest to its peak and back: one cycle of its peak
-            self._cycle(s[1])
-            return True
+        # each swing half a cycle at the damage before them: 0 -> peak -> 0 is exactly
+        # one cycle of its peak (0.5 (x + x) == x)
         before = self.damage
-        swings = np.abs(np.diff(s))
-        halves = sum(damage_increment(float(x), before, *self.law) for x in swings)
+        halves = sum(damage_increment(float(x), before, *self.law) for x in np.abs(np.diff(s)))
         self.damage = min(1.0, before + 0.5 * halves)
         return True
 
