@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 
 from fatigue_bench.campaign import assembly
+from fatigue_bench.campaign.inputs import apply_checked
 from fatigue_bench.campaign.inputs import load_checked as load_profile
 from fatigue_bench.sim.simulated import SimulatedBench
 
@@ -90,6 +91,21 @@ def test_contact_strategy_lands_softer_than_the_papers(first20):
     # the price, stated: while creeping the pneumatic force holds friction, F_d is 0
     assert (contact.force_max_err_n > paper.force_max_err_n).all()
     assert (contact.pos_mae_mm <= 1.6).all() and (contact.u_sat_frac == 0).all()
+
+
+def test_force_end_release_takes_the_backward_moves_transient_away(first20):
+    # the paper's release takes over a backward move already under way (y_d 0.2 mm back,
+    # 2.3 m/s2) from a carriage still at the structure, and the transfer transient closes
+    # that gap over millimetres; released at the force reference's end, the position law
+    # starts the move from rest with the carriage
+    profile = load_profile("brun2000")
+    profile = apply_checked(profile, {"references.switch.release": "force-end"}, "test")
+    released, _ = simulate(profile, 4)
+    paper = first20.head(4)
+    assert (paper.pos_max_err_mm > 3.0).all() and (released.pos_max_err_mm < 1.5).all()
+    assert (released.pos_mae_mm < 0.6 * paper.pos_mae_mm).all()
+    assert (released.u_max_v < paper.u_max_v).all() and (released.u_sat_frac == 0).all()
+    assert (released.force_max_err_n <= 14.0).all()
 
 
 @pytest.mark.slow

@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fatigue_bench.campaign import assembly
+from fatigue_bench.campaign.inputs import apply_checked
 from fatigue_bench.campaign.inputs import load_checked as load_profile
 from fatigue_bench.plant.linear import force_of
 from fatigue_bench.plant.params import BenchParams
@@ -84,6 +85,23 @@ def test_cycle_schedule_and_switching_logic():
     wait = int(round(prof.references.force.wait_s / ref.dt))
     assert np.all(ref.f_d[k1 : k1 + wait + 1] == ref.base_n)
     assert ref.f_d.max() == pytest.approx(ref.base_n + 250.0)
+
+
+def test_force_end_release_hands_back_at_the_force_references_end():
+    prof = load_profile("brun2000")
+    paper = assembly.cycle_reference(prof)
+    prof = apply_checked(prof, {"references.switch.release": "force-end"}, "test")
+    ref = assembly.cycle_reference(prof)
+    k1, k2 = ref.k_switch_force, ref.k_switch_position
+    # the same switch into force control, the same references
+    assert k1 == paper.k_switch_force and np.array_equal(ref.y_d, paper.y_d)
+    assert np.array_equal(ref.f_d, paper.f_d)
+    # back to position control at the sample after the force reference's last one, where
+    # the backward move has only begun: y_d still beyond the threshold, its speed ~0
+    assert k2 == ref.k_force_end + 1 < paper.k_switch_position
+    assert ref.want_force[k1:k2].all() and not ref.want_force[k2:].any()
+    assert ref.y_d[k2] > prof.references.switch.threshold_m
+    assert abs(ref.v_d[k2]) < 1e-4 and ref.k_backward[0] == ref.k_force_end
 
 
 def test_force_reference_trajectory_satisfies_the_model():

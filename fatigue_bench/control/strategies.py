@@ -4,8 +4,10 @@ force control, and back.
 A strategy is a compiled function ``(st, meas, ref, c) -> (mode, dy, dv)``: the law that
 acts at this sample, and an offset of the position reference (an approach towards the
 structure; 0 otherwise). It may keep what it remembers in its own entries of the
-controller state. Back to position control is always the paper's rule: once the force
-reference is over and ``y_d`` is back at the threshold (``ref[R.want_force]`` falls).
+controller state. Back to position control is the reference's decision for every
+strategy (``ref[R.want_force]`` falls): the paper's rule, once the force reference is
+over and ``y_d`` is back at the threshold, or ``release: force-end``, at the force
+reference's end (:func:`fatigue_bench.references.cycle.build_cycle`).
 
 To add a strategy: write its function here, give it a line in :func:`supervise` and an
 entry in :data:`~fatigue_bench.control.strategy_table.STRATEGIES` (its name and code);

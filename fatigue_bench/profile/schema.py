@@ -67,6 +67,12 @@ class Switching(Section):
         ge=-5,
         le=5,
     )
+    release: Literal["threshold", "force-end"] = _f(
+        "threshold",
+        "Back to position control: threshold (the paper's: once the force is back at the "
+        "baseline and y_d, moving back, is at or below threshold_m) or force-end (at the force "
+        "reference's end, before the backward move leaves the structure)",
+    )
     approach_speed_m_s: float = _f(
         0.0005, "contact strategy: speed of the creep towards the structure", gt=0, le=0.05
     )

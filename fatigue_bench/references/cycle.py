@@ -146,7 +146,8 @@ class CycleReference:
     ``want_force`` is the paper's supervisor decision precomputed from the
     desired position: force control from the sample where ``y_d`` reaches the
     threshold on the forward move until, the force back at the baseline, ``y_d``
-    is at or below it on the backward move.
+    is at or below it on the backward move (or, with ``release: force-end``, until
+    the force reference's last sample).
     """
 
     dt: float
@@ -214,7 +215,12 @@ def build_cycle(cfg: CycleConfig, bp: BenchParams) -> CycleReference:
     f_d[ks] = force_profile((ks - k_sw) * dt, base, frc.plateau_n, frc.wait_s, frc.ramp_up_s,
                             frc.hold_s, frc.ramp_down_s, cycles)  # fmt: skip
     want = np.zeros(n, dtype=bool)
-    k_back = int(np.argmax((np.arange(n) > k_fend) & (y <= thr + 1e-12)))
+    if cfg.switch.release == "force-end":
+        # position control from the sample after the force reference's end: the backward
+        # move starts there, from rest, on a carriage still at the structure
+        k_back = k_fend + 1
+    else:
+        k_back = int(np.argmax((np.arange(n) > k_fend) & (y <= thr + 1e-12)))
     want[k_sw:k_back] = True
     return CycleReference(
         dt,
