@@ -2,7 +2,9 @@
 # (specimen) on 60 benches that differ from the card their controller knows, each run
 # twice: designed on the nominal card (bench:), and designed on what an identification
 # of that very bench found (fatigue-bench identify, run first into <variant>-identify/;
-# the test's move end and switching threshold follow the structure found).
+# the test's move end and switching threshold follow the structure found); and each of
+# those with the two releases back to position control (the paper's threshold, and
+# force-end: at the force reference's end, before the backward move leaves the structure).
 #
 # Every plant is drawn around the default card: +-20 % on the mass, the viscous, Coulomb
 # and static friction, the valve's conductance, both leaks and both dead volumes; +-50 %
@@ -22,6 +24,8 @@ cycles: 20
 vary:
   profile: [brun2000, specimen]
   design: [card, identified]
+  # back to position control: the paper's rule, or at the force reference's end
+  references.switch.release: [threshold, force-end]
 disperse:
   plant.mass_kg: "+-20%"
   plant.friction.viscous_n_s_m: "+-20%"

@@ -366,3 +366,18 @@ def test_report_export_writes_the_cycles_with_a_units_row(run_dir, tmp_path, cap
     blocker.write_text("")
     code, text = run_cli(["report", str(run_dir), "--export", str(blocker / "x.csv")], capsys)
     assert code == 2 and "cannot be written" in text and "Traceback" not in text, text
+
+
+def test_a_comparison_beside_the_papers_benchmark_has_the_papers_column(tmp_path):
+    runs = []
+    for name in ("brun2000-plus", "brun2000"):
+        prof = apply_checked(load_checked(name), {"campaign.cycles": 1}, "--set")
+        new_run(prof, SimulatedBench, out=tmp_path / name).run(lambda: False)
+        runs.append(tmp_path / name)
+    md = build_comparison(runs, tmp_path / "cmp")["summary"].read_text()
+    assert "| statistic | brun2000-plus | brun2000 | the paper |" in md
+    assert re.search(r"\| pos_max_err_mm \| [^|]+ \| [^|]+ \| 38 \|", md)
+    assert "- references.switch.release: force-end / threshold" in md
+    # without a run of the paper's benchmark among them: no paper's column
+    md = build_comparison([runs[0], runs[0]], tmp_path / "cmp2")["summary"].read_text()
+    assert "the paper" not in md

@@ -6,7 +6,7 @@ import html
 from pathlib import Path
 
 from ..profile.fields import flatten
-from ..spec.statistics import STATISTICS, shown
+from ..spec.statistics import PAPER, STATISTICS, shown
 from . import plots
 from .page import _fmt, _img, _page
 from .run_data import RunData, load_run, writable_dir
@@ -63,6 +63,42 @@ def _differences_html(diff: dict[str, list[object]], labels: list[str]) -> str:
     )
 
 
+def _statistics_table(runs: list[RunData], labels: list[str]) -> tuple[str, list[str]]:
+    """The statistics side by side: the HTML table's rows and the Markdown lines (beside a
+    run of the paper's benchmark, a last column of what the paper measured on its bench)."""
+    paper = any(r.summary.paper_benchmark for r in runs)
+    head = (
+        "<tr><th>statistic</th>"
+        + "".join(f"<th>{html.escape(lab)}<br><small>mean / max</small></th>" for lab in labels)
+        + ("<th>the paper<br><small>measured</small></th>" if paper else "")
+        + "</tr>"
+    )
+    rows = []
+    md = [
+        "Each cell is the statistic's mean / max over the run's cycles"
+        + ("; the last column, what the paper measured on its bench." if paper else "."),
+        "",
+        "| statistic | " + " | ".join(labels) + (" | the paper |" if paper else " |"),
+        "|---|" + "---:|" * (len(labels) + paper),
+    ]
+    judged = {n for r in runs for n in r.summary.acceptance.get("limits", {})}
+    for name in shown(judged):
+        cells, mcells = [], []
+        for r in runs:
+            s = r.summary.statistics.get(name, {})
+            val = f"{_fmt(s.get('mean'))} / {_fmt(s.get('max'))}" if s.get("count") else ""
+            cells.append(f"<td>{val}</td>")
+            mcells.append(val)
+        if paper:
+            cells.append(f"<td>{html.escape(PAPER.get(name, ''))}</td>")
+            mcells.append(PAPER.get(name, ""))
+        rows.append(
+            f"<tr><td>{name} ({html.escape(STATISTICS[name].unit)})</td>" + "".join(cells) + "</tr>"
+        )
+        md.append(f"| {name} | " + " | ".join(mcells) + " |")
+    return head + "".join(rows), md
+
+
 def build_comparison(run_dirs: list[Path], out_dir: Path) -> dict[str, Path]:
     """A comparison of several runs: what differs, statistics side by side, trends
     overlaid."""
@@ -73,30 +109,7 @@ def build_comparison(run_dirs: list[Path], out_dir: Path) -> dict[str, Path]:
     fig = plots.comparison_figure(
         {lab: r.table for lab, r in zip(labels, runs, strict=True)}, out_dir / "figures"
     )
-    head = (
-        "<tr><th>statistic</th>"
-        + "".join(f"<th>{html.escape(lab)}<br><small>mean / max</small></th>" for lab in labels)
-        + "</tr>"
-    )
-    rows = []
-    md = [
-        "Each cell is the statistic's mean / max over the run's cycles.",
-        "",
-        "| statistic | " + " | ".join(labels) + " |",
-        "|---|" + "---:|" * len(labels),
-    ]
-    judged = {n for r in runs for n in r.summary.acceptance.get("limits", {})}
-    for name in shown(judged):
-        cells, mcells = [], []
-        for r in runs:
-            s = r.summary.statistics.get(name, {})
-            val = f"{_fmt(s.get('mean'))} / {_fmt(s.get('max'))}" if s.get("count") else ""
-            cells.append(f"<td>{val}</td>")
-            mcells.append(val)
-        rows.append(
-            f"<tr><td>{name} ({html.escape(STATISTICS[name].unit)})</td>" + "".join(cells) + "</tr>"
-        )
-        md.append(f"| {name} | " + " | ".join(mcells) + " |")
+    table, md = _statistics_table(runs, labels)
     verdicts = "".join(
         f"<tr><td>{html.escape(lab)}</td><td>{html.escape(r.verdict[1])}</td>"  # noqa: E501
         f"<td>{r.summary.completed_cycles}/{r.summary.planned_cycles}</td>"
@@ -112,7 +125,7 @@ def build_comparison(run_dirs: list[Path], out_dir: Path) -> dict[str, Path]:
         f"<th>failing cycles</th><th>profile</th><th>folder</th></tr>{verdicts}</table></div>"
         + diff_html
         + "<h2>Statistics side by side</h2><p>Each cell: mean / max over the run's cycles.</p>"
-        f"<div class='scroll'><table>{head}{''.join(rows)}</table></div>"
+        f"<div class='scroll'><table>{table}</table></div>"
         "<h2>Trends overlaid</h2>" + _img(fig, "Per-cycle statistics of every run")
     )
     page = out_dir / "comparison.html"
