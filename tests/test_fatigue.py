@@ -168,6 +168,18 @@ def test_learning_rule_moves_the_feedback_into_the_feed_forward():
     assert np.std(learn(np.zeros(1000), noisy, mode, 1.0, 10, 1e-3)) < 0.25  # noise kept out
 
 
+def test_what_is_learnt_at_a_segments_start_follows_the_feedback_around_it():
+    """The first sample of a cycle has not felt the feed-forward learnt there (one period's
+    delay): the feedback answers a push there from the next samples on. What is learnt at
+    the start must follow those, not the first sample (else it grows without bound)."""
+    from fatigue_bench.control.learning import learn
+
+    u_fb = np.zeros(1000)
+    u_fb[0], u_fb[1:40] = 0.3, -5.0  # a late answer to too much feed-forward at the start
+    inc = learn(np.zeros(1000), u_fb, np.zeros(1000), gain=1.0, filter_hz=10, dt=1e-3)
+    assert (inc[:20] < -1.0).all()
+
+
 def test_both_benches_age_the_specimen_by_the_same_contacts():
     """The simulated bench feels a cycle's record at once, the emulator sample by sample:
     the same load cycles (one per contact, its peak), the same damage, whatever the batch

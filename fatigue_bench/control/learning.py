@@ -45,7 +45,11 @@ def learn(
     settle = int(round(settle_s / dt))
     for i, seg in enumerate(np.split(np.arange(u_fb.size), edges)):
         if seg.size > pad:
-            inc[seg] = filtfilt(b, a, u_fb[seg])
+            # even (mirror) extension at the ends: the default odd one pins the filtered
+            # value at a segment's first sample to that sample, which has not yet felt the
+            # feed-forward learnt there, so what is learnt at a cycle's start grew without
+            # bound (brun2000-plus saturated the valve from cycle ~145 on)
+            inc[seg] = filtfilt(b, a, u_fb[seg], padtype="even")
             if i > 0:
                 n = min(settle, seg.size)
                 inc[seg[:n]] *= np.linspace(0.0, 1.0, n)
