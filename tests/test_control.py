@@ -129,3 +129,24 @@ def test_contact_strategy_switches_anyway_when_the_ramp_is_due():
     wait = round(prof.references.force.wait_s / prof.control.sample_period_s)
     modes = [supervise(st, meas, ref, c)[0] for _ in range(wait + 1)]
     assert modes[-1] == MODE_FORCE and modes[-2] != MODE_FORCE
+
+
+def test_in_position_window_stops_the_push_only_while_the_reference_rests(setup):
+    """Within ``control.position.in_position_m`` of a resting reference the position error
+    pushes no more (the stuck carriage is not driven to a breakaway that slips it past);
+    outside the window, or while the reference moves, the law is the paper's."""
+    from fatigue_bench.control.layout import C
+
+    prof, bp, d, c = setup
+    windowed = c.copy()
+    windowed[C.in_pos] = 4e-5
+    st = new_state()
+    st[S.y_hat] = -0.227 + 3e-5  # stuck 30 um short of a resting reference
+    ref = np.zeros(REF.size)
+    ref[R.y_d] = -0.227
+    plain_fb = position_law(st, 0.0, ref, c, 0.0, 0.0)[1]
+    assert plain_fb != 0.0 and position_law(st, 0.0, ref, windowed, 0.0, 0.0)[1] == 0.0
+    st[S.y_hat] = -0.227 + 5e-5  # outside the window: pushed as ever
+    assert position_law(st, 0.0, ref, windowed, 0.0, 0.0) == position_law(st, 0.0, ref, c, 0.0, 0.0)
+    st[S.y_hat], ref[R.v_d] = -0.227 + 3e-5, 1e-3  # the reference moves: pushed as ever
+    assert position_law(st, 0.0, ref, windowed, 0.0, 0.0) == position_law(st, 0.0, ref, c, 0.0, 0.0)

@@ -4,7 +4,7 @@
 #ifndef FB_LAYOUT_H
 #define FB_LAYOUT_H
 
-/* controller_constants/v1/246/9e553d647475 */
+/* controller_constants/v1/247/e48b82ea9e33 */
 enum {
     C_dt = 0,
     C_w2 = 1,
@@ -70,7 +70,8 @@ enum {
     C_pv_level = 180, /* 64 words */
     C_pf_gain = 244,
     C_pf_alpha = 245,
-    C_SIZE = 246
+    C_in_pos = 246,
+    C_SIZE = 247
 };
 
 /* controller_state/v1/47/26c56556dcb2 */
@@ -190,7 +191,7 @@ enum {
     L_SIZE = 5
 };
 
-#define FB_LAYOUT_ID 546087597
+#define FB_LAYOUT_ID 4099248405u
 #define FB_FORCE_TABLE 21
 #define FB_MODE_POSITION 0.0
 #define FB_MODE_FORCE 1.0

@@ -104,6 +104,7 @@ CONST = Layout(
               "the baseline)", POINTS),
         Field("pf_gain", "peak-valley compensation: share of a miss corrected (0: off)"),
         Field("pf_alpha", "peak-valley compensation: the load's low-pass, per sample"),
+        Field("in_pos", "in-position window: at rest, a position error within it is none (m)"),
     ],
 )
 

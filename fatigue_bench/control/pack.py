@@ -36,6 +36,7 @@ def controller_constants(cfg: ControlConfig, bp: BenchParams, d: ControllerDesig
     c[C.f_eq7] = bp.eq7_offset_n
     c[C.u_max] = bp.u_max_v
     c[C.decay] = math.exp(-dt / cfg.law.bumpless_s)
+    c[C.in_pos] = cfg.law.position.in_position_m
     sw = cfg.cycle.switch
     c[C.strategy] = strategy_code(sw.strategy)
     c[C.v_app] = sw.approach_speed_m_s

@@ -34,8 +34,10 @@ MAGIC = b"FBVEC1\0\0"
 #: the paper's (Eq. 16, desired position), the contact strategy, the soft landing with
 #: the load loop on a rigid and on a compliant structure, and a feed-forward (learning's,
 #: made up here: the runner learns it from cycle to cycle), and sine load cycles with
-#: their peak-valley compensation
-PROFILES = ("brun2000", "contact", "load-control", "specimen", "learning", "sine")
+#: their peak-valley compensation, and the release at the force's end with an in-position
+#: window (brun2000-plus)
+PROFILES = ("brun2000", "contact", "load-control", "specimen", "learning", "sine",
+            "brun2000-plus")  # fmt: skip
 
 
 def closed_loop(profile: str, cycles: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

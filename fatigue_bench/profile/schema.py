@@ -117,6 +117,14 @@ class PositionControl(Section):
         gt=0,
         le=200,
     )
+    in_position_m: float = _f(
+        0.0,
+        "While the reference rests, a position error within this window is none: the law "
+        "stops pushing the stuck carriage towards a breakaway that would slip it past "
+        "(0: off, the paper's law)",
+        ge=0,
+        le=0.01,
+    )
 
 
 class ForceControl(Section):
