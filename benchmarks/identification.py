@@ -201,6 +201,10 @@ def _failed_limits(sweep_dir: Path, ran) -> dict[str, int]:
     return count
 
 
+#: varied keys that make arms of their own in the robustness figures
+VARIED_ARMS = ("references.switch.release",)
+
+
 def robustness(sweep_dir: Path) -> None:
     """The design goals measured on a finished robustness study."""
     import pandas as pd
@@ -213,10 +217,16 @@ def robustness(sweep_dir: Path) -> None:
         if arm not in table:
             table[arm] = default
     table["apart"] = _cannot_follow(table, ["profile", "design"])
+    # any other key the study varies (the release, say) is an arm of its own
+    arms = ["profile", "design", *(k for k in table.columns if k in VARIED_ARMS)]
     plants = table["draw"].nunique()
     print(f"robustness study {sweep_dir}: {plants} plants drawn, {len(table)} variants")
     print(f"\n{'profile / design':24s} {'goal':44s} {'share':>13s}  {'apart':28s} verdict")
-    for (prof, design), g in table.groupby(["profile", "design"], sort=False):
+    for key, g in table.groupby(arms, sort=False):
+        prof, design = key[0], key[1]
+        if len(key) > 2:
+            pairs = zip(arms[2:], key[2:], strict=True)
+            print(", ".join(f"{k.rsplit('.', 1)[-1]}={v}" for k, v in pairs))
         invalid = int((g["status"] == "invalid").sum())
         ran = g[g["status"].isin(["completed", "failed-acceptance"])]
         cannot = int(ran["apart"].sum())

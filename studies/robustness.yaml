@@ -1,10 +1,10 @@
-# Robustness: the paper's benchmark (brun2000) and the load-controlled specimen test
-# (specimen) on 60 benches that differ from the card their controller knows, each run
+# Robustness: the paper's benchmark (brun2000, and brun2000-plus) and the load-controlled
+# specimen test (specimen) on 60 benches that differ from the card their controller knows, each run
 # twice: designed on the nominal card (bench:), and designed on what an identification
 # of that very bench found (fatigue-bench identify, run first into <variant>-identify/;
-# the test's move end and switching threshold follow the structure found); and each of
-# those with the two releases back to position control (the paper's threshold, and
-# force-end: at the force reference's end, before the backward move leaves the structure).
+# the test's move end and switching threshold follow the structure found). brun2000-plus
+# (the paper's cycle with the tool's release at the force's end, a learnt feed-forward
+# and an in-position window) meets the same plants as the paper's method.
 #
 # Every plant is drawn around the default card: +-20 % on the mass, the viscous, Coulomb
 # and static friction, the valve's conductance, both leaks and both dead volumes; +-50 %
@@ -22,10 +22,8 @@
 profile: brun2000
 cycles: 20
 vary:
-  profile: [brun2000, specimen]
+  profile: [brun2000, brun2000-plus, specimen]
   design: [card, identified]
-  # back to position control: the paper's rule, or at the force reference's end
-  references.switch.release: [threshold, force-end]
 disperse:
   plant.mass_kg: "+-20%"
   plant.friction.viscous_n_s_m: "+-20%"

@@ -80,3 +80,20 @@ def test_designed_on_the_identification_the_test_follows_the_structure(tmp_path,
     assert table["follows"].all() and (table["u_needed_v"] < 8.0).all()
     assert "design identified: 2 of 2 pass (100%)" in text
     assert "Each profile and design" in (out / "report.html").read_text()
+
+
+@pytest.mark.slow
+def test_a_named_choice_varied_makes_arms_of_its_own_and_its_figure(tmp_path, capsys):
+    """A varied key whose values are names (the release) is summarised per value, and its
+    figure has a category axis (a named value has no number format)."""
+    out = tmp_path / "sw"
+    code, text = run_cli(
+        ["sweep", "smoke", "--cycles", "1", "--vary",
+         "references.switch.release=threshold,force-end",
+         "--disperse", "plant.mass_kg=+-5%", "--samples", "2", "--out", str(out)],
+        capsys,
+    )  # fmt: skip
+    assert code in (0, 1) and "Traceback" not in text, text
+    for release in ("threshold", "force-end"):
+        assert f"references.switch.release {release}:" in text
+    assert (out / "figures" / "sweep-references.switch.release.png").stat().st_size > 10_000

@@ -97,6 +97,7 @@ def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path,
     grid = [k for k in ok.columns if "." in k] if grid is None else grid
     others = [k for k in grid if k != key and k in ok]
     group_names: set[str] = set()
+    numeric = pd.api.types.is_numeric_dtype(ok[key])
     for ax, col in zip(axes.ravel(), cols, strict=False):
         groups = ok.groupby(others) if others else [((), ok)]
         for i, (label, g) in enumerate(groups):
@@ -119,16 +120,18 @@ def sweep_figure(table: pd.DataFrame, key: str, metric: str, out: Path,
         passing = ok[ok["status"] == "completed"]
         if col == metric and not scatter and len(passing) and passing[col].notna().any():
             best = passing.loc[passing[col].idxmin()]
+            at = f"{best[key]:.6g}" if numeric else str(best[key])
             ax.axvline(best[key], color=plots.COLORS["switch"], ls="--", lw=0.9,
-                       label=f"best passing at {best[key]:.6g}")  # fmt: skip
+                       label=f"best passing at {at}")  # fmt: skip
         _limit_line(ax, col, limits or {})
         ax.set_title(
             f"{col} ({_unit(col)})", loc="left", fontweight="bold" if col == metric else "normal"
         )
         unit = unit_of(key.rsplit(".", 1)[-1])
         ax.set_xlabel(f"{key} ({unit})" if unit else key)
-        ax.xaxis.set_major_locator(MaxNLocator(nbins=4))  # long values: few ticks
-        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:.6g}"))
+        if numeric:  # a named choice (a release, a strategy) is a category axis
+            ax.xaxis.set_major_locator(MaxNLocator(nbins=4))  # long values: few ticks
+            ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:.6g}"))
     for ax in axes.ravel()[len(cols) :]:
         ax.set_visible(False)
     top = _one_legend(fig, axes.ravel()[: len(cols)], group_names, 2.6 * nrow)
@@ -173,15 +176,24 @@ def _cannot_follow(table: pd.DataFrame, arms: list[str]) -> pd.Series:
     return pd.Series(table.set_index(by).index.isin(bad.index), index=table.index)
 
 
-def arm_summary(table: pd.DataFrame) -> list[dict]:
-    """Per arm of a sweep (each profile and design varied), over its variants: how many,
-    how many ran, how many pass their limits (the share of those that ran on plants that
-    can follow the moves), the plants that cannot (counted apart, and how they fared),
-    the variants that could not run and why, and the median, 95th percentile and largest
-    of each statistic (of the plants that can follow)."""
+def arm_keys(table: pd.DataFrame) -> list[str]:
+    """The keys that make a sweep's arms: ``profile`` and ``design`` where varied, then
+    every varied profile key whose values are names (a release, a strategy), not numbers."""
     from ..sweep.values import ARMS
 
-    arms = [k for k in ARMS if k in table]
+    named = [k for k in table.columns if "." in k and not k.startswith("plant.")
+             and not pd.api.types.is_numeric_dtype(table[k])
+             and table[k].nunique() > 1]  # fmt: skip
+    return [k for k in ARMS if k in table] + named
+
+
+def arm_summary(table: pd.DataFrame) -> list[dict]:
+    """Per arm of a sweep (each profile, design and named choice varied), over its
+    variants: how many, how many ran, how many pass their limits (the share of those that
+    ran on plants that can follow the moves), the plants that cannot (counted apart, and
+    how they fared), the variants that could not run and why, and the median, 95th
+    percentile and largest of each statistic (of the plants that can follow)."""
+    arms = arm_keys(table)
     if not arms:
         return []
     apart = _cannot_follow(table, arms)
