@@ -5,7 +5,8 @@ method), `brun2000` with the force-end release alone, `brun2000-plus` (that rele
 learnt feed-forward), and two studies of what bounds the goals it misses: `brun2000-plus`
 with noise-free pressure transducers (how much of the Eq. 7 force error is the sensors'
 noise) and `brun2000-plus` landed by the soft-landing creep on the load cell, with the
-1 s wait `load-control` gives the creep (what a soft landing costs the Eq. 7 force).
+1 s wait `load-control` gives the creep and without learning, which does not combine with
+a creep yet (what a soft landing costs the Eq. 7 force).
 Prints each statistic's mean and worst cycle, the paper's figure, and every goal beside
 the cycles that miss it.
 
@@ -35,7 +36,8 @@ RUNS = {
         "brun2000-plus", "--set", "bench.sensors.pressure_noise_pa=0",
     ],
     "brun2000-plus, soft landing on the load cell": [
-        "brun2000-plus", "--set", "references.switch.strategy=soft-landing",
+        "brun2000-plus", "--set", "control.learning.enabled=false",
+        "--set", "references.switch.strategy=soft-landing",
         "--set", "control.force.feedback=load-cell", "--set", "control.force.load_proportional=0",
         "--set", "references.switch.approach_lead_m=1e-5", "--set", "references.force.wait_s=1.0",
     ],

@@ -150,3 +150,7 @@ def test_in_position_window_stops_the_push_only_while_the_reference_rests(setup)
     assert position_law(st, 0.0, ref, windowed, 0.0, 0.0) == position_law(st, 0.0, ref, c, 0.0, 0.0)
     st[S.y_hat], ref[R.v_d] = -0.227 + 3e-5, 1e-3  # the reference moves: pushed as ever
     assert position_law(st, 0.0, ref, windowed, 0.0, 0.0) == position_law(st, 0.0, ref, c, 0.0, 0.0)
+    # a creep held at its lead (dy grows no more, dv = 0) is still pushed: it is no rest
+    ref[R.v_d], dy = 0.0, 2e-5
+    st[S.y_hat] = -0.227 + dy - 1e-5
+    assert position_law(st, 0.0, ref, windowed, dy, 0.0) == position_law(st, 0.0, ref, c, dy, 0.0)

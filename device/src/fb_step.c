@@ -157,7 +157,8 @@ static double position_law(double *st, double a_hat, const double *ref, const do
     double j_tr = -row3(c, C_tr_k, e_y, e_v, e_a);
     double err = st[S_y_hat] - ref[R_y_d] - dy - e_y;
     double j_c;
-    if (ref[R_v_d] == 0.0 && ref[R_a_d] == 0.0 && dv == 0.0 && fabs(err) < c[C_in_pos])
+    if (ref[R_v_d] == 0.0 && ref[R_a_d] == 0.0 && dy == 0.0 && dv == 0.0 &&
+        fabs(err) < c[C_in_pos])
         err = 0.0; /* in position: no push towards a breakaway that would slip past */
     j_c = ref[R_j_d] + j_tr - c[C_k_a] * (a_hat - ref[R_a_d] - e_a) -
           c[C_k_v] * (st[S_v_hat] - ref[R_v_d] - dv - e_v) - c[C_k_y] * err;

@@ -115,7 +115,8 @@ def position_law(st, a_hat: float, ref, c, dy: float, dv: float) -> tuple[float,
     e_y, e_v, e_a = st[S.e_y], st[S.e_v], st[S.e_a]
     j_tr = -_row3(c, C.tr_k, e_y, e_v, e_a)
     err = st[S.y_hat] - ref[R.y_d] - dy - e_y
-    if ref[R.v_d] == 0.0 and ref[R.a_d] == 0.0 and dv == 0.0 and abs(err) < c[C.in_pos]:
+    resting = ref[R.v_d] == 0.0 and ref[R.a_d] == 0.0 and dy == 0.0 and dv == 0.0
+    if resting and abs(err) < c[C.in_pos]:
         err = 0.0  # in position: no push towards a breakaway that would slip past
     j_c = (
         ref[R.j_d]
