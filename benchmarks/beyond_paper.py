@@ -58,7 +58,8 @@ PAPER = {"pos_mae_mm": "1.6", "pos_max_err_mm": "38", "static_abs_mm": "0.6",
 LIMITS = {"pos_mae_mm": 1.6, "static_abs_mm": 0.6, "force_mae_n": 3.5, "force_max_err_n": 14.0,
           "u_sat_frac": 0.0}  # fmt: skip
 COLS = ["pos_mae_mm", "pos_max_err_mm", "static_abs_mm", "force_mae_n", "force_max_err_n",
-        "u_max_v", "u_sat_frac", "contact_peak_n", "load_max_err_n"]  # fmt: skip
+        "u_max_v", "u_sat_frac", "impact_speed_mm_s", "contact_peak_n",
+        "load_max_err_n"]  # fmt: skip
 
 
 def noise_share(t: pd.DataFrame, bound: float) -> tuple[float, float]:
@@ -93,8 +94,11 @@ def main() -> None:
         print()
     plus = tables[PLUS]
     for c, g in GOALS.items():
-        bad = int((plus[c] > g + 1e-12).sum())
-        verdict = "met" if not bad else f"missed: {bad} of {len(plus)} cycles over"
+        over = plus[plus[c] > g + 1e-12]
+        bad = len(over)
+        pairs = zip(over.cycle[:6], over[c][:6], strict=True)
+        first = ", ".join(f"{n} ({v:.3g})" for n, v in pairs)
+        verdict = "met" if not bad else f"missed: {bad} of {len(plus)} cycles over ({first}...)"
         print(f"goal: {PLUS} {c} <= {g:g} on every cycle: {verdict} (worst {plus[c].max():.4g})")
     sigma, share = noise_share(plus, GOALS["force_max_err_n"])
     quiet = tables["brun2000-plus, noise-free pressures"].force_max_err_n
