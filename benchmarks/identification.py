@@ -205,6 +205,31 @@ def _failed_limits(sweep_dir: Path, ran) -> dict[str, int]:
 VARIED_ARMS = ("references.switch.release",)
 
 
+def _against_headroom(ran) -> str:
+    """Pass and saturation against the valve opening that following the moves takes."""
+    parts = []
+    for name, g in (("< 7 V", ran[ran["u_needed_v"] < 7.0]),
+                    (">= 7 V", ran[ran["u_needed_v"] >= 7.0])):  # fmt: skip
+        parts.append(f"{len(g)} plants needing {name} to follow: "
+                     f"{int((g['status'] == 'completed').sum())} pass, "
+                     f"{int((g['u_sat_frac_max'] > 0).sum())} saturate")  # fmt: skip
+    return "; ".join(parts)
+
+
+def _against_stiction(ran) -> str:
+    """The load MAE against the plant's static friction (stick-slip along the ramps)."""
+    import numpy as np
+
+    fs, mae = ran["plant.friction.static_n"], ran["load_mae_n_max"]
+    slope = np.polyfit(fs, mae, 1)[0]
+    low, high = mae[fs <= 39.0], mae[fs > 39.0]
+    held = 250.0 * SPECIMEN_MAE
+    return (f"load MAE against static friction: {slope:.3f} N per N, correlation "
+            f"{np.corrcoef(fs, mae)[0, 1]:.2f}; 1 % held on {int((low <= held).sum())} of "
+            f"{len(low)} plants with F_s <= 39 N, {int((high <= held).sum())} of {len(high)} "
+            "above")  # fmt: skip
+
+
 def robustness(sweep_dir: Path) -> None:
     """The design goals measured on a finished robustness study."""
     import pandas as pd
@@ -242,14 +267,15 @@ def robustness(sweep_dir: Path) -> None:
             goal = "load MAE <= 1 %, peak within 2 % (every cycle)"
             every = int((ran["status"] == "completed").sum())
             bound = (f"worst MAE {worst['mae']:.2%}, worst peak {worst['peak']:.2%}; every "
-                     f"limit of the profile met on {every}/{len(ran)}")  # fmt: skip
+                     f"limit of the profile met on {every}/{len(ran)}; "
+                     + _against_stiction(ran))  # fmt: skip
             passed = int(sum(ok))
         else:
             goal = "meets the paper's limits (brun2000's acceptance)"
             passed = int((ran["status"] == "completed").sum())
             bound = (f"worst pos MAE {ran['pos_mae_mm_max'].max():.3g} mm, force max err "
                      f"{ran['force_max_err_n_max'].max():.3g} N, u_sat "
-                     f"{ran['u_sat_frac_max'].max():.3g}")  # fmt: skip
+                     f"{ran['u_sat_frac_max'].max():.3g}; " + _against_headroom(ran))  # fmt: skip
         share = passed / len(ran) if len(ran) else float("nan")
         held = share >= SHARE_GOAL
         verdict = "held" if held else ("MISSED" if design == "identified" else "stated")
