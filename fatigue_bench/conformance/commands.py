@@ -205,11 +205,12 @@ def not_finite(t: Target):
 def estop_ack(t: Target):
     c = _session(t)
     c.enable(0.0)
-    s = c.latest()
     frames = c.answer(P.FL_ENABLE | P.FL_ESTOP, 0.0, 20)
     c.close()
     ack = next((f for f in frames if f.status & P.ST_ESTOP and not f.status & P.ST_ENABLED), None)
-    n = ack.seq - s.seq if ack else None
+    # counted from the frame the first stop answered (the newest the host had then): a host
+    # that stalls before it sends is not the device's delay
+    n = ack.seq - frames[0].seq if ack else None
     return held(n is not None and n <= 3, f"acknowledged in {n} periods" if ack else "never")
 
 
