@@ -26,7 +26,13 @@ import pandas as pd
 from scipy.stats import norm
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import fatigue_bench  # noqa: E402
+
+fatigue_bench.configure_cache()  # numba's cache of this tree, before numba loads
 from benchmarks.load_tracking import run  # noqa: E402
+from fatigue_bench.campaign.acceptance import verdict  # noqa: E402
+from fatigue_bench.campaign.inputs import load_checked  # noqa: E402
+from fatigue_bench.spec.statistics import PAPER as SPEC_PAPER  # noqa: E402
 
 RUNS = {
     "brun2000 (the paper's method)": ["brun2000"],
@@ -51,12 +57,9 @@ GOALS = {
     "u_sat_frac": 0.0,
     "contact_peak_n": 25.0,
 }
-#: the paper's measured figures (the bench card's section 5)
-PAPER = {"pos_mae_mm": "1.6", "pos_max_err_mm": "38", "static_abs_mm": "0.6",
-         "force_mae_n": "3.5", "force_max_err_n": "~14", "u_sat_frac": "0"}  # fmt: skip
-#: the paper's limits (brun2000's acceptance)
-LIMITS = {"pos_mae_mm": 1.6, "static_abs_mm": 0.6, "force_mae_n": 3.5, "force_max_err_n": 14.0,
-          "u_sat_frac": 0.0}  # fmt: skip
+#: the paper's measured figures, as the run tables show them; the larger of the two ends
+#: (+0.4 and -0.6 mm) for the static error
+PAPER = {**SPEC_PAPER, "static_abs_mm": "0.6"}
 COLS = ["pos_mae_mm", "pos_max_err_mm", "static_abs_mm", "force_mae_n", "force_max_err_n",
         "u_max_v", "u_sat_frac", "impact_speed_mm_s", "contact_peak_n",
         "load_max_err_n"]  # fmt: skip
@@ -66,7 +69,6 @@ def noise_share(t: pd.DataFrame, bound: float) -> tuple[float, float]:
     """The pressure transducers' noise alone on the Eq. 7 force (its standard deviation,
     N) and the share of cycles in which it exceeds ``bound`` over the force phase, were
     the tracking perfect (the card's noise, the run's force-phase length)."""
-    from fatigue_bench.campaign.inputs import load_checked
     from fatigue_bench.plant.params import BenchParams
 
     prof = load_checked(PLUS)
@@ -84,9 +86,9 @@ def main() -> None:
                    for i, (k, a) in enumerate(RUNS.items())}  # fmt: skip
         tables = {k: f.result() for k, f in futures.items()}
     print(f"{cycles} cycles each, default seed; mean / worst cycle [the paper's figure]\n")
+    limits = load_checked("brun2000").acceptance  # the paper's
     for name, t in tables.items():
-        failing = int(pd.concat([t[c] > g + 1e-12 for c, g in LIMITS.items()], axis=1)
-                      .any(axis=1).sum())  # fmt: skip
+        failing = verdict(t, limits)["failing_cycles"]
         print(f"{name}   ({failing} cycles fail the paper's limits)")
         for c in COLS:
             paper = f"   [{PAPER[c]}]" if c in PAPER else ""
@@ -98,8 +100,8 @@ def main() -> None:
         bad = len(over)
         pairs = zip(over.cycle[:6], over[c][:6], strict=True)
         first = ", ".join(f"{n} ({v:.3g})" for n, v in pairs)
-        verdict = "met" if not bad else f"missed: {bad} of {len(plus)} cycles over ({first}...)"
-        print(f"goal: {PLUS} {c} <= {g:g} on every cycle: {verdict} (worst {plus[c].max():.4g})")
+        said = "met" if not bad else f"missed: {bad} of {len(plus)} cycles over ({first}...)"
+        print(f"goal: {PLUS} {c} <= {g:g} on every cycle: {said} (worst {plus[c].max():.4g})")
     sigma, share = noise_share(plus, GOALS["force_max_err_n"])
     quiet = tables["brun2000-plus, noise-free pressures"].force_max_err_n
     print(f"  bound: the pressure transducers' noise alone is {sigma:.2f} N (1 sd) on the Eq. 7 "

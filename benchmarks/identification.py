@@ -201,10 +201,6 @@ def _failed_limits(sweep_dir: Path, ran) -> dict[str, int]:
     return count
 
 
-#: varied keys that make arms of their own in the robustness figures
-VARIED_ARMS = ("references.switch.release",)
-
-
 def _against_headroom(ran) -> str:
     """Pass and saturation against the valve opening that following the moves takes."""
     parts = []
@@ -234,7 +230,7 @@ def robustness(sweep_dir: Path) -> None:
     """The design goals measured on a finished robustness study."""
     import pandas as pd
 
-    from fatigue_bench.outputs.sweep_report import _cannot_follow
+    from fatigue_bench.outputs.sweep_report import _cannot_follow, arm_keys
     from fatigue_bench.sweep.runs import read_spec
 
     table = pd.read_parquet(sweep_dir / "variants.parquet")
@@ -242,8 +238,8 @@ def robustness(sweep_dir: Path) -> None:
         if arm not in table:
             table[arm] = default
     table["apart"] = _cannot_follow(table, ["profile", "design"])
-    # any other key the study varies (the release, say) is an arm of its own
-    arms = ["profile", "design", *(k for k in table.columns if k in VARIED_ARMS)]
+    # profile, design, then any named choice the study varies (the release, say)
+    arms = arm_keys(table)
     plants = table["draw"].nunique()
     print(f"robustness study {sweep_dir}: {plants} plants drawn, {len(table)} variants")
     print(f"\n{'profile / design':24s} {'goal':44s} {'share':>13s}  {'apart':28s} verdict")

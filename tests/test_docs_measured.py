@@ -41,9 +41,7 @@ def _git(*args: str) -> subprocess.CompletedProcess:
 def test_every_marker_is_well_formed():
     found = markers()
     assert found, "no document marks a measured figure"
-    text = "\n".join(
-        p.read_text() for p in [ROOT / "README.md", *(ROOT / "docs").glob("*.md")]
-    )
+    text = "\n".join(p.read_text() for p in [ROOT / "README.md", *(ROOT / "docs").glob("*.md")])
     # a marker the pattern does not read is a figure left unchecked
     assert text.count("<!-- measured:") == len(found)
     for where, _, m in found:
@@ -51,7 +49,10 @@ def test_every_marker_is_well_formed():
             assert (ROOT / dep).exists(), f"{where}: depends on {dep}, which does not exist"
 
 
-@pytest.mark.parametrize("where,line,marker", markers(), ids=[w for w, _, _ in markers()])
+MARKERS = markers()
+
+
+@pytest.mark.parametrize("where,line,marker", MARKERS, ids=[w for w, _, _ in MARKERS])
 def test_a_quoted_figure_is_of_the_code_under_it(where, line, marker):
     if shutil.which("git") is None or _git("rev-parse", "--git-dir").returncode != 0:
         pytest.skip("not a git checkout: no history to compare the figures' commit with")
