@@ -20,6 +20,10 @@ control:
     load_bandwidth_hz: 6
     load_proportional: 0.0   # a stiff wall's own mode is far above the force loop: no P
     load_damping_n_s_m: 2000
+  observer:
+    # creeping on to the wall, the chambers' model carries the pressures: the net force
+    # that drives a creep is a newton or two, below the transducers' noise on it
+    approach_pressure_filter_hz: 0.5
 campaign:
   worst_statistic: load_max_err_n   # the cycle whose load strayed furthest is traced
 acceptance:

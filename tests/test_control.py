@@ -154,3 +154,39 @@ def test_in_position_window_stops_the_push_only_while_the_reference_rests(setup)
     ref[R.v_d], dy = 0.0, 2e-5
     st[S.y_hat] = -0.227 + dy - 1e-5
     assert position_law(st, 0.0, ref, windowed, dy, 0.0) == position_law(st, 0.0, ref, c, dy, 0.0)
+
+
+def test_creeping_on_to_the_structure_the_pressure_filter_takes_its_approach_gain(setup):
+    """While a creep approaches the structure (``approach_k`` running, no contact yet) the
+    pressure filter corrects with ``control.observer.approach_pressure_filter_hz``: at 0
+    the chambers' model alone carries the estimate and the transducers are not heard. Out
+    of an approach, and in every profile that does not state the key, the gain is the
+    filter's own."""
+    from fatigue_bench.control.layout import C
+    from fatigue_bench.control.step import filter_pressures
+    from fatigue_bench.plant.sensors import M_PN, M_PP
+
+    prof, bp, d, c = setup
+    assert c[C.k_pf_app] == c[C.k_pf] > 0.0  # brun2000 states no approach gain
+    model_only = c.copy()
+    model_only[C.k_pf_app] = 0.0
+    p_nom = bp.to_array()
+
+    def estimate(approach_k, contact_seen, p_meas):
+        st = new_state()
+        st[S.started], st[S.y_hat], st[S.u_prev] = 1.0, 0.2268, 0.05
+        st[S.p_p_hat], st[S.p_n_hat] = 4.0e5, 3.5e5
+        st[S.approach_k], st[S.contact_seen] = approach_k, contact_seen
+        meas = np.zeros(4)
+        meas[M_PP] = meas[M_PN] = p_meas
+        filter_pressures(st, meas, model_only, p_nom)
+        return st[S.p_p_hat], st[S.p_n_hat]
+
+    creeping = [estimate(12.0, 0.0, p) for p in (2e5, 6e5)]
+    assert creeping[0] == creeping[1]  # the model alone: what the sensors say is not heard
+    assert estimate(-1.0, 0.0, 2e5) != estimate(-1.0, 0.0, 6e5)  # no approach: corrected
+    assert estimate(12.0, 1.0, 2e5) != estimate(12.0, 1.0, 6e5)  # contact sensed: corrected
+    designed = design_controller(
+        assembly.control_config(load_profile("load-control")), bp
+    ).observer
+    assert designed.approach_pressure_gain < designed.pressure_gain / 10  # load-control: slower

@@ -118,7 +118,8 @@ static void filter_pressures(double *st, const double *meas, const double *c,
                   &fp, &fn, &jp, &jn);
     pp = st[S_p_p_hat] + dt * fp / (1.0 - dt * jp);
     pnn = st[S_p_n_hat] + dt * fn / (1.0 - dt * jn);
-    g = c[C_k_pf];
+    /* creeping on to the structure, the model carries the estimate */
+    g = (st[S_approach_k] >= 0.0 && st[S_contact_seen] < 0.5) ? c[C_k_pf_app] : c[C_k_pf];
     st[S_p_p_hat] = pp + g * (meas[M_p_p] - pp);
     st[S_p_n_hat] = pnn + g * (meas[M_p_n] - pnn);
 }

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..profile.schema import Control
+from ..profile.control_schema import Control
 from ..references.config import CycleConfig
 
 

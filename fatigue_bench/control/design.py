@@ -83,6 +83,7 @@ class ObserverDesign:
     l: np.ndarray  # (4,)
     poles_z: np.ndarray
     pressure_gain: float  # correction gain of the model-based pressure filter
+    approach_pressure_gain: float  # the same while the carriage creeps on to the structure
 
 
 def _acker(a: np.ndarray, b: np.ndarray, poles: np.ndarray) -> np.ndarray:
@@ -125,8 +126,12 @@ def observer_design(cfg: ControlConfig, bp: BenchParams) -> ObserverDesign:
     c = np.array([1.0, 0.0, 0.0, 0.0])
     # current estimator: error dynamics A_d - L C A_d
     l_vec = _acker(a_d.T, (c @ a_d), poles)
-    g = 1.0 - math.exp(-2 * math.pi * cfg.law.observer.pressure_filter_hz * dt)
-    return ObserverDesign(a_d, b_d, l_vec, poles, g)
+    ob = cfg.law.observer
+    g = 1.0 - math.exp(-2 * math.pi * ob.pressure_filter_hz * dt)
+    f_app = ob.approach_pressure_filter_hz
+    f_app = ob.pressure_filter_hz if f_app is None else f_app
+    g_app = 1.0 - math.exp(-2 * math.pi * f_app * dt)
+    return ObserverDesign(a_d, b_d, l_vec, poles, g, g_app)
 
 
 @dataclass(frozen=True)

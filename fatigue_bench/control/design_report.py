@@ -69,6 +69,7 @@ def design_report(cfg: ControlConfig, bp: BenchParams, sensors: SensorParams) ->
         "observer gain L_v": (float(ob.l[1]), "1/s"),
         "observer gain L_d": (float(ob.l[2]), "N/m"),
         "pressure filter gain": (ob.pressure_gain, "-"),
+        "pressure filter gain, approaching": (ob.approach_pressure_gain, "-"),
     }
     rep["gains"] = gains
     rep["position_poles_rad_s"] = [complex(p).real for p in pg.poles]

@@ -105,6 +105,8 @@ CONST = Layout(
         Field("pf_gain", "peak-valley compensation: share of a miss corrected (0: off)"),
         Field("pf_alpha", "peak-valley compensation: the load's low-pass, per sample"),
         Field("in_pos", "in-position window: at rest, a position error within it is none (m)"),
+        Field("k_pf_app", "the pressure filter's correction gain while a creep approaches the "
+              "structure (0..1)"),
     ],
 )
 

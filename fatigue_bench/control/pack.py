@@ -49,6 +49,7 @@ def controller_constants(cfg: ControlConfig, bp: BenchParams, d: ControllerDesig
     c[CONST.slice("obs_b")] = d.observer.b_d
     c[CONST.slice("obs_l")] = d.observer.l
     c[C.k_pf] = d.observer.pressure_gain
+    c[C.k_pf_app] = d.observer.approach_pressure_gain
     c[CONST.slice("tr_a")] = d.transfer.a_d.ravel()
     c[CONST.slice("tr_k")] = d.transfer.gains
     _load_constants(c, cfg, bp)

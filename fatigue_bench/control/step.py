@@ -55,7 +55,10 @@ def filter_pressures(st, meas, c, p_nom) -> None:
     # one linearly implicit Euler step of each chamber
     pp = st[S.p_p_hat] + dt * fp / (1.0 - dt * jp)
     pnn = st[S.p_n_hat] + dt * fn / (1.0 - dt * jn)
-    g = c[C.k_pf]
+    # creeping on to the structure, the model carries the estimate: the net force that
+    # drives a creep is a newton or two, below the transducers' noise on it
+    approaching = st[S.approach_k] >= 0.0 and st[S.contact_seen] < 0.5
+    g = c[C.k_pf_app] if approaching else c[C.k_pf]
     st[S.p_p_hat] = pp + g * (meas[M_PP] - pp)
     st[S.p_n_hat] = pnn + g * (meas[M_PN] - pnn)
 

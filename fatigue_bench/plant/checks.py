@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 
 from ..profile.bench_schema import Bench
-from ..profile.schema import Control, ForceReference
+from ..profile.control_schema import Control
+from ..profile.force_schema import ForceReference
 from .params import BenchParams
 
 #: RK4's stability limit on the imaginary axis is 2.83; keep a margin for accuracy.

@@ -15,6 +15,7 @@ from pydantic import Field, field_validator, model_validator
 
 from ..spec.statistics import STATISTICS
 from .bench_schema import Bench, Damage, EndStops, Friction, Sensors, Structure, Valve
+from .control_schema import Control
 from .fields import NAME, Section, _f, deep_merge, flatten, partial, printable
 from .force_schema import ForceReference
 from .relative_limits import PLATEAU_RELATIVE, resolve_relative
@@ -96,107 +97,6 @@ class References(Section):
     position: PositionReference = PositionReference()
     force: ForceReference = ForceReference()
     switch: Switching = Switching()
-
-
-# --- control -----------------------------------------------------------------
-
-
-class PositionControl(Section):
-    """Position tracking law (paper Eq. 13-15): cancellation loop plus error dynamics."""
-
-    bandwidth_hz: float = _f(8.0, "Natural frequency of the designed error dynamics", gt=0, le=200)
-    polynomial: Literal["triple", "butterworth"] = _f(
-        "triple", "Error polynomial: (s+w)^3 or third-order Butterworth at w"
-    )
-    design_position_m: float = _f(
-        0.0, "Position of the linearisation (mid-stroke by default)", ge=-5, le=5
-    )
-    transfer_bandwidth_hz: float = _f(
-        3.0,
-        "After a switch into position control, the reference re-joins y_d at this rate",
-        gt=0,
-        le=200,
-    )
-    in_position_m: float = _f(
-        0.0,
-        "While the reference rests, a position error within this window is none: the law "
-        "stops pushing the stuck carriage towards a breakaway that would slip it past "
-        "(0: off, the paper's law)",
-        ge=0,
-        le=0.01,
-    )
-
-
-class ForceControl(Section):
-    """Force tracking law (paper Eq. 16) with gains scheduled along the force reference."""
-
-    bandwidth_hz: float = _f(30.0, "Closed-loop pole of the force error", gt=0, le=500)
-    feedback: Literal["pressures", "load-cell"] = _f(
-        "pressures",
-        "pressures: the paper's Eq. 16 (the pressure-estimated force follows F_d); load-cell: "
-        "an outer loop on the measured load around it (the specimen's load follows F_d)",
-    )
-    load_bandwidth_hz: float = _f(
-        2.0, "load-cell feedback: the load loop's slow pole (integral action)", gt=0, le=50
-    )
-    load_proportional: float = _f(
-        0.3, "load-cell feedback: proportional gain on the load error", ge=0, le=10
-    )
-    load_damping_n_s_m: float = _f(
-        1000.0,
-        "load-cell feedback: damping injected on the carriage's velocity error",
-        ge=0,
-        le=1e5,
-    )
-    follow_stiffness: bool = _f(
-        False,
-        "load-cell feedback: after each cycle, the load loop takes the specimen's stiffness "
-        "measured from that cycle's load-displacement slope (stiffness_n_mm) in place of "
-        "the card's, where it enters the law (the velocity a load ramp asks, dF_d/dt / k_s)",
-    )
-
-
-class Observer(Section):
-    """Velocity, acceleration and friction-force estimator from sensed signals only."""
-
-    bandwidth_hz: float = _f(
-        12.0, "Triple pole of the position/velocity/unknown-force observer", gt=0, le=400
-    )
-    pressure_filter_hz: float = _f(
-        20.0, "Correction bandwidth of the model-based pressure filter", gt=0, le=400
-    )
-
-
-class Learning(Section):
-    """Cycle-to-cycle learning: a feed-forward that absorbs the feedback's repeatable work."""
-
-    enabled: bool = _f(False, "Learn a feed-forward from cycle to cycle (position and force)")
-    gain: float = _f(
-        0.5, "Share of the last cycle's feedback effort added to the feed-forward", gt=0, le=1
-    )
-    filter_hz: float = _f(10.0, "Zero-phase low-pass of the update (keeps noise out)", gt=0, le=200)
-
-
-class Control(Section):
-    """Sampling and controller design choices (``docs/bench.md`` section 4)."""
-
-    sample_period_s: float = _f(
-        1.0e-3, "Control period (the controller runs once per period)", gt=0, le=1
-    )
-    substeps: int = _f(
-        1,
-        "RK4 steps of the plant per control period in free motion (contacts, stick and "
-        "slip and the pressure equations choose finer steps of their own)",
-        ge=1,
-        le=1000,
-    )
-    bumpless_s: float = _f(
-        0.03, "Time constant of the bumpless-transfer offset after a switch", gt=0, le=10
-    )
-    position: PositionControl = PositionControl()
-    force: ForceControl = ForceControl()
-    observer: Observer = Observer()
-    learning: Learning = Learning()
 
 
 # --- campaign, acceptance, outputs --------------------------------------------
