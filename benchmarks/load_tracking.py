@@ -38,23 +38,27 @@ RUNS = {
     "specimen, load control": ["specimen"],
     "load-control (rigid)": ["load-control"],
 }
-#: goals: statistic -> (bound, over how the goal reads)
+#: goals on every cycle: statistic -> bound (the load issue's, and "control beyond the
+#: paper"'s for the rigid landing: 1 % of the 250 N plateau, 2 % on the peak, 10 % landing)
 GOALS = {
     "specimen, load control": {
-        "load_mae_n": 2.5,
+        "load_mae_n": 2.3,
         "load_max_err_n": 12.5,
         "contact_peak_n": 12.5,
-        "plateau_err_pct": 2.0,
+        "plateau_err_pct": 0.8,
     },
     "load-control (rigid)": {
-        "load_mae_n": 5.0,
+        "load_mae_n": 2.5,
         "load_max_err_n": 25.0,
         "contact_peak_n": 25.0,
+        "plateau_err_pct": 2.0,
         "pos_mae_mm": 1.6,
         "static_abs_mm": 0.6,
         "u_sat_frac": 0.0,
     },
 }
+#: goals on the mean over the cycles
+MEAN_GOALS = {"load-control (rigid)": {"contact_peak_n": 10.0}}
 COLS = [
     "load_mae_n",
     "load_max_err_n",
@@ -110,6 +114,9 @@ def main() -> None:
                 bad = int((t[c] > g + 1e-12).sum())
                 met = "met on every cycle" if not bad else f"{bad} cycles over"
                 extra = f"   (goal <= {g:g}: {met})"
+            mg = MEAN_GOALS.get(name, {}).get(c)
+            if mg is not None:
+                extra += f"   (mean goal <= {mg:g}: {'met' if t[c].mean() <= mg else 'missed'})"
             print(f"   {c:16s} {t[c].mean():9.3f} / {t[c].max():9.3f}{extra}")
         print()
 
