@@ -19,7 +19,10 @@ control:
     feedback: load-cell
     load_bandwidth_hz: 6
     load_proportional: 0.0   # a stiff wall's own mode is far above the force loop: no P
-    load_damping_n_s_m: 2000
+    # at a rigid wall the carriage cannot move: damping on its velocity estimate only turns
+    # that estimate's noise into a pneumatic force that ratchets the load up through static
+    # friction (2000 N s/m: the peak load more than 2 % above the plateau on 53 of 1000 cycles)
+    load_damping_n_s_m: 500
   observer:
     # creeping on to the wall, the chambers' model carries the pressures: the net force
     # that drives a creep is a newton or two, below the transducers' noise on it
