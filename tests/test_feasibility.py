@@ -63,3 +63,17 @@ def test_design_and_run_name_a_plant_that_cannot_follow(tmp_path, capsys):
     code, text = run_cli(["run", "smoke", "--cycles", "1", "--out", str(out), "--no-report",
                           *weak], capsys)  # fmt: skip
     assert "note: the valve cannot follow the moves" in text, text
+
+
+def test_validate_names_the_valve_only_when_asked(tmp_path, capsys):
+    """``validate`` stays quick (no compiled plant); ``validate --valve`` runs the same check
+    as ``run`` and names a valve that cannot follow the moves, or one with little headroom."""
+    card = tmp_path / "weak.yaml"
+    card.write_text("extends: brun2000\nname: weak\nbench:\n  valve:\n    c_max_m3_s_pa: 5.0e-9\n")
+    code, text = run_cli(["validate", str(card)], capsys)
+    assert code == 0 and "valve opening" not in text, text
+    code, text = run_cli(["validate", str(card), "--valve"], capsys)
+    assert code == 0 and "note: the valve cannot follow the moves" in text, text
+    assert "(on the card, bench:)" in text, text
+    code, text = run_cli(["validate", "brun2000", "--valve"], capsys)
+    assert code == 0 and "valve opening" not in text, text  # well within it: nothing to say

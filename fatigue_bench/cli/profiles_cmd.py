@@ -29,6 +29,15 @@ def _load_cycles(frc) -> str:
 def validate(
     profiles: Annotated[list[str], typer.Argument(help="Profile files or bundled names.")],
     settings: SetOption = None,
+    valve: Annotated[
+        bool,
+        typer.Option(
+            "--valve",
+            help="Also check that the card's valve can follow the moves, as run does (the "
+            "plant run backwards along them: this takes the compiled plant, seconds where "
+            "validate alone takes a fraction of one).",
+        ),
+    ] = False,
 ) -> None:
     """Check profiles (schema and physics, with any --set keys); print a summary of each."""
     from ..campaign.assembly import profile_notes
@@ -61,7 +70,7 @@ def validate(
             highlight=False,
             markup=True,
         )
-        for note in profile_notes(prof):
+        for note in profile_notes(prof, valve=valve):
             console.print(f"  [yellow]note[/]: {escape(note)}", highlight=False, markup=True)
     if failed:
         raise typer.Exit(EXIT_BAD_INPUT)
