@@ -175,3 +175,22 @@ def test_run_identify_designs_on_what_was_found(tmp_path):
     assert ran["plant"]["mass_kg"] == 19.5
     r = cli("run", "--resume", str(out), "--identify")
     assert r.returncode == 2 and "--identify" in r.stderr
+
+
+def test_a_rigid_wall_landed_on_by_a_creep_is_found_where_it_is(tmp_path):
+    """The load-controlled rigid profile's press lands by a creep that touches, leaves and
+    touches the wall again: each touch's edges are off the fit (the smoothed load outlasts
+    a departure at speed), and the wall, which the encoder does not see yield, is found by
+    its position alone, its stiffness kept from the card (before: a negative stiffness,
+    and no card to run on)."""
+    from fatigue_bench.identify.fit import _runs_edges_off
+
+    rows = np.r_[np.arange(10, 20), np.arange(40, 100)]
+    assert list(_runs_edges_off(rows, 5)) == list(range(45, 95))  # the short touch: gone
+    prof = apply_overrides(load_profile("load-control"), {"plant.structure.position_m": 0.2280})
+    found = identify(prof, SimulatedBench)
+    est = {e.parameter.key: e for e in found.fit.estimates}
+    assert not est["structure.stiffness_n_m"].identifiable
+    assert est["structure.position_m"].identifiable
+    assert abs(est["structure.position_m"].estimate - 0.2280) < 5e-5
+    found.designed_on()  # a card the controller is designed on

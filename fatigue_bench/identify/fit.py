@@ -106,6 +106,13 @@ def _edges_off(seg_rows: np.ndarray, half: int) -> np.ndarray:
     return seg_rows[half:-half] if seg_rows.size > 2 * half else seg_rows[:0]
 
 
+def _runs_edges_off(rows: np.ndarray, half: int) -> np.ndarray:
+    """``rows`` (sorted) with the filter's edges off each run of consecutive samples: a
+    press that touches, leaves and touches again has an edge at every touch."""
+    runs = np.split(rows, np.flatnonzero(np.diff(rows) > 1) + 1)
+    return np.concatenate([_edges_off(r, half) for r in runs]) if rows.size else rows
+
+
 def move_blocks(ex: Experiment, sig: Signals, keep: np.ndarray, kind: str = "move"):
     """The samples of each move (``keep``-ed, the filter's edges off)."""
     out = []
@@ -262,7 +269,8 @@ def fit_valve(ex: Experiment, sig: Signals, card: BenchParams):
 # --- the structure ---------------------------------------------------------------------
 def fit_structure(ex: Experiment, sig: Signals, card: BenchParams, resolution_m: float):
     """The press's loaded samples: ``F = k_s y - k_s y_s + c_s v``. A rigid wall that the
-    encoder cannot see yield (less than 10 counts under the press) gives its position
+    encoder cannot see yield (less than 10 counts under the press), or whose slope the
+    press leaves undetermined (its interval wide, or not positive), gives its position
     alone, from where the load rose, its stiffness and damping kept from the card."""
     params = [p for p in PARAMETERS if p.group == "structure"]
     prior = np.array([getattr(card, p.field) for p in params])
@@ -271,35 +279,42 @@ def fit_structure(ex: Experiment, sig: Signals, card: BenchParams, resolution_m:
     if not np.isfinite(sig.load).all():
         return _judged(params, prior, prior, prior, prior, np.zeros(3, bool)), float("nan")
     rows = rows[(sig.load[rows] > MIN_LOAD_N) & (sig.mode[rows] > 0.5)]
-    rows = _edges_off(rows, sig.half)
+    rows = _runs_edges_off(rows, sig.half)
     if rows.size < 20:
         return _judged(params, prior, prior, prior, prior, np.zeros(3, bool)), float("nan")
     blocks = np.array_split(rows, 10)
     span = np.ptp(sig.y[rows])
-    if span < 10 * max(resolution_m, 1e-7):  # the wall does not yield that the encoder sees
-        load = sig.load
-
-        def where(r):
-            return np.array([np.mean(sig.y[r] - load[r] / card.structure_stiffness_n_m)])
-
-        theta, low, high = jackknife(where, blocks)
-        free = np.array([True, False, False])
-        est = np.array([theta[0], prior[1], prior[2]])
-        lo = np.array([low[0], prior[1], prior[2]])
-        hi = np.array([high[0], prior[1], prior[2]])
-        return _judged(params, prior, est, lo, hi, free), float("nan")
     cols = np.column_stack([sig.y, np.ones(sig.n), sig.v])
 
     def solve(r):
         (k, c0, c), *_ = np.linalg.lstsq(cols[r], sig.load[r], rcond=None)
         return np.array([-c0 / k, k, c])
 
+    if span < 10 * max(resolution_m, 1e-7):  # the wall does not yield that the encoder sees
+        return _rigid(params, prior, sig, blocks, card), float("nan")
     theta, low, high = jackknife(solve, blocks)
+    if _wide(theta[1:2], low[1:2], high[1:2])[0]:  # it yields, but to no slope the press finds
+        return _rigid(params, prior, sig, blocks, card), float("nan")
     free = np.ones(3, dtype=bool)
     free[2] = not _wide(theta[2:], low[2:], high[2:])[0]  # damping: seldom seen
     pred = cols[rows] @ np.array([theta[1], -theta[1] * theta[0], theta[2] if free[2] else 0])
     rms = float(np.sqrt(np.mean((pred - sig.load[rows]) ** 2)))
     return _judged(params, prior, theta, low, high, free), rms
+
+
+def _rigid(params, prior, sig: Signals, blocks, card: BenchParams) -> list[Estimate]:
+    """A wall's position alone, from where the load rose, its stiffness and damping kept
+    from the card."""
+
+    def where(r):
+        return np.array([np.mean(sig.y[r] - sig.load[r] / card.structure_stiffness_n_m)])
+
+    theta, low, high = jackknife(where, blocks)
+    free = np.array([True, False, False])
+    est = np.array([theta[0], prior[1], prior[2]])
+    lo = np.array([low[0], prior[1], prior[2]])
+    hi = np.array([high[0], prior[1], prior[2]])
+    return _judged(params, prior, est, lo, hi, free)
 
 
 def fit_all(ex: Experiment, sig: Signals, card: BenchParams, resolution_m: float) -> Fit:
