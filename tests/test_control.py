@@ -156,6 +156,32 @@ def test_in_position_window_stops_the_push_only_while_the_reference_rests(setup)
     assert position_law(st, 0.0, ref, windowed, dy, 0.0) == position_law(st, 0.0, ref, c, dy, 0.0)
 
 
+def test_in_position_the_law_takes_the_net_push_to_zero(setup):
+    """In the window the chambers' net push decays to zero in ``HOLD_S``: static friction
+    then holds the carriage with its whole margin while the chambers drift at rest (the
+    leaks), where a push left as it stopped slipped it past once the drift reached static
+    friction. Outside the window the push plays no part in the law."""
+    from fatigue_bench.control.layout import C
+    from fatigue_bench.control.pack import HOLD_S
+
+    prof, bp, d, c = setup
+    windowed = c.copy()
+    windowed[C.in_pos] = 4e-5
+    st = new_state()
+    ref = np.zeros(REF.size)
+    ref[R.y_d] = -0.227
+    st[S.y_hat] = -0.227 + 3e-5
+    fb = {}
+    for push in (-20.0, 0.0, 20.0):
+        st[S.f_prev] = push
+        fb[push] = position_law(st, 0.0, ref, windowed, 0.0, 0.0)[1]
+    assert fb[0.0] == 0.0 and fb[-20.0] > 0.0 and fb[20.0] == -fb[-20.0]
+    # the command's jerk is the push's rate over the mass: 20 N taken away in HOLD_S
+    assert fb[-20.0] * c[C.b] == pytest.approx(20.0 / (HOLD_S * bp.mass_kg))
+    st[S.y_hat] = -0.227 + 5e-5  # outside the window the push is not the law's business
+    assert position_law(st, 0.0, ref, windowed, 0.0, 0.0) == position_law(st, 0.0, ref, c, 0.0, 0.0)
+
+
 def test_creeping_on_to_the_structure_the_pressure_filter_takes_its_approach_gain(setup):
     """While a creep approaches the structure (``approach_k`` running, no contact yet) the
     pressure filter corrects with ``control.observer.approach_pressure_filter_hz``: at 0

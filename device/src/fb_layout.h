@@ -4,7 +4,7 @@
 #ifndef FB_LAYOUT_H
 #define FB_LAYOUT_H
 
-/* controller_constants/v1/248/76c349822949 */
+/* controller_constants/v1/249/af9a1ec54085 */
 enum {
     C_dt = 0,
     C_w2 = 1,
@@ -72,7 +72,8 @@ enum {
     C_pf_alpha = 245,
     C_in_pos = 246,
     C_k_pf_app = 247,
-    C_SIZE = 248
+    C_k_hold = 248,
+    C_SIZE = 249
 };
 
 /* controller_state/v1/47/26c56556dcb2 */
@@ -192,7 +193,7 @@ enum {
     L_SIZE = 5
 };
 
-#define FB_LAYOUT_ID 2025681287
+#define FB_LAYOUT_ID 2058213898
 #define FB_FORCE_TABLE 21
 #define FB_MODE_POSITION 0.0
 #define FB_MODE_FORCE 1.0

@@ -157,12 +157,16 @@ static double position_law(double *st, double a_hat, const double *ref, const do
     double e_y = st[S_e_y], e_v = st[S_e_v], e_a = st[S_e_a];
     double j_tr = -row3(c, C_tr_k, e_y, e_v, e_a);
     double err = st[S_y_hat] - ref[R_y_d] - dy - e_y;
-    double j_c;
+    double j_c, j_hold = 0.0;
     if (ref[R_v_d] == 0.0 && ref[R_a_d] == 0.0 && dy == 0.0 && dv == 0.0 &&
-        fabs(err) < c[C_in_pos])
-        err = 0.0; /* in position: no push towards a breakaway that would slip past */
+        fabs(err) < c[C_in_pos]) {
+        /* in position: no push towards a breakaway that would slip past, and the net
+           push taken to zero (static friction holds the carriage with all its margin) */
+        err = 0.0;
+        j_hold = c[C_k_hold] * st[S_f_prev];
+    }
     j_c = ref[R_j_d] + j_tr - c[C_k_a] * (a_hat - ref[R_a_d] - e_a) -
-          c[C_k_v] * (st[S_v_hat] - ref[R_v_d] - dv - e_v) - c[C_k_y] * err;
+          c[C_k_v] * (st[S_v_hat] - ref[R_v_d] - dv - e_v) - c[C_k_y] * err - j_hold;
     *u_fb = (j_c - ref[R_j_d] - j_tr) / c[C_b];
     return (c[C_w2] * st[S_v_hat] + c[C_two_zw] * a_hat + j_c) / c[C_b];
 }

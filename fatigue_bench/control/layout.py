@@ -107,6 +107,8 @@ CONST = Layout(
         Field("in_pos", "in-position window: at rest, a position error within it is none (m)"),
         Field("k_pf_app", "the pressure filter's correction gain while a creep approaches the "
               "structure (0..1)"),
+        Field("k_hold", "in position: the jerk per newton of net pneumatic force, which the "
+              "law takes to zero (1/(kg s))"),
     ],
 )
 

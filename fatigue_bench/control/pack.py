@@ -17,6 +17,11 @@ from .layout import CONST, LAW_LOAD_CELL, LAW_PRESSURES, REF, C, R
 from .load_design import FRICTION_LEAD_S, HANDOVER_S, force_table, load_gains
 from .strategy_table import strategy_code
 
+#: in position (``control.position.in_position_m``) the net pneumatic push decays to zero
+#: in this time (s): fast beside the chambers' drift at rest, slow beside the transducers'
+#: noise on the push (1.6 N at 1 kPa each)
+HOLD_S = 0.1
+
 
 def controller_constants(cfg: ControlConfig, bp: BenchParams, d: ControllerDesign) -> np.ndarray:
     """``c : ndarray, shape (CONST.size,)`` for :func:`~fatigue_bench.control.step.controller_step`.
@@ -37,6 +42,8 @@ def controller_constants(cfg: ControlConfig, bp: BenchParams, d: ControllerDesig
     c[C.u_max] = bp.u_max_v
     c[C.decay] = math.exp(-dt / cfg.law.bumpless_s)
     c[C.in_pos] = cfg.law.position.in_position_m
+    # a jerk is a force rate over the mass
+    c[C.k_hold] = 1.0 / (HOLD_S * bp.mass_kg)
     sw = cfg.cycle.switch
     c[C.strategy] = strategy_code(sw.strategy)
     c[C.v_app] = sw.approach_speed_m_s

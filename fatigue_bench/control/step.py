@@ -119,14 +119,20 @@ def position_law(st, a_hat: float, ref, c, dy: float, dv: float) -> tuple[float,
     j_tr = -_row3(c, C.tr_k, e_y, e_v, e_a)
     err = st[S.y_hat] - ref[R.y_d] - dy - e_y
     resting = ref[R.v_d] == 0.0 and ref[R.a_d] == 0.0 and dy == 0.0 and dv == 0.0
+    j_hold = 0.0
     if resting and abs(err) < c[C.in_pos]:
-        err = 0.0  # in position: no push towards a breakaway that would slip past
+        # in position: no push towards a breakaway that would slip past, and the net push
+        # taken to zero, where static friction holds the carriage with all its margin
+        # against the chambers' drift at rest (the leaks, the command's noise)
+        err = 0.0
+        j_hold = c[C.k_hold] * st[S.f_prev]
     j_c = (
         ref[R.j_d]
         + j_tr
         - c[C.k_a] * (a_hat - ref[R.a_d] - e_a)
         - c[C.k_v] * (st[S.v_hat] - ref[R.v_d] - dv - e_v)
         - c[C.k_y] * err
+        - j_hold
     )
     u_fb = (j_c - ref[R.j_d] - j_tr) / c[C.b]
     return (c[C.w2] * st[S.v_hat] + c[C.two_zw] * a_hat + j_c) / c[C.b], u_fb
