@@ -127,11 +127,15 @@ def observer_design(cfg: ControlConfig, bp: BenchParams) -> ObserverDesign:
     # current estimator: error dynamics A_d - L C A_d
     l_vec = _acker(a_d.T, (c @ a_d), poles)
     ob = cfg.law.observer
-    g = 1.0 - math.exp(-2 * math.pi * ob.pressure_filter_hz * dt)
+    g = _filter_gain(ob.pressure_filter_hz, dt)
     f_app = ob.approach_pressure_filter_hz
-    f_app = ob.pressure_filter_hz if f_app is None else f_app
-    g_app = 1.0 - math.exp(-2 * math.pi * f_app * dt)
+    g_app = g if f_app is None else _filter_gain(f_app, dt)
     return ObserverDesign(a_d, b_d, l_vec, poles, g, g_app)
+
+
+def _filter_gain(hz: float, dt: float) -> float:
+    """The correction gain per sample of a first-order filter at ``hz``."""
+    return 1.0 - math.exp(-2 * math.pi * hz * dt)
 
 
 @dataclass(frozen=True)

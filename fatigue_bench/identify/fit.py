@@ -283,15 +283,14 @@ def fit_structure(ex: Experiment, sig: Signals, card: BenchParams, resolution_m:
     if rows.size < 20:
         return _judged(params, prior, prior, prior, prior, np.zeros(3, bool)), float("nan")
     blocks = np.array_split(rows, 10)
-    span = np.ptp(sig.y[rows])
+    if np.ptp(sig.y[rows]) < 10 * max(resolution_m, 1e-7):  # no yield the encoder sees
+        return _rigid(params, prior, sig, blocks, card), float("nan")
     cols = np.column_stack([sig.y, np.ones(sig.n), sig.v])
 
     def solve(r):
         (k, c0, c), *_ = np.linalg.lstsq(cols[r], sig.load[r], rcond=None)
         return np.array([-c0 / k, k, c])
 
-    if span < 10 * max(resolution_m, 1e-7):  # the wall does not yield that the encoder sees
-        return _rigid(params, prior, sig, blocks, card), float("nan")
     theta, low, high = jackknife(solve, blocks)
     if _wide(theta[1:2], low[1:2], high[1:2])[0]:  # it yields, but to no slope the press finds
         return _rigid(params, prior, sig, blocks, card), float("nan")
