@@ -27,9 +27,10 @@ class PositionControl(Section):
     )
     in_position_m: float = _f(
         0.0,
-        "While the reference rests, a position error within this window is none: the law "
-        "stops pushing the stuck carriage towards a breakaway that would slip it past "
-        "(0: off, the paper's law)",
+        "While the reference rests, a position error within this window is none and the "
+        "net pneumatic push is taken to zero: the law stops pushing the stuck carriage "
+        "towards a breakaway that would slip it past, and static friction holds it with "
+        "its whole margin while the chambers drift (0: off, the paper's law)",
         ge=0,
         le=0.01,
     )
