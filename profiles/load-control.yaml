@@ -11,6 +11,10 @@ references:
     wait_s: 1.0
   switch:
     strategy: soft-landing
+    # the creep begins where the move ends (an encoder count short of it), on a carriage
+    # the move has brought to rest, not 0.2 mm before it as the paper's switch (brun2000's
+    # threshold): there the creep and its pressure filter took over the move's last braking
+    threshold_m: 0.22699
     approach_speed_m_s: 0.0005
     approach_lead_m: 1.0e-5
     contact_detect_n: 5.0

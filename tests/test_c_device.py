@@ -51,13 +51,14 @@ def test_the_c_step_equals_the_python_step_bit_for_bit_on_generated_vectors(tmp_
         pytest.skip(why)
     exe = build.build("fb_vectors", sanitize=True)
     path = tmp_path / "vectors.bin"
-    # two closed-loop cycles of every law and strategy, and one of each load cycle's shape
-    shapes = tuple(str(Path(__file__).parent / "data" / f"{s}.yaml")
-                   for s in ("square", "triangle", "blocks", "history"))  # fmt: skip
+    # two closed-loop cycles of every law and strategy, one of each load cycle's shape, and
+    # a soft landing that starts its creep from a carriage at rest past the move's end
+    shapes = ("square", "triangle", "blocks", "history", "landing-past")
+    shapes = tuple(str(Path(__file__).parent / "data" / f"{s}.yaml") for s in shapes)
     n = vectors.write(path, vectors.PROFILES + shapes)
     r = subprocess.run([str(exe), str(path)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert f"{n} samples in {len(vectors.PROFILES) + 4} blocks" in r.stdout
+    assert f"{n} samples in {len(vectors.PROFILES) + len(shapes)} blocks" in r.stdout
     assert "bit-identical" in r.stdout
     # a flipped bit in one command is found (the check can fail)
     data = bytearray(path.read_bytes())

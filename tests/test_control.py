@@ -121,6 +121,42 @@ def test_contact_strategy_switches_on_sensed_contact_only():
     assert st[S.approach_k] == -1
 
 
+def _landing_constants():
+    prof = load_profile("load-control")
+    bp = BenchParams.from_bench(prof.bench)
+    cfg = assembly.control_config(prof)
+    return prof, bp, controller_constants(cfg, bp, design_controller(cfg, bp))
+
+
+def test_a_soft_landing_does_not_pull_back_a_carriage_at_rest_pushed_below_sliding_friction():
+    """The move over, a carriage that came to rest beyond its end is not pulled back by the
+    creep when its push is below the card's sliding friction (it cannot go on with it): the
+    creep's reference starts a lead behind it and moves on at the creep's speed. Pushed
+    above the sliding friction, or still moving, it is pulled back as before (the reference
+    grows from the move's end at the creep's speed)."""
+    from fatigue_bench.control.layout import C
+
+    prof, bp, c = _landing_constants()
+    end, past, lead = 0.227, 1.5e-4, c[C.app_lead]
+    ref = np.zeros(REF.size)
+    ref[R.want_force], ref[R.y_d] = 1.0, end  # the move is over: v_d = a_d = 0
+    meas = np.array([end + past, 4e5, 4e5, 0.0])
+
+    def offsets(push, v_hat, samples=40):
+        st = new_state()
+        st[S.y_hat], st[S.v_hat], st[S.f_prev] = end + past, v_hat, push
+        out = [supervise(st, meas, ref, c) for _ in range(samples)]
+        return np.array([o[1] for o in out]), np.array([o[2] for o in out])
+
+    creep = c[C.v_app] * c[C.dt] * np.arange(1, 41)
+    dy, dv = offsets(push=0.5 * bp.coulomb_n, v_hat=0.0)
+    np.testing.assert_allclose(dy, past - lead + creep - creep[0], rtol=1e-9)
+    np.testing.assert_allclose(dv, c[C.v_app], rtol=1e-9)
+    for push, v_hat in ((1.2 * bp.coulomb_n, 0.0), (0.5 * bp.coulomb_n, 1e-2)):
+        dy, dv = offsets(push, v_hat)
+        np.testing.assert_allclose(dy, creep, rtol=1e-9)  # pulled back, as ever
+
+
 def test_contact_strategy_switches_anyway_when_the_ramp_is_due():
     prof, c = _contact_constants()
     st, ref = new_state(), np.zeros(REF.size)

@@ -4,7 +4,7 @@
 #ifndef FB_LAYOUT_H
 #define FB_LAYOUT_H
 
-/* controller_constants/v1/249/af9a1ec54085 */
+/* controller_constants/v1/250/497d0ebfcd95 */
 enum {
     C_dt = 0,
     C_w2 = 1,
@@ -73,10 +73,11 @@ enum {
     C_in_pos = 246,
     C_k_pf_app = 247,
     C_k_hold = 248,
-    C_SIZE = 249
+    C_k_still = 249,
+    C_SIZE = 250
 };
 
-/* controller_state/v1/47/26c56556dcb2 */
+/* controller_state/v1/48/6ef63ad9b0c4 */
 enum {
     S_y_hat = 0,
     S_v_hat = 1,
@@ -111,7 +112,8 @@ enum {
     S_w_dvalley = 37, /* 8 words */
     S_w_gain_peak = 45,
     S_w_gain_valley = 46,
-    S_SIZE = 47
+    S_v_still = 47,
+    S_SIZE = 48
 };
 
 /* reference_row/v1/14/dd6e03cd6bd6 */
@@ -193,7 +195,7 @@ enum {
     L_SIZE = 5
 };
 
-#define FB_LAYOUT_ID 2058213898
+#define FB_LAYOUT_ID 2848594402u
 #define FB_FORCE_TABLE 21
 #define FB_MODE_POSITION 0.0
 #define FB_MODE_FORCE 1.0
@@ -256,7 +258,7 @@ enum {
 #define FB_SIZE_CHALLENGE 40
 #define FB_SIZE_HEARTBEAT 28
 #define FB_HISTORY 65536
-#define FB_MAX_ROWS 299569
+#define FB_MAX_ROWS 299568
 #define FB_TAKE_STATE 1
 #define FB_READY 0
 #define FB_INCOMPLETE 1

@@ -218,11 +218,11 @@ static double contact(double *st, const double *meas, const double *ref, const d
 
 static double soft_landing(double *st, const double *meas, const double *ref, const double *c,
                            double *dy, double *dv) {
-    double old, d;
+    double old, d, behind;
     *dy = *dv = 0.0;
     if (!(ref[R_want_force] > 0.5)) {
         st[S_approach_k] = st[S_load_k] = -1.0;
-        st[S_contact_seen] = st[S_approach_dy] = 0.0;
+        st[S_contact_seen] = st[S_approach_dy] = st[S_v_still] = 0.0;
         return FB_MODE_POSITION;
     }
     if (st[S_contact_seen] > 0.5) {
@@ -239,6 +239,16 @@ static double soft_landing(double *st, const double *meas, const double *ref, co
     }
     old = st[S_approach_dy];
     d = py_min(old + c[C_v_app] * c[C_dt], st[S_y_hat] + c[C_app_lead] - ref[R_y_d]);
+    st[S_v_still] += c[C_k_still] * (st[S_v_hat] - st[S_v_still]);
+    behind = st[S_y_hat] - c[C_app_lead] - ref[R_y_d];
+    /* a carriage at rest beyond the move's end, pushed by less than the sliding friction,
+       is not pulled back */
+    if (d < behind && ref[R_v_d] == 0.0 && ref[R_a_d] == 0.0 &&
+        fabs(st[S_v_still]) < 0.5 * c[C_v_app] && st[S_f_prev] < c[C_l_fc]) {
+        st[S_approach_dy] = *dy = behind;
+        *dv = c[C_v_app]; /* the reference moves on at the creep's speed */
+        return FB_MODE_POSITION;
+    }
     d = py_max(d, 0.0);
     st[S_approach_dy] = d;
     *dy = d;

@@ -109,6 +109,8 @@ CONST = Layout(
               "structure (0..1)"),
         Field("k_hold", "in position: the jerk per newton of net pneumatic force, which the "
               "law takes to zero (1/(kg s))"),
+        Field("k_still", "soft landing: the velocity estimate's low-pass gain per sample (at "
+              "rest under half the creep's speed)"),
     ],
 )
 
@@ -153,6 +155,7 @@ STATE = Layout(
               "peak added to its command"),
         Field("w_gain_valley", "compensation of a history: the share of each swing down to a "
               "valley added to its command"),
+        Field("v_still", "soft landing: the velocity estimate low-passed (m/s)"),
     ],
 )
 

@@ -21,6 +21,9 @@ from .strategy_table import strategy_code
 #: in this time (s): fast beside the chambers' drift at rest, slow beside the transducers'
 #: noise on the push (1.6 N at 1 kPa each)
 HOLD_S = 0.1
+#: a soft landing's carriage is at rest when its velocity estimate, low-passed over this
+#: time (s), is under half the creep's speed
+STILL_S = 0.02
 
 
 def controller_constants(cfg: ControlConfig, bp: BenchParams, d: ControllerDesign) -> np.ndarray:
@@ -47,6 +50,7 @@ def controller_constants(cfg: ControlConfig, bp: BenchParams, d: ControllerDesig
     sw = cfg.cycle.switch
     c[C.strategy] = strategy_code(sw.strategy)
     c[C.v_app] = sw.approach_speed_m_s
+    c[C.k_still] = dt / STILL_S
     c[C.f_detect] = sw.contact_detect_n
     c[C.app_lead] = sw.approach_lead_m
     c[C.n_app] = round(cfg.cycle.force.wait_s / dt)

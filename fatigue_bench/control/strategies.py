@@ -66,10 +66,18 @@ def soft_landing(st, meas, ref, c):
     The creep's reference never runs more than ``approach_lead_m`` ahead of the carriage:
     stuck on static friction, the position loop then pushes with a bounded error that grows
     its force slowly, and at breakaway it has no accumulated error to catch up, which is
-    what makes a creep slip at several times its speed on to the structure."""
+    what makes a creep slip at several times its speed on to the structure.
+
+    Nor does it stay behind a carriage that came to rest beyond the move's end pushed by
+    less than the card's sliding friction: that push cannot take the carriage on, and
+    pulling it back (at the creep's speed, the lag's length) only deepens what the creep
+    must then build up at its slow rate before the carriage breaks away (0.2 mm past the
+    end, 0.4 s of pulling back took a push from 29 N to -12 N, and the creep ran out of
+    its wait). Above the sliding friction the pull-back stays: it keeps a carriage that
+    stopped near breakaway from slipping on at once."""
     if not ref[R.want_force] > 0.5:
         st[S.approach_k] = st[S.load_k] = -1.0
-        st[S.contact_seen] = st[S.approach_dy] = 0.0
+        st[S.contact_seen] = st[S.approach_dy] = st[S.v_still] = 0.0
         return MODE_POSITION, 0.0, 0.0
     if st[S.contact_seen] > 0.5:
         st[S.load_k] += 1.0
@@ -83,6 +91,18 @@ def soft_landing(st, meas, ref, c):
         return MODE_FORCE, 0.0, 0.0
     old = st[S.approach_dy]
     dy = min(old + c[C.v_app] * c[C.dt], st[S.y_hat] + c[C.app_lead] - ref[R.y_d])
+    st[S.v_still] += c[C.k_still] * (st[S.v_hat] - st[S.v_still])
+    behind = st[S.y_hat] - c[C.app_lead] - ref[R.y_d]  # the reference a lead behind it
+    if (
+        dy < behind
+        and ref[R.v_d] == 0.0
+        and ref[R.a_d] == 0.0
+        and abs(st[S.v_still]) < 0.5 * c[C.v_app]
+        and st[S.f_prev] < c[C.l_fc]
+    ):
+        dy = behind
+        st[S.approach_dy] = dy
+        return MODE_POSITION, dy, c[C.v_app]  # the reference moves on at the creep's speed
     dy = max(dy, 0.0)
     st[S.approach_dy] = dy
     return MODE_POSITION, dy, (dy - old) / c[C.dt]
