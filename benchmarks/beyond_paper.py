@@ -5,9 +5,9 @@ method), `brun2000` with the force-end release alone, `brun2000-plus` (that rele
 learnt feed-forward), and two studies of what bounds the goals it misses: `brun2000-plus`
 with noise-free pressure transducers (how much of the Eq. 7 force error is the sensors'
 noise) and `brun2000-plus` landed by the soft-landing creep on the load cell, with the
-1 s wait, the creep's pressure filter and the load damping `load-control` gives it, and
-without learning, which does not combine with a creep yet (what a soft landing costs the
-Eq. 7 force).
+1 s wait, the creep from the move's end, its pressure filter and the load damping
+`load-control` gives it, and without learning, which does not combine with a creep yet
+(what a soft landing costs the Eq. 7 force).
 Prints each statistic's mean and worst cycle, the paper's figure, and every goal beside
 the cycles that miss it.
 
@@ -47,6 +47,7 @@ RUNS = {
         "--set", "references.switch.strategy=soft-landing",
         "--set", "control.force.feedback=load-cell", "--set", "control.force.load_proportional=0",
         "--set", "references.switch.approach_lead_m=1e-5", "--set", "references.force.wait_s=1.0",
+        "--set", "references.switch.threshold_m=0.22699",
         "--set", "control.observer.approach_pressure_filter_hz=0.5",
         "--set", "control.force.load_damping_n_s_m=500",
     ],
