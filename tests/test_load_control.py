@@ -85,6 +85,24 @@ def test_the_soft_landing_starts_the_load_at_the_sensed_contact(landed):
     assert (table.load_mae_n < 5).all() and (table.pos_mae_mm < 1.6).all()
 
 
+def test_a_carriage_at_rest_past_the_moves_end_is_crept_on_from_where_it_stopped():
+    """On a bench whose sliding friction is nearly its static friction (29.2 N against
+    30.7 N, ``tests/data/landing-past.yaml``, a plant of the robustness study) the carriage
+    comes to rest past the move's end pushed below the sliding friction. Pulled back to the
+    move's end by the creep, its push fell to -12 N and the creep ran out of its wait: the
+    first landing was force control's step on to the wall (147 N). Crept on from where it
+    stopped, it lands softly."""
+    from pathlib import Path
+
+    prof = load_checked(str(Path(__file__).parent / "data" / "landing-past.yaml"))
+    table, loop = simulate(prof, 1)
+    rec, ref = loop.record, loop.controller.reference
+    k_force = int(np.argmax(rec[:, K.mode] > 0.5))
+    wait = round(prof.references.force.wait_s / prof.control.sample_period_s)
+    assert k_force < ref.k_switch_force + wait  # landed within the wait, on the load cell
+    assert table.contact_peak_n.iloc[0] < 25.0 and table.load_mae_n.iloc[0] < 2.5
+
+
 def test_the_pressure_estimate_and_the_true_load_part_under_load_control(landed):
     """What the paper measured (Eq. 7) is not what the structure feels: under load control
     the load is right, and the pressure estimate carries the friction the loop compensates."""
