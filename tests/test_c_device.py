@@ -53,7 +53,7 @@ def test_the_c_step_equals_the_python_step_bit_for_bit_on_generated_vectors(tmp_
     path = tmp_path / "vectors.bin"
     # two closed-loop cycles of every law and strategy, one of each load cycle's shape, and
     # a soft landing that starts its creep from a carriage at rest past the move's end
-    shapes = ("square", "triangle", "blocks", "history", "landing-past")
+    shapes = ("square", "triangle", "blocks", "history", "landing-past", "governed")
     shapes = tuple(str(Path(__file__).parent / "data" / f"{s}.yaml") for s in shapes)
     n = vectors.write(path, vectors.PROFILES + shapes)
     r = subprocess.run([str(exe), str(path)], capture_output=True, text=True, timeout=300)

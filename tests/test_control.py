@@ -218,6 +218,58 @@ def test_in_position_the_law_takes_the_net_push_to_zero(setup):
     assert position_law(st, 0.0, ref, windowed, 0.0, 0.0) == position_law(st, 0.0, ref, c, 0.0, 0.0)
 
 
+def test_the_governor_holds_the_command_and_the_reference_gives_way(setup):
+    """Where the position law's command would pass ``GOVERN_SHARE`` of the valve's range,
+    the command is held there and the transfer transient (the reference the law tracks)
+    takes the jerk the valve cannot give, over one period; under the limit, or with the
+    governor off, nothing changes."""
+    from fatigue_bench.control.layout import C
+    from fatigue_bench.control.pack import GOVERN_SHARE
+    from fatigue_bench.control.step import govern
+
+    prof, bp, d, c = setup
+    assert c[C.u_gov] == pytest.approx(GOVERN_SHARE * bp.u_max_v)
+    st = new_state()
+    st[S.y_hat] = 0.01  # 10 mm behind a reference that moves on at speed
+    ref = np.zeros(REF.size)
+    ref[R.y_d], ref[R.v_d] = 0.0, -0.3
+    u_law = position_law(st, 0.0, ref, c, 0.0, 0.0)[0]
+    assert u_law < -c[C.u_max]
+    before = st[[S.e_y, S.e_v, S.e_a]].copy()
+    rest = 0.5  # the bumpless offset and the learnt feed-forward
+    held = govern(st, c, u_law, rest)
+    assert held + rest == pytest.approx(-c[C.u_gov])
+    jerk = c[C.b] * (held - u_law)  # the jerk the valve cannot give, positive here
+    tr_b = c[C.tr_b : C.tr_b + 3]
+    np.testing.assert_allclose(st[[S.e_y, S.e_v, S.e_a]] - before, tr_b * jerk)
+    # a jerk held over a period: its acceleration, velocity, position
+    dt = c[C.dt]
+    np.testing.assert_allclose(tr_b, [dt**3 / 6, dt**2 / 2, dt], rtol=0.05)
+    st2 = new_state()
+    assert govern(st2, c, 1.0, 0.5) == 1.0 and not st2[[S.e_y, S.e_v, S.e_a]].any()
+
+
+def test_the_governor_keeps_a_weak_valve_off_its_stop():
+    """On a bench whose valve gives a quarter less flow than the card's
+    (``tests/data/governed.yaml``) the paper's law is driven to the valve's stop at the
+    release's catch-up; with the governor, the command stays at 98 % and the position
+    error it costs is small."""
+    from pathlib import Path
+
+    from fatigue_bench.campaign.inputs import apply_checked
+
+    from .support.simulate import simulate
+
+    prof = load_profile(str(Path(__file__).parent / "data" / "governed.yaml"))
+    paper = apply_checked(prof, {"control.position.governor": False}, "--set")
+    governed, _ = simulate(prof, 1)
+    clipped, _ = simulate(paper, 1)
+    assert clipped.u_sat_frac.iloc[0] > 0.0 and clipped.u_gov_frac.iloc[0] == 0.0
+    assert governed.u_sat_frac.iloc[0] == 0.0 and governed.u_gov_frac.iloc[0] > 0.0
+    assert governed.u_max_v.iloc[0] == pytest.approx(0.98 * prof.bench.valve.u_max_v)
+    assert governed.pos_mae_mm.iloc[0] < clipped.pos_mae_mm.iloc[0] + 0.05
+
+
 def test_creeping_on_to_the_structure_the_pressure_filter_takes_its_approach_gain(setup):
     """While a creep approaches the structure (``approach_k`` running, no contact yet) the
     pressure filter corrects with ``control.observer.approach_pressure_filter_hz``: at 0

@@ -4,7 +4,7 @@
 #ifndef FB_LAYOUT_H
 #define FB_LAYOUT_H
 
-/* controller_constants/v1/250/497d0ebfcd95 */
+/* controller_constants/v1/254/ce9a2497e4f3 */
 enum {
     C_dt = 0,
     C_w2 = 1,
@@ -27,54 +27,56 @@ enum {
     C_obs_l = 36, /* 4 words */
     C_tr_a = 40, /* 9 words */
     C_tr_k = 49, /* 3 words */
-    C_decay = 52,
-    C_v_app = 53,
-    C_f_detect = 54,
-    C_n_app = 55,
-    C_load_cell = 56,
-    C_fs_nominal = 57,
-    C_app_lead = 58,
-    C_law = 59,
-    C_l_ki = 60,
-    C_l_kp = 61,
-    C_l_imax = 62,
-    C_l_fc = 63,
-    C_l_fs = 64,
-    C_l_vs = 65,
-    C_l_ks = 66,
-    C_l_damp = 67,
-    C_l_fdot0 = 68,
-    C_l_decay = 69,
-    C_l_lead = 70,
-    C_ft_f0 = 71,
-    C_ft_df = 72,
-    C_ft_u = 73, /* 21 words */
-    C_ft_kf = 94, /* 21 words */
-    C_ft_inv_bf = 115, /* 21 words */
-    C_pf_base = 136,
-    C_pf_plateau = 137,
-    C_pf_up = 138,
-    C_pf_hold = 139,
-    C_pf_down = 140,
-    C_pf_wave = 141,
-    C_pf_period = 142,
-    C_pf_cycles = 143,
-    C_pf_edge = 144,
-    C_pf_blocks = 145,
-    C_pf_round = 146,
-    C_pb_cycles = 147, /* 8 words */
-    C_pb_peak = 155, /* 8 words */
-    C_pb_valley = 163, /* 8 words */
-    C_pb_limit = 171, /* 8 words */
-    C_pf_points = 179,
-    C_pv_level = 180, /* 64 words */
-    C_pf_gain = 244,
-    C_pf_alpha = 245,
-    C_in_pos = 246,
-    C_k_pf_app = 247,
-    C_k_hold = 248,
-    C_k_still = 249,
-    C_SIZE = 250
+    C_tr_b = 52, /* 3 words */
+    C_u_gov = 55,
+    C_decay = 56,
+    C_v_app = 57,
+    C_f_detect = 58,
+    C_n_app = 59,
+    C_load_cell = 60,
+    C_fs_nominal = 61,
+    C_app_lead = 62,
+    C_law = 63,
+    C_l_ki = 64,
+    C_l_kp = 65,
+    C_l_imax = 66,
+    C_l_fc = 67,
+    C_l_fs = 68,
+    C_l_vs = 69,
+    C_l_ks = 70,
+    C_l_damp = 71,
+    C_l_fdot0 = 72,
+    C_l_decay = 73,
+    C_l_lead = 74,
+    C_ft_f0 = 75,
+    C_ft_df = 76,
+    C_ft_u = 77, /* 21 words */
+    C_ft_kf = 98, /* 21 words */
+    C_ft_inv_bf = 119, /* 21 words */
+    C_pf_base = 140,
+    C_pf_plateau = 141,
+    C_pf_up = 142,
+    C_pf_hold = 143,
+    C_pf_down = 144,
+    C_pf_wave = 145,
+    C_pf_period = 146,
+    C_pf_cycles = 147,
+    C_pf_edge = 148,
+    C_pf_blocks = 149,
+    C_pf_round = 150,
+    C_pb_cycles = 151, /* 8 words */
+    C_pb_peak = 159, /* 8 words */
+    C_pb_valley = 167, /* 8 words */
+    C_pb_limit = 175, /* 8 words */
+    C_pf_points = 183,
+    C_pv_level = 184, /* 64 words */
+    C_pf_gain = 248,
+    C_pf_alpha = 249,
+    C_in_pos = 250,
+    C_k_pf_app = 251,
+    C_k_hold = 252,
+    C_k_still = 253,
+    C_SIZE = 254
 };
 
 /* controller_state/v1/48/6ef63ad9b0c4 */
@@ -195,7 +197,7 @@ enum {
     L_SIZE = 5
 };
 
-#define FB_LAYOUT_ID 2848594402u
+#define FB_LAYOUT_ID 374517725
 #define FB_FORCE_TABLE 21
 #define FB_MODE_POSITION 0.0
 #define FB_MODE_FORCE 1.0

@@ -179,6 +179,19 @@ static void advance_transient(double *st, const double *c) {
     st[S_e_a] = row3(c, a + 6, e0, e1, e2);
 }
 
+/* Keep the position law's command within the valve: where it would pass u_gov, the
+   reference the law tracks (y_d + e_r) takes the jerk the valve cannot give. */
+static double govern(double *st, const double *c, double u_law, double u_rest) {
+    double u = u_law + u_rest, lim = c[C_u_gov], du, dj;
+    if (fabs(u) <= lim) return u_law;
+    du = (u > 0.0 ? lim : -lim) - u;
+    dj = c[C_b] * du;
+    st[S_e_y] += c[C_tr_b] * dj;
+    st[S_e_v] += c[C_tr_b + 1] * dj;
+    st[S_e_a] += c[C_tr_b + 2] * dj;
+    return u_law + du;
+}
+
 static double force_law(const double *st, const double *ref, double *u_fb) {
     double fb = -ref[R_k_p] * (st[S_p_p_hat] - ref[R_p_pd]) -
                 ref[R_k_n] * (st[S_p_n_hat] - ref[R_p_nd]);
@@ -526,6 +539,8 @@ double fb_controller_step(double *st, const double *meas, const double *ref, con
     } else {
         st[S_u_offset] *= c[C_decay];
     }
+    if (mode == FB_MODE_POSITION && c[C_u_gov] > 0.0)
+        u_law = govern(st, c, u_law, st[S_u_offset] + ref[R_u_ff]);
     umax = c[C_u_max];
     u = py_min(py_max(u_law + st[S_u_offset] + ref[R_u_ff], -umax), umax);
     st[S_u_law] = u_law;

@@ -96,11 +96,14 @@ def measuring(profile: Profile, knows_truth: bool, cycle: int = 1) -> Measuring:
     """How cycle ``cycle`` is measured: the valve's range, the plateau, the sensors'
     resolution, whether the bench knows the true contact force (a simulation does), the
     load cycles' targets (a history's: its approach's)."""
+    from ..control.pack import GOVERN_SHARE
     from ..measure.statistics import Measuring
 
     sens = profile.bench.sensors
+    u_max = profile.bench.valve.u_max_v
     return Measuring(
-        u_max=profile.bench.valve.u_max_v,
+        u_max=u_max,
+        u_gov=GOVERN_SHARE * u_max if profile.control.position.governor else float("inf"),
         plateau_n=profile.references.force.plateau_n,
         resolution_m=sens.position_resolution_m,
         load_cell=sens.load_cell,

@@ -144,13 +144,17 @@ class TransferDesign:
 
     gains: np.ndarray  # [k_y, k_v, k_a] of (s + w_t)^3
     a_d: np.ndarray  # (3, 3) its exact discretisation over one control period
+    b_d: np.ndarray  # (3,) the same for a jerk held over the period
 
 
 def transfer_design(cfg: ControlConfig) -> TransferDesign:
     w = 2 * math.pi * cfg.law.position.transfer_bandwidth_hz
     k = np.array([w**3, 3 * w**2, 3 * w])
     a = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-k[0], -k[1], -k[2]]])
-    return TransferDesign(k, expm(a * cfg.law.sample_period_s))
+    aug = np.zeros((4, 4))
+    aug[:3, :3], aug[2, 3] = a, 1.0
+    e = expm(aug * cfg.law.sample_period_s)
+    return TransferDesign(k, expm(a * cfg.law.sample_period_s), e[:3, 3])
 
 
 @dataclass(frozen=True)

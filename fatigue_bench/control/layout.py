@@ -58,6 +58,8 @@ CONST = Layout(
         Field("obs_l", "observer gain L", 4),
         Field("tr_a", "transfer transient: discrete A, 3x3 row-major", 9),
         Field("tr_k", "transfer transient gains [k_y, k_v, k_a]", 3),
+        Field("tr_b", "transfer transient: discrete input (a jerk held over a period)", 3),
+        Field("u_gov", "position law: the command the governed reference keeps within (V; 0: off)"),
         Field("decay", "per-period decay of the bumpless offset, exp(-T / tau_b)"),
         Field("v_app", "contact strategy: approach speed (m/s)"),
         Field("f_detect", "contact strategy: force that counts as contact (N)"),

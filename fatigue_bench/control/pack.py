@@ -24,6 +24,9 @@ HOLD_S = 0.1
 #: a soft landing's carriage is at rest when its velocity estimate, low-passed over this
 #: time (s), is under half the creep's speed
 STILL_S = 0.02
+#: the position law's governor (``control.position.governor``) keeps the command within
+#: this share of the valve's range
+GOVERN_SHARE = 0.98
 
 
 def controller_constants(cfg: ControlConfig, bp: BenchParams, d: ControllerDesign) -> np.ndarray:
@@ -63,6 +66,8 @@ def controller_constants(cfg: ControlConfig, bp: BenchParams, d: ControllerDesig
     c[C.k_pf_app] = d.observer.approach_pressure_gain
     c[CONST.slice("tr_a")] = d.transfer.a_d.ravel()
     c[CONST.slice("tr_k")] = d.transfer.gains
+    c[CONST.slice("tr_b")] = d.transfer.b_d
+    c[C.u_gov] = GOVERN_SHARE * bp.u_max_v if cfg.law.position.governor else 0.0
     _load_constants(c, cfg, bp)
     return c
 

@@ -149,6 +149,24 @@ def advance_transient(st, c) -> None:
 
 
 @njit(cache=True, forceinline=True)
+def govern(st, c, u_law: float, u_rest: float) -> float:
+    """Keep the position law's command within the valve: where it would pass ``u_gov``,
+    the reference the law tracks (``y_d + e_r``) takes the jerk the valve cannot give
+    (the transient's input over this period), so the law goes on tracking a reference
+    the carriage can follow, and the error against ``y_d`` is what the valve costs."""
+    u = u_law + u_rest
+    lim = c[C.u_gov]
+    if abs(u) <= lim:
+        return u_law
+    du = (lim if u > 0.0 else -lim) - u
+    dj = c[C.b] * du
+    st[S.e_y] += c[C.tr_b] * dj
+    st[S.e_v] += c[C.tr_b + 1] * dj
+    st[S.e_a] += c[C.tr_b + 2] * dj
+    return u_law + du
+
+
+@njit(cache=True, forceinline=True)
 def force_law(st, ref) -> tuple[float, float]:
     """Eq. 16 around the off-line reference trajectory of state and input (filtered
     pressures); returns ``(u_law, u_fb)``."""
@@ -193,6 +211,8 @@ def controller_step(st, meas, ref, c, p_nom) -> float:
         st[S.mode] = mode
     else:
         st[S.u_offset] *= c[C.decay]
+    if mode == MODE_POSITION and c[C.u_gov] > 0.0:
+        u_law = govern(st, c, u_law, st[S.u_offset] + ref[R.u_ff])
     umax = c[C.u_max]
     u = min(max(u_law + st[S.u_offset] + ref[R.u_ff], -umax), umax)
     st[S.u_law] = u_law

@@ -23,16 +23,17 @@ SCALARS = (
     "force_max_err_n", "load_mae_n", "load_max_err_n", "impact_speed_mm_s", "contact_peak_n",
     "force_peak_n", "force_valley_n", "pos_peak_mm", "pos_valley_mm", "load_mean_n",
     "load_amplitude_n", "load_r_ratio", "loop_energy_mj", "stiffness_n_mm", "u_max_v",
-    "u_sat_frac", "switch_du_v", "track_du_max_v", "t_switch_force_s", "t_switch_position_s",
+    "u_sat_frac", "u_gov_frac", "switch_du_v", "track_du_max_v", "t_switch_force_s",
+    "t_switch_position_s",
 )  # fmt: skip
 #: the constants :func:`scalars` takes, in its order (``Measuring`` and the reference's)
 CONSTANTS = ("dt", "kf0", "kf1", "kb0", "kb1", "k_ramp_default", "ramp_up_s", "base_n",
              "u_max", "plateau_n", "resolution_m", "load_cell", "truth", "load_floor_n",
-             "static_window", "impact_window", "switch_window", "min_r2")  # fmt: skip
+             "static_window", "impact_window", "switch_window", "min_r2", "u_gov")  # fmt: skip
 _C = {name: i for i, name in enumerate(CONSTANTS)}
 DT, KF0, KF1, KB0, KB1, K_RAMP0, RAMP_UP, BASE = (_C[k] for k in CONSTANTS[:8])
 U_MAX, PLATEAU, RES, LOAD_CELL, TRUTH, FLOOR = (_C[k] for k in CONSTANTS[8:14])
-W_STATIC, W_IMPACT, W_SWITCH, MIN_R2 = (_C[k] for k in CONSTANTS[14:])
+W_STATIC, W_IMPACT, W_SWITCH, MIN_R2, U_GOV = (_C[k] for k in CONSTANTS[14:])
 
 
 @njit(cache=True)
@@ -147,7 +148,7 @@ def scalars(rec, y_d, c):
     pos_sum = pos_max = f_sum = f_max = l_sum = l_max = 0.0
     over, meas_max, meas_min = -np.inf, -np.inf, np.inf
     y_max, y_min, load_max, load_min, energy = -np.inf, np.inf, -np.inf, np.inf, 0.0
-    u_abs_max, saturated, k_contact = 0.0, 0, -1
+    u_abs_max, saturated, governed, k_contact = 0.0, 0, 0, -1
     for k in range(n):
         row = rec[k]
         mode = row[K.mode]
@@ -180,6 +181,7 @@ def scalars(rec, y_d, c):
         u = abs(row[K.u_v])
         u_abs_max = max(u_abs_max, u)
         saturated += u >= c[U_MAX] * (1.0 - 1e-9)
+        governed += mode < 0.5 and u >= c[U_GOV] * (1.0 - 1e-9)
         if k_contact < 0 and load[k] > 0.0:
             k_contact = k
     impact = contact = 0.0
@@ -201,6 +203,6 @@ def scalars(rec, y_d, c):
         impact, contact, meas_max if nf else nan, meas_min if nf else nan,
         y_max * 1e3, y_min * 1e3,
         0.5 * (load_max + load_min), 0.5 * (load_max - load_min), r, energy * 1e3,
-        _stiffness(rec, c, k_ramp), u_abs_max, saturated / n, switch_du, track_du,
+        _stiffness(rec, c, k_ramp), u_abs_max, saturated / n, governed / n, switch_du, track_du,
         k_force * dt if k_force > 0 else nan, k_pos * dt if k_pos > 0 else nan,
     ])  # fmt: skip

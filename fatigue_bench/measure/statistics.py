@@ -38,6 +38,8 @@ class Measuring:
     load_floor_n: float = 1.0
     #: the load cycles' targets (the profile's; the reference's may be compensated)
     targets: LoadCycles | None = None
+    #: the position law governor's limit on |u| (V; inf: no governor)
+    u_gov: float = float("inf")
 
 
 def constants(ref: CycleReference, m: Measuring | None = None) -> np.ndarray:
@@ -53,7 +55,7 @@ def constants(ref: CycleReference, m: Measuring | None = None) -> np.ndarray:
         "load_cell": float(m.load_cell) if m else nan, "truth": float(m.truth) if m else 1.0,
         "load_floor_n": m.load_floor_n if m else nan, "static_window": STATIC_WINDOW_S,
         "impact_window": IMPACT_WINDOW_S, "switch_window": SWITCH_WINDOW_S,
-        "min_r2": MIN_STIFFNESS_R2,
+        "min_r2": MIN_STIFFNESS_R2, "u_gov": m.u_gov if m else nan,
     }  # fmt: skip
     return np.array([values[name] for name in compiled.CONSTANTS], dtype=float)
 

@@ -25,6 +25,13 @@ class PositionControl(Section):
         gt=0,
         le=200,
     )
+    governor: bool = _f(
+        True,
+        "Where the law's command would pass 98 % of the valve's range, the reference it "
+        "tracks gives way (it re-joins y_d on the transfer polynomial): the carriage is "
+        "never driven against the valve's stop, and the position error shows the cost "
+        "(false: the paper's law, clipped at the stop)",
+    )
     in_position_m: float = _f(
         0.0,
         "While the reference rests, a position error within this window is none and the "

@@ -70,6 +70,11 @@ STATISTICS: dict[str, Statistic] = {
     ),
     "u_max_v": Statistic("V", "Largest |u| commanded in the cycle"),
     "u_sat_frac": Statistic("-", "Fraction of samples with |u| at the saturation u_max"),
+    "u_gov_frac": Statistic(
+        "-",
+        "Fraction of samples where the position law's governor held |u| at its limit (98 % "
+        "of u_max), its reference giving way (0 without the governor)",
+    ),
     "switch_du_v": Statistic("V", "Largest |u[k] - u[k-1]| within 20 ms after either switch"),
     "track_du_max_v": Statistic(
         "V",
@@ -248,6 +253,7 @@ HEADLINE = [
     "contact_peak_n",
     "u_max_v",
     "u_sat_frac",
+    "u_gov_frac",
     "switch_du_v",
 ]
 

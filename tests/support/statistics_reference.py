@@ -164,6 +164,7 @@ def cycle_statistics(rec: np.ndarray, ref: CycleReference, m: Measuring) -> dict
         "stiffness_n_mm": measured_stiffness(rec, ref, m),
         "u_max_v": float(np.max(np.abs(u))),
         "u_sat_frac": float(np.mean(np.abs(u) >= m.u_max * (1 - 1e-9))),
+        "u_gov_frac": float(np.mean((rec[:, K.mode] < 0.5) & (np.abs(u) >= m.u_gov * (1 - 1e-9)))),
         "switch_du_v": switch_du,
         "track_du_max_v": track_du,
         "t_switch_force_s": k_sw_force * dt if k_sw_force > 0 else nan,
