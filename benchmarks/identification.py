@@ -202,13 +202,18 @@ def _failed_limits(sweep_dir: Path, ran) -> dict[str, int]:
 
 
 def _against_headroom(ran) -> str:
-    """Pass and saturation against the valve opening that following the moves takes."""
+    """Pass, saturation and the governor's hold against the valve opening that following
+    the moves takes."""
     parts = []
-    for name, g in (("< 7 V", ran[ran["u_needed_v"] < 7.0]),
-                    (">= 7 V", ran[ran["u_needed_v"] >= 7.0])):  # fmt: skip
+    governed = ran["u_gov_frac_max"] if "u_gov_frac_max" in ran else 0.0 * ran["u_sat_frac_max"]
+    for name, sel in (("< 7 V", ran["u_needed_v"] < 7.0), (">= 7 V", ran["u_needed_v"] >= 7.0)):
+        g = ran[sel]
         parts.append(f"{len(g)} plants needing {name} to follow: "
                      f"{int((g['status'] == 'completed').sum())} pass, "
-                     f"{int((g['u_sat_frac_max'] > 0).sum())} saturate")  # fmt: skip
+                     f"{int((g['u_sat_frac_max'] > 0).sum())} saturate, "
+                     f"{int((governed[sel] > 0).sum())} governed (worst "
+                     f"{float(governed[sel].max()) if len(g) else 0.0:.2%} "
+                     "of a cycle)")  # fmt: skip
     return "; ".join(parts)
 
 

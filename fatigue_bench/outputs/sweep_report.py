@@ -160,7 +160,7 @@ def _best_line(table: pd.DataFrame, keys: list[str], metric: str) -> str:
 
 #: what a robustness summary shows of each arm (a profile, a design): the distribution
 ARM_STATS = ("pos_mae_mm_max", "force_max_err_n_max", "load_mae_n_max", "force_peak_n_max",
-             "u_sat_frac_max", "failing_cycles")  # fmt: skip
+             "u_sat_frac_max", "u_gov_frac_max", "failing_cycles")  # fmt: skip
 
 
 def _cannot_follow(table: pd.DataFrame, arms: list[str]) -> pd.Series:
