@@ -6,7 +6,8 @@
 #   under way from a carriage still at the structure, and the transfer transient that
 #   catches it up is most of the cycle's position error;
 # - a feed-forward learnt from cycle to cycle (control.learning), which takes the
-#   repeatable part of what remains;
+#   repeatable part of what remains, primed before the run on 10 cycles of the design
+#   model (the card, noise-free), so that the first cycle does not start from nothing;
 # - an in-position window of 40 um at the ends of the moves: a carriage stuck within it of
 #   the resting reference is pushed no more, where the paper's law would build up the
 #   force until static friction lets go and the carriage slips past the end (its static
@@ -28,3 +29,4 @@ control:
     enabled: true
     gain: 0.5
     filter_hz: 10.0
+    prime_cycles: 10

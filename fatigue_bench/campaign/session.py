@@ -31,6 +31,7 @@ from ..store.rundir import RunFolder, new_run_dir, utc_now
 from . import assembly
 from .backend import BenchBackend
 from .finish import COMPLETED, FAILED_ACCEPTANCE, RunOutcome
+from .priming import prime
 from .runner import CampaignRunner, Progress, journal_layout
 from .state import CampaignState
 
@@ -114,8 +115,12 @@ def new_run(
     plant: str = "simulated",
     out: Path | None = None,
     command: str = "",
+    model_bench: BenchFactory | None = None,
 ) -> Session:
-    """A new campaign of ``profile``: the bench is reached first, then the folder is made."""
+    """A new campaign of ``profile``: the bench is reached first, then the folder is made.
+
+    ``model_bench`` makes the simulated bench a primed learning
+    (``control.learning.prime_cycles``) runs the design model on, before the bench moves."""
     bench = bench_factory(profile)
     if profile.campaign.in_contact and bench.kind != "simulated":
         bench.close()
@@ -125,6 +130,8 @@ def new_run(
     try:
         bench.warm_up()  # first: a simulated bench may compile aside meanwhile
         controller = assembly.controller(profile)
+        if model_bench is not None:
+            prime(profile, controller, model_bench)
         bench.connect(controller)  # BenchUnavailable: nothing has been written
         target = (
             out if out is not None else new_run_dir(Path(profile.outputs.directory), profile.name)

@@ -38,7 +38,8 @@ def open_session(
             if identify:
                 prof = _identified(prof, profile or "brun2000", plant or "simulated", out)
             factory = bench_factory(plant or "simulated")
-            session = new_run(prof, factory, plant or "simulated", out, command)
+            session = new_run(prof, factory, plant or "simulated", out, command,
+                              model_bench=bench_factory("simulated"))  # fmt: skip
     except BenchUnavailable as exc:
         err_console.print(f"error: {exc}", highlight=False)
         raise typer.Exit(EXIT_BAD_INPUT) from None

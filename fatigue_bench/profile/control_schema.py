@@ -100,6 +100,14 @@ class Learning(Section):
         0.5, "Share of the last cycle's feedback effort added to the feed-forward", gt=0, le=1
     )
     filter_hz: float = _f(10.0, "Zero-phase low-pass of the update (keeps noise out)", gt=0, le=200)
+    prime_cycles: int = _f(
+        0,
+        "Before the first cycle, learn offline on this many cycles of the design model "
+        "(bench:, its sensors without noise): the bench's first cycle starts from what the "
+        "model taught instead of from nothing (0: the first cycle learns from scratch)",
+        ge=0,
+        le=1000,
+    )
 
 
 class Control(Section):

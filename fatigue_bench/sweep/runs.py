@@ -168,7 +168,7 @@ def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row:
         else:
             if params.get("design") == "identified":
                 prof = _identified(prof, folder)
-            session = new_run(prof, SimulatedBench, "simulated", folder)
+            session = new_run(prof, SimulatedBench, "simulated", folder, model_bench=SimulatedBench)
         session.run(children.stop_requested)
         return _row(folder, row)
     except InputError as exc:
