@@ -6,8 +6,8 @@ import numpy as np
 
 from fatigue_bench.campaign import assembly
 from fatigue_bench.campaign.inputs import apply_checked, load_checked
-from fatigue_bench.campaign.priming import design_model, prime
 from fatigue_bench.control.layout import R
+from fatigue_bench.sim.priming import design_model, prime
 from fatigue_bench.sim.simulated import SimulatedBench
 
 from .support.simulate import simulate
@@ -31,7 +31,7 @@ def test_priming_starts_the_first_cycle_from_what_the_model_taught():
     prof = load_checked("brun2000-plus")
     assert prof.control.learning.prime_cycles == 10
     primed = assembly.controller(prof)
-    prime(prof, primed, SimulatedBench)
+    prime(prof, primed)
     assert np.abs(primed.refs[:, R.u_ff]).max() > 0.1
     plain = assembly.controller(prof)
     first, _ = simulate(prof, 1, loop=_loop(prof, primed))
@@ -41,7 +41,7 @@ def test_priming_starts_the_first_cycle_from_what_the_model_taught():
     assert static < 0.05
     off = apply_checked(prof, {"control.learning.prime_cycles": 0}, "--set")
     ctl = assembly.controller(off)
-    prime(off, ctl, SimulatedBench)
+    prime(off, ctl)
     assert not ctl.refs[:, R.u_ff].any()
 
 

@@ -26,10 +26,13 @@ from ..references.notes import duration_notes
 from ..references.switching import switch_warning
 
 if TYPE_CHECKING:  # (compiled code: loaded when a run needs it, never by validate or show)
+    from collections.abc import Callable
+
     from ..control.controller import Controller
     from ..fatigue.counting import RainflowCounter, SNCurve
     from ..measure.statistics import Measuring
     from ..plant.sensors import SensorParams
+    Primer = Callable[[Profile, Controller], None]  # primes a new run's learning
 
 
 def bench_card(profile: Profile) -> BenchParams:
@@ -76,11 +79,14 @@ def control_config(profile: Profile) -> ControlConfig:
     return ControlConfig(profile.control, cycle_config(profile), profile.bench.sensors.load_cell)
 
 
-def controller(profile: Profile, bench: BenchParams | None = None) -> Controller:
-    """The profile's controller, designed on ``bench`` (default: the profile's card)."""
+def controller(profile: Profile, bench: BenchParams | None = None, prime: Primer | None = None):
+    """The controller, designed on ``bench`` (default: the card), primed by ``prime``."""
     from ..control.controller import Controller
 
-    return Controller(control_config(profile), bench or bench_card(profile))
+    ctl = Controller(control_config(profile), bench or bench_card(profile))
+    if prime is not None:
+        prime(profile, ctl)
+    return ctl
 
 
 def cycle_reference(profile: Profile, cycle: int = 1) -> CycleReference:

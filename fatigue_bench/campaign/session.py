@@ -31,7 +31,6 @@ from ..store.rundir import RunFolder, new_run_dir, utc_now
 from . import assembly
 from .backend import BenchBackend
 from .finish import COMPLETED, FAILED_ACCEPTANCE, RunOutcome
-from .priming import prime
 from .runner import CampaignRunner, Progress, journal_layout
 from .state import CampaignState
 
@@ -115,12 +114,9 @@ def new_run(
     plant: str = "simulated",
     out: Path | None = None,
     command: str = "",
-    model_bench: BenchFactory | None = None,
+    prime: assembly.Primer | None = None,
 ) -> Session:
-    """A new campaign of ``profile``: the bench is reached first, then the folder is made.
-
-    ``model_bench`` makes the simulated bench a primed learning
-    (``control.learning.prime_cycles``) runs the design model on, before the bench moves."""
+    """A new campaign of ``profile``: the bench is reached first, then the folder is made."""
     bench = bench_factory(profile)
     if profile.campaign.in_contact and bench.kind != "simulated":
         bench.close()
@@ -129,9 +125,7 @@ def new_run(
                                 "are whole cycles, each from rest to rest")  # fmt: skip
     try:
         bench.warm_up()  # first: a simulated bench may compile aside meanwhile
-        controller = assembly.controller(profile)
-        if model_bench is not None:
-            prime(profile, controller, model_bench)
+        controller = assembly.controller(profile, prime=prime)
         bench.connect(controller)  # BenchUnavailable: nothing has been written
         target = (
             out if out is not None else new_run_dir(Path(profile.outputs.directory), profile.name)

@@ -13,6 +13,7 @@ from ..campaign.inputs import load_checked, load_for_run
 from ..campaign.session import Session, new_run, resume_run
 from ..profile.errors import InputError
 from ..profile.schema import Profile
+from ..sim.priming import prime
 from .app import EXIT_ABORTED, EXIT_BAD_INPUT, console, err_console
 from .benches import bench_factory
 from .options import settings as parse_settings
@@ -38,8 +39,7 @@ def open_session(
             if identify:
                 prof = _identified(prof, profile or "brun2000", plant or "simulated", out)
             factory = bench_factory(plant or "simulated")
-            session = new_run(prof, factory, plant or "simulated", out, command,
-                              model_bench=bench_factory("simulated"))  # fmt: skip
+            session = new_run(prof, factory, plant or "simulated", out, command, prime=prime)
     except BenchUnavailable as exc:
         err_console.print(f"error: {exc}", highlight=False)
         raise typer.Exit(EXIT_BAD_INPUT) from None

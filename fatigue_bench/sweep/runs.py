@@ -27,6 +27,7 @@ from ..profile.errors import InputError
 from ..profile.loader import plain
 from ..profile.schema import Profile
 from ..references.feasibility import cycle_feasibility
+from ..sim.priming import prime
 from ..sim.simulated import SimulatedBench
 from ..spec.statistics import HEADLINE
 from ..store.files import atomic_writer, write_json_atomic
@@ -168,7 +169,7 @@ def _run_variant(folder: Path, spec_base: dict, cycles: int, variant: dict, row:
         else:
             if params.get("design") == "identified":
                 prof = _identified(prof, folder)
-            session = new_run(prof, SimulatedBench, "simulated", folder, model_bench=SimulatedBench)
+            session = new_run(prof, SimulatedBench, "simulated", folder, prime=prime)
         session.run(children.stop_requested)
         return _row(folder, row)
     except InputError as exc:

@@ -11,14 +11,12 @@ without priming it starts from zero and is the worst cycle of the run.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from ..profile.schema import Profile
 
 if TYPE_CHECKING:
     from ..control.controller import Controller
-    from .backend import BenchBackend
 
 #: the sensors' noise the model runs without (the encoder's resolution is kept)
 NOISE_KEYS = ("bench.sensors.position_noise_m", "bench.sensors.pressure_noise_pa",
@@ -28,7 +26,7 @@ NOISE_KEYS = ("bench.sensors.position_noise_m", "bench.sensors.pressure_noise_pa
 def design_model(profile: Profile) -> Profile:
     """The profile the priming runs: its card as the plant, noise-free sensors, no
     priming of its own."""
-    from .inputs import apply_checked
+    from ..campaign.inputs import apply_checked
 
     model = profile.model_copy(update={"plant": None})
     keys = {k: 0.0 for k in NOISE_KEYS}
@@ -36,20 +34,18 @@ def design_model(profile: Profile) -> Profile:
     return apply_checked(model, keys, "priming")
 
 
-def prime(
-    profile: Profile, ctl: Controller, simulated: Callable[[Profile], BenchBackend]
-) -> None:
-    """Learn ``control.learning.prime_cycles`` cycles on the design model, run on the
-    bench ``simulated`` makes of it, into ``ctl``'s feed-forward (nothing without
-    learning or priming)."""
+def prime(profile: Profile, ctl: Controller) -> None:
+    """Learn ``control.learning.prime_cycles`` cycles on the design model, simulated,
+    into ``ctl``'s feed-forward (nothing without learning or priming)."""
     n = profile.control.learning.prime_cycles
     if not ctl.learns or n == 0:
         return
+    from ..campaign.loop import CycleLoop
     from ..control.layout import R
-    from .loop import CycleLoop
+    from .simulated import SimulatedBench
 
     model = design_model(profile)
-    loop = CycleLoop(model, simulated(model), type(ctl)(ctl.config, ctl.bench))
+    loop = CycleLoop(model, SimulatedBench(model), type(ctl)(ctl.config, ctl.bench))
     for k in range(1, n + 1):
         loop.run_cycle(k)
     ctl.refs[:, R.u_ff] = loop.controller.refs[:, R.u_ff]
