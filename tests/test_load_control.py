@@ -45,7 +45,11 @@ def test_the_load_loop_poles_on_the_linear_model(name):
     np.testing.assert_allclose(poles, _poly_poles(prof), rtol=1e-6)  # two derivations agree
     assert np.all(poles.real < 0)  # the bundled designs are stable on the model
     damping = -poles.real / np.abs(poles)
-    if name == "specimen":  # its 17 Hz mode, damped by the loop
+    if name == "specimen":
+        # the slow pole, the integral's, is where the profile asks (K_i scaled by 1 + K_p;
+        # the derivation holds below the inner loop, which the specimen's 80 Hz is)
+        slow = np.abs(poles).min()
+        assert slow == pytest.approx(2 * math.pi * prof.control.force.load_bandwidth_hz, rel=0.2)  # its 17 Hz mode, damped by the loop
         assert damping.min() > 0.15
     else:  # a rigid wall's own mode (270 Hz) is beyond the force loop: it keeps its damping
         assert damping.min() > 0.03
@@ -185,9 +189,10 @@ def test_a_load_controlled_cycle_matches_a_tight_solve_ivp_loop(name):
         "load_max_err_n": 1.0,
         "force_peak_n": 1.0,
         # the largest command is a maximum over a signal with the encoder's counts in
-        # it: on the rigid structure even ten RK4 steps a period give 7.279 V against
-        # the reference's 7.373 V
-        "u_max_v": 0.05 if name == "specimen" else 0.15,
+        # it, in the move back after the release: on the rigid structure even ten RK4
+        # steps a period give 7.279 V against the reference's 7.373 V, on the specimen
+        # 7.795 V against 7.689 V (the load phase's largest command is 3.3 V)
+        "u_max_v": 0.15,
     }
     for key, atol in tol.items():
         assert ours[key] == pytest.approx(theirs[key], abs=atol), key

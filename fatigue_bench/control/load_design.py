@@ -65,11 +65,19 @@ class LoadGains:
 
 
 def load_gains(cfg: ControlConfig, bp: BenchParams) -> LoadGains:
-    """``K_i`` at the load bandwidth, a proportional part that damps the carriage on the
-    structure, the integral bounded by twice the static friction."""
+    """``K_i`` that puts the load loop's slow pole at the load bandwidth, a proportional
+    part that damps the carriage on the structure, the integral bounded by twice the
+    static friction.
+
+    Below the inner loop and the structure's mode the load follows
+    ``F_load = F_cmd - F_fr``, so with ``F_cmd = F_d + K_p e + I`` the error obeys
+    ``(1 + K_p) e = F_fr - I`` and ``dI/dt = K_i e`` decays at ``K_i / (1 + K_p)``: the
+    slow pole is at ``2 pi f`` with ``K_i = 2 pi f (1 + K_p)``. That pole is the one that
+    wears away what the friction's feed-forward misses (a carriage stuck short of the
+    plateau, or pressing on after the ramp down)."""
     f = cfg.law.force
     return LoadGains(
-        k_i=2 * math.pi * f.load_bandwidth_hz,
+        k_i=2 * math.pi * f.load_bandwidth_hz * (1.0 + f.load_proportional),
         k_p=f.load_proportional,
         i_max_n=2.0 * bp.static_n + 0.1 * cfg.cycle.force.plateau_n,
         fdot0_n_s=0.05 * cfg.cycle.force.plateau_n / cfg.cycle.force.ramp_up_s,
