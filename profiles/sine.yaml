@@ -12,9 +12,9 @@ references:
     waveform: {shape: sine, frequency_hz: 1.0, cycles: 10, r_ratio: 0.1}
 control:
   force:
-    # the integral's slow pole, 4 / 3.5 Hz (K_i = 2 pi f (1 + K_p) = 2 pi 4 1/s): a load
-    # that never rests hands its integral over at every turn, and a faster one costs the
-    # peaks (at the plateau specimen's 4 Hz, 30 cycles: the peaks' miss 0.58 % of the
+    # the integral's slow pole, 4 / 3.5 Hz (K_i = 2 pi f (1 + K_p) = 2 pi 4 1/s, as before
+    # the pole was placed): a load that never rests hands its integral over at every turn,
+    # and a faster one costs the peaks (at 4 Hz, 30 cycles: the peaks' miss 0.58 % of the
     # range on average, against 0.52 % here)
     load_bandwidth_hz: 1.1428571428571428
 campaign:

@@ -23,7 +23,11 @@ control:
   force:
     feedback: load-cell
     bandwidth_hz: 80       # the inner (pressure) force loop, faster than the specimen's 17 Hz mode
-    load_bandwidth_hz: 4
+    # the integral's slow pole: faster wears a stuck carriage's error away sooner, but the
+    # carriage then slips past the plateau more often (1000 cycles: 4 Hz, a load MAE of
+    # 1.34 N and 270 cycles whose measured peak is over 0.8 % of the plateau; 2 Hz, 1.62 N
+    # and 14; 1.14 Hz, what K_i = 2 pi 4 gave before the pole was placed, 1.97 N and 1)
+    load_bandwidth_hz: 2
     load_proportional: 2.5
     load_damping_n_s_m: 2000
 campaign:

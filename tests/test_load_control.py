@@ -49,8 +49,8 @@ def test_the_load_loop_poles_on_the_linear_model(name):
         # the slow pole, the integral's, is where the profile asks (K_i scaled by 1 + K_p;
         # the derivation holds below the inner loop, which the specimen's 80 Hz is)
         slow = np.abs(poles).min()
-        assert slow == pytest.approx(2 * math.pi * prof.control.force.load_bandwidth_hz, rel=0.2)  # its 17 Hz mode, damped by the loop
-        assert damping.min() > 0.15
+        assert slow == pytest.approx(2 * math.pi * prof.control.force.load_bandwidth_hz, rel=0.2)
+        assert damping.min() > 0.15  # its 17 Hz mode, damped by the loop
     else:  # a rigid wall's own mode (270 Hz) is beyond the force loop: it keeps its damping
         assert damping.min() > 0.03
 

@@ -109,10 +109,15 @@ class Experiment:
 
 def press_profile(profile: Profile) -> Profile:
     """The profile's cycle turned into a gentle press: the move ends short of the card's
-    structure, the carriage creeps on to it and presses it with a share of the plateau."""
+    structure, the carriage creeps on to it and presses it with a share of the plateau.
+    A load loop presses with its integral slowed by ``1 + K_p`` (``K_i = 2 pi f``): the
+    press measures a slope, and a faster integral breaks the carriage free in steps that
+    leave the stiffness unidentified on some plants (at the profile's own pole, 1 of the
+    identification benchmark's 10 plants; at twice that, 5)."""
     ys = profile.bench.structure.position_m
     end = ys - PRESS_BEFORE_M
     creep_s = 2 * PRESS_BEFORE_M / PRESS_SPEED_M_S  # a structure that far beyond the card
+    f = profile.control.force
     return apply_overrides(
         profile,
         {
@@ -125,6 +130,7 @@ def press_profile(profile: Profile) -> Profile:
             "references.force.ramp_up_s": 1.0,
             "references.force.hold_s": 0.5,
             "references.force.ramp_down_s": 1.0,
+            "control.force.load_bandwidth_hz": f.load_bandwidth_hz / (1.0 + f.load_proportional),
         },
         "identify",
         assembly.CHECKS,
